@@ -1,0 +1,340 @@
+"""Polynomial arithmetic for Sylvester dialytic elimination, and batched roots.
+
+Polynomials are coefficient arrays in *ascending* powers (``c[k]`` multiplies
+``x**k``, as in :mod:`numpy.polynomial`). A bivariate polynomial is a 2-D
+array ``c[i, j]`` multiplying ``x**i * y**j``.
+
+Dialytic elimination (Sylvester; Tsai, *Robot Analysis*, §3.x; ankle thesis
+§4.2.1) turns two polynomial equations in ``x`` whose coefficients are
+polynomials in other unknowns into the vanishing determinant of a matrix of
+those coefficients. The helpers here build such matrices and expand their
+determinants exactly in polynomial arithmetic, so that the eliminant's
+coefficients are obtained without any symbolic algebra at run time.
+
+The functions are compiled with numba (``cache=True``) because the ankle
+robot's forward kinematics evaluates them for every actuator pair of a batch.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = [
+    "poly_mul",
+    "poly_mul_into",
+    "poly2_mul_into",
+    "quadratic_resultant_into",
+    "polynomial_matrix_determinant_4x4_into",
+    "poly_add",
+    "poly_sub",
+    "poly2_mul",
+    "poly2_add",
+    "poly2_sub",
+    "quadratic_resultant",
+    "sylvester_matrix_quadratics",
+    "polynomial_matrix_determinant_4x4",
+    "poly_roots_aberth",
+    "poly_roots",
+]
+
+
+@njit(cache=True)
+def poly_mul_into(a, b, out):
+    """``out[:len(a)+len(b)-1] = a * b`` for univariate polynomials; no allocation."""
+    n = a.shape[0] + b.shape[0] - 1
+    for k in range(n):
+        out[k] = 0.0
+    for i in range(a.shape[0]):
+        for j in range(b.shape[0]):
+            out[i + j] += a[i] * b[j]
+
+
+@njit(cache=True)
+def poly_mul(a, b):
+    """Product of two univariate polynomials (float64 coefficients)."""
+    out = np.zeros(a.shape[0] + b.shape[0] - 1)
+    poly_mul_into(a, b, out)
+    return out
+
+
+@njit(cache=True)
+def poly_add(a, b):
+    """Sum of two univariate polynomials of any lengths."""
+    out = np.zeros(max(a.shape[0], b.shape[0]))
+    out[: a.shape[0]] += a
+    out[: b.shape[0]] += b
+    return out
+
+
+@njit(cache=True)
+def poly_sub(a, b):
+    """Difference ``a - b`` of two univariate polynomials of any lengths."""
+    out = np.zeros(max(a.shape[0], b.shape[0]))
+    out[: a.shape[0]] += a
+    out[: b.shape[0]] -= b
+    return out
+
+
+@njit(cache=True)
+def poly2_mul_into(a, b, out, sign=1.0):
+    """``out += sign * a * b`` for bivariate polynomials ``a[i, j] x^i y^j``; no allocation.
+
+    ``out`` must be at least ``(a.shape[0] + b.shape[0] - 1, a.shape[1] + b.shape[1] - 1)``.
+    """
+    for i in range(a.shape[0]):
+        for j in range(a.shape[1]):
+            aij = sign * a[i, j]
+            if aij == 0.0:
+                continue
+            for k in range(b.shape[0]):
+                for m in range(b.shape[1]):
+                    out[i + k, j + m] += aij * b[k, m]
+
+
+@njit(cache=True)
+def poly2_mul(a, b):
+    """Product of two bivariate polynomials ``a[i, j] x^i y^j``."""
+    out = np.zeros((a.shape[0] + b.shape[0] - 1, a.shape[1] + b.shape[1] - 1))
+    poly2_mul_into(a, b, out)
+    return out
+
+
+@njit(cache=True)
+def poly2_add(a, b):
+    """Sum of two bivariate polynomials of any shapes."""
+    out = np.zeros((max(a.shape[0], b.shape[0]), max(a.shape[1], b.shape[1])))
+    out[: a.shape[0], : a.shape[1]] += a
+    out[: b.shape[0], : b.shape[1]] += b
+    return out
+
+
+@njit(cache=True)
+def poly2_sub(a, b):
+    """Difference ``a - b`` of two bivariate polynomials of any shapes."""
+    out = np.zeros((max(a.shape[0], b.shape[0]), max(a.shape[1], b.shape[1])))
+    out[: a.shape[0], : a.shape[1]] += a
+    out[: b.shape[0], : b.shape[1]] -= b
+    return out
+
+
+@njit(cache=True)
+def quadratic_resultant_into(a1, b1, c1, a2, b2, c2, out, scratch):
+    """:func:`quadratic_resultant` writing into ``out`` with a ``(3, n, n)`` ``scratch``; no allocation.
+
+    ``out`` and each ``scratch[k]`` must hold the products' shapes (``(5, 5)``
+    suffices for quadratic coefficients in two variables of degree <= 2).
+    """
+    u, v, w = scratch[0], scratch[1], scratch[2]
+    u[:, :] = 0.0
+    v[:, :] = 0.0
+    w[:, :] = 0.0
+    out[:, :] = 0.0
+    poly2_mul_into(a1, c2, u)
+    poly2_mul_into(a2, c1, u, -1.0)
+    poly2_mul_into(a1, b2, v)
+    poly2_mul_into(a2, b1, v, -1.0)
+    poly2_mul_into(b1, c2, w)
+    poly2_mul_into(b2, c1, w, -1.0)
+    nu = _support(u)
+    nv = _support(v)
+    nw = _support(w)
+    poly2_mul_into(u[: nu[0], : nu[1]], u[: nu[0], : nu[1]], out)
+    poly2_mul_into(v[: nv[0], : nv[1]], w[: nw[0], : nw[1]], out, -1.0)
+
+
+@njit(cache=True)
+def _support(a):
+    """Smallest (rows, cols) that hold every non-zero entry of a 2-D array (at least 1x1)."""
+    rows, cols = 1, 1
+    for i in range(a.shape[0]):
+        for j in range(a.shape[1]):
+            if a[i, j] != 0.0:
+                rows = max(rows, i + 1)
+                cols = max(cols, j + 1)
+    return rows, cols
+
+
+@njit(cache=True)
+def quadratic_resultant(a1, b1, c1, a2, b2, c2):
+    """Resultant in ``x`` of ``a1 x^2 + b1 x + c1`` and ``a2 x^2 + b2 x + c2``.
+
+    The coefficients are bivariate polynomials (2-D arrays) in the remaining
+    unknowns. The resultant equals the determinant of the 4x4 Sylvester matrix
+    of :func:`sylvester_matrix_quadratics` (ankle thesis eqs. 4.20-4.22), here in
+    its closed form ``(a1 c2 - a2 c1)^2 - (a1 b2 - a2 b1)(b1 c2 - b2 c1)``.
+    """
+    rows = 2 * (max(a1.shape[0], a2.shape[0]) + max(b1.shape[0], c1.shape[0], b2.shape[0], c2.shape[0])) - 3
+    cols = 2 * (max(a1.shape[1], a2.shape[1]) + max(b1.shape[1], c1.shape[1], b2.shape[1], c2.shape[1])) - 3
+    side = max(rows, cols)
+    out = np.zeros((side, side))
+    scratch = np.zeros((3, side, side))
+    quadratic_resultant_into(a1, b1, c1, a2, b2, c2, out, scratch)
+    return out
+
+
+def sylvester_matrix_quadratics(a1, b1, c1, a2, b2, c2) -> np.ndarray:
+    """The dialytic matrix of two quadratics in the thesis's row order, eq. (4.21).
+
+    Rows are ``x*f, f, x*g, g`` written as ``[0, a, b, c]`` / ``[a, b, c, 0]`` against
+    the monomial vector ``[x^3, x^2, x, 1]``. Scalars give a numeric matrix.
+    """
+    return np.array(
+        [[0.0, a1, b1, c1], [a1, b1, c1, 0.0], [0.0, a2, b2, c2], [a2, b2, c2, 0.0]], dtype=float
+    )
+
+
+@njit(cache=True)
+def polynomial_matrix_determinant_4x4_into(m, out, scratch):
+    """:func:`polynomial_matrix_determinant_4x4` into ``out`` (length >= 4(n-1)+1).
+
+    ``scratch`` is a 1-D array of length >= ``6 * (2n - 1)``; no allocation.
+    """
+    n = m.shape[2]
+    w = 2 * n - 1
+    top = scratch[:w]
+    bottom = scratch[w : 2 * w]
+    prod1 = scratch[2 * w : 3 * w]
+    for k in range(4 * (n - 1) + 1):
+        out[k] = 0.0
+    for c1 in range(4):
+        for c2 in range(c1 + 1, 4):
+            r0 = -1
+            r1 = -1
+            for c in range(4):
+                if c != c1 and c != c2:
+                    if r0 < 0:
+                        r0 = c
+                    else:
+                        r1 = c
+            poly_mul_into(m[0, c1], m[1, c2], top)
+            poly_mul_into(m[0, c2], m[1, c1], prod1)
+            for k in range(w):
+                top[k] -= prod1[k]
+            poly_mul_into(m[2, r0], m[3, r1], bottom)
+            poly_mul_into(m[2, r1], m[3, r0], prod1)
+            for k in range(w):
+                bottom[k] -= prod1[k]
+            sign = 1.0 if (1 + c1 + c2) % 2 == 0 else -1.0
+            for i in range(w):
+                ti = sign * top[i]
+                if ti == 0.0:
+                    continue
+                for j in range(w):
+                    out[i + j] += ti * bottom[j]
+
+
+@njit(cache=True)
+def polynomial_matrix_determinant_4x4(m):
+    """Determinant of a 4x4 matrix of univariate polynomials, ``m[i, j, :]``.
+
+    Laplace expansion along the first two rows: the sum over the six column
+    pairs of (2x2 minor of rows 0-1) times (complementary minor of rows 2-3)
+    with sign ``(-1)^(1 + c1 + c2)`` (0-based columns). Exact in polynomial
+    arithmetic; the result has length ``4 * (m.shape[2] - 1) + 1``.
+    """
+    n = m.shape[2]
+    out = np.zeros(4 * (n - 1) + 1)
+    scratch = np.zeros(3 * (2 * n - 1))
+    polynomial_matrix_determinant_4x4_into(m, out, scratch)
+    return out
+
+
+@njit(cache=True, fastmath=True)
+def poly_roots_aberth(coeffs, roots, max_iterations=200, tolerance=1e-14):
+    """All complex roots of a polynomial by the Aberth-Ehrlich iteration.
+
+    Parameters
+    ----------
+    coeffs : (n + 1,) float array, ascending powers, ``coeffs[n] != 0``.
+    roots : (n,) complex array, filled in place.
+
+    Returns
+    -------
+    int
+        Number of sweeps used, or ``-1`` if some root did not converge.
+
+    Notes
+    -----
+    Gauss-Seidel sweeps of ``z_k -= N_k / (1 - N_k sum_{j != k} 1/(z_k - z_j))``
+    with ``N_k = p(z_k)/p'(z_k)`` (Aberth 1973; Bini 1996). A root stops moving
+    when its step is below ``tolerance`` (relative) or when ``|p(z_k)|`` is
+    within the rounding error of evaluating p there, ``4 eps sum |a_m| |z|^m``
+    (Bini's stopping rule): past that point no iteration can improve it. The start points
+    lie on a circle of radius ``|a_0/a_n|^(1/n)`` at angles offset from the real
+    axis so that real and conjugate roots are approached from both sides.
+    Converges cubically to simple roots and linearly to multiple ones.
+    """
+    n = coeffs.shape[0] - 1
+    lead = coeffs[n]
+    a = np.empty(n + 1, dtype=np.complex128)
+    for k in range(n + 1):
+        a[k] = coeffs[k] / lead
+    radius = abs(a[0]) ** (1.0 / n) if a[0] != 0 else 1.0
+    if radius == 0.0 or not np.isfinite(radius):
+        radius = 1.0
+    for k in range(n):
+        angle = 2.0 * np.pi * k / n + 0.4
+        roots[k] = radius * (np.cos(angle) + 1j * np.sin(angle))
+    done = np.zeros(n, dtype=np.bool_)
+    absa = np.empty(n + 1)
+    for k in range(n + 1):
+        absa[k] = abs(a[k])
+    for sweep in range(max_iterations):
+        all_done = True
+        for k in range(n):
+            if done[k]:
+                continue
+            z = roots[k]
+            az = abs(z)
+            p = a[n]
+            dp = 0.0 + 0.0j
+            bound = absa[n]
+            for m in range(n - 1, -1, -1):
+                dp = dp * z + p
+                p = p * z + a[m]
+                bound = bound * az + absa[m]
+            # |p(z)| at the level of its own rounding error: z is as good as it gets
+            if abs(p) <= 4.0 * 2.220446049250313e-16 * bound:
+                done[k] = True
+                continue
+            ratio = p / dp if dp != 0 else p
+            s = 0.0 + 0.0j
+            for j in range(n):
+                if j != k:
+                    diff = z - roots[j]
+                    if diff != 0:
+                        s += 1.0 / diff
+            step = ratio / (1.0 - ratio * s)
+            roots[k] = z - step
+            if abs(step) <= tolerance * (1.0 + abs(roots[k])):
+                done[k] = True
+            else:
+                all_done = False
+        if all_done:
+            return sweep + 1
+    return -1
+
+
+def poly_roots(coeffs) -> np.ndarray:
+    """All complex roots of one polynomial (ascending coefficients), trailing zeros dropped.
+
+    A leading coefficient smaller than ``1e-14`` times the largest lowers the
+    degree: those roots are at infinity and are not returned.
+    """
+    c = np.asarray(coeffs, dtype=float)
+    if not np.all(np.isfinite(c)):
+        raise ValueError(f"polynomial coefficients must be finite, got {c}")
+    scale = np.max(np.abs(c)) if c.size else 0.0
+    if scale == 0.0:
+        raise ValueError("the zero polynomial has no isolated roots")
+    n = c.size - 1
+    while n > 0 and abs(c[n]) <= 1e-14 * scale:
+        n -= 1
+    if n == 0:
+        return np.empty(0, dtype=complex)
+    roots = np.empty(n, dtype=complex)
+    if poly_roots_aberth(c[: n + 1], roots) < 0:
+        # Aberth stalls only on pathological inputs; the companion matrix always answers.
+        roots = np.polynomial.polynomial.polyroots(c[: n + 1]).astype(complex)
+    return roots

@@ -1,0 +1,1 @@
+"""The reference mechanisms: the ankle rehabilitator, the biped, the shoulder prosthesis."""

@@ -1,0 +1,660 @@
+"""Forward displacement of the ankle robot by Sylvester dialytic elimination.
+
+This is the thesis's own method (§4.2.1, eqs. 4.4-4.33; spec ``ankle.md`` §2):
+
+1. The rod equations minus the platform-distance equations are linear in
+   ``Z1`` and ``Z2`` (4.9)-(4.12); substituting them, multiplied through by
+   ``2 q_i`` so that nothing is divided, leaves three quadratics (4.13)-(4.15)
+   in ``X1, X2, Y1``.
+2. ``X1`` is eliminated between (4.16) and (4.17) with the 4x4 dialytic matrix
+   M1 (4.20)-(4.21); its determinant is a quartic in ``X2`` whose
+   coefficients ``P7..P11`` are polynomials in ``Y1`` (4.22).
+3. ``X2`` is eliminated between (4.22) and (4.23) with M2 (4.24)-(4.27), using
+   the corrected ``P8 P14`` term of (4.26) (deviation D1); ``det M2 = 0`` is the
+   degree-8 polynomial in ``Y1`` (4.28).
+4. Each of its eight complex roots is back-substituted: ``X2`` from (4.23)
+   (the root that also zeroes det M1), ``X1`` from the linear combination
+   ``(4.16) - q2^2 (4.17)``, then ``Z1, Z2`` from (4.11)-(4.12). Each solution
+   is then refined by Newton's method on the five original equations, which
+   also removes the rounding that the elimination amplifies near double roots.
+
+Mode 2 (``Y2 = -Y1``) runs the same steps with the signs of (4.29)-(4.33).
+
+The elimination divides by ``q1`` and ``q2`` when it back-substitutes Z. At
+``q_i = 0`` (inside the prototype's travel) that information is lost, so an
+input with ``|q_i| < 1e-7 l`` is solved at ``q_i = 1e-7 l`` and the Newton
+refinement moves every solution to the true input (deviation D8).
+
+The compiled kernels work in lengths divided by the mean rod length, so that
+the polynomial's coefficients are of order one.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from numpy.typing import ArrayLike, NDArray
+
+from rehabkit.core.polynomials import (
+    poly2_mul_into,
+    poly_mul_into,
+    poly_roots_aberth,
+    polynomial_matrix_determinant_4x4_into,
+    quadratic_resultant_into,
+)
+from rehabkit.errors import InvalidParameterError
+from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode, check_mode
+
+__all__ = [
+    "FKPolynomial",
+    "FKSolutions",
+    "AssemblyMode",
+    "fk_polynomial",
+    "solve_forward_displacement",
+    "solve_forward_displacement_batch",
+    "angles_from_platform_points",
+]
+
+#: A solution counts as real when every coordinate's imaginary part is below
+#: this fraction of the mean rod length. Exact double roots (the mode-2 home,
+#: Table 4.4 #5/#6) keep imaginary parts near sqrt(eps) ~ 1e-8 after the
+#: elimination; 1e-7 accepts those and rejects every genuinely complex pair of
+#: the thesis's examples (smallest: 31.8 mm = 0.15 l).
+REAL_TOLERANCE = 1e-7
+
+#: Inputs with |q_i| below this (fraction of l) are solved at this offset and
+#: refined back to the true q_i (see the module notes).
+ZERO_Q_OFFSET = 1e-7
+
+_DEGREE = 8
+
+
+#: Elimination variants. ``THESIS`` solves the linear closure equations
+#: (4.9)-(4.10) for Z1, Z2 as printed (4.11)-(4.12); ``X_FIRST`` solves them for
+#: X1, X2 instead (dividing by 2b, never zero) and eliminates Z1 then Z2.
+THESIS = 0
+X_FIRST = 1
+
+
+@njit(cache=True)
+def _thesis_coefficients(b, c, d1, d2, e12, e13, e23, q1, q2, sigma, ws, uni):
+    """P1..P6 (bivariate in X2, Y1) and P12..P14 (in Y1) as in (4.13)-(4.23), multiplied out.
+
+    (4.16) is (4.13) times 4 q1^2 q2^2, (4.17) is (4.14) times 4 q1^2, (4.23) is
+    (4.15) times 4 q2^2; so P1 = q2^2 P4 and the eliminant carries a spurious
+    factor in powers of q1 and q2 (deviation D8).
+    """
+    kappa = (1.0 - sigma) ** 2  # (Y1 - Y2)^2 = kappa Y1^2
+    k1 = b * b + c * c + q1 * q1 + e13 * e13 - d1 * d1
+    k2 = b * b + c * c + q2 * q2 + e23 * e23 - d2 * d2
+    # G = q2 (K1 + 2 c Y) - q1 (K2 - 2 b X2 + 2 sigma c Y) = 2 q1 q2 (Z1 - Z2) - 2 b q2 X1
+    g = ws[0, :2, :2]
+    g[0, 0] = q2 * k1 - q1 * k2
+    g[0, 1] = 2.0 * c * (q2 - sigma * q1)
+    g[1, 0] = 2.0 * b * q1
+    qq = 4.0 * q1 * q1 * q2 * q2
+    ws[1, 0, 0] = 4.0 * q2 * q2 * (q1 * q1 + b * b)  # P1
+    for i in range(2):
+        for j in range(2):
+            ws[2, i, j] = 4.0 * b * q2 * g[i, j]  # P2
+    ws[2, 1, 0] += -8.0 * q1 * q1 * q2 * q2
+    poly2_mul_into(g, g, ws[3, :3, :3])  # P3
+    ws[3, 2, 0] += qq
+    ws[3, 0, 2] += qq * kappa
+    ws[3, 0, 0] -= qq * e12 * e12
+    ws[4, 0, 0] = 4.0 * (q1 * q1 + b * b)  # P4
+    ws[5, 0, 0] = 4.0 * b * k1  # P5
+    ws[5, 0, 1] = 8.0 * b * c
+    ws[6, 0, 0] = k1 * k1 - 4.0 * q1 * q1 * e13 * e13  # P6
+    ws[6, 0, 1] = 4.0 * c * k1
+    ws[6, 0, 2] = 4.0 * c * c + 4.0 * q1 * q1
+    uni[0, 0] = 4.0 * (q2 * q2 + b * b)  # P12
+    uni[1, 0] = -4.0 * b * k2  # P13
+    uni[1, 1] = -8.0 * b * sigma * c
+    uni[2, 0] = k2 * k2 - 4.0 * q2 * q2 * e23 * e23  # P14
+    uni[2, 1] = 4.0 * sigma * c * k2
+    uni[2, 2] = 4.0 * c * c + 4.0 * q2 * q2
+    return q2 * q2  # P1 = lambda P4
+
+
+@njit(cache=True)
+def _x_first_coefficients(b, c, d1, d2, e12, e13, e23, q1, q2, sigma, ws, uni):
+    """The same quadratics with X1, X2 substituted from (4.9)-(4.10): unknowns Z1, Z2, Y1.
+
+    ``2b X1 = 2 q1 Z1 - 2 c Y1 - K1`` and ``2b X2 = K2 + 2 sigma c Y1 - 2 q2 Z2``;
+    (4.13), (4.14), (4.15) are multiplied by the constant 4 b^2. P1 = P4.
+    """
+    kappa = (1.0 - sigma) ** 2
+    k1 = b * b + c * c + q1 * q1 + e13 * e13 - d1 * d1
+    k2 = b * b + c * c + q2 * q2 + e23 * e23 - d2 * d2
+    bb = 4.0 * b * b
+    # H = 2 b (X1 - X2) - 2 q1 Z1 = 2 q2 Z2 - (K1 + K2) - 2 c (1 + sigma) Y1
+    h = ws[0, :2, :2]
+    h[0, 0] = -(k1 + k2)
+    h[1, 0] = 2.0 * q2
+    h[0, 1] = -2.0 * c * (1.0 + sigma)
+    ws[1, 0, 0] = 4.0 * (q1 * q1 + b * b)  # Z1^2 in 4b^2 (4.13)
+    for i in range(2):
+        for j in range(2):
+            ws[2, i, j] = 4.0 * q1 * h[i, j]  # Z1^1
+    ws[2, 1, 0] -= 2.0 * bb
+    poly2_mul_into(h, h, ws[3, :3, :3])  # Z1^0
+    ws[3, 2, 0] += bb
+    ws[3, 0, 2] += bb * kappa
+    ws[3, 0, 0] -= bb * e12 * e12
+    ws[4, 0, 0] = 4.0 * (q1 * q1 + b * b)  # 4b^2 (4.14)
+    ws[5, 0, 0] = -4.0 * q1 * k1
+    ws[5, 0, 1] = -8.0 * q1 * c
+    ws[6, 0, 0] = k1 * k1 - bb * e13 * e13
+    ws[6, 0, 1] = 4.0 * c * k1
+    ws[6, 0, 2] = 4.0 * c * c + bb
+    uni[0, 0] = 4.0 * (q2 * q2 + b * b)  # 4b^2 (4.15)
+    uni[1, 0] = -4.0 * q2 * k2
+    uni[1, 1] = -8.0 * sigma * c * q2
+    uni[2, 0] = k2 * k2 - bb * e23 * e23
+    uni[2, 1] = 4.0 * sigma * c * k2
+    uni[2, 2] = 4.0 * c * c + bb
+    return 1.0
+
+
+@njit(cache=True)
+def _elimination(b, c, d1, d2, e12, e13, e23, q1, q2, sigma, variant, printed_typo, ws, m2, uni, det_scratch, poly):
+    """The eliminant (4.28) by the dialytic steps (4.16)-(4.27), without allocating.
+
+    Workspace: ``ws`` (11, 5, 5) receives, indexed ``[power of v, power of Y1]``
+    with v = X2 (thesis) or Z2 (``X_FIRST``), G or H, P1..P6 and det M1 in
+    ``ws[0..7]`` (8-10 are scratch); ``uni`` (7, 12) P12, P13, P14 in rows 0-2;
+    ``m2`` (4, 4, 6) the matrix (4.27); ``poly`` (>= 21) the determinant, whose
+    first nine entries are the coefficients of (4.28). Returns lambda with
+    P1 = lambda P4.
+    """
+    ws[:, :, :] = 0.0
+    uni[:, :] = 0.0
+    if variant == THESIS:
+        lam = _thesis_coefficients(b, c, d1, d2, e12, e13, e23, q1, q2, sigma, ws, uni)
+    else:
+        lam = _x_first_coefficients(b, c, d1, d2, e12, e13, e23, q1, q2, sigma, ws, uni)
+    p1, p2, p3 = ws[1, :1, :1], ws[2, :2, :2], ws[3, :3, :3]
+    p4, p5, p6 = ws[4, :1, :1], ws[5, :1, :2], ws[6, :1, :3]
+    # det M1 = resultant in the first unknown (4.20)-(4.22): row 4-k of ws[7] is P(7+k)(Y1)
+    m1 = ws[7]
+    quadratic_resultant_into(p1, p2, p3, p4, p5, p6, m1, ws[8:11])
+    p7, p8, p9, p10, p11 = m1[4], m1[3], m1[2], m1[1], m1[0]
+    p12, p13, p14 = uni[0, :1], uni[1, :2], uni[2, :3]
+    # M2 (4.27); its entries are polynomials in Y1 of degree <= 5
+    t1 = uni[3]
+    m2[:, :, :] = 0.0
+    _put(m2, 0, 1, p12, 1.0)
+    _put(m2, 0, 2, p13, 1.0)
+    _put(m2, 0, 3, p14, 1.0)
+    _put(m2, 2, 0, p12, 1.0)
+    _put(m2, 2, 1, p13, 1.0)
+    _put(m2, 2, 2, p14, 1.0)
+    # row 2, (4.24): (P13P7 - P12P8), (P14P7 - P12P9), -P12P10, -P12P11
+    _put_product(m2, 1, 0, p13, p7, 1.0, t1)
+    _put_product(m2, 1, 0, p12, p8, -1.0, t1)
+    _put_product(m2, 1, 1, p14, p7, 1.0, t1)
+    _put_product(m2, 1, 1, p12, p9, -1.0, t1)
+    _put_product(m2, 1, 2, p12, p10, -1.0, t1)
+    _put_product(m2, 1, 3, p12, p11, -1.0, t1)
+    # row 4, (4.26): (P12P9 - P7P14), (P12P10 + P13P9 - P8P14), (P12P11 + P13P10), P13P11
+    _put_product(m2, 3, 0, p12, p9, 1.0, t1)
+    _put_product(m2, 3, 0, p7, p14, -1.0, t1)
+    _put_product(m2, 3, 1, p12, p10, 1.0, t1)
+    _put_product(m2, 3, 1, p13, p9, 1.0, t1)
+    # (4.26) as printed has P9 P14 here; P8 P14 is correct (deviation D1)
+    _put_product(m2, 3, 1, p9 if printed_typo else p8, p14, -1.0, t1)
+    _put_product(m2, 3, 2, p12, p11, 1.0, t1)
+    _put_product(m2, 3, 2, p13, p10, 1.0, t1)
+    _put_product(m2, 3, 3, p13, p11, 1.0, t1)
+    polynomial_matrix_determinant_4x4_into(m2, poly, det_scratch)
+    return lam
+
+
+@njit(cache=True)
+def _put(m, i, j, p, sign):
+    """``m[i, j] += sign * p`` for a polynomial entry of a polynomial matrix."""
+    for k in range(min(p.shape[0], m.shape[2])):
+        m[i, j, k] += sign * p[k]
+
+
+@njit(cache=True)
+def _put_product(m, i, j, a, b, sign, tmp):
+    """``m[i, j] += sign * a * b``, using ``tmp`` for the product."""
+    n = a.shape[0] + b.shape[0] - 1
+    poly_mul_into(a, b, tmp)
+    for k in range(min(n, m.shape[2])):
+        m[i, j, k] += sign * tmp[k]
+
+
+@njit(cache=True)
+def _eval2(p, x, y):
+    """Evaluate a bivariate polynomial ``p[i, j] x^i y^j`` and the sum of |terms|."""
+    total = 0.0 + 0.0j
+    size = 0.0
+    xi = 1.0 + 0.0j
+    for i in range(p.shape[0]):
+        yj = 1.0 + 0.0j
+        for j in range(p.shape[1]):
+            t = p[i, j] * xi * yj
+            total += t
+            size += abs(t)
+            yj *= y
+        xi *= x
+    return total, size
+
+
+@njit(cache=True)
+def _eval1(p, y):
+    total = 0.0 + 0.0j
+    for k in range(p.shape[0] - 1, -1, -1):
+        total = total * y + p[k]
+    return total
+
+
+@njit(cache=True)
+def _residuals(u, b, c, d1, d2, e12, e13, e23, q1, q2, sigma, f, jac):
+    """The five closure equations (4.4)-(4.8) / (4.29)-(4.33) and their Jacobian."""
+    x1, x2, y, z1, z2 = u[0], u[1], u[2], u[3], u[4]
+    dy2 = (1.0 - sigma) * (1.0 - sigma)  # (Y1 - Y2)^2 = dy2 * Y^2
+    f[0] = (x1 + b) ** 2 + (y + c) ** 2 + (z1 - q1) ** 2 - d1 * d1
+    f[1] = (x2 - b) ** 2 + (sigma * y + c) ** 2 + (z2 - q2) ** 2 - d2 * d2
+    f[2] = (x1 - x2) ** 2 + dy2 * y * y + (z1 - z2) ** 2 - e12 * e12
+    f[3] = x1 * x1 + y * y + z1 * z1 - e13 * e13
+    f[4] = x2 * x2 + y * y + z2 * z2 - e23 * e23
+    for i in range(5):
+        for j in range(5):
+            jac[i, j] = 0.0
+    jac[0, 0] = 2 * (x1 + b)
+    jac[0, 2] = 2 * (y + c)
+    jac[0, 3] = 2 * (z1 - q1)
+    jac[1, 1] = 2 * (x2 - b)
+    jac[1, 2] = 2 * sigma * (sigma * y + c)
+    jac[1, 4] = 2 * (z2 - q2)
+    jac[2, 0] = 2 * (x1 - x2)
+    jac[2, 1] = -2 * (x1 - x2)
+    jac[2, 2] = 2 * dy2 * y
+    jac[2, 3] = 2 * (z1 - z2)
+    jac[2, 4] = -2 * (z1 - z2)
+    jac[3, 0] = 2 * x1
+    jac[3, 2] = 2 * y
+    jac[3, 3] = 2 * z1
+    jac[4, 1] = 2 * x2
+    jac[4, 2] = 2 * y
+    jac[4, 4] = 2 * z2
+
+
+@njit(cache=True)
+def _solve5(a, rhs):
+    """Gaussian elimination with partial pivoting on a complex 5x5 system (in place).
+
+    Returns False if a pivot vanishes.
+    """
+    n = 5
+    for k in range(n):
+        piv = k
+        best = abs(a[k, k])
+        for i in range(k + 1, n):
+            if abs(a[i, k]) > best:
+                best = abs(a[i, k])
+                piv = i
+        if best < 1e-300:
+            return False
+        if piv != k:
+            for j in range(n):
+                a[k, j], a[piv, j] = a[piv, j], a[k, j]
+            rhs[k], rhs[piv] = rhs[piv], rhs[k]
+        for i in range(k + 1, n):
+            factor = a[i, k] / a[k, k]
+            for j in range(k, n):
+                a[i, j] -= factor * a[k, j]
+            rhs[i] -= factor * rhs[k]
+    for i in range(n - 1, -1, -1):
+        s = rhs[i]
+        for j in range(i + 1, n):
+            s -= a[i, j] * rhs[j]
+        rhs[i] = s / a[i, i]
+    return True
+
+
+@njit(cache=True)
+def _refine(u, b, c, d1, d2, e12, e13, e23, q1, q2, sigma, max_steps, f, jac):
+    """Newton on the five closure equations; returns the final max |residual|."""
+    res = 0.0
+    for step in range(max_steps + 1):
+        _residuals(u, b, c, d1, d2, e12, e13, e23, q1, q2, sigma, f, jac)
+        res = 0.0
+        for i in range(5):
+            res = max(res, abs(f[i]))
+        if res < 1e-15 or step == max_steps:
+            break
+        for i in range(5):
+            f[i] = -f[i]
+        if not _solve5(jac, f):
+            break
+        for i in range(5):
+            u[i] += f[i]
+    return res
+
+
+@njit(cache=True)
+def _make_workspace():
+    return (
+        np.zeros((11, 5, 5)),
+        np.zeros((4, 4, 6)),
+        np.zeros((7, 12)),
+        np.zeros(33),
+        np.zeros(21),
+        np.zeros(_DEGREE, dtype=np.complex128),
+        np.zeros(5, dtype=np.complex128),
+        np.zeros((5, 5), dtype=np.complex128),
+    )
+
+
+@njit(cache=True)
+def _solve_one(b, c, d1, d2, e12, e13, e23, q1, q2, sigma, variant, printed_typo, out, resid, refine_steps, work):
+    """All solutions for one actuator pair (scaled lengths) into ``out``; returns how many."""
+    ws, m2, uni, det_scratch, poly, roots, f, jac = work
+    q1e, q2e = q1, q2
+    if variant == THESIS:  # (4.11)-(4.12) divide by q_i
+        q1e = q1 if abs(q1) >= ZERO_Q_OFFSET else ZERO_Q_OFFSET
+        q2e = q2 if abs(q2) >= ZERO_Q_OFFSET else ZERO_Q_OFFSET
+    lam = _elimination(b, c, d1, d2, e12, e13, e23, q1e, q2e, sigma, variant, printed_typo, ws, m2, uni, det_scratch, poly)
+    scale = 0.0
+    for k in range(_DEGREE + 1):
+        scale = max(scale, abs(poly[k]))
+    n = _DEGREE
+    while n > 0 and abs(poly[n]) <= 1e-13 * scale:
+        n -= 1
+    if n == 0:
+        return 0
+    poly_roots_aberth(poly[: n + 1], roots[:n], 200, 1e-15)
+    m1, p1, p2, p3, p4, p5, p6 = ws[7], ws[1, :1, :1], ws[2, :2, :2], ws[3, :3, :3], ws[4, :1, :1], ws[5, :1, :2], ws[6, :1, :3]
+    p12, p13, p14 = uni[0, :1], uni[1, :2], uni[2, :3]
+    k1 = b * b + c * c + q1e * q1e + e13 * e13 - d1 * d1
+    k2 = b * b + c * c + q2e * q2e + e23 * e23 - d2 * d2
+    for r in range(n):
+        y = roots[r]
+        # v (X2, or Z2 for X_FIRST) from (4.23): the root that also satisfies (4.22), det M1 = 0
+        a_ = p12[0]
+        b_ = _eval1(p13, y)
+        c_ = _eval1(p14, y)
+        disc = np.sqrt(b_ * b_ - 4.0 * a_ * c_)
+        if (b_.real * disc.real + b_.imag * disc.imag) >= 0:
+            t = -0.5 * (b_ + disc)
+        else:
+            t = -0.5 * (b_ - disc)
+        xa = t / a_
+        xb = c_ / t if t != 0 else xa
+        ra, sa = _eval2(m1, xa, y)
+        rb, sb = _eval2(m1, xb, y)
+        ea = abs(ra) / (sa + 1e-300)
+        eb = abs(rb) / (sb + 1e-300)
+        if abs(ea - eb) <= 1e-6 * max(ea, eb, 1e-12):
+            x2 = xa if xa.imag >= xb.imag else xb  # tie (conjugate pair): positive imaginary part
+        else:
+            x2 = xa if ea < eb else xb
+        # u (X1, or Z1) from (4.16) - lambda (4.17), which is linear in u because P1 = lambda P4
+        v2, _ = _eval2(p2, x2, y)
+        v3, _ = _eval2(p3, x2, y)
+        v5, _ = _eval2(p5, x2, y)
+        v6, _ = _eval2(p6, x2, y)
+        den = v2 - lam * v5
+        if abs(den) > 1e-12 * (abs(v2) + lam * abs(v5) + 1e-300):
+            x1 = -(v3 - lam * v6) / den
+        else:  # fall back to the root of (4.17) that best satisfies (4.16)
+            s4 = p4[0, 0]
+            dd = np.sqrt(v5 * v5 - 4.0 * s4 * v6 + 0j)
+            best = 1e300
+            x1 = 0.0 + 0.0j
+            for sgn in (-1.0, 1.0):
+                cand = (-v5 + sgn * dd) / (2.0 * s4)
+                err = abs(p1[0, 0] * cand * cand + v2 * cand + v3)
+                if err < best:
+                    best = err
+                    x1 = cand
+        u = out[r]
+        u[2] = y
+        if variant == THESIS:
+            u[0] = x1
+            u[1] = x2
+            u[3] = (k1 + 2.0 * b * x1 + 2.0 * c * y) / (2.0 * q1e)  # (4.11)
+            u[4] = (k2 - 2.0 * b * x2 + 2.0 * sigma * c * y) / (2.0 * q2e)  # (4.12) / mode 2
+        else:
+            u[3] = x1
+            u[4] = x2
+            u[0] = (2.0 * q1 * x1 - 2.0 * c * y - k1) / (2.0 * b)  # (4.9) solved for X1
+            u[1] = (k2 + 2.0 * sigma * c * y - 2.0 * q2 * x2) / (2.0 * b)  # (4.10) solved for X2
+        resid[r] = _refine(u, b, c, d1, d2, e12, e13, e23, q1, q2, sigma, refine_steps, f, jac)
+    _split_conjugate_duplicates(out, resid, n, b, c, d1, d2, e12, e13, e23, q1, q2, sigma, refine_steps, f, jac)
+    return n
+
+
+@njit(cache=True)
+def _split_conjugate_duplicates(out, resid, n, b, c, d1, d2, e12, e13, e23, q1, q2, sigma, refine_steps, f, jac):
+    """Replace the second copy of a repeated complex solution by its conjugate.
+
+    A double real root Y1 whose X and Z are complex carries two solutions that
+    are each other's complex conjugates; the elimination returns the same one
+    for both copies of the root (Table 4.2 prints it twice, deviation D9).
+    """
+    for r in range(n):
+        for s in range(r):
+            same = True
+            for i in range(5):
+                if abs(out[r, i] - out[s, i]) > 1e-6:
+                    same = False
+                    break
+            if same and abs(out[r, 2].imag) < 1e-6 and abs(out[r, 1].imag) > 1e-6:
+                for i in range(5):
+                    out[r, i] = np.conj(out[s, i])
+                out[r, 2] = out[s, 2].real
+                resid[r] = _refine(out[r], b, c, d1, d2, e12, e13, e23, q1, q2, sigma, refine_steps, f, jac)
+
+
+@njit(cache=True)
+def _solve_batch(params, q, sigma, variant, printed_typo, refine_steps, out, resid, counts):
+    b, c, d1, d2, e12, e13, e23 = params[0], params[1], params[2], params[3], params[4], params[5], params[6]
+    work = _make_workspace()
+    for k in range(q.shape[0]):
+        counts[k] = _solve_one(
+            b, c, d1, d2, e12, e13, e23, q[k, 0], q[k, 1], sigma, variant, printed_typo, out[k], resid[k], refine_steps,
+            work,
+        )
+
+
+@njit(cache=True)
+def _eliminant(params, q1, q2, sigma, variant, printed_typo):
+    ws, m2, uni, det_scratch, poly, _, _, _ = _make_workspace()
+    _elimination(
+        params[0], params[1], params[2], params[3], params[4], params[5], params[6],
+        q1, q2, sigma, variant, printed_typo, ws, m2, uni, det_scratch, poly,
+    )
+    return poly[: _DEGREE + 1].copy()
+
+
+def _scaled_params(geometry: AnkleGeometry) -> tuple[NDArray, float]:
+    ell = geometry.characteristic_length
+    g = geometry
+    return np.array([g.b, g.c, g.d1, g.d2, g.e12, g.e13, g.e23]) / ell, ell
+
+
+def _check_q(q: ArrayLike) -> NDArray:
+    qq = np.asarray(q, dtype=float)
+    if qq.shape[-1:] != (2,):
+        raise InvalidParameterError(f"slider positions must be (q1, q2), got shape {qq.shape}")
+    if not np.all(np.isfinite(qq)):
+        raise InvalidParameterError(f"slider positions must be finite, got {qq[~np.isfinite(qq)][0]}")
+    return qq
+
+
+@dataclass(frozen=True)
+class FKPolynomial:
+    """The eliminant (4.28) for one input: ``coefficients[k]`` multiplies ``Y1**k`` (Y1 in metres)."""
+
+    coefficients: NDArray
+    roots: NDArray
+
+
+_VARIANTS = {"thesis": THESIS, "x-first": X_FIRST}
+
+
+def _variant(name: str) -> int:
+    try:
+        return _VARIANTS[name]
+    except KeyError:
+        raise InvalidParameterError(f"elimination variant must be one of {sorted(_VARIANTS)}, got {name!r}") from None
+
+
+def fk_polynomial(
+    geometry: AnkleGeometry, mode, q: ArrayLike, variant: str = "thesis", printed_typo: bool = False
+) -> FKPolynomial:
+    """The degree-8 polynomial in Y1 of eq. (4.28) and its roots, for one ``q = (q1, q2)`` in metres.
+
+    ``variant="thesis"`` substitutes Z1, Z2 as in (4.11)-(4.12); ``"x-first"``
+    substitutes X1, X2 instead (D8). ``printed_typo=True`` uses the "P9 P14"
+    that (4.26) prints instead of "P8 P14", to show that it gives wrong roots (D1).
+    The polynomial is defined up to a constant factor.
+    """
+    m = check_mode(geometry, mode)
+    qq = _check_q(q).reshape(2)
+    p, ell = _scaled_params(geometry)
+    q1, q2 = qq / ell
+    v = _variant(variant)
+    if v == THESIS:
+        q1 = q1 if abs(q1) >= ZERO_Q_OFFSET else ZERO_Q_OFFSET
+        q2 = q2 if abs(q2) >= ZERO_Q_OFFSET else ZERO_Q_OFFSET
+    poly = _eliminant(p, q1, q2, m.sigma, v, printed_typo)
+    roots = np.empty(_DEGREE, dtype=np.complex128)
+    poly_roots_aberth(poly, roots, 200, 1e-15)
+    # back to metres: Y1 = ell * y, so the coefficient of y^k scales by ell^-k
+    coefficients = poly * ell ** (-np.arange(_DEGREE + 1, dtype=float))
+    return FKPolynomial(coefficients=coefficients, roots=np.sort_complex(roots * ell))
+
+
+def angles_from_platform_points(points: ArrayLike, mode) -> NDArray:
+    """Platform angles ``(psi_x, psi_y, psi_z)`` (rad) from ``(..., 2, 3)`` points B1, B2.
+
+    Spec ``ankle.md`` §2.6, with ``m = (B1 + B2)/2`` and ``n = B2 - B1`` (unit):
+    mode 1 (``R = R_y R_x``): ``psi_y = atan2(-n_z, n_x)``,
+    ``psi_x = atan2(-m_y, m_x sin psi_y + m_z cos psi_y)``;
+    mode 2 (``R = R_y R_z``): ``psi_y = atan2(m_x, m_z)``,
+    ``psi_z = atan2(n_y, n_x cos psi_y - n_z sin psi_y)``.
+    """
+    pts = np.asarray(points, dtype=float)
+    mid = 0.5 * (pts[..., 0, :] + pts[..., 1, :])
+    n = pts[..., 1, :] - pts[..., 0, :]
+    n = n / np.linalg.norm(n, axis=-1, keepdims=True)
+    out = np.zeros(pts.shape[:-2] + (3,))
+    if OperatingMode.parse(mode) is OperatingMode.MODE_1:
+        psi_y = np.arctan2(-n[..., 2], n[..., 0])
+        out[..., 1] = psi_y
+        out[..., 0] = np.arctan2(-mid[..., 1], mid[..., 0] * np.sin(psi_y) + mid[..., 2] * np.cos(psi_y))
+    else:
+        psi_y = np.arctan2(mid[..., 0], mid[..., 2])
+        out[..., 1] = psi_y
+        out[..., 2] = np.arctan2(n[..., 1], n[..., 0] * np.cos(psi_y) - n[..., 2] * np.sin(psi_y))
+    return out
+
+
+@dataclass(frozen=True)
+class AssemblyMode:
+    """One real solution of the forward displacement problem (SI)."""
+
+    points: NDArray  # (2, 3): B1, B2
+    angles: NDArray  # (3,): psi_x, psi_y, psi_z
+    residual: float  # max |closure residual| in m^2
+
+    @property
+    def is_working_mode(self) -> bool:
+        """The assembly mode of interest (Table 4.3 #1 / 4.5 #3 family): |angles| < 90 deg."""
+        return bool(np.all(np.abs(self.angles) < math.pi / 2))
+
+
+@dataclass(frozen=True)
+class FKSolutions:
+    """All solutions of the forward displacement for one ``q``.
+
+    ``solutions`` is ``(n, 5)`` complex: ``X1, X2, Y1, Z1, Z2`` in metres, in
+    the order of the polynomial's roots (n = 8 unless the leading coefficient
+    vanishes). ``assembly_modes`` lists the real ones.
+    """
+
+    q: NDArray
+    mode: OperatingMode
+    solutions: NDArray
+    residuals: NDArray
+    assembly_modes: tuple[AssemblyMode, ...]
+
+    def working_mode(self, reference: ArrayLike | None = None) -> AssemblyMode | None:
+        """The working assembly mode nearest ``reference`` angles (home by default), or None."""
+        candidates = [a for a in self.assembly_modes if a.is_working_mode]
+        if not candidates:
+            return None
+        ref = np.zeros(3) if reference is None else np.asarray(reference, dtype=float)
+        return min(candidates, key=lambda a: float(np.linalg.norm(a.angles - ref)))
+
+
+def _points_from_solution(sol: NDArray, sigma: float) -> NDArray:
+    x1, x2, y, z1, z2 = sol
+    return np.array([[x1, y, z1], [x2, sigma * y, z2]])
+
+
+def _assemble(geometry, mode, qq, sols, resid, count, ell) -> FKSolutions:
+    s = sols[:count] * ell
+    r = resid[:count] * ell**2
+    modes = []
+    for k in range(count):
+        if np.max(np.abs(s[k].imag)) <= REAL_TOLERANCE * ell:
+            pts = _points_from_solution(s[k].real, mode.sigma)
+            modes.append(AssemblyMode(points=pts, angles=angles_from_platform_points(pts, mode), residual=float(r[k])))
+    return FKSolutions(q=qq.copy(), mode=mode, solutions=s, residuals=r, assembly_modes=tuple(modes))
+
+
+def solve_forward_displacement(
+    geometry: AnkleGeometry,
+    mode,
+    q: ArrayLike,
+    variant: str = "x-first",
+    refine_steps: int = 3,
+    printed_typo: bool = False,
+) -> FKSolutions:
+    """All eight solutions of the forward displacement for ``q = (q1, q2)`` (m), thesis §4.2.1.
+
+    ``variant="thesis"`` is the elimination exactly as printed (Z substituted,
+    spurious factors of q1, q2); the default ``"x-first"`` is the same dialytic
+    elimination with X substituted, which keeps its precision when a slider
+    passes q_i = 0 (D8). ``refine_steps`` Newton steps on the closure equations
+    polish each solution.
+    """
+    m = check_mode(geometry, mode)
+    qq = _check_q(q).reshape(2)
+    p, ell = _scaled_params(geometry)
+    sols = np.zeros((1, _DEGREE, 5), dtype=np.complex128)
+    resid = np.zeros((1, _DEGREE))
+    counts = np.zeros(1, dtype=np.int64)
+    _solve_batch(p, (qq / ell)[None, :], m.sigma, _variant(variant), printed_typo, refine_steps, sols, resid, counts)
+    return _assemble(geometry, m, qq, sols[0], resid[0], int(counts[0]), ell)
+
+
+def solve_forward_displacement_batch(
+    geometry: AnkleGeometry, mode, q: ArrayLike, variant: str = "x-first", refine_steps: int = 3
+) -> tuple[NDArray, NDArray, NDArray]:
+    """All solutions for a batch ``q`` of shape ``(n, 2)`` (m), in one compiled loop.
+
+    Returns ``(solutions, residuals, counts)``: ``(n, 8, 5)`` complex
+    ``X1, X2, Y1, Z1, Z2`` in metres, ``(n, 8)`` max closure residuals in m^2
+    and ``(n,)`` number of roots found per input (8 unless the eliminant's
+    degree drops; unused rows are zero).
+    """
+    m = check_mode(geometry, mode)
+    qq = np.ascontiguousarray(_check_q(q).reshape(-1, 2))
+    p, ell = _scaled_params(geometry)
+    sols = np.zeros((qq.shape[0], _DEGREE, 5), dtype=np.complex128)
+    resid = np.zeros((qq.shape[0], _DEGREE))
+    counts = np.zeros(qq.shape[0], dtype=np.int64)
+    _solve_batch(p, qq / ell, m.sigma, _variant(variant), False, refine_steps, sols, resid, counts)
+    return sols * ell, resid * ell**2, counts

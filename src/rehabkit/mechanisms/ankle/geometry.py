@@ -1,0 +1,375 @@
+"""Geometry, operating modes and range of motion of the 2-PUS+RR ankle robot.
+
+Frames and points follow §4.1-4.2 of the ankle thesis (spec ``ankle.md`` §1):
+O is the centre of the RR joint on top of the central post, Y points up along
+the post, Z along the guides, X laterally. The platform points are
+``B1, B2`` (``B3 = O``); the carriages carry the universal-joint centres
+``A1 = (-b, -c, q1)`` and ``A2 = (b, -c, q2)`` (4.3). Everything here is SI.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+import tomllib
+from dataclasses import dataclass, field, fields, replace
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from rehabkit.errors import InvalidParameterError, LimitExceededError
+
+__all__ = [
+    "OperatingMode",
+    "RangeOfMotion",
+    "AnkleGeometry",
+    "BUILTIN_GEOMETRIES",
+    "load_geometry",
+    "check_mode",
+    "check_pose",
+]
+
+#: Relative tolerance for "equal" lengths (e13 = e23 in mode 2). The thesis
+#: prints the prototype's lengths to 8 decimals of a millimetre.
+LENGTH_RTOL = 1e-9
+
+
+class OperatingMode(enum.IntEnum):
+    """The two positions of the RR joint's second axis (thesis §3.3, Fig. 3.5).
+
+    Mode 1: second axis along ``B2 - B1``: flexion/extension ``psi_x`` and
+    abduction/adduction ``psi_y``; closure ``Y2 = Y1``; ``R = R_y R_x``.
+    Mode 2: second axis along ``B1 + B2``: inversion/eversion ``psi_z`` and
+    abduction/adduction ``psi_y``; closure ``Y2 = -Y1``; ``R = R_y R_z``.
+    """
+
+    MODE_1 = 1
+    MODE_2 = 2
+
+    @property
+    def active_axes(self) -> tuple[int, int]:
+        """Indices in ``(psi_x, psi_y, psi_z)`` of the two angles this mode moves."""
+        return (0, 1) if self is OperatingMode.MODE_1 else (1, 2)
+
+    @property
+    def locked_axis(self) -> int:
+        """Index of the angle that is identically zero in this mode."""
+        return 2 if self is OperatingMode.MODE_1 else 0
+
+    @property
+    def sigma(self) -> float:
+        """``Y2 = sigma * Y1``: +1 in mode 1, -1 in mode 2."""
+        return 1.0 if self is OperatingMode.MODE_1 else -1.0
+
+    @classmethod
+    def parse(cls, value: Any) -> OperatingMode:
+        """Accept 1, 2, "1", "2", "mode-1" or an :class:`OperatingMode`."""
+        if isinstance(value, OperatingMode):
+            return value
+        text = str(value).strip().lower().removeprefix("mode").strip("-_ ")
+        try:
+            return cls(int(text))
+        except (ValueError, TypeError):
+            raise InvalidParameterError(f"operating mode must be 1 or 2, got {value!r}") from None
+
+
+ANGLE_NAMES = ("psi_x", "psi_y", "psi_z")
+
+
+@dataclass(frozen=True)
+class RangeOfMotion:
+    """Allowed platform angles, one limit per anatomical direction (radians, all >= 0).
+
+    Signs (thesis §5.4, spec §9.1): flexion is +psi_x and extension -psi_x;
+    adduction +psi_y and abduction -psi_y; eversion +psi_z and inversion -psi_z.
+    The default is the design range of the thesis's singularity study (§4.5):
+    psi_x in [-29.8, 45.8] deg, psi_y in [-36, 36] deg, psi_z in [-22, 22] deg,
+    which covers the largest values of Table 2.1 in every direction.
+    """
+
+    flexion: float = math.radians(45.8)
+    extension: float = math.radians(29.8)
+    adduction: float = math.radians(36.0)
+    abduction: float = math.radians(36.0)
+    eversion: float = math.radians(22.0)
+    inversion: float = math.radians(22.0)
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value)) or value < 0 or value >= math.pi / 2:
+                raise InvalidParameterError(
+                    f"range of motion '{f.name}' must be finite and in [0, 90) deg, got {value!r} rad"
+                )
+
+    @classmethod
+    def table_2_1(cls) -> RangeOfMotion:
+        """The largest anatomical values of Table 2.1 (Chen, Siegler & Schneck 1988)."""
+        deg = math.radians
+        return cls(deg(45.8), deg(29.8), deg(36.0), deg(25.9), deg(17.0), deg(22.0))
+
+    @classmethod
+    def from_degrees(cls, **limits_deg: float) -> RangeOfMotion:
+        """Build from limits in degrees, e.g. ``from_degrees(flexion=40)``."""
+        return cls(**{k: math.radians(v) for k, v in limits_deg.items()})
+
+    @property
+    def lower(self) -> NDArray:
+        """Lower bounds of ``(psi_x, psi_y, psi_z)``."""
+        return -np.array([self.extension, self.abduction, self.inversion])
+
+    @property
+    def upper(self) -> NDArray:
+        """Upper bounds of ``(psi_x, psi_y, psi_z)``."""
+        return np.array([self.flexion, self.adduction, self.eversion])
+
+    def contains(self, angles: ArrayLike) -> NDArray:
+        """True where every angle of ``angles`` (..., 3) is within the range."""
+        a = np.asarray(angles, dtype=float)
+        return np.all((a >= self.lower - 1e-12) & (a <= self.upper + 1e-12), axis=-1)
+
+
+def _positive_length(name: str, value: Any) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InvalidParameterError(f"length '{name}' must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise InvalidParameterError(f"length '{name}' must be finite, got {v}")
+    if v <= 0.0:
+        raise InvalidParameterError(f"length '{name}' must be positive, got {v} m (limit > 0)")
+    return v
+
+
+@dataclass(frozen=True)
+class AnkleGeometry:
+    """Lengths of the 2-PUS+RR robot in metres (thesis Table 4.1 notation).
+
+    Parameters
+    ----------
+    b : half the lateral spacing of the guides (A_i at X = -+b).
+    c : depth of the guides below O (A_i at Y = -c).
+    d1, d2 : rod lengths |B_i - A_i|.
+    e12, e13, e23 : platform distances |B1 - B2|, |B1 - O|, |B2 - O|.
+    range_of_motion : allowed platform angles.
+    name : a label for reports.
+
+    The home pose has the platform horizontal (Y1 = Y2 = 0) with ``B2 - B1``
+    along +X; B1 and B2 then lie at height ``h`` in front of O.
+    """
+
+    b: float
+    c: float
+    d1: float
+    d2: float
+    e12: float
+    e13: float
+    e23: float
+    range_of_motion: RangeOfMotion = field(default_factory=RangeOfMotion)
+    name: str = "custom"
+
+    def __post_init__(self) -> None:
+        for key in ("b", "c", "d1", "d2", "e12", "e13", "e23"):
+            object.__setattr__(self, key, _positive_length(key, getattr(self, key)))
+        if not isinstance(self.range_of_motion, RangeOfMotion):
+            raise InvalidParameterError("range_of_motion must be a RangeOfMotion")
+        e12, e13, e23 = self.e12, self.e13, self.e23
+        x1, x2, h2 = self._home_abscissae()
+        if h2 <= 0.0:
+            raise InvalidParameterError(
+                f"platform triangle e12={e12} m, e13={e13} m, e23={e23} m has no home pose in front of O "
+                f"(height^2 = {h2:.6g} m^2, limit > 0)"
+            )
+        # Both rods must reach their platform point at home.
+        h = math.sqrt(h2)
+        for leg, (x, xa, d) in enumerate(((x1, -self.b, self.d1), (x2, self.b, self.d2)), start=1):
+            radicand = d * d - (x - xa) ** 2 - self.c**2
+            if radicand <= 0.0:
+                raise InvalidParameterError(
+                    f"rod d{leg}={d} m cannot reach B{leg} at home: radicand d^2-(X-Xa)^2-c^2 = "
+                    f"{radicand:.6g} m^2 (limit > 0)"
+                )
+        object.__setattr__(self, "_home", np.array([[x1, 0.0, h], [x2, 0.0, h]]))
+
+    def _home_abscissae(self) -> tuple[float, float, float]:
+        # x2 - x1 = e12, x1^2 + h^2 = e13^2, x2^2 + h^2 = e23^2.
+        s = (self.e23**2 - self.e13**2) / self.e12
+        x1 = 0.5 * (s - self.e12)
+        x2 = 0.5 * (s + self.e12)
+        return x1, x2, self.e13**2 - x1**2
+
+    # -- derived quantities -------------------------------------------------
+
+    @property
+    def home_points(self) -> NDArray:
+        """``(2, 3)`` array of B1 and B2 at the home pose (read-only copy)."""
+        return self._home.copy()  # type: ignore[attr-defined]
+
+    @property
+    def rod_lengths(self) -> NDArray:
+        return np.array([self.d1, self.d2])
+
+    @property
+    def guide_x(self) -> NDArray:
+        """X of the two guides: ``(-b, +b)``."""
+        return np.array([-self.b, self.b])
+
+    @property
+    def characteristic_length(self) -> float:
+        """A length scale for tolerances and non-dimensional solvers: the mean rod length."""
+        return 0.5 * (self.d1 + self.d2)
+
+    @property
+    def is_symmetric(self) -> bool:
+        """True when e13 = e23 (the platform triangle is isosceles about Z)."""
+        return math.isclose(self.e13, self.e23, rel_tol=LENGTH_RTOL)
+
+    def guide_points(self, q: ArrayLike) -> NDArray:
+        """``(..., 2, 3)`` universal-joint centres A1, A2 for slider positions ``q`` (..., 2), eq. (4.3)."""
+        qq = np.asarray(q, dtype=float)
+        out = np.empty(qq.shape[:-1] + (2, 3))
+        out[..., 0, 0], out[..., 1, 0] = -self.b, self.b
+        out[..., :, 1] = -self.c
+        out[..., :, 2] = qq
+        return out
+
+    def with_range_of_motion(self, rom: RangeOfMotion) -> AnkleGeometry:
+        return replace(self, range_of_motion=rom)
+
+    # -- I/O ----------------------------------------------------------------
+
+    @classmethod
+    def from_mapping(cls, data: dict[str, Any], source: str = "geometry") -> AnkleGeometry:
+        """Build from a parsed TOML document (see ``rehabkit/data/ankle/*.toml``).
+
+        Lengths live in ``[lengths]`` with a unit suffix, ``_mm`` or ``_m``; an
+        optional ``[range_of_motion]`` table gives ``flexion_deg``, ... .
+        """
+        lengths = data.get("lengths")
+        if not isinstance(lengths, dict):
+            raise InvalidParameterError(f"{source}: missing [lengths] table")
+        values: dict[str, float] = {}
+        for key in ("b", "c", "d1", "d2", "e12", "e13", "e23"):
+            found = [(s, f) for s, f in (("_mm", 1e-3), ("_m", 1.0)) if key + s in lengths]
+            if len(found) != 1:
+                raise InvalidParameterError(
+                    f"{source}: give exactly one of '{key}_mm' or '{key}_m' in [lengths]"
+                )
+            suffix, factor = found[0]
+            raw = lengths[key + suffix]
+            if isinstance(raw, bool) or not isinstance(raw, (int, float)):
+                raise InvalidParameterError(f"{source}: length '{key}{suffix}' must be a number, got {raw!r}")
+            values[key] = _positive_length(key + suffix, raw) * factor
+        unknown = set(lengths) - {k + s for k in values for s in ("_mm", "_m")}
+        if unknown:
+            raise InvalidParameterError(f"{source}: unknown keys in [lengths]: {sorted(unknown)}")
+        rom_data = data.get("range_of_motion", {})
+        rom_kwargs = {}
+        for f in fields(RangeOfMotion):
+            if f.name + "_deg" in rom_data:
+                rom_kwargs[f.name] = math.radians(float(rom_data[f.name + "_deg"]))
+        unknown = set(rom_data) - {f.name + "_deg" for f in fields(RangeOfMotion)}
+        if unknown:
+            raise InvalidParameterError(f"{source}: unknown keys in [range_of_motion]: {sorted(unknown)}")
+        return cls(**values, range_of_motion=RangeOfMotion(**rom_kwargs), name=str(data.get("name", source)))
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> AnkleGeometry:
+        """Load and validate a geometry TOML file."""
+        p = Path(path)
+        try:
+            text = p.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise InvalidParameterError(f"cannot read geometry file '{p}': {exc.strerror}") from None
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise InvalidParameterError(f"geometry file '{p}' is not valid TOML: {exc}") from None
+        return cls.from_mapping(data, source=str(p))
+
+    def to_toml(self) -> str:
+        """The geometry as a TOML document that :meth:`from_toml` reads back."""
+        lines = [f'name = "{self.name}"', "", "[lengths]"]
+        for key in ("b", "c", "d1", "d2", "e12", "e13", "e23"):
+            lines.append(f"{key}_mm = {getattr(self, key) * 1e3!r}")
+        lines += ["", "[range_of_motion]"]
+        for f in fields(RangeOfMotion):
+            lines.append(f"{f.name}_deg = {math.degrees(getattr(self.range_of_motion, f.name))!r}")
+        return "\n".join(lines) + "\n"
+
+
+def _builtin(name: str) -> AnkleGeometry:
+    text = resources.files("rehabkit.data.ankle").joinpath(f"{name}.toml").read_text(encoding="utf-8")
+    return AnkleGeometry.from_mapping(tomllib.loads(text), source=name)
+
+
+#: The thesis's two parameter sets, by name.
+BUILTIN_GEOMETRIES: dict[str, AnkleGeometry] = {n: _builtin(n) for n in ("table-4.1", "prototype")}
+
+
+def load_geometry(spec: str | Path | AnkleGeometry) -> AnkleGeometry:
+    """A built-in geometry by name (``table-4.1``, ``prototype``) or one loaded from a TOML file."""
+    if isinstance(spec, AnkleGeometry):
+        return spec
+    key = str(spec).strip().lower()
+    if key in BUILTIN_GEOMETRIES:
+        return BUILTIN_GEOMETRIES[key]
+    if key.endswith(".toml") or Path(spec).exists():
+        return AnkleGeometry.from_toml(spec)
+    raise InvalidParameterError(
+        f"geometry must be one of {sorted(BUILTIN_GEOMETRIES)} or a TOML file, got {str(spec)!r}"
+    )
+
+
+def check_mode(geometry: AnkleGeometry, mode: Any) -> OperatingMode:
+    """Parse ``mode`` and check that the geometry supports it.
+
+    Mode 2 rotates the platform about ``B1 + B2``, which must be the Z axis at
+    home; with ``e13 != e23`` it is not, and the closure ``Y2 = -Y1`` fails.
+    """
+    m = OperatingMode.parse(mode)
+    if m is OperatingMode.MODE_2 and not geometry.is_symmetric:
+        raise InvalidParameterError(
+            f"mode 2 needs a symmetric platform, e13 = e23; got e13={geometry.e13} m, e23={geometry.e23} m"
+        )
+    return m
+
+
+def check_pose(
+    geometry: AnkleGeometry, mode: OperatingMode, angles: ArrayLike, allow_beyond_range: bool = False
+) -> NDArray:
+    """Validate platform angles ``(..., 3)`` (rad) for ``mode`` and return them as an array.
+
+    The angle a mode does not move must be zero; angles must be finite; and,
+    unless ``allow_beyond_range``, within the geometry's range of motion.
+    """
+    a = np.asarray(angles, dtype=float)
+    if a.shape[-1:] != (3,):
+        raise InvalidParameterError(f"angles must be (psi_x, psi_y, psi_z), got shape {a.shape}")
+    bad = ~np.isfinite(a)
+    if np.any(bad):
+        k = int(np.argwhere(bad)[0][-1])
+        raise InvalidParameterError(f"angle {ANGLE_NAMES[k]} must be finite, got {a[np.nonzero(bad)][0]}")
+    locked = mode.locked_axis
+    if np.any(a[..., locked] != 0.0):
+        value = float(np.max(np.abs(a[..., locked])))
+        raise InvalidParameterError(
+            f"mode {int(mode)} does not move {ANGLE_NAMES[locked]}; it must be 0, got {math.degrees(value):.6g} deg"
+        )
+    if not allow_beyond_range:
+        rom = geometry.range_of_motion
+        lo, hi = rom.lower, rom.upper
+        for k in mode.active_axes:
+            below = a[..., k] < lo[k] - 1e-12
+            above = a[..., k] > hi[k] + 1e-12
+            if np.any(below) or np.any(above):
+                value = float(a[..., k][below | above].flat[0])
+                limit = lo[k] if value < lo[k] else hi[k]
+                raise LimitExceededError(
+                    f"{ANGLE_NAMES[k]} = {math.degrees(value):.6g} deg is beyond the range of motion "
+                    f"(limit {math.degrees(limit):.6g} deg); pass allow_beyond_range to override"
+                )
+    return a
