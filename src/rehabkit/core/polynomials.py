@@ -179,9 +179,7 @@ def sylvester_matrix_quadratics(a1, b1, c1, a2, b2, c2) -> np.ndarray:
     Rows are ``x*f, f, x*g, g`` written as ``[0, a, b, c]`` / ``[a, b, c, 0]`` against
     the monomial vector ``[x^3, x^2, x, 1]``. Scalars give a numeric matrix.
     """
-    return np.array(
-        [[0.0, a1, b1, c1], [a1, b1, c1, 0.0], [0.0, a2, b2, c2], [a2, b2, c2, 0.0]], dtype=float
-    )
+    return np.array([[0.0, a1, b1, c1], [a1, b1, c1, 0.0], [0.0, a2, b2, c2], [a2, b2, c2, 0.0]], dtype=float)
 
 
 @njit(cache=True)

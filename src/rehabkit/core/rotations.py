@@ -151,11 +151,7 @@ def _factors(angles: NDArray, rates: NDArray | None, accels: NDArray | None, ord
         k = _AXIS_INDEX[axis]
         r = _rot(axis, angles[..., k])
         rd = None if rates is None else _rot_dot(axis, angles[..., k], rates[..., k])
-        rdd = (
-            None
-            if accels is None
-            else _rot_ddot(axis, angles[..., k], rates[..., k], accels[..., k])
-        )
+        rdd = None if accels is None else _rot_ddot(axis, angles[..., k], rates[..., k], accels[..., k])
         rot.append((r, rd, rdd))
     return rot
 
@@ -175,9 +171,7 @@ def rotation_dot_from_angles(angles: ArrayLike, rates: ArrayLike, order: str = "
     return d1 @ r2 @ r3 + r1 @ d2 @ r3 + r1 @ r2 @ d3
 
 
-def rotation_ddot_from_angles(
-    angles: ArrayLike, rates: ArrayLike, accels: ArrayLike, order: str = "yzx"
-) -> NDArray:
+def rotation_ddot_from_angles(angles: ArrayLike, rates: ArrayLike, accels: ArrayLike, order: str = "yzx") -> NDArray:
     """Second time derivative of :func:`rotation_from_angles`, eq. (4.63).
 
     The nine terms of (4.63) equal ``R1''R2R3 + R1R2''R3 + R1R2R3''`` plus twice
@@ -187,12 +181,7 @@ def rotation_ddot_from_angles(
     ad = np.broadcast_to(_angles(rates), a.shape)
     add = np.broadcast_to(_angles(accels), a.shape)
     (r1, d1, dd1), (r2, d2, dd2), (r3, d3, dd3) = _factors(a, ad, add, check_rotation_order(order))
-    return (
-        dd1 @ r2 @ r3
-        + r1 @ dd2 @ r3
-        + r1 @ r2 @ dd3
-        + 2.0 * (d1 @ d2 @ r3 + d1 @ r2 @ d3 + r1 @ d2 @ d3)
-    )
+    return dd1 @ r2 @ r3 + r1 @ dd2 @ r3 + r1 @ r2 @ dd3 + 2.0 * (d1 @ d2 @ r3 + d1 @ r2 @ d3 + r1 @ d2 @ d3)
 
 
 def _unit(axis: str, shape: tuple[int, ...]) -> NDArray:

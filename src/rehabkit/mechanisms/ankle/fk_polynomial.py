@@ -362,7 +362,9 @@ def _solve_one(b, c, d1, d2, e12, e13, e23, q1, q2, sigma, variant, printed_typo
     if variant == THESIS:  # (4.11)-(4.12) divide by q_i
         q1e = q1 if abs(q1) >= ZERO_Q_OFFSET else ZERO_Q_OFFSET
         q2e = q2 if abs(q2) >= ZERO_Q_OFFSET else ZERO_Q_OFFSET
-    lam = _elimination(b, c, d1, d2, e12, e13, e23, q1e, q2e, sigma, variant, printed_typo, ws, m2, uni, det_scratch, poly)
+    lam = _elimination(
+        b, c, d1, d2, e12, e13, e23, q1e, q2e, sigma, variant, printed_typo, ws, m2, uni, det_scratch, poly
+    )
     scale = 0.0
     for k in range(_DEGREE + 1):
         scale = max(scale, abs(poly[k]))
@@ -372,7 +374,15 @@ def _solve_one(b, c, d1, d2, e12, e13, e23, q1, q2, sigma, variant, printed_typo
     if n == 0:
         return 0
     poly_roots_aberth(poly[: n + 1], roots[:n], 200, 1e-15)
-    m1, p1, p2, p3, p4, p5, p6 = ws[7], ws[1, :1, :1], ws[2, :2, :2], ws[3, :3, :3], ws[4, :1, :1], ws[5, :1, :2], ws[6, :1, :3]
+    m1, p1, p2, p3, p4, p5, p6 = (
+        ws[7],
+        ws[1, :1, :1],
+        ws[2, :2, :2],
+        ws[3, :3, :3],
+        ws[4, :1, :1],
+        ws[5, :1, :2],
+        ws[6, :1, :3],
+    )
     p12, p13, p14 = uni[0, :1], uni[1, :2], uni[2, :3]
     k1 = b * b + c * c + q1e * q1e + e13 * e13 - d1 * d1
     k2 = b * b + c * c + q2e * q2e + e23 * e23 - d2 * d2
@@ -461,7 +471,21 @@ def _solve_batch(params, q, sigma, variant, printed_typo, refine_steps, out, res
     work = _make_workspace()
     for k in range(q.shape[0]):
         counts[k] = _solve_one(
-            b, c, d1, d2, e12, e13, e23, q[k, 0], q[k, 1], sigma, variant, printed_typo, out[k], resid[k], refine_steps,
+            b,
+            c,
+            d1,
+            d2,
+            e12,
+            e13,
+            e23,
+            q[k, 0],
+            q[k, 1],
+            sigma,
+            variant,
+            printed_typo,
+            out[k],
+            resid[k],
+            refine_steps,
             work,
         )
 
@@ -470,8 +494,23 @@ def _solve_batch(params, q, sigma, variant, printed_typo, refine_steps, out, res
 def _eliminant(params, q1, q2, sigma, variant, printed_typo):
     ws, m2, uni, det_scratch, poly, _, _, _ = _make_workspace()
     _elimination(
-        params[0], params[1], params[2], params[3], params[4], params[5], params[6],
-        q1, q2, sigma, variant, printed_typo, ws, m2, uni, det_scratch, poly,
+        params[0],
+        params[1],
+        params[2],
+        params[3],
+        params[4],
+        params[5],
+        params[6],
+        q1,
+        q2,
+        sigma,
+        variant,
+        printed_typo,
+        ws,
+        m2,
+        uni,
+        det_scratch,
+        poly,
     )
     return poly[: _DEGREE + 1].copy()
 

@@ -255,9 +255,7 @@ class AnkleGeometry:
         for key in ("b", "c", "d1", "d2", "e12", "e13", "e23"):
             found = [(s, f) for s, f in (("_mm", 1e-3), ("_m", 1.0)) if key + s in lengths]
             if len(found) != 1:
-                raise InvalidParameterError(
-                    f"{source}: give exactly one of '{key}_mm' or '{key}_m' in [lengths]"
-                )
+                raise InvalidParameterError(f"{source}: give exactly one of '{key}_mm' or '{key}_m' in [lengths]")
             suffix, factor = found[0]
             raw = lengths[key + suffix]
             if isinstance(raw, bool) or not isinstance(raw, (int, float)):
@@ -370,6 +368,6 @@ def check_pose(
                 limit = lo[k] if value < lo[k] else hi[k]
                 raise LimitExceededError(
                     f"{ANGLE_NAMES[k]} = {math.degrees(value):.6g} deg is beyond the range of motion "
-                    f"(limit {math.degrees(limit):.6g} deg); pass allow_beyond_range to override"
+                    f"(limit {math.degrees(limit):.6g} deg); allow it explicitly (--allow-beyond-range)"
                 )
     return a

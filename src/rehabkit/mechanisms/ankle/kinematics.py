@@ -33,7 +33,6 @@ from rehabkit.errors import ConvergenceError, InvalidParameterError, Unreachable
 from rehabkit.mechanisms.ankle.geometry import (
     ANGLE_NAMES,
     AnkleGeometry,
-    OperatingMode,
     check_mode,
     check_pose,
 )
@@ -203,7 +202,7 @@ def solve_forward_kinematics(
     q: ArrayLike,
     seed: ArrayLike | None = None,
     tolerance: float = NEWTON_TOLERANCE,
-    max_iterations: int = 30,
+    max_iterations: int = 50,
 ) -> ForwardKinematicsResult:
     """Platform angles for slider positions ``q`` (m), by Newton's method from ``seed``.
 
@@ -238,10 +237,9 @@ def solve_forward_kinematics(
         if residual <= tolerance:
             return ForwardKinematicsResult(psi, pts, iteration - 1, residual, "newton")
         jac = actuation_jacobian(geometry, m, psi)
-        try:
-            step = np.linalg.solve(jac, r)
-        except np.linalg.LinAlgError:
-            break
+        # least squares with a cut-off: at a type-2 singularity (the mode-2
+        # home) the step stays along the directions the actuators control
+        step = np.linalg.lstsq(jac, r, rcond=1e-10)[0]
         # never rotate more than 0.2 rad in one step: keeps Newton on its branch
         largest = float(np.max(np.abs(step)))
         if largest > 0.2:

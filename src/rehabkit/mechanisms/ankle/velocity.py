@@ -21,15 +21,15 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rehabkit.core.rotations import angle_rate_map, angular_velocity_map, angular_velocity_map_dot
-from rehabkit.core.screws import klein_form, lie_acceleration_screw, POLARITY
+from rehabkit.core.screws import POLARITY, klein_form, lie_acceleration_screw
 from rehabkit.errors import SingularConfigurationError
 from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode, check_mode, check_pose
 from rehabkit.mechanisms.ankle.kinematics import (
     ROTATION_ORDER,
+    _check_reachable,
     leg_radicands,
     platform_points,
     solve_inverse_kinematics,
-    _check_reachable,
 )
 
 __all__ = [
@@ -107,7 +107,9 @@ def screw_state(geometry: AnkleGeometry, mode, angles: ArrayLike, allow_beyond_r
     )
     s = second_rr_axis(pts, m)
     zero = np.zeros_like(s)
-    rr = np.stack([np.concatenate([np.broadcast_to(_J, s.shape), zero], axis=-1), np.concatenate([s, zero], axis=-1)], axis=-2)
+    rr = np.stack(
+        [np.concatenate([np.broadcast_to(_J, s.shape), zero], axis=-1), np.concatenate([s, zero], axis=-1)], axis=-2
+    )
     mode_screw = np.concatenate([s, np.cross(s, geometry.c * np.broadcast_to(_J, s.shape))], axis=-1)
     return ScrewState(points=pts, q=q, chains=chains, rr=rr, mode_screw=mode_screw)
 

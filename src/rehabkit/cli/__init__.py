@@ -1,0 +1,1 @@
+"""The ``rehabkit`` command line: one sub-command group per mechanism."""

@@ -1,0 +1,242 @@
+"""``rehabkit ankle``: kinematics and singularities of the 2-PUS+RR ankle robot.
+
+Options are in human units (mm, degrees, deg/s, deg/s^2); the library works in
+SI. ``--json`` prints one JSON object whose keys carry their unit.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
+import typer
+
+from rehabkit.cli.common import console, emit, table
+from rehabkit.mechanisms.ankle import fk_polynomial, geometry, kinematics, singularity, velocity
+
+app = typer.Typer(help="The 2-PUS+RR parallel ankle rehabilitation robot.", no_args_is_help=True)
+
+GeometryOpt = Annotated[str, typer.Option("--geometry", "-g", help="table-4.1, prototype, or a geometry TOML file.")]
+ModeOpt = Annotated[int, typer.Option("--mode", "-m", help="Operating mode: 1 (psi_x, psi_y) or 2 (psi_y, psi_z).")]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object with unit-suffixed keys.")]
+BeyondOpt = Annotated[
+    bool, typer.Option("--allow-beyond-range", help="Accept angles outside the configured range of motion.")
+]
+
+
+def _angle_opt(name: str, what: str):
+    return Annotated[float, typer.Option(f"--{name}", help=f"{what}.")]
+
+
+PsiX = _angle_opt("psi-x", "Flexion(+)/extension(-) angle psi_x, deg (mode 1)")
+PsiY = _angle_opt("psi-y", "Adduction(+)/abduction(-) angle psi_y, deg")
+PsiZ = _angle_opt("psi-z", "Eversion(+)/inversion(-) angle psi_z, deg (mode 2)")
+RateX = _angle_opt("rate-x", "Rate of psi_x, deg/s")
+RateY = _angle_opt("rate-y", "Rate of psi_y, deg/s")
+RateZ = _angle_opt("rate-z", "Rate of psi_z, deg/s")
+AccX = _angle_opt("accel-x", "Second derivative of psi_x, deg/s^2")
+AccY = _angle_opt("accel-y", "Second derivative of psi_y, deg/s^2")
+AccZ = _angle_opt("accel-z", "Second derivative of psi_z, deg/s^2")
+
+
+def _setup(geometry_name: str, mode: int):
+    g = geometry.load_geometry(geometry_name)
+    return g, geometry.check_mode(g, mode)
+
+
+def _rad(*deg: float) -> np.ndarray:
+    return np.radians(np.array(deg, dtype=float))
+
+
+@app.command()
+def ik(
+    geometry_name: GeometryOpt = "prototype",
+    mode: ModeOpt = 1,
+    psi_x: PsiX = 0.0,
+    psi_y: PsiY = 0.0,
+    psi_z: PsiZ = 0.0,
+    allow_beyond_range: BeyondOpt = False,
+    as_json: JsonOpt = False,
+) -> None:
+    """Inverse displacement: slider positions for platform angles, eqs. (4.48)-(4.52)."""
+    g, m = _setup(geometry_name, mode)
+    q = kinematics.solve_inverse_kinematics(g, m, _rad(psi_x, psi_y, psi_z), allow_beyond_range)
+    payload = {"q1_mm": q[0] * 1e3, "q2_mm": q[1] * 1e3}
+    emit(
+        payload,
+        as_json,
+        lambda p: table(f"IK, {g.name}, mode {int(m)}", ["q1 (mm)", "q2 (mm)"], [[p["q1_mm"], p["q2_mm"]]]),
+    )
+
+
+@app.command()
+def fk(
+    geometry_name: GeometryOpt = "prototype",
+    mode: ModeOpt = 1,
+    q1: Annotated[float, typer.Option("--q1", help="Slider 1 position, mm.")] = 0.0,
+    q2: Annotated[float, typer.Option("--q2", help="Slider 2 position, mm.")] = 0.0,
+    variant: Annotated[
+        str, typer.Option(help="Elimination: x-first (default, robust at q=0) or thesis (as printed).")
+    ] = "x-first",
+    as_json: JsonOpt = False,
+) -> None:
+    """Forward displacement: all 8 solutions of the degree-8 polynomial and the real assembly modes."""
+    g, m = _setup(geometry_name, mode)
+    res = fk_polynomial.solve_forward_displacement(g, m, np.array([q1, q2]) * 1e-3, variant=variant)
+    names = ("X1_mm", "X2_mm", "Y1_mm", "Z1_mm", "Z2_mm")
+    solutions = [{n: [v.real * 1e3, v.imag * 1e3] for n, v in zip(names, sol)} for sol in res.solutions]
+    working = res.working_mode()
+    modes = [
+        {
+            "B1_mm": (a.points[0] * 1e3).tolist(),
+            "B2_mm": (a.points[1] * 1e3).tolist(),
+            "psi_deg": np.degrees(a.angles).tolist(),
+            "working": a is working,
+        }
+        for a in res.assembly_modes
+    ]
+    payload = {"solutions": solutions, "assembly_modes": modes}
+
+    def render(p):
+        table(
+            f"FK solutions, {g.name}, mode {int(m)}, q = ({q1:g}, {q2:g}) mm",
+            ["#", "X1 (mm)", "X2 (mm)", "Y1 (mm)", "Z1 (mm)", "Z2 (mm)"],
+            [[i + 1] + [_cplx(s[n]) for n in names] for i, s in enumerate(p["solutions"])],
+        )
+        table(
+            "Real assembly modes",
+            ["#", "B1 (mm)", "B2 (mm)", "psi_x, psi_y, psi_z (deg)", "working"],
+            [
+                [i + 1, _vec(a["B1_mm"]), _vec(a["B2_mm"]), _vec(a["psi_deg"]), "yes" if a["working"] else ""]
+                for i, a in enumerate(p["assembly_modes"])
+            ],
+        )
+
+    emit(payload, as_json, render)
+
+
+def _cplx(pair) -> str:
+    re, im = pair
+    return f"{re:.4f}" if abs(im) < 1e-7 else f"{re:.4f}{im:+.4f}i"
+
+
+def _vec(v) -> str:
+    return "(" + ", ".join(f"{x:.4f}" for x in v) + ")"
+
+
+@app.command("velocity")
+def velocity_cmd(
+    geometry_name: GeometryOpt = "prototype",
+    mode: ModeOpt = 1,
+    psi_x: PsiX = 0.0,
+    psi_y: PsiY = 0.0,
+    psi_z: PsiZ = 0.0,
+    rate_x: RateX = 0.0,
+    rate_y: RateY = 0.0,
+    rate_z: RateZ = 0.0,
+    allow_beyond_range: BeyondOpt = False,
+    as_json: JsonOpt = False,
+) -> None:
+    """Inverse velocity by screw theory, Q' = B^-1 A V_O (4.53), checked against (4.54)-(4.55)."""
+    g, m = _setup(geometry_name, mode)
+    a, ad = _rad(psi_x, psi_y, psi_z), _rad(rate_x, rate_y, rate_z)
+    qd = velocity.inverse_velocity(g, m, a, ad, allow_beyond_range)
+    qd_der = kinematics.inverse_velocity_by_derivative(g, m, a, ad, allow_beyond_range)
+    payload = {
+        "q1_dot_mm_s": qd[0] * 1e3,
+        "q2_dot_mm_s": qd[1] * 1e3,
+        "derivative_route_q_dot_mm_s": (qd_der * 1e3).tolist(),
+    }
+    emit(
+        payload,
+        as_json,
+        lambda p: table(
+            f"Inverse velocity, {g.name}, mode {int(m)}",
+            ["route", "q1' (mm/s)", "q2' (mm/s)"],
+            [
+                ["screws (4.53)", p["q1_dot_mm_s"], p["q2_dot_mm_s"]],
+                ["derivative (4.54)", *p["derivative_route_q_dot_mm_s"]],
+            ],
+        ),
+    )
+
+
+@app.command()
+def acceleration(
+    geometry_name: GeometryOpt = "prototype",
+    mode: ModeOpt = 1,
+    psi_x: PsiX = 0.0,
+    psi_y: PsiY = 0.0,
+    psi_z: PsiZ = 0.0,
+    rate_x: RateX = 0.0,
+    rate_y: RateY = 0.0,
+    rate_z: RateZ = 0.0,
+    accel_x: AccX = 0.0,
+    accel_y: AccY = 0.0,
+    accel_z: AccZ = 0.0,
+    allow_beyond_range: BeyondOpt = False,
+    as_json: JsonOpt = False,
+) -> None:
+    """Inverse acceleration by screw theory, Q'' = B^-1 (A A_O - C_a) (4.59), checked against (4.60)."""
+    g, m = _setup(geometry_name, mode)
+    a, ad, add = _rad(psi_x, psi_y, psi_z), _rad(rate_x, rate_y, rate_z), _rad(accel_x, accel_y, accel_z)
+    qdd = velocity.inverse_acceleration(g, m, a, ad, add, allow_beyond_range)
+    qdd_der = kinematics.inverse_acceleration_by_derivative(g, m, a, ad, add, allow_beyond_range)
+    payload = {
+        "q1_ddot_mm_s2": qdd[0] * 1e3,
+        "q2_ddot_mm_s2": qdd[1] * 1e3,
+        "derivative_route_q_ddot_mm_s2": (qdd_der * 1e3).tolist(),
+    }
+    emit(
+        payload,
+        as_json,
+        lambda p: table(
+            f"Inverse acceleration, {g.name}, mode {int(m)}",
+            ["route", "q1'' (mm/s^2)", "q2'' (mm/s^2)"],
+            [
+                ["screws (4.59)", p["q1_ddot_mm_s2"], p["q2_ddot_mm_s2"]],
+                ["derivative (4.60)", *p["derivative_route_q_ddot_mm_s2"]],
+            ],
+        ),
+    )
+
+
+@app.command("singularity")
+def singularity_cmd(
+    geometry_name: GeometryOpt = "prototype",
+    mode: ModeOpt = 1,
+    grid: Annotated[int, typer.Option(help="Grid points per angle axis.", min=2, max=2000)] = 153,
+    plot: Annotated[Path | None, typer.Option(help="Write the map to this PNG file.")] = None,
+    as_json: JsonOpt = False,
+) -> None:
+    """det A and det B over the range of motion, singular points by type (thesis §4.5)."""
+    g, m = _setup(geometry_name, mode)
+    smap = singularity.singularity_map(g, m, grid)
+    payload = smap.summary()
+    if plot is not None:
+        if plot.suffix.lower() != ".png":
+            raise ValueError(f"--plot must name a .png file, got '{plot}'")
+        from rehabkit.viz.singularity import plot_singularity_maps
+
+        payload["plot"] = str(plot_singularity_maps([smap], plot))
+
+    def render(p):
+        rows = [[k, _fmt(v)] for k, v in p.items() if k != "det_A_zero_crossings_deg"]
+        table(f"Singularity map, {g.name}, mode {int(m)}", ["quantity", "value"], rows)
+        if p.get("det_A_sign_changes"):
+            console.print(f"det A changes sign at {p['det_A_sign_changes']} grid edges (a type-2 curve).")
+
+    emit(payload, as_json, render)
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, list):
+        return "[" + ", ".join(_fmt(x) for x in v) + "]"
+    return str(v)
+
+
+__all__ = ["app", "math"]

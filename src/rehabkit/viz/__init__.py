@@ -1,0 +1,1 @@
+"""Plots, animations and 3D scenes (matplotlib with the Agg backend)."""

@@ -1,0 +1,147 @@
+"""Every CLI command with --json, and bad input: one line on stderr, exit status 2."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from rehabkit.cli.main import main
+
+
+def run(capsys, *args):
+    code = main(list(args))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def run_json(capsys, *args):
+    code, out, err = run(capsys, *args, "--json")
+    assert code == 0, err
+    assert out.count("\n") == 1  # one JSON object on one line
+    return json.loads(out)
+
+
+def test_ik(capsys):
+    p = run_json(capsys, "ankle", "ik", "--geometry", "prototype", "--mode", "1", "--psi-x", "30")
+    assert p == pytest.approx({"q1_mm": -56.4361, "q2_mm": -56.4361}, abs=1e-4)
+    p = run_json(capsys, "ankle", "ik", "-g", "table-4.1", "-m", "2", "--psi-y", "15", "--psi-z", "10")
+    assert p == pytest.approx({"q1_mm": -56.9594, "q2_mm": -78.0421}, abs=1e-4)
+
+
+def test_fk_reproduces_table_4_3(capsys):
+    p = run_json(capsys, "ankle", "fk", "-g", "table-4.1", "-m", "1", "--q1", "-67.0407", "--q2", "-67.0407")
+    assert len(p["solutions"]) == 8
+    assert set(p["solutions"][0]) == {"X1_mm", "X2_mm", "Y1_mm", "Z1_mm", "Z2_mm"}
+    assert all(len(v) == 2 for v in p["solutions"][0].values())
+    assert len(p["assembly_modes"]) == 4
+    working = [a for a in p["assembly_modes"] if a["working"]]
+    assert len(working) == 1
+    assert working[0]["B1_mm"] == pytest.approx([-50, 0, 86.6025], abs=2e-4)
+    assert working[0]["psi_deg"] == pytest.approx([0, 0, 0], abs=1e-4)
+    thesis = run_json(
+        capsys, "ankle", "fk", "-g", "table-4.1", "--q1", "-67.0407", "--q2", "-67.0407", "--variant", "thesis"
+    )
+    assert len(thesis["assembly_modes"]) == 4
+
+
+def test_velocity_and_acceleration(capsys):
+    p = run_json(capsys, "ankle", "velocity", "--psi-x", "20", "--psi-y", "10", "--rate-x", "100", "--rate-y", "50")
+    assert [p["q1_dot_mm_s"], p["q2_dot_mm_s"]] == pytest.approx([-76.849886, -245.956079], rel=1e-6)
+    assert p["derivative_route_q_dot_mm_s"] == pytest.approx([p["q1_dot_mm_s"], p["q2_dot_mm_s"]], rel=1e-12)
+    p = run_json(
+        capsys,
+        "ankle",
+        "acceleration",
+        "-m",
+        "2",
+        "--psi-y",
+        "10",
+        "--psi-z",
+        "8",
+        "--rate-y",
+        "40",
+        "--rate-z",
+        "-30",
+        "--accel-y",
+        "-120",
+        "--accel-z",
+        "180",
+    )
+    assert [p["q1_ddot_mm_s2"], p["q2_ddot_mm_s2"]] == pytest.approx([-283.4109, 373.1804], rel=1e-6)
+
+
+def test_singularity_with_plot(capsys, tmp_path):
+    png = tmp_path / "map.png"
+    p = run_json(capsys, "ankle", "singularity", "-m", "2", "--grid", "41", "--plot", str(png))
+    assert p["min_abs_det_A_mm3"] == 0.0
+    assert p["singular_points_found"] > 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    p = run_json(capsys, "ankle", "singularity", "-m", "1", "--grid", "41")
+    assert p["type2_points"] == 0 and p["min_abs_det_A_mm3"] > 1e6
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["ankle", "ik", "--psi-x", "46"], "psi_x = 46 deg is beyond the range of motion (limit 45.8 deg)"),
+        (["ankle", "ik", "--psi-x", "-29.8", "--psi-y", "36"], "leg 1 cannot reach the pose"),
+        (["ankle", "ik", "--psi-z", "5"], "mode 1 does not move psi_z; it must be 0"),
+        (["ankle", "ik", "--psi-x", "nan"], "angle psi_x must be finite"),
+        (["ankle", "ik", "--psi-x", "abc"], "Invalid value for '--psi-x'"),
+        (["ankle", "ik", "--mode", "3"], "operating mode must be 1 or 2"),
+        (["ankle", "ik", "--geometry", "nowhere.toml"], "cannot read geometry file 'nowhere.toml'"),
+        (["ankle", "ik", "--geometry", "tablet"], "geometry must be one of"),
+        (["ankle", "fk", "--q1", "inf"], "slider positions must be finite"),
+        (["ankle", "fk", "--q1", "500", "--q2", "-500"], ""),
+        (["ankle", "velocity", "--psi-x", "20", "--rate-z", "5"], "mode 1 does not move psi_z"),
+        (["ankle", "singularity", "--plot", "map.jpg"], "--plot must name a .png file"),
+        (["ankle", "nonsense"], "No such command"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(capsys, args, message):
+    code, out, err = run(capsys, *args, "--json")
+    if args[1] == "fk" and message == "":
+        # far-apart sliders: the polynomial has no real root; no assembly mode, not an error
+        assert code == 0
+        assert json.loads(out)["assembly_modes"] == []
+        return
+    assert code == 2
+    assert out == ""
+    assert err.startswith("error: ") and err.count("\n") == 1, err
+    assert message in err
+
+
+def test_bad_geometry_file_is_refused(capsys, tmp_path):
+    path = tmp_path / "g.toml"
+    path.write_text("[lengths]\nb_mm = -1\n")
+    code, _, err = run(capsys, "ankle", "ik", "--geometry", str(path))
+    assert code == 2 and "length 'b_mm' must be positive" in err
+
+
+def test_geometry_file_is_used(capsys, tmp_path):
+    path = tmp_path / "g.toml"
+    path.write_text("[lengths]\nb_mm=85\nc_mm=135\nd1_mm=207.5\nd2_mm=207.5\ne12_mm=100\ne13_mm=100\ne23_mm=100\n")
+    p = run_json(capsys, "ankle", "ik", "--geometry", str(path), "--psi-y", "10")
+    assert p == pytest.approx({"q1_mm": -55.1978, "q2_mm": -79.6066}, abs=1e-4)
+
+
+def test_console_script_and_demo(tmp_path):
+    out = tmp_path / "demo"
+    proc = subprocess.run(
+        [sys.executable, "-m", "rehabkit.cli.main", "demo", "--out", str(out), "--grid", "31"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "Home pose" in proc.stdout and "-8.2367" in proc.stdout
+    assert "assembly" in proc.stdout.lower() or "real" in proc.stdout
+    assert (out / "singularity_map.png").read_bytes()[:4] == b"\x89PNG"
+    bad = subprocess.run(
+        [sys.executable, "-m", "rehabkit.cli.main", "ankle", "ik", "--psi-x", "99"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "Traceback" not in bad.stderr
