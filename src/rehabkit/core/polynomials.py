@@ -183,16 +183,43 @@ def sylvester_matrix_quadratics(a1, b1, c1, a2, b2, c2) -> np.ndarray:
 
 
 @njit(cache=True)
+def _length(p):
+    """Number of coefficients up to the last non-zero one (at least 1)."""
+    n = p.shape[0]
+    while n > 1 and p[n - 1] == 0.0:
+        n -= 1
+    return n
+
+
+@njit(cache=True)
+def _minor_into(a, b, c, d, out, tmp):
+    """``out = a d - b c`` for univariate polynomials; returns the length written."""
+    la, lb, lc, ld = _length(a), _length(b), _length(c), _length(d)
+    n = max(la + ld, lb + lc) - 1
+    for k in range(n):
+        out[k] = 0.0
+    for i in range(la):
+        for j in range(ld):
+            out[i + j] += a[i] * d[j]
+    for i in range(lb):
+        for j in range(lc):
+            out[i + j] -= b[i] * c[j]
+    return n
+
+
+@njit(cache=True)
 def polynomial_matrix_determinant_4x4_into(m, out, scratch):
     """:func:`polynomial_matrix_determinant_4x4` into ``out`` (length >= 4(n-1)+1).
 
-    ``scratch`` is a 1-D array of length >= ``6 * (2n - 1)``; no allocation.
+    ``scratch`` is a 1-D array of length >= ``3 * (2n - 1)``; no allocation.
+    Trailing zero coefficients of the entries are skipped, so entries of low
+    degree cost less.
     """
     n = m.shape[2]
     w = 2 * n - 1
     top = scratch[:w]
     bottom = scratch[w : 2 * w]
-    prod1 = scratch[2 * w : 3 * w]
+    tmp = scratch[2 * w : 3 * w]
     for k in range(4 * (n - 1) + 1):
         out[k] = 0.0
     for c1 in range(4):
@@ -205,20 +232,14 @@ def polynomial_matrix_determinant_4x4_into(m, out, scratch):
                         r0 = c
                     else:
                         r1 = c
-            poly_mul_into(m[0, c1], m[1, c2], top)
-            poly_mul_into(m[0, c2], m[1, c1], prod1)
-            for k in range(w):
-                top[k] -= prod1[k]
-            poly_mul_into(m[2, r0], m[3, r1], bottom)
-            poly_mul_into(m[2, r1], m[3, r0], prod1)
-            for k in range(w):
-                bottom[k] -= prod1[k]
+            nt = _minor_into(m[0, c1], m[0, c2], m[1, c1], m[1, c2], top, tmp)
+            nb = _minor_into(m[2, r0], m[2, r1], m[3, r0], m[3, r1], bottom, tmp)
             sign = 1.0 if (1 + c1 + c2) % 2 == 0 else -1.0
-            for i in range(w):
+            for i in range(nt):
                 ti = sign * top[i]
                 if ti == 0.0:
                     continue
-                for j in range(w):
+                for j in range(nb):
                     out[i + j] += ti * bottom[j]
 
 
@@ -238,14 +259,50 @@ def polynomial_matrix_determinant_4x4(m):
     return out
 
 
-@njit(cache=True, fastmath=True)
-def poly_roots_aberth(coeffs, roots, max_iterations=200, tolerance=1e-14):
+@njit(cache=True)
+def _initial_points(a, n, roots):
+    """Start points of the Aberth iteration from the upper convex hull of ``(k, log|a_k|)``."""
+    logs = np.empty(n + 1)
+    for k in range(n + 1):
+        logs[k] = np.log(abs(a[k])) if a[k] != 0 else -np.inf
+    hull = np.empty(n + 1, dtype=np.int64)
+    m = 0
+    for k in range(n + 1):
+        if logs[k] == -np.inf:
+            continue
+        while m >= 2:
+            i, j = hull[m - 2], hull[m - 1]
+            # keep j only if it lies above the segment from i to k
+            if (logs[j] - logs[i]) * (k - i) <= (logs[k] - logs[i]) * (j - i):
+                m -= 1
+            else:
+                break
+        hull[m] = k
+        m += 1
+    filled = 0
+    for e in range(m - 1):
+        i, j = hull[e], hull[e + 1]
+        radius = np.exp((logs[i] - logs[j]) / (j - i))
+        count = j - i
+        for t in range(count):
+            angle = 2.0 * np.pi * t / count + 2.0 * np.pi * e / n + 0.4
+            roots[filled] = radius * (np.cos(angle) + 1j * np.sin(angle))
+            filled += 1
+    for t in range(filled, n):  # zero low-order coefficients: roots at the origin
+        roots[t] = 1e-3 * (np.cos(t + 0.4) + 1j * np.sin(t + 0.4))
+
+
+@njit(cache=True)
+def poly_roots_aberth(coeffs, roots, max_iterations=200, tolerance=1e-14, warm_start=False):
     """All complex roots of a polynomial by the Aberth-Ehrlich iteration.
 
     Parameters
     ----------
     coeffs : (n + 1,) float array, ascending powers, ``coeffs[n] != 0``.
-    roots : (n,) complex array, filled in place.
+    roots : (n,) complex array, filled in place. With ``warm_start`` its
+        entries on entry are the start points (distinct; for instance the roots
+        of a nearby polynomial, which makes the iteration converge in two or
+        three sweeps).
 
     Returns
     -------
@@ -260,7 +317,9 @@ def poly_roots_aberth(coeffs, roots, max_iterations=200, tolerance=1e-14):
     within the rounding error of evaluating p there, ``4 eps sum |a_m| |z|^m``
     (Bini's stopping rule): past that point no iteration can improve it. The start points
     lie on a circle of radius ``|a_0/a_n|^(1/n)`` at angles offset from the real
-    axis so that real and conjugate roots are approached from both sides.
+    axis so that real and conjugate roots are approached from both sides; one
+    circle per edge of the Newton polygon of ``log|a_k|`` (Bini 1996), so that
+    roots of very different moduli start near their own modulus.
     Converges cubically to simple roots and linearly to multiple ones.
     """
     n = coeffs.shape[0] - 1
@@ -268,12 +327,8 @@ def poly_roots_aberth(coeffs, roots, max_iterations=200, tolerance=1e-14):
     a = np.empty(n + 1, dtype=np.complex128)
     for k in range(n + 1):
         a[k] = coeffs[k] / lead
-    radius = abs(a[0]) ** (1.0 / n) if a[0] != 0 else 1.0
-    if radius == 0.0 or not np.isfinite(radius):
-        radius = 1.0
-    for k in range(n):
-        angle = 2.0 * np.pi * k / n + 0.4
-        roots[k] = radius * (np.cos(angle) + 1j * np.sin(angle))
+    if not warm_start:
+        _initial_points(a, n, roots)
     done = np.zeros(n, dtype=np.bool_)
     absa = np.empty(n + 1)
     for k in range(n + 1):

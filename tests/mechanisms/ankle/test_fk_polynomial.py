@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from rehabkit.mechanisms.ankle.fk_polynomial import (
+    REFINE_TOLERANCE,
     angles_from_platform_points,
     fk_polynomial,
     solve_forward_displacement,
@@ -102,8 +103,8 @@ def test_table_4_2_mode_1_all_solutions(table41, variant):
     assert sols.shape == (8, 5)
     row_err, _ = _match(TABLE_4_2, sols, TOL_MM)
     assert np.all(row_err < TOL_MM), row_err
-    # residuals of the five closure equations (m^2)
-    assert np.max(res.residuals) < 1e-14
+    # residuals of the five closure equations (m^2), at the refinement tolerance
+    assert np.max(res.residuals) < REFINE_TOLERANCE * table41.characteristic_length**2
 
 
 def test_table_4_2_repeats_solutions_whose_conjugates_are_the_real_second_copies_deviation_d9(table41):
@@ -197,7 +198,7 @@ def test_thesis_elimination_loses_precision_near_q_zero_deviation_d8(prototype):
 
     At q2 = 0.657 mm (psi = (19.09, -21.05) deg on the prototype) every
     coefficient of the thesis's polynomial is at rounding level; substituting X
-    instead keeps coefficients of order 1e9 and finds the pose to 1e-12 deg.
+    instead keeps coefficients of order 1e3 or more and finds every solution.
     """
     psi = deg(19.08984724, -21.05143699, 0.0)
     q = solve_inverse_kinematics(prototype, 1, psi)
@@ -209,10 +210,17 @@ def test_thesis_elimination_loses_precision_near_q_zero_deviation_d8(prototype):
     scale = ell ** np.arange(9)
     assert np.max(np.abs(thesis * scale)) < 1e-10
     assert np.max(np.abs(x_first * scale)) > 1e3
+    # the thesis's roots are noise: straight back-substitution misses by 0.02 m^2
+    raw_t = solve_forward_displacement(prototype, 1, q, variant="thesis", refine_steps=0)
+    raw_x = solve_forward_displacement(prototype, 1, q, variant="x-first", refine_steps=0)
+    assert np.max(raw_t.residuals) > 1e-3
+    assert np.max(raw_x.residuals) < 1e-12
+    # and even after Newton refinement its solution set misses solutions
     res_x = solve_forward_displacement(prototype, 1, q, variant="x-first")
     res_t = solve_forward_displacement(prototype, 1, q, variant="thesis")
-    assert np.max(res_x.residuals) < 1e-15
-    assert np.max(res_t.residuals) > 1e-6
+    assert np.max(res_x.residuals) < REFINE_TOLERANCE * prototype.characteristic_length**2
+    missing = np.abs(res_x.solutions[:, None] - res_t.solutions[None]).max(axis=-1).min(axis=1)
+    assert np.sum(missing > 1e-3) >= 1
     np.testing.assert_allclose(res_x.working_mode().angles, psi, atol=1e-12)
 
 
@@ -231,7 +239,7 @@ def test_batch_agrees_with_single_solves(prototype):
     q = solve_inverse_kinematics(prototype, 1, psi)
     sols, resid, counts = solve_forward_displacement_batch(prototype, 1, q)
     assert np.all(counts == 8)
-    assert np.max(resid) < 1e-14
+    assert np.max(resid) < REFINE_TOLERANCE * prototype.characteristic_length**2
     for k in (0, 17, 49):
         single = solve_forward_displacement(prototype, 1, q[k])
         np.testing.assert_allclose(sols[k], single.solutions, atol=1e-12)

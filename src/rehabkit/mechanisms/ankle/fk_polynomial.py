@@ -71,6 +71,22 @@ ZERO_Q_OFFSET = 1e-7
 
 _DEGREE = 8
 
+#: Newton refinement stops when every closure residual is below this
+#: (lengths scaled by the mean rod length l, so residuals are fractions of
+#: l^2). A residual r moves a point by about r l / 2: 1e-12 is 0.1 pm on the
+#: prototype, 1e-7 of its encoder's resolution.
+REFINE_TOLERANCE = 1e-12
+
+#: A refined solution whose residual stays above this sends the input to the
+#: slow path that tries both choices of the second unknown for every root.
+ACCEPT_RESIDUAL = 1e-11
+
+#: Two roots are a conjugate pair when y2 is within this (relative) of conj(y1).
+CONJUGATE_TOLERANCE = 1e-10
+
+#: Two solutions closer than this (relative, per coordinate) are the same.
+DUPLICATE_TOLERANCE = 1e-9
+
 
 #: Elimination variants. ``THESIS`` solves the linear closure equations
 #: (4.9)-(4.10) for Z1, Z2 as printed (4.11)-(4.12); ``X_FIRST`` solves them for
@@ -182,7 +198,8 @@ def _elimination(b, c, d1, d2, e12, e13, e23, q1, q2, sigma, variant, printed_ty
     # det M1 = resultant in the first unknown (4.20)-(4.22): row 4-k of ws[7] is P(7+k)(Y1)
     m1 = ws[7]
     quadratic_resultant_into(p1, p2, p3, p4, p5, p6, m1, ws[8:11])
-    p7, p8, p9, p10, p11 = m1[4], m1[3], m1[2], m1[1], m1[0]
+    # det M1 has total degree <= 4 in (v, Y1), so P(7+k) has degree <= k in Y1
+    p7, p8, p9, p10, p11 = m1[4, :1], m1[3, :2], m1[2, :3], m1[1, :4], m1[0, :5]
     p12, p13, p14 = uni[0, :1], uni[1, :2], uni[2, :3]
     # M2 (4.27); its entries are polynomials in Y1 of degree <= 5
     t1 = uni[3]
@@ -230,24 +247,25 @@ def _put_product(m, i, j, a, b, sign, tmp):
         m[i, j, k] += sign * tmp[k]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _eval2(p, x, y):
-    """Evaluate a bivariate polynomial ``p[i, j] x^i y^j`` and the sum of |terms|."""
+    """Evaluate a bivariate polynomial ``p[i, j] x^i y^j`` (Horner in y, then in x)."""
     total = 0.0 + 0.0j
-    size = 0.0
-    xi = 1.0 + 0.0j
-    for i in range(p.shape[0]):
-        yj = 1.0 + 0.0j
-        for j in range(p.shape[1]):
-            t = p[i, j] * xi * yj
-            total += t
-            size += abs(t)
-            yj *= y
-        xi *= x
-    return total, size
+    for i in range(p.shape[0] - 1, -1, -1):
+        row = 0.0 + 0.0j
+        for j in range(p.shape[1] - 1, -1, -1):
+            row = row * y + p[i, j]
+        total = total * x + row
+    return total
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def _l1(z):
+    """|Re z| + |Im z|: a magnitude within a factor sqrt(2) of |z|, without a square root."""
+    return abs(z.real) + abs(z.imag)
+
+
+@njit(cache=True, inline="always")
 def _eval1(p, y):
     total = 0.0 + 0.0j
     for k in range(p.shape[0] - 1, -1, -1):
@@ -291,15 +309,16 @@ def _residuals(u, b, c, d1, d2, e12, e13, e23, q1, q2, sigma, f, jac):
 def _solve5(a, rhs):
     """Gaussian elimination with partial pivoting on a complex 5x5 system (in place).
 
-    Returns False if a pivot vanishes.
+    One complex division per pivot (its reciprocal); returns False if a pivot vanishes.
     """
     n = 5
     for k in range(n):
         piv = k
-        best = abs(a[k, k])
+        best = abs(a[k, k].real) + abs(a[k, k].imag)
         for i in range(k + 1, n):
-            if abs(a[i, k]) > best:
-                best = abs(a[i, k])
+            size = abs(a[i, k].real) + abs(a[i, k].imag)
+            if size > best:
+                best = size
                 piv = i
         if best < 1e-300:
             return False
@@ -307,29 +326,37 @@ def _solve5(a, rhs):
             for j in range(n):
                 a[k, j], a[piv, j] = a[piv, j], a[k, j]
             rhs[k], rhs[piv] = rhs[piv], rhs[k]
+        inv = 1.0 / a[k, k]
+        a[k, k] = inv
         for i in range(k + 1, n):
-            factor = a[i, k] / a[k, k]
-            for j in range(k, n):
+            factor = a[i, k] * inv
+            if factor == 0:
+                continue
+            for j in range(k + 1, n):
                 a[i, j] -= factor * a[k, j]
             rhs[i] -= factor * rhs[k]
     for i in range(n - 1, -1, -1):
-        s = rhs[i]
+        acc = rhs[i]
         for j in range(i + 1, n):
-            s -= a[i, j] * rhs[j]
-        rhs[i] = s / a[i, i]
+            acc -= a[i, j] * rhs[j]
+        rhs[i] = acc * a[i, i]  # a[i, i] holds the pivot's reciprocal
     return True
 
 
 @njit(cache=True)
 def _refine(u, b, c, d1, d2, e12, e13, e23, q1, q2, sigma, max_steps, f, jac):
-    """Newton on the five closure equations; returns the final max |residual|."""
+    """Newton on the five closure equations; returns the final max |residual|.
+
+    Stops at ``REFINE_TOLERANCE`` (scaled lengths squared); a residual is
+    ``|Re| + |Im|`` of the equation's value.
+    """
     res = 0.0
     for step in range(max_steps + 1):
         _residuals(u, b, c, d1, d2, e12, e13, e23, q1, q2, sigma, f, jac)
         res = 0.0
         for i in range(5):
-            res = max(res, abs(f[i]))
-        if res < 1e-15 or step == max_steps:
+            res = max(res, _l1(f[i]))
+        if res < REFINE_TOLERANCE or step == max_steps:
             break
         for i in range(5):
             f[i] = -f[i]
@@ -343,28 +370,113 @@ def _refine(u, b, c, d1, d2, e12, e13, e23, q1, q2, sigma, max_steps, f, jac):
 @njit(cache=True)
 def _make_workspace():
     return (
-        np.zeros((11, 5, 5)),
-        np.zeros((4, 4, 6)),
-        np.zeros((7, 12)),
-        np.zeros(33),
-        np.zeros(21),
-        np.zeros(_DEGREE, dtype=np.complex128),
-        np.zeros(5, dtype=np.complex128),
-        np.zeros((5, 5), dtype=np.complex128),
+        np.zeros((11, 5, 5)),  # bivariate P's and det M1
+        np.zeros((4, 4, 6)),  # M2
+        np.zeros((7, 12)),  # univariate P's and scratch
+        np.zeros(33),  # determinant scratch
+        np.zeros(21),  # the eliminant
+        np.zeros(_DEGREE, dtype=np.complex128),  # its roots
+        np.zeros(5, dtype=np.complex128),  # Newton residual
+        np.zeros((5, 5), dtype=np.complex128),  # Newton Jacobian
+        np.zeros((2 * _DEGREE, 5), dtype=np.complex128),  # candidate solutions
+        np.zeros(2 * _DEGREE),  # their residuals
     )
 
 
 @njit(cache=True)
-def _solve_one(b, c, d1, d2, e12, e13, e23, q1, q2, sigma, variant, printed_typo, out, resid, refine_steps, work):
-    """All solutions for one actuator pair (scaled lengths) into ``out``; returns how many."""
-    ws, m2, uni, det_scratch, poly, roots, f, jac = work
+def _second_unknown_candidates(y, m1, p12, p13, p14):
+    """Both roots of (4.23) at Y1 = y, ordered by how well they satisfy (4.22), det M1 = 0."""
+    a_ = p12[0]
+    b_ = _eval1(p13, y)
+    c_ = _eval1(p14, y)
+    disc = np.sqrt(b_ * b_ - 4.0 * a_ * c_)
+    t = -0.5 * (b_ + disc) if (b_.real * disc.real + b_.imag * disc.imag) >= 0 else -0.5 * (b_ - disc)
+    xa = t / a_
+    xb = c_ / t if t != 0 else xa
+    # det M1 = P7 v^4 + ... + P11 with P(7+k) = m1[4 - k](y)
+    c0, c1, c2, c3, c4 = _eval1(m1[0], y), _eval1(m1[1], y), _eval1(m1[2], y), _eval1(m1[3], y), _eval1(m1[4], y)
+    errors = np.empty(2)
+    for idx in range(2):
+        v = xa if idx == 0 else xb
+        av = _l1(v)
+        total = (((c4 * v + c3) * v + c2) * v + c1) * v + c0
+        size = (((_l1(c4) * av + _l1(c3)) * av + _l1(c2)) * av + _l1(c1)) * av + _l1(c0)
+        errors[idx] = _l1(total) / (size + 1e-300)
+    if abs(errors[0] - errors[1]) <= 1e-6 * max(errors[0], errors[1], 1e-12):
+        # a tie is a conjugate pair (real y, complex v): positive imaginary part first
+        return (xa, xb) if xa.imag >= xb.imag else (xb, xa)
+    return (xa, xb) if errors[0] < errors[1] else (xb, xa)
+
+
+@njit(cache=True)
+def _complete_solution(y, v, u, variant, lam, b, c, k1, k2, q1, q2, q1e, q2e, sigma, p1, p2, p3, p4, p5, p6):
+    """Back-substitute Y1 = y and the second unknown v into ``u = (X1, X2, Y1, Z1, Z2)``."""
+    # the first unknown (X1, or Z1) from (4.16) - lambda (4.17), linear because P1 = lambda P4
+    v2 = _eval2(p2, v, y)
+    v3 = _eval2(p3, v, y)
+    v5 = _eval2(p5, v, y)
+    v6 = _eval2(p6, v, y)
+    den = v2 - lam * v5
+    if _l1(den) > 1e-12 * (_l1(v2) + lam * _l1(v5) + 1e-300):
+        w = -(v3 - lam * v6) / den
+    else:  # fall back to the root of (4.17) that best satisfies (4.16)
+        s4 = p4[0, 0]
+        dd = np.sqrt(v5 * v5 - 4.0 * s4 * v6 + 0j)
+        best = 1e300
+        w = 0.0 + 0.0j
+        for sgn in (-1.0, 1.0):
+            cand = (-v5 + sgn * dd) / (2.0 * s4)
+            err = abs(p1[0, 0] * cand * cand + v2 * cand + v3)
+            if err < best:
+                best = err
+                w = cand
+    u[2] = y
+    if variant == THESIS:
+        u[0] = w
+        u[1] = v
+        u[3] = (k1 + 2.0 * b * w + 2.0 * c * y) / (2.0 * q1e)  # (4.11)
+        u[4] = (k2 - 2.0 * b * v + 2.0 * sigma * c * y) / (2.0 * q2e)  # (4.12) / mode 2
+    else:
+        u[3] = w
+        u[4] = v
+        u[0] = (2.0 * q1 * w - 2.0 * c * y - k1) / (2.0 * b)  # (4.9) solved for X1
+        u[1] = (k2 + 2.0 * sigma * c * y - 2.0 * q2 * v) / (2.0 * b)  # (4.10) solved for X2
+
+
+@njit(cache=True, inline="always")
+def _same_solution(a, b):
+    for i in range(5):
+        if _l1(a[i] - b[i]) > DUPLICATE_TOLERANCE * (1.0 + _l1(a[i])):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _solve_one(
+    b, c, d1, d2, e12, e13, e23, q1, q2, sigma, variant, printed_typo, out, resid, refine_steps, work, warm
+):
+    """All solutions for one actuator pair (scaled lengths) into ``out``; returns how many.
+
+    Each root Y1 is back-substituted with the root of (4.23) that best
+    satisfies (4.22) and refined by Newton. Near-multiple roots can pair the
+    same second unknown with two roots (a double real Y1 whose solutions are
+    complex conjugates, Table 4.2 #1/#2 (D9); clusters of roots near Y1 = +-h),
+    and Newton can then return one solution twice. When that happens, or a
+    residual stays large, both choices of (4.23) are refined for every root and
+    the distinct solutions with the smallest residuals are kept.
+
+    With ``warm``, ``work``'s root array holds the roots of a nearby input on
+    entry and seeds the root finder.
+
+    Returns the number of solutions, negated if two of them coincide (a root
+    lost in a cluster; the batch driver then retries from a cold start).
+    """
+    ws, m2, uni, det_scratch, poly, roots, f, jac, cands, cand_res = work
     q1e, q2e = q1, q2
     if variant == THESIS:  # (4.11)-(4.12) divide by q_i
         q1e = q1 if abs(q1) >= ZERO_Q_OFFSET else ZERO_Q_OFFSET
         q2e = q2 if abs(q2) >= ZERO_Q_OFFSET else ZERO_Q_OFFSET
-    lam = _elimination(
-        b, c, d1, d2, e12, e13, e23, q1e, q2e, sigma, variant, printed_typo, ws, m2, uni, det_scratch, poly
-    )
+    lam = _elimination(b, c, d1, d2, e12, e13, e23, q1e, q2e, sigma, variant, printed_typo, ws, m2, uni, det_scratch, poly)
     scale = 0.0
     for k in range(_DEGREE + 1):
         scale = max(scale, abs(poly[k]))
@@ -373,126 +485,113 @@ def _solve_one(b, c, d1, d2, e12, e13, e23, q1, q2, sigma, variant, printed_typo
         n -= 1
     if n == 0:
         return 0
-    poly_roots_aberth(poly[: n + 1], roots[:n], 200, 1e-15)
-    m1, p1, p2, p3, p4, p5, p6 = (
-        ws[7],
-        ws[1, :1, :1],
-        ws[2, :2, :2],
-        ws[3, :3, :3],
-        ws[4, :1, :1],
-        ws[5, :1, :2],
-        ws[6, :1, :3],
-    )
+    if poly_roots_aberth(poly[: n + 1], roots[:n], 200, 1e-15, warm and n == _DEGREE) < 0 and warm:
+        poly_roots_aberth(poly[: n + 1], roots[:n], 200, 1e-15, False)
+    m1 = ws[7]
+    p1, p2, p3 = ws[1, :1, :1], ws[2, :2, :2], ws[3, :3, :3]
+    p4, p5, p6 = ws[4, :1, :1], ws[5, :1, :2], ws[6, :1, :3]
     p12, p13, p14 = uni[0, :1], uni[1, :2], uni[2, :3]
     k1 = b * b + c * c + q1e * q1e + e13 * e13 - d1 * d1
     k2 = b * b + c * c + q2e * q2e + e23 * e23 - d2 * d2
+    clean = True
+    # The closure equations are real: the solution of a root in the lower half
+    # plane is the conjugate of its partner's. Solve the upper half first.
+    for half in range(2):
+        for r in range(n):
+            y = roots[r]
+            lower = y.imag < -CONJUGATE_TOLERANCE * (1.0 + _l1(y))
+            if lower != (half == 1):
+                continue
+            partner = -1
+            if lower:
+                for s_ in range(n):
+                    if roots[s_].imag > 0 and _l1(roots[s_] - np.conj(y)) < CONJUGATE_TOLERANCE * (1.0 + _l1(y)):
+                        partner = s_
+                        break
+            if partner >= 0:
+                for i in range(5):
+                    out[r, i] = np.conj(out[partner, i])
+                resid[r] = resid[partner]
+            else:
+                first, second = _second_unknown_candidates(y, m1, p12, p13, p14)
+                _complete_solution(
+                    y, first, out[r], variant, lam, b, c, k1, k2, q1, q2, q1e, q2e, sigma, p1, p2, p3, p4, p5, p6
+                )  # fmt: skip
+                resid[r] = _refine(out[r], b, c, d1, d2, e12, e13, e23, q1, q2, sigma, refine_steps, f, jac)
+            if resid[r] > ACCEPT_RESIDUAL:
+                clean = False
+    for r in range(n):
+        for s_ in range(r):
+            if _same_solution(out[r], out[s_]):
+                clean = False
+    if clean:
+        return n
+    # slow path: both choices for every root, keep the best distinct ones
     for r in range(n):
         y = roots[r]
-        # v (X2, or Z2 for X_FIRST) from (4.23): the root that also satisfies (4.22), det M1 = 0
-        a_ = p12[0]
-        b_ = _eval1(p13, y)
-        c_ = _eval1(p14, y)
-        disc = np.sqrt(b_ * b_ - 4.0 * a_ * c_)
-        if (b_.real * disc.real + b_.imag * disc.imag) >= 0:
-            t = -0.5 * (b_ + disc)
-        else:
-            t = -0.5 * (b_ - disc)
-        xa = t / a_
-        xb = c_ / t if t != 0 else xa
-        ra, sa = _eval2(m1, xa, y)
-        rb, sb = _eval2(m1, xb, y)
-        ea = abs(ra) / (sa + 1e-300)
-        eb = abs(rb) / (sb + 1e-300)
-        if abs(ea - eb) <= 1e-6 * max(ea, eb, 1e-12):
-            x2 = xa if xa.imag >= xb.imag else xb  # tie (conjugate pair): positive imaginary part
-        else:
-            x2 = xa if ea < eb else xb
-        # u (X1, or Z1) from (4.16) - lambda (4.17), which is linear in u because P1 = lambda P4
-        v2, _ = _eval2(p2, x2, y)
-        v3, _ = _eval2(p3, x2, y)
-        v5, _ = _eval2(p5, x2, y)
-        v6, _ = _eval2(p6, x2, y)
-        den = v2 - lam * v5
-        if abs(den) > 1e-12 * (abs(v2) + lam * abs(v5) + 1e-300):
-            x1 = -(v3 - lam * v6) / den
-        else:  # fall back to the root of (4.17) that best satisfies (4.16)
-            s4 = p4[0, 0]
-            dd = np.sqrt(v5 * v5 - 4.0 * s4 * v6 + 0j)
-            best = 1e300
-            x1 = 0.0 + 0.0j
-            for sgn in (-1.0, 1.0):
-                cand = (-v5 + sgn * dd) / (2.0 * s4)
-                err = abs(p1[0, 0] * cand * cand + v2 * cand + v3)
-                if err < best:
-                    best = err
-                    x1 = cand
-        u = out[r]
-        u[2] = y
-        if variant == THESIS:
-            u[0] = x1
-            u[1] = x2
-            u[3] = (k1 + 2.0 * b * x1 + 2.0 * c * y) / (2.0 * q1e)  # (4.11)
-            u[4] = (k2 - 2.0 * b * x2 + 2.0 * sigma * c * y) / (2.0 * q2e)  # (4.12) / mode 2
-        else:
-            u[3] = x1
-            u[4] = x2
-            u[0] = (2.0 * q1 * x1 - 2.0 * c * y - k1) / (2.0 * b)  # (4.9) solved for X1
-            u[1] = (k2 + 2.0 * sigma * c * y - 2.0 * q2 * x2) / (2.0 * b)  # (4.10) solved for X2
-        resid[r] = _refine(u, b, c, d1, d2, e12, e13, e23, q1, q2, sigma, refine_steps, f, jac)
-    _split_conjugate_duplicates(out, resid, n, b, c, d1, d2, e12, e13, e23, q1, q2, sigma, refine_steps, f, jac)
-    return n
-
-
-@njit(cache=True)
-def _split_conjugate_duplicates(out, resid, n, b, c, d1, d2, e12, e13, e23, q1, q2, sigma, refine_steps, f, jac):
-    """Replace the second copy of a repeated complex solution by its conjugate.
-
-    A double real root Y1 whose X and Z are complex carries two solutions that
-    are each other's complex conjugates; the elimination returns the same one
-    for both copies of the root (Table 4.2 prints it twice, deviation D9).
-    """
+        first, second = _second_unknown_candidates(y, m1, p12, p13, p14)
+        for idx in range(2):
+            u = cands[2 * r + idx]
+            _complete_solution(
+                y, first if idx == 0 else second, u, variant, lam, b, c, k1, k2, q1, q2, q1e, q2e, sigma,
+                p1, p2, p3, p4, p5, p6,
+            )  # fmt: skip
+            cand_res[2 * r + idx] = _refine(u, b, c, d1, d2, e12, e13, e23, q1, q2, sigma, refine_steps, f, jac)
+    taken = np.zeros(2 * n, dtype=np.bool_)
+    distinct = True
     for r in range(n):
-        for s in range(r):
-            same = True
-            for i in range(5):
-                if abs(out[r, i] - out[s, i]) > 1e-6:
-                    same = False
+        pick = -1
+        for k in range(2 * n):
+            if taken[k] or (pick >= 0 and cand_res[k] >= cand_res[pick]):
+                continue
+            duplicate = False
+            for s_ in range(r):
+                if _same_solution(cands[k], out[s_]):
+                    duplicate = True
                     break
-            if same and abs(out[r, 2].imag) < 1e-6 and abs(out[r, 1].imag) > 1e-6:
-                for i in range(5):
-                    out[r, i] = np.conj(out[s, i])
-                out[r, 2] = out[s, 2].real
-                resid[r] = _refine(out[r], b, c, d1, d2, e12, e13, e23, q1, q2, sigma, refine_steps, f, jac)
+            if not duplicate:
+                pick = k
+        if pick < 0:  # fewer distinct solutions than roots: keep the root's own best candidate
+            pick = 2 * r
+            distinct = False
+        taken[pick] = True
+        for i in range(5):
+            out[r, i] = cands[pick, i]
+        resid[r] = cand_res[pick]
+    return n if distinct else -n
+
+
+#: Consecutive inputs of a batch closer than this (scaled) reuse the previous
+#: roots as start points of the root finder (continuation).
+WARM_START_RADIUS = 0.05
 
 
 @njit(cache=True)
-def _solve_batch(params, q, sigma, variant, printed_typo, refine_steps, out, resid, counts):
+def _solve_batch(params, q, sigma, variant, printed_typo, refine_steps, out, resid, counts, order, continuation):
     b, c, d1, d2, e12, e13, e23 = params[0], params[1], params[2], params[3], params[4], params[5], params[6]
     work = _make_workspace()
-    for k in range(q.shape[0]):
-        counts[k] = _solve_one(
-            b,
-            c,
-            d1,
-            d2,
-            e12,
-            e13,
-            e23,
-            q[k, 0],
-            q[k, 1],
-            sigma,
-            variant,
-            printed_typo,
-            out[k],
-            resid[k],
-            refine_steps,
-            work,
-        )
+    last = -1
+    for i in range(order.shape[0]):
+        k = order[i]
+        warm = False
+        if continuation and last >= 0 and counts[last] == _DEGREE:
+            warm = max(abs(q[k, 0] - q[last, 0]), abs(q[k, 1] - q[last, 1])) < WARM_START_RADIUS
+        q1, q2 = q[k, 0], q[k, 1]
+        found = _solve_one(
+            b, c, d1, d2, e12, e13, e23, q1, q2, sigma, variant, printed_typo, out[k], resid[k], refine_steps, work, warm
+        )  # fmt: skip
+        if found < 0 and warm:  # a root was lost from the warm start: start cold
+            found = _solve_one(
+                b, c, d1, d2, e12, e13, e23, q1, q2, sigma, variant, printed_typo, out[k], resid[k], refine_steps,
+                work, False,
+            )  # fmt: skip
+        counts[k] = abs(found)
+        last = k
 
 
 @njit(cache=True)
 def _eliminant(params, q1, q2, sigma, variant, printed_typo):
-    ws, m2, uni, det_scratch, poly, _, _, _ = _make_workspace()
+    ws, m2, uni, det_scratch, poly, _, _, _, _, _ = _make_workspace()
     _elimination(
         params[0],
         params[1],
@@ -658,7 +757,7 @@ def solve_forward_displacement(
     mode,
     q: ArrayLike,
     variant: str = "x-first",
-    refine_steps: int = 3,
+    refine_steps: int = 20,
     printed_typo: bool = False,
 ) -> FKSolutions:
     """All eight solutions of the forward displacement for ``q = (q1, q2)`` (m), thesis §4.2.1.
@@ -667,7 +766,7 @@ def solve_forward_displacement(
     spurious factors of q1, q2); the default ``"x-first"`` is the same dialytic
     elimination with X substituted, which keeps its precision when a slider
     passes q_i = 0 (D8). ``refine_steps`` Newton steps on the closure equations
-    polish each solution.
+    polish each solution (at most; they stop at REFINE_TOLERANCE).
     """
     m = check_mode(geometry, mode)
     qq = _check_q(q).reshape(2)
@@ -675,12 +774,32 @@ def solve_forward_displacement(
     sols = np.zeros((1, _DEGREE, 5), dtype=np.complex128)
     resid = np.zeros((1, _DEGREE))
     counts = np.zeros(1, dtype=np.int64)
-    _solve_batch(p, (qq / ell)[None, :], m.sigma, _variant(variant), printed_typo, refine_steps, sols, resid, counts)
+    _solve_batch(
+        p, (qq / ell)[None, :], m.sigma, _variant(variant), printed_typo, refine_steps, sols, resid, counts,
+        np.zeros(1, dtype=np.int64), False,
+    )
     return _assemble(geometry, m, qq, sols[0], resid[0], int(counts[0]), ell)
 
 
+def _snake_order(q: NDArray) -> NDArray:
+    """An order of the inputs in which consecutive ones are close: rows of q1, alternating along q2."""
+    n = q.shape[0]
+    if n < 3:
+        return np.arange(n, dtype=np.int64)
+    rows = max(1, int(np.sqrt(n) / 2))
+    span = np.ptp(q[:, 0]) or 1.0
+    row = np.minimum(((q[:, 0] - q[:, 0].min()) / span * rows).astype(np.int64), rows - 1)
+    along = np.where(row % 2 == 0, q[:, 1], -q[:, 1])
+    return np.lexsort((along, row)).astype(np.int64)
+
+
 def solve_forward_displacement_batch(
-    geometry: AnkleGeometry, mode, q: ArrayLike, variant: str = "x-first", refine_steps: int = 3
+    geometry: AnkleGeometry,
+    mode,
+    q: ArrayLike,
+    variant: str = "x-first",
+    refine_steps: int = 20,
+    continuation: bool = True,
 ) -> tuple[NDArray, NDArray, NDArray]:
     """All solutions for a batch ``q`` of shape ``(n, 2)`` (m), in one compiled loop.
 
@@ -688,6 +807,11 @@ def solve_forward_displacement_batch(
     ``X1, X2, Y1, Z1, Z2`` in metres, ``(n, 8)`` max closure residuals in m^2
     and ``(n,)`` number of roots found per input (8 unless the eliminant's
     degree drops; unused rows are zero).
+
+    With ``continuation`` the inputs are visited in an order where consecutive
+    ones are close, and each input's root finder starts from its
+    predecessor's roots; the solutions are the same as from a cold start (a
+    test holds them together) and come in the input order.
     """
     m = check_mode(geometry, mode)
     qq = np.ascontiguousarray(_check_q(q).reshape(-1, 2))
@@ -695,5 +819,6 @@ def solve_forward_displacement_batch(
     sols = np.zeros((qq.shape[0], _DEGREE, 5), dtype=np.complex128)
     resid = np.zeros((qq.shape[0], _DEGREE))
     counts = np.zeros(qq.shape[0], dtype=np.int64)
-    _solve_batch(p, qq / ell, m.sigma, _variant(variant), False, refine_steps, sols, resid, counts)
+    order = _snake_order(qq) if continuation else np.arange(qq.shape[0], dtype=np.int64)
+    _solve_batch(p, qq / ell, m.sigma, _variant(variant), False, refine_steps, sols, resid, counts, order, continuation)
     return sols * ell, resid * ell**2, counts
