@@ -96,13 +96,14 @@ X_FIRST = 1
 
 
 @njit(cache=True)
-def _thesis_coefficients(b, c, d1, d2, e12, e13, e23, q1, q2, sigma, ws, uni):
+def _thesis_coefficients(geo, q1, q2, sigma, ws, uni):
     """P1..P6 (bivariate in X2, Y1) and P12..P14 (in Y1) as in (4.13)-(4.23), multiplied out.
 
     (4.16) is (4.13) times 4 q1^2 q2^2, (4.17) is (4.14) times 4 q1^2, (4.23) is
     (4.15) times 4 q2^2; so P1 = q2^2 P4 and the eliminant carries a spurious
     factor in powers of q1 and q2 (deviation D8).
     """
+    b, c, d1, d2, e12, e13, e23 = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5], geo[6]
     kappa = (1.0 - sigma) ** 2  # (Y1 - Y2)^2 = kappa Y1^2
     k1 = b * b + c * c + q1 * q1 + e13 * e13 - d1 * d1
     k2 = b * b + c * c + q2 * q2 + e23 * e23 - d2 * d2
@@ -137,12 +138,13 @@ def _thesis_coefficients(b, c, d1, d2, e12, e13, e23, q1, q2, sigma, ws, uni):
 
 
 @njit(cache=True)
-def _x_first_coefficients(b, c, d1, d2, e12, e13, e23, q1, q2, sigma, ws, uni):
+def _x_first_coefficients(geo, q1, q2, sigma, ws, uni):
     """The same quadratics with X1, X2 substituted from (4.9)-(4.10): unknowns Z1, Z2, Y1.
 
     ``2b X1 = 2 q1 Z1 - 2 c Y1 - K1`` and ``2b X2 = K2 + 2 sigma c Y1 - 2 q2 Z2``;
     (4.13), (4.14), (4.15) are multiplied by the constant 4 b^2. P1 = P4.
     """
+    b, c, d1, d2, e12, e13, e23 = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5], geo[6]
     kappa = (1.0 - sigma) ** 2
     k1 = b * b + c * c + q1 * q1 + e13 * e13 - d1 * d1
     k2 = b * b + c * c + q2 * q2 + e23 * e23 - d2 * d2
@@ -177,7 +179,7 @@ def _x_first_coefficients(b, c, d1, d2, e12, e13, e23, q1, q2, sigma, ws, uni):
 
 
 @njit(cache=True)
-def _elimination(b, c, d1, d2, e12, e13, e23, q1, q2, sigma, variant, printed_typo, ws, m2, uni, det_scratch, poly):
+def _elimination(geo, q1, q2, sigma, variant, printed_typo, ws, m2, uni, det_scratch, poly):
     """The eliminant (4.28) by the dialytic steps (4.16)-(4.27), without allocating.
 
     Workspace: ``ws`` (11, 5, 5) receives, indexed ``[power of v, power of Y1]``
@@ -190,9 +192,9 @@ def _elimination(b, c, d1, d2, e12, e13, e23, q1, q2, sigma, variant, printed_ty
     ws[:, :, :] = 0.0
     uni[:, :] = 0.0
     if variant == THESIS:
-        lam = _thesis_coefficients(b, c, d1, d2, e12, e13, e23, q1, q2, sigma, ws, uni)
+        lam = _thesis_coefficients(geo, q1, q2, sigma, ws, uni)
     else:
-        lam = _x_first_coefficients(b, c, d1, d2, e12, e13, e23, q1, q2, sigma, ws, uni)
+        lam = _x_first_coefficients(geo, q1, q2, sigma, ws, uni)
     p1, p2, p3 = ws[1, :1, :1], ws[2, :2, :2], ws[3, :3, :3]
     p4, p5, p6 = ws[4, :1, :1], ws[5, :1, :2], ws[6, :1, :3]
     # det M1 = resultant in the first unknown (4.20)-(4.22): row 4-k of ws[7] is P(7+k)(Y1)
@@ -274,8 +276,9 @@ def _eval1(p, y):
 
 
 @njit(cache=True)
-def _residuals(u, b, c, d1, d2, e12, e13, e23, q1, q2, sigma, f, jac):
+def _residuals(u, geo, q1, q2, sigma, f, jac):
     """The five closure equations (4.4)-(4.8) / (4.29)-(4.33) and their Jacobian."""
+    b, c, d1, d2, e12, e13, e23 = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5], geo[6]
     x1, x2, y, z1, z2 = u[0], u[1], u[2], u[3], u[4]
     dy2 = (1.0 - sigma) * (1.0 - sigma)  # (Y1 - Y2)^2 = dy2 * Y^2
     f[0] = (x1 + b) ** 2 + (y + c) ** 2 + (z1 - q1) ** 2 - d1 * d1
@@ -344,7 +347,7 @@ def _solve5(a, rhs):
 
 
 @njit(cache=True)
-def _refine(u, b, c, d1, d2, e12, e13, e23, q1, q2, sigma, max_steps, f, jac):
+def _refine(u, geo, q1, q2, sigma, max_steps, f, jac):
     """Newton on the five closure equations; returns the final max |residual|.
 
     Stops at ``REFINE_TOLERANCE`` (scaled lengths squared); a residual is
@@ -352,7 +355,7 @@ def _refine(u, b, c, d1, d2, e12, e13, e23, q1, q2, sigma, max_steps, f, jac):
     """
     res = 0.0
     for step in range(max_steps + 1):
-        _residuals(u, b, c, d1, d2, e12, e13, e23, q1, q2, sigma, f, jac)
+        _residuals(u, geo, q1, q2, sigma, f, jac)
         res = 0.0
         for i in range(5):
             res = max(res, _l1(f[i]))
@@ -452,9 +455,7 @@ def _same_solution(a, b):
 
 
 @njit(cache=True)
-def _solve_one(
-    b, c, d1, d2, e12, e13, e23, q1, q2, sigma, variant, printed_typo, out, resid, refine_steps, work, warm
-):
+def _solve_one(geo, q1, q2, sigma, variant, printed_typo, out, resid, refine_steps, work, warm):
     """All solutions for one actuator pair (scaled lengths) into ``out``; returns how many.
 
     Each root Y1 is back-substituted with the root of (4.23) that best
@@ -471,12 +472,13 @@ def _solve_one(
     Returns the number of solutions, negated if two of them coincide (a root
     lost in a cluster; the batch driver then retries from a cold start).
     """
+    b, c, d1, d2, e13, e23 = geo[0], geo[1], geo[2], geo[3], geo[5], geo[6]
     ws, m2, uni, det_scratch, poly, roots, f, jac, cands, cand_res = work
     q1e, q2e = q1, q2
     if variant == THESIS:  # (4.11)-(4.12) divide by q_i
         q1e = q1 if abs(q1) >= ZERO_Q_OFFSET else ZERO_Q_OFFSET
         q2e = q2 if abs(q2) >= ZERO_Q_OFFSET else ZERO_Q_OFFSET
-    lam = _elimination(b, c, d1, d2, e12, e13, e23, q1e, q2e, sigma, variant, printed_typo, ws, m2, uni, det_scratch, poly)
+    lam = _elimination(geo, q1e, q2e, sigma, variant, printed_typo, ws, m2, uni, det_scratch, poly)
     scale = 0.0
     for k in range(_DEGREE + 1):
         scale = max(scale, abs(poly[k]))
@@ -517,7 +519,7 @@ def _solve_one(
                 _complete_solution(
                     y, first, out[r], variant, lam, b, c, k1, k2, q1, q2, q1e, q2e, sigma, p1, p2, p3, p4, p5, p6
                 )  # fmt: skip
-                resid[r] = _refine(out[r], b, c, d1, d2, e12, e13, e23, q1, q2, sigma, refine_steps, f, jac)
+                resid[r] = _refine(out[r], geo, q1, q2, sigma, refine_steps, f, jac)
             if resid[r] > ACCEPT_RESIDUAL:
                 clean = False
     for r in range(n):
@@ -536,7 +538,7 @@ def _solve_one(
                 y, first if idx == 0 else second, u, variant, lam, b, c, k1, k2, q1, q2, q1e, q2e, sigma,
                 p1, p2, p3, p4, p5, p6,
             )  # fmt: skip
-            cand_res[2 * r + idx] = _refine(u, b, c, d1, d2, e12, e13, e23, q1, q2, sigma, refine_steps, f, jac)
+            cand_res[2 * r + idx] = _refine(u, geo, q1, q2, sigma, refine_steps, f, jac)
     taken = np.zeros(2 * n, dtype=np.bool_)
     distinct = True
     for r in range(n):
@@ -568,7 +570,6 @@ WARM_START_RADIUS = 0.05
 
 @njit(cache=True)
 def _solve_batch(params, q, sigma, variant, printed_typo, refine_steps, out, resid, counts, order, continuation):
-    b, c, d1, d2, e12, e13, e23 = params[0], params[1], params[2], params[3], params[4], params[5], params[6]
     work = _make_workspace()
     last = -1
     for i in range(order.shape[0]):
@@ -577,14 +578,11 @@ def _solve_batch(params, q, sigma, variant, printed_typo, refine_steps, out, res
         if continuation and last >= 0 and counts[last] == _DEGREE:
             warm = max(abs(q[k, 0] - q[last, 0]), abs(q[k, 1] - q[last, 1])) < WARM_START_RADIUS
         q1, q2 = q[k, 0], q[k, 1]
-        found = _solve_one(
-            b, c, d1, d2, e12, e13, e23, q1, q2, sigma, variant, printed_typo, out[k], resid[k], refine_steps, work, warm
-        )  # fmt: skip
+        found = _solve_one(params, q1, q2, sigma, variant, printed_typo, out[k], resid[k], refine_steps, work, warm)
         if found < 0 and warm:  # a root was lost from the warm start: start cold
             found = _solve_one(
-                b, c, d1, d2, e12, e13, e23, q1, q2, sigma, variant, printed_typo, out[k], resid[k], refine_steps,
-                work, False,
-            )  # fmt: skip
+                params, q1, q2, sigma, variant, printed_typo, out[k], resid[k], refine_steps, work, False
+            )
         counts[k] = abs(found)
         last = k
 
@@ -592,25 +590,7 @@ def _solve_batch(params, q, sigma, variant, printed_typo, refine_steps, out, res
 @njit(cache=True)
 def _eliminant(params, q1, q2, sigma, variant, printed_typo):
     ws, m2, uni, det_scratch, poly, _, _, _, _, _ = _make_workspace()
-    _elimination(
-        params[0],
-        params[1],
-        params[2],
-        params[3],
-        params[4],
-        params[5],
-        params[6],
-        q1,
-        q2,
-        sigma,
-        variant,
-        printed_typo,
-        ws,
-        m2,
-        uni,
-        det_scratch,
-        poly,
-    )
+    _elimination(params, q1, q2, sigma, variant, printed_typo, ws, m2, uni, det_scratch, poly)
     return poly[: _DEGREE + 1].copy()
 
 
@@ -775,8 +755,17 @@ def solve_forward_displacement(
     resid = np.zeros((1, _DEGREE))
     counts = np.zeros(1, dtype=np.int64)
     _solve_batch(
-        p, (qq / ell)[None, :], m.sigma, _variant(variant), printed_typo, refine_steps, sols, resid, counts,
-        np.zeros(1, dtype=np.int64), False,
+        p,
+        (qq / ell)[None, :],
+        m.sigma,
+        _variant(variant),
+        printed_typo,
+        refine_steps,
+        sols,
+        resid,
+        counts,
+        np.zeros(1, dtype=np.int64),
+        False,
     )
     return _assemble(geometry, m, qq, sols[0], resid[0], int(counts[0]), ell)
 
