@@ -144,6 +144,9 @@ def test_angular_velocity_map_matches_rotation_rate(order):
         # psi'' = ^alpha T^psi omega + T^psi alpha  (4.69 with omega, not omega-dot)
         psi_dd = rot.angle_rate_map_dot(a, ad, order) @ omega + rot.angle_rate_map(a, order) @ alpha
         np.testing.assert_allclose(psi_dd, add, atol=1e-9)
+        # (4.69) as printed, with omega-dot (= alpha) in the first term, is wrong (D6)
+        printed = rot.angle_rate_map_dot(a, ad, order) @ alpha + rot.angle_rate_map(a, order) @ alpha
+        assert np.linalg.norm(printed - add) > 1e-3
 
 
 def test_printed_t_omega_is_wrong_for_the_ik_rotation_with_three_angles_deviation_d5():

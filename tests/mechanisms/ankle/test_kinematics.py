@@ -200,3 +200,26 @@ def test_newton_tracks_a_trajectory_from_the_previous_pose(prototype):
 def test_forward_kinematics_refuses_unassemblable_sliders(prototype):
     with pytest.raises(UnreachablePoseError, match="no working assembly mode"):
         solve_forward_kinematics(prototype, 1, [0.5, -0.5])
+
+
+def test_acceleration_uses_each_rods_length_deviation_d4():
+    """(4.60)-(4.61) print "d"; with unequal rods only d_i matches the motion."""
+    from rehabkit.mechanisms.ankle.geometry import AnkleGeometry
+    from rehabkit.mechanisms.ankle.velocity import inverse_acceleration
+
+    g = AnkleGeometry(b=0.085, c=0.135, d1=0.2075, d2=0.2175, e12=0.1, e13=0.1, e23=0.1)
+    psi, rates, accels = deg(15, -10, 0), deg(50, 30, 0), deg(-100, 200, 0)
+
+    def q_of(t):
+        return solve_inverse_kinematics(g, 1, psi + rates * t + 0.5 * accels * t * t)
+
+    h = 1e-5
+    fd = (q_of(h) - 2 * q_of(0) + q_of(-h)) / h**2
+    ours = inverse_acceleration_by_derivative(g, 1, psi, rates, accels)
+    np.testing.assert_allclose(ours, fd, atol=2e-5)
+    np.testing.assert_allclose(inverse_acceleration(g, 1, psi, rates, accels), ours, rtol=1e-10)
+    # the printed form with d = d1 in both legs: S2 = -X2^2 + ... + d1^2
+    pts = platform_points(g, psi)
+    s2_printed = g.d1**2 - (pts[1, 0] - g.b) ** 2 - (pts[1, 1] + g.c) ** 2
+    s2_true = leg_radicands(g, pts)[1]
+    assert abs(np.sqrt(s2_printed) - np.sqrt(s2_true)) > 1e-3  # a different leg geometry altogether
