@@ -75,3 +75,37 @@ def test_poly_roots_refuses_bad_input():
         pl.poly_roots([1.0, np.nan])
     with pytest.raises(ValueError, match="zero polynomial"):
         pl.poly_roots([0.0, 0.0])
+
+
+def test_resultant_with_quadratic_matches_sympy_and_the_4x4_dialytic_determinant():
+    """Reduction modulo a quadratic gives the resultant up to the factor g2^3."""
+    y, x = sp.symbols("y x")
+    f = np.zeros((5, 6))
+    for k, n in enumerate((5, 4, 3, 2, 1)):  # x^k coefficient of degree 4 - k in y
+        f[k, :n] = RNG.normal(size=n)
+    g = np.zeros((3, 6))
+    g[0, :3] = RNG.normal(size=3)
+    g[1, :2] = RNG.normal(size=2)
+    g[2, 0] = 1.7
+    out = np.zeros(9)
+    pl.resultant_with_quadratic_into(f, g, out, np.zeros((12, 12)))
+
+    def sym(row):
+        return sum(sp.Rational(float(c)) * y**j for j, c in enumerate(row))
+
+    fs = sum(sym(f[k]) * x**k for k in range(5))
+    gs = sum(sym(g[k]) * x**k for k in range(3))
+    exact = sp.Poly(sp.resultant(fs, gs, x), y).all_coeffs()[::-1]
+    np.testing.assert_allclose(out[: len(exact)] * 1.7**3, [float(c) for c in exact], rtol=1e-9, atol=1e-12)
+
+
+def test_remainder_is_zero_at_a_common_root():
+    f = np.zeros((5, 1))
+    f[:, 0] = np.polynomial.polynomial.polymul([-2.0, 1.0], [1.0, 0.5, 3.0, 1.0])  # root x = 2
+    g = np.zeros((3, 1))
+    g[:, 0] = np.polynomial.polynomial.polymul([-2.0, 1.0], [5.0, 1.0])  # roots 2, -5
+    scratch = np.zeros((12, 9))
+    pl.remainder_mod_quadratic_into(f, g, scratch)
+    a, b = scratch[7, 0], scratch[8, 0]
+    assert a * 2.0 + b == pytest.approx(0.0, abs=1e-12)
+    assert a * -5.0 + b == pytest.approx(np.polynomial.polynomial.polyval(-5.0, f[:, 0]))

@@ -26,6 +26,8 @@ __all__ = [
     "poly2_mul_into",
     "quadratic_resultant_into",
     "polynomial_matrix_determinant_4x4_into",
+    "remainder_mod_quadratic_into",
+    "resultant_with_quadratic_into",
     "poly_add",
     "poly_sub",
     "poly2_mul",
@@ -244,6 +246,96 @@ def polynomial_matrix_determinant_4x4_into(m, out, scratch):
 
 
 @njit(cache=True)
+def _acc_product(a, la, b, lb, sign, out):
+    """``out[:la+lb-1] += sign * a[:la] * b[:lb]``."""
+    for i in range(la):
+        ai = sign * a[i]
+        for j in range(lb):
+            out[i + j] += ai * b[j]
+
+
+@njit(cache=True)
+def remainder_mod_quadratic_into(f, g, scratch):
+    """Reduce a quartic ``f`` modulo a quadratic ``g`` with constant leading coefficient: ``f = A x + B``.
+
+    ``f[k]`` (k = 0..4) and ``g[k]`` (k = 0..2) are the coefficients of ``x^k``,
+    univariate polynomials in another unknown y (rows of 2-D arrays, ascending
+    powers); ``g[2]`` must be a non-zero constant. With ``x^2 = alpha x + beta``
+    (mod g), ``alpha = -g1/g2``, ``beta = -g0/g2``. ``A`` and ``B`` land in
+    ``scratch[7]`` and ``scratch[8]``; ``scratch`` is ``(12, m)``, m >= 9.
+    At a common root x of f and g, ``A(y) x + B(y) = 0``.
+    """
+    m = scratch.shape[1]
+    for r in range(12):
+        for k in range(m):
+            scratch[r, k] = 0.0
+    alpha, beta = scratch[0], scratch[1]
+    lead = g[2, 0]
+    la = _length(g[1])
+    lb = _length(g[0])
+    for k in range(la):
+        alpha[k] = -g[1, k] / lead
+    for k in range(lb):
+        beta[k] = -g[0, k] / lead
+    # x^3 = (alpha^2 + beta) x + alpha beta ; x^4 = (alpha^3 + 2 alpha beta) x + (alpha^2 beta + beta^2)
+    a2, ab = scratch[2], scratch[3]
+    _acc_product(alpha, la, alpha, la, 1.0, a2)
+    _acc_product(alpha, la, beta, lb, 1.0, ab)
+    la2 = 2 * la - 1
+    lab = la + lb - 1
+    c3x = scratch[4]  # alpha^2 + beta
+    for k in range(max(la2, lb)):
+        c3x[k] = a2[k] + beta[k]
+    c4x, c4 = scratch[5], scratch[6]  # alpha^3 + 2 alpha beta, alpha^2 beta + beta^2
+    _acc_product(a2, la2, alpha, la, 1.0, c4x)
+    for k in range(lab):
+        c4x[k] += 2.0 * ab[k]
+    _acc_product(a2, la2, beta, lb, 1.0, c4)
+    _acc_product(beta, lb, beta, lb, 1.0, c4)
+    big_a, big_b = scratch[7], scratch[8]
+    lf0, lf1, lf2, lf3, lf4 = _length(f[0]), _length(f[1]), _length(f[2]), _length(f[3]), _length(f[4])
+    n3 = max(la2, lb)
+    n4x = max(la2 + la - 1, lab)
+    n4 = max(la2 + lb - 1, 2 * lb - 1)
+    _acc_product(f[4], lf4, c4x, n4x, 1.0, big_a)
+    _acc_product(f[3], lf3, c3x, n3, 1.0, big_a)
+    _acc_product(f[2], lf2, alpha, la, 1.0, big_a)
+    for k in range(lf1):
+        big_a[k] += f[1, k]
+    _acc_product(f[4], lf4, c4, n4, 1.0, big_b)
+    _acc_product(f[3], lf3, ab, lab, 1.0, big_b)
+    _acc_product(f[2], lf2, beta, lb, 1.0, big_b)
+    for k in range(lf0):
+        big_b[k] += f[0, k]
+
+
+@njit(cache=True)
+def resultant_with_quadratic_into(f, g, out, scratch):
+    """Resultant in x of a quartic ``f`` and a quadratic ``g`` whose leading coefficient is constant.
+
+    Arguments as for :func:`remainder_mod_quadratic_into`. With ``f = A x + B``
+    (mod g), the resultant divided by ``g2^3`` is ``A^2 g0 - A B g1 + B^2 g2``
+    (the product of f over the two roots of g, from their sum ``alpha`` and
+    product ``-beta``). This is the polynomial that the 4x4 dialytic
+    determinant of the ankle thesis's (4.27) expands to, up to a constant
+    factor, at a fraction of the cost. ``out`` receives its coefficients in y.
+    """
+    remainder_mod_quadratic_into(f, g, scratch)
+    big_a, big_b = scratch[7], scratch[8]
+    na = _length(big_a)
+    nb = _length(big_b)
+    sq_a, prod, sq_b = scratch[9], scratch[10], scratch[11]
+    _acc_product(big_a, na, big_a, na, 1.0, sq_a)
+    _acc_product(big_a, na, big_b, nb, 1.0, prod)
+    _acc_product(big_b, nb, big_b, nb, 1.0, sq_b)
+    for k in range(out.shape[0]):
+        out[k] = 0.0
+    _acc_product(sq_a, 2 * na - 1, g[0], _length(g[0]), 1.0, out)
+    _acc_product(prod, na + nb - 1, g[1], _length(g[1]), -1.0, out)
+    _acc_product(sq_b, 2 * nb - 1, g[2], 1, 1.0, out)
+
+
+@njit(cache=True)
 def polynomial_matrix_determinant_4x4(m):
     """Determinant of a 4x4 matrix of univariate polynomials, ``m[i, j, :]``.
 
@@ -257,6 +349,13 @@ def polynomial_matrix_determinant_4x4(m):
     scratch = np.zeros(3 * (2 * n - 1))
     polynomial_matrix_determinant_4x4_into(m, out, scratch)
     return out
+
+
+@njit(cache=True, inline="always")
+def _divide(a, b):
+    """``a / b`` for complex numbers with one real division (|b| is far from over/underflow here)."""
+    inv = 1.0 / (b.real * b.real + b.imag * b.imag)
+    return complex((a.real * b.real + a.imag * b.imag) * inv, (a.imag * b.real - a.real * b.imag) * inv)
 
 
 @njit(cache=True)
@@ -339,7 +438,7 @@ def poly_roots_aberth(coeffs, roots, max_iterations=200, tolerance=1e-14, warm_s
             if done[k]:
                 continue
             z = roots[k]
-            az = abs(z)
+            az = abs(z.real) + abs(z.imag)  # within sqrt(2) of |z|: enough for a rounding bound
             p = a[n]
             dp = 0.0 + 0.0j
             bound = absa[n]
@@ -348,19 +447,24 @@ def poly_roots_aberth(coeffs, roots, max_iterations=200, tolerance=1e-14, warm_s
                 p = p * z + a[m]
                 bound = bound * az + absa[m]
             # |p(z)| at the level of its own rounding error: z is as good as it gets
-            if abs(p) <= 4.0 * 2.220446049250313e-16 * bound:
+            if abs(p.real) + abs(p.imag) <= 4.0 * 2.220446049250313e-16 * bound:
                 done[k] = True
                 continue
-            ratio = p / dp if dp != 0 else p
-            s = 0.0 + 0.0j
+            ratio = _divide(p, dp) if dp != 0 else p
+            sr = 0.0
+            si = 0.0
             for j in range(n):
                 if j != k:
-                    diff = z - roots[j]
-                    if diff != 0:
-                        s += 1.0 / diff
-            step = ratio / (1.0 - ratio * s)
+                    dr = z.real - roots[j].real
+                    di = z.imag - roots[j].imag
+                    mag = dr * dr + di * di
+                    if mag != 0.0:  # 1/diff = conj(diff)/|diff|^2: one real division
+                        inv = 1.0 / mag
+                        sr += dr * inv
+                        si -= di * inv
+            step = _divide(ratio, 1.0 - ratio * complex(sr, si))
             roots[k] = z - step
-            if abs(step) <= tolerance * (1.0 + abs(roots[k])):
+            if abs(step.real) + abs(step.imag) <= tolerance * (1.0 + az):
                 done[k] = True
             else:
                 all_done = False

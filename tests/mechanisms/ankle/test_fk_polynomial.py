@@ -182,6 +182,19 @@ def test_eliminant_has_degree_8_and_the_thesis_roots(table41, variant):
     np.testing.assert_allclose(found, np.sort(expected), atol=2e-4)
 
 
+@pytest.mark.parametrize("mode", [1, 2])
+@pytest.mark.parametrize("variant", ["thesis", "x-first"])
+def test_reduced_eliminant_is_det_m2_up_to_a_constant(prototype, mode, variant):
+    """The batch path's eliminant (reduction of (4.22) modulo (4.23)) against det M2 (4.27)."""
+    rng = np.random.default_rng(9)
+    for q in rng.uniform(-0.08, 0.04, (5, 2)):
+        a = fk_polynomial(prototype, mode, q, variant=variant, eliminant="dialytic").coefficients
+        b = fk_polynomial(prototype, mode, q, variant=variant, eliminant="reduced").coefficients
+        k = np.argmax(np.abs(b))
+        ratio = a[k] / b[k]
+        np.testing.assert_allclose(a, ratio * b, rtol=1e-9, atol=1e-9 * np.max(np.abs(a)))
+
+
 def test_printed_p9_p14_term_gives_wrong_roots_deviation_d1(table41):
     """(4.26) prints P9 P14 in M2's row 4; with it the home root Y1 = 0 disappears."""
     wrong = fk_polynomial(table41, 1, Q_THESIS, variant="thesis", printed_typo=True).roots * 1e3
@@ -240,6 +253,10 @@ def test_batch_agrees_with_single_solves(prototype):
     sols, resid, counts = solve_forward_displacement_batch(prototype, 1, q)
     assert np.all(counts == 8)
     assert np.max(resid) < REFINE_TOLERANCE * prototype.characteristic_length**2
+    cold, _, _ = solve_forward_displacement_batch(prototype, 1, q, continuation=False, eliminant="dialytic")
+    # same solution sets (continuation + reduced eliminant vs cold start + det M2)
+    gap = np.abs(sols[:, :, None, :] - cold[:, None, :, :]).max(axis=-1).min(axis=-1)
+    assert np.max(gap) < 1e-11
     for k in (0, 17, 49):
         single = solve_forward_displacement(prototype, 1, q[k])
         np.testing.assert_allclose(sols[k], single.solutions, atol=1e-12)

@@ -44,6 +44,7 @@ from rehabkit.core.polynomials import (
     poly_roots_aberth,
     polynomial_matrix_determinant_4x4_into,
     quadratic_resultant_into,
+    resultant_with_quadratic_into,
 )
 from rehabkit.errors import InvalidParameterError
 from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode, check_mode
@@ -179,7 +180,7 @@ def _x_first_coefficients(geo, q1, q2, sigma, ws, uni):
 
 
 @njit(cache=True)
-def _elimination(geo, q1, q2, sigma, variant, printed_typo, ws, m2, uni, det_scratch, poly):
+def _elimination(geo, q1, q2, sigma, variant, printed_typo, ws, m2, uni, det_scratch, poly, dialytic, red_scratch):
     """The eliminant (4.28) by the dialytic steps (4.16)-(4.27), without allocating.
 
     Workspace: ``ws`` (11, 5, 5) receives, indexed ``[power of v, power of Y1]``
@@ -203,8 +204,16 @@ def _elimination(geo, q1, q2, sigma, variant, printed_typo, ws, m2, uni, det_scr
     # det M1 has total degree <= 4 in (v, Y1), so P(7+k) has degree <= k in Y1
     p7, p8, p9, p10, p11 = m1[4, :1], m1[3, :2], m1[2, :3], m1[1, :4], m1[0, :5]
     p12, p13, p14 = uni[0, :1], uni[1, :2], uni[2, :3]
+    if not dialytic and not printed_typo:
+        # the same eliminant as det M2, as the resultant of (4.22) and (4.23)
+        g = uni[3:6]  # (4.23) by powers of the second unknown: P14, P13, P12
+        g[0, :3] = p14
+        g[1, :2] = p13
+        g[2, :1] = p12
+        resultant_with_quadratic_into(m1, g, poly[: _DEGREE + 1], red_scratch)
+        return lam
     # M2 (4.27); its entries are polynomials in Y1 of degree <= 5
-    t1 = uni[3]
+    t1 = uni[6]
     m2[:, :, :] = 0.0
     _put(m2, 0, 1, p12, 1.0)
     _put(m2, 0, 2, p13, 1.0)
@@ -383,6 +392,7 @@ def _make_workspace():
         np.zeros((5, 5), dtype=np.complex128),  # Newton Jacobian
         np.zeros((2 * _DEGREE, 5), dtype=np.complex128),  # candidate solutions
         np.zeros(2 * _DEGREE),  # their residuals
+        np.zeros((12, 12)),  # reduction scratch
     )
 
 
@@ -455,7 +465,7 @@ def _same_solution(a, b):
 
 
 @njit(cache=True)
-def _solve_one(geo, q1, q2, sigma, variant, printed_typo, out, resid, refine_steps, work, warm):
+def _solve_one(geo, q1, q2, sigma, variant, printed_typo, dialytic, out, resid, refine_steps, work, warm):
     """All solutions for one actuator pair (scaled lengths) into ``out``; returns how many.
 
     Each root Y1 is back-substituted with the root of (4.23) that best
@@ -473,12 +483,14 @@ def _solve_one(geo, q1, q2, sigma, variant, printed_typo, out, resid, refine_ste
     lost in a cluster; the batch driver then retries from a cold start).
     """
     b, c, d1, d2, e13, e23 = geo[0], geo[1], geo[2], geo[3], geo[5], geo[6]
-    ws, m2, uni, det_scratch, poly, roots, f, jac, cands, cand_res = work
+    ws, m2, uni, det_scratch, poly, roots, f, jac, cands, cand_res, red_scratch = work
     q1e, q2e = q1, q2
     if variant == THESIS:  # (4.11)-(4.12) divide by q_i
         q1e = q1 if abs(q1) >= ZERO_Q_OFFSET else ZERO_Q_OFFSET
         q2e = q2 if abs(q2) >= ZERO_Q_OFFSET else ZERO_Q_OFFSET
-    lam = _elimination(geo, q1e, q2e, sigma, variant, printed_typo, ws, m2, uni, det_scratch, poly)
+    lam = _elimination(
+        geo, q1e, q2e, sigma, variant, printed_typo, ws, m2, uni, det_scratch, poly, dialytic, red_scratch
+    )
     scale = 0.0
     for k in range(_DEGREE + 1):
         scale = max(scale, abs(poly[k]))
@@ -569,7 +581,9 @@ WARM_START_RADIUS = 0.05
 
 
 @njit(cache=True)
-def _solve_batch(params, q, sigma, variant, printed_typo, refine_steps, out, resid, counts, order, continuation):
+def _solve_batch(
+    params, q, sigma, variant, printed_typo, dialytic, refine_steps, out, resid, counts, order, continuation
+):
     work = _make_workspace()
     last = -1
     for i in range(order.shape[0]):
@@ -578,19 +592,18 @@ def _solve_batch(params, q, sigma, variant, printed_typo, refine_steps, out, res
         if continuation and last >= 0 and counts[last] == _DEGREE:
             warm = max(abs(q[k, 0] - q[last, 0]), abs(q[k, 1] - q[last, 1])) < WARM_START_RADIUS
         q1, q2 = q[k, 0], q[k, 1]
-        found = _solve_one(params, q1, q2, sigma, variant, printed_typo, out[k], resid[k], refine_steps, work, warm)
+        args = (params, q1, q2, sigma, variant, printed_typo, dialytic)
+        found = _solve_one(*args, out[k], resid[k], refine_steps, work, warm)
         if found < 0 and warm:  # a root was lost from the warm start: start cold
-            found = _solve_one(
-                params, q1, q2, sigma, variant, printed_typo, out[k], resid[k], refine_steps, work, False
-            )
+            found = _solve_one(*args, out[k], resid[k], refine_steps, work, False)
         counts[k] = abs(found)
         last = k
 
 
 @njit(cache=True)
-def _eliminant(params, q1, q2, sigma, variant, printed_typo):
-    ws, m2, uni, det_scratch, poly, _, _, _, _, _ = _make_workspace()
-    _elimination(params, q1, q2, sigma, variant, printed_typo, ws, m2, uni, det_scratch, poly)
+def _eliminant(params, q1, q2, sigma, variant, printed_typo, dialytic):
+    ws, m2, uni, det_scratch, poly, _, _, _, _, _, red = _make_workspace()
+    _elimination(params, q1, q2, sigma, variant, printed_typo, ws, m2, uni, det_scratch, poly, dialytic, red)
     return poly[: _DEGREE + 1].copy()
 
 
@@ -627,15 +640,33 @@ def _variant(name: str) -> int:
         raise InvalidParameterError(f"elimination variant must be one of {sorted(_VARIANTS)}, got {name!r}") from None
 
 
+_ELIMINANTS = {"dialytic": True, "reduced": False}
+
+
+def _eliminant_method(name: str) -> bool:
+    try:
+        return _ELIMINANTS[name]
+    except KeyError:
+        raise InvalidParameterError(f"eliminant must be one of {sorted(_ELIMINANTS)}, got {name!r}") from None
+
+
 def fk_polynomial(
-    geometry: AnkleGeometry, mode, q: ArrayLike, variant: str = "thesis", printed_typo: bool = False
+    geometry: AnkleGeometry,
+    mode,
+    q: ArrayLike,
+    variant: str = "thesis",
+    printed_typo: bool = False,
+    eliminant: str = "dialytic",
 ) -> FKPolynomial:
     """The degree-8 polynomial in Y1 of eq. (4.28) and its roots, for one ``q = (q1, q2)`` in metres.
 
     ``variant="thesis"`` substitutes Z1, Z2 as in (4.11)-(4.12); ``"x-first"``
     substitutes X1, X2 instead (D8). ``printed_typo=True`` uses the "P9 P14"
     that (4.26) prints instead of "P8 P14", to show that it gives wrong roots (D1).
-    The polynomial is defined up to a constant factor.
+    ``eliminant="dialytic"`` expands det M2 (4.27); ``"reduced"`` computes the
+    same polynomial by reducing (4.22) modulo (4.23)
+    (:func:`rehabkit.core.polynomials.resultant_with_quadratic_into`). The
+    polynomial is defined up to a constant factor.
     """
     m = check_mode(geometry, mode)
     qq = _check_q(q).reshape(2)
@@ -645,7 +676,7 @@ def fk_polynomial(
     if v == THESIS:
         q1 = q1 if abs(q1) >= ZERO_Q_OFFSET else ZERO_Q_OFFSET
         q2 = q2 if abs(q2) >= ZERO_Q_OFFSET else ZERO_Q_OFFSET
-    poly = _eliminant(p, q1, q2, m.sigma, v, printed_typo)
+    poly = _eliminant(p, q1, q2, m.sigma, v, printed_typo, _eliminant_method(eliminant))
     roots = np.empty(_DEGREE, dtype=np.complex128)
     poly_roots_aberth(poly, roots, 200, 1e-15)
     # back to metres: Y1 = ell * y, so the coefficient of y^k scales by ell^-k
@@ -739,6 +770,7 @@ def solve_forward_displacement(
     variant: str = "x-first",
     refine_steps: int = 20,
     printed_typo: bool = False,
+    eliminant: str = "dialytic",
 ) -> FKSolutions:
     """All eight solutions of the forward displacement for ``q = (q1, q2)`` (m), thesis §4.2.1.
 
@@ -747,6 +779,8 @@ def solve_forward_displacement(
     elimination with X substituted, which keeps its precision when a slider
     passes q_i = 0 (D8). ``refine_steps`` Newton steps on the closure equations
     polish each solution (at most; they stop at REFINE_TOLERANCE).
+    ``eliminant`` is ``"dialytic"`` (det M2 of (4.27), the thesis's) or
+    ``"reduced"`` (the same polynomial, see :func:`fk_polynomial`).
     """
     m = check_mode(geometry, mode)
     qq = _check_q(q).reshape(2)
@@ -754,19 +788,10 @@ def solve_forward_displacement(
     sols = np.zeros((1, _DEGREE, 5), dtype=np.complex128)
     resid = np.zeros((1, _DEGREE))
     counts = np.zeros(1, dtype=np.int64)
-    _solve_batch(
-        p,
-        (qq / ell)[None, :],
-        m.sigma,
-        _variant(variant),
-        printed_typo,
-        refine_steps,
-        sols,
-        resid,
-        counts,
-        np.zeros(1, dtype=np.int64),
-        False,
-    )
+    method = _eliminant_method(eliminant)
+    one = np.zeros(1, dtype=np.int64)
+    args = (p, (qq / ell)[None, :], m.sigma, _variant(variant), printed_typo, method)
+    _solve_batch(*args, refine_steps, sols, resid, counts, one, False)
     return _assemble(geometry, m, qq, sols[0], resid[0], int(counts[0]), ell)
 
 
@@ -789,6 +814,7 @@ def solve_forward_displacement_batch(
     variant: str = "x-first",
     refine_steps: int = 20,
     continuation: bool = True,
+    eliminant: str = "reduced",
 ) -> tuple[NDArray, NDArray, NDArray]:
     """All solutions for a batch ``q`` of shape ``(n, 2)`` (m), in one compiled loop.
 
@@ -800,7 +826,9 @@ def solve_forward_displacement_batch(
     With ``continuation`` the inputs are visited in an order where consecutive
     ones are close, and each input's root finder starts from its
     predecessor's roots; the solutions are the same as from a cold start (a
-    test holds them together) and come in the input order.
+    test holds them together) and come in the input order. The eliminant is
+    computed by the reduction of (4.22) modulo (4.23) unless
+    ``eliminant="dialytic"``; it is the same polynomial as det M2.
     """
     m = check_mode(geometry, mode)
     qq = np.ascontiguousarray(_check_q(q).reshape(-1, 2))
@@ -809,5 +837,8 @@ def solve_forward_displacement_batch(
     resid = np.zeros((qq.shape[0], _DEGREE))
     counts = np.zeros(qq.shape[0], dtype=np.int64)
     order = _snake_order(qq) if continuation else np.arange(qq.shape[0], dtype=np.int64)
-    _solve_batch(p, qq / ell, m.sigma, _variant(variant), False, refine_steps, sols, resid, counts, order, continuation)
-    return sols * ell, resid * ell**2, counts
+    args = (p, qq / ell, m.sigma, _variant(variant), False, _eliminant_method(eliminant))
+    _solve_batch(*args, refine_steps, sols, resid, counts, order, continuation)
+    sols *= ell  # in place: a second 64-byte-per-entry array would cost more than the scaling
+    resid *= ell**2
+    return sols, resid, counts
