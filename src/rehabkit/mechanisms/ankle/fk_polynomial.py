@@ -285,8 +285,8 @@ def _eval1(p, y):
 
 
 @njit(cache=True)
-def _residuals(u, geo, q1, q2, sigma, f, jac):
-    """The five closure equations (4.4)-(4.8) / (4.29)-(4.33) and their Jacobian."""
+def _residuals(u, geo, q1, q2, sigma, f):
+    """The five closure equations (4.4)-(4.8) / (4.29)-(4.33) at ``u = (X1, X2, Y1, Z1, Z2)``."""
     b, c, d1, d2, e12, e13, e23 = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5], geo[6]
     x1, x2, y, z1, z2 = u[0], u[1], u[2], u[3], u[4]
     dy2 = (1.0 - sigma) * (1.0 - sigma)  # (Y1 - Y2)^2 = dy2 * Y^2
@@ -295,6 +295,14 @@ def _residuals(u, geo, q1, q2, sigma, f, jac):
     f[2] = (x1 - x2) ** 2 + dy2 * y * y + (z1 - z2) ** 2 - e12 * e12
     f[3] = x1 * x1 + y * y + z1 * z1 - e13 * e13
     f[4] = x2 * x2 + y * y + z2 * z2 - e23 * e23
+
+
+@njit(cache=True)
+def _jacobian(u, geo, q1, q2, sigma, jac):
+    """Jacobian of :func:`_residuals` with respect to ``u``."""
+    b, c = geo[0], geo[1]
+    x1, x2, y, z1, z2 = u[0], u[1], u[2], u[3], u[4]
+    dy2 = (1.0 - sigma) * (1.0 - sigma)
     for i in range(5):
         for j in range(5):
             jac[i, j] = 0.0
@@ -364,12 +372,13 @@ def _refine(u, geo, q1, q2, sigma, max_steps, f, jac):
     """
     res = 0.0
     for step in range(max_steps + 1):
-        _residuals(u, geo, q1, q2, sigma, f, jac)
+        _residuals(u, geo, q1, q2, sigma, f)
         res = 0.0
         for i in range(5):
             res = max(res, _l1(f[i]))
         if res < REFINE_TOLERANCE or step == max_steps:
             break
+        _jacobian(u, geo, q1, q2, sigma, jac)
         for i in range(5):
             f[i] = -f[i]
         if not _solve5(jac, f):
@@ -407,7 +416,9 @@ def _second_unknown_candidates(y, m1, p12, p13, p14):
     xa = t / a_
     xb = c_ / t if t != 0 else xa
     # det M1 = P7 v^4 + ... + P11 with P(7+k) = m1[4 - k](y)
-    c0, c1, c2, c3, c4 = _eval1(m1[0], y), _eval1(m1[1], y), _eval1(m1[2], y), _eval1(m1[3], y), _eval1(m1[4], y)
+    # det M1 has total degree <= 4: the coefficient of v^k has degree <= 4 - k in y
+    c0, c1, c2 = _eval1(m1[0, :5], y), _eval1(m1[1, :4], y), _eval1(m1[2, :3], y)
+    c3, c4 = _eval1(m1[3, :2], y), m1[4, 0] + 0.0j
     errors = np.empty(2)
     for idx in range(2):
         v = xa if idx == 0 else xb
