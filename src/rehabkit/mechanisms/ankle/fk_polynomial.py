@@ -642,23 +642,22 @@ class FKPolynomial:
 
 
 _VARIANTS = {"thesis": THESIS, "x-first": X_FIRST}
-
-
-def _variant(name: str) -> int:
-    try:
-        return _VARIANTS[name]
-    except KeyError:
-        raise InvalidParameterError(f"elimination variant must be one of {sorted(_VARIANTS)}, got {name!r}") from None
-
-
 _ELIMINANTS = {"dialytic": True, "reduced": False}
 
 
-def _eliminant_method(name: str) -> bool:
+def _choice(table: dict, name: str, what: str):
     try:
-        return _ELIMINANTS[name]
+        return table[name]
     except KeyError:
-        raise InvalidParameterError(f"eliminant must be one of {sorted(_ELIMINANTS)}, got {name!r}") from None
+        raise InvalidParameterError(f"{what} must be one of {sorted(table)}, got {name!r}") from None
+
+
+def _variant(name: str) -> int:
+    return _choice(_VARIANTS, name, "elimination variant")
+
+
+def _eliminant_method(name: str) -> bool:
+    return _choice(_ELIMINANTS, name, "eliminant")
 
 
 def fk_polynomial(

@@ -204,6 +204,8 @@ def singularity_map(
     r2 = range_2 or (rom.lower[k2], rom.upper[k2])
     a1 = np.linspace(r1[0], r1[1], n1)
     a2 = np.linspace(r2[0], r2[1], n2)
+    for axis in (a1, a2):  # a node that should be the home angle is exactly 0, not 6e-15
+        axis[np.abs(axis) < 1e-12 * max(1.0, float(np.max(np.abs(axis))))] = 0.0
     g1, g2 = np.meshgrid(a1, a2)
     angles = np.zeros(g1.shape + (3,))
     angles[..., k1] = g1
