@@ -172,10 +172,13 @@ def test_ik_fk_round_trip_mode_2(geometry, angles):
         return
     q = solve_inverse_kinematics(geometry, 2, psi)
     fk = solve_forward_kinematics(geometry, 2, q, seed=psi + np.radians([0.0, 0.5, 0.5]))
-    # near the singular curve psi_z ~ 0 two working poses share q: accept either, but it must map to q
+    # near a type-2 singular curve (psi_z ~ 0 on both geometries, and another one of
+    # Table 4.1's) two working poses share q: accept either, but it must map to q
     np.testing.assert_allclose(solve_inverse_kinematics(geometry, 2, fk.angles, True), q, atol=1e-10)
-    if abs(angles[1]) > 3.0:  # away from the singular curve the pose is unique nearby
-        np.testing.assert_allclose(fk.angles, psi, atol=1e-9)
+    if np.max(np.abs(fk.angles - psi)) > 1e-9:
+        jac = actuation_jacobian(geometry, 2, psi)
+        sine = abs(np.linalg.det(jac)) / np.prod(np.linalg.norm(jac, axis=0))
+        assert sine < 0.05, (angles, sine)  # the columns of dq/dpsi are nearly parallel: a fold
     poly = solve_forward_displacement(geometry, 2, q)
     assert min(np.max(np.abs(a.angles - psi)) for a in poly.assembly_modes) < 1e-7
 

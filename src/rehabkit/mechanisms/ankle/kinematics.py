@@ -22,6 +22,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from rehabkit.core.rotations import (
@@ -224,30 +225,125 @@ def solve_forward_kinematics(
     if not np.all(np.isfinite(psi)):
         raise InvalidParameterError(f"seed angles must be finite, got {psi}")
     psi[m.locked_axis] = 0.0
-    active = list(m.active_axes)
-    start = psi.copy()
-    residual = math.inf
-    for iteration in range(1, max_iterations + 1):
-        pts = platform_points(geometry, psi)
-        radicand = leg_radicands(geometry, pts)
-        if np.any(radicand <= 0.0):
-            break
-        r = pts[:, 2] - np.sqrt(radicand) - qq
-        residual = float(np.max(np.abs(r)))
+    k1, k2 = m.active_axes
+    out = np.empty(3)
+    pts = np.empty((2, 3))
+    iterations, residual = _newton_kernel(
+        geometry.home_points, geometry.guide_x, geometry.c, geometry.rod_lengths,
+        k1, k2, qq, psi, tolerance, max_iterations, out, pts,
+    )  # fmt: skip
+    if iterations >= 0:
+        return ForwardKinematicsResult(out, pts, int(iterations), float(residual), "newton")
+    return _polynomial_fallback(geometry, m, qq, psi)
+
+
+@njit(cache=True)
+def _rotation_factors(psi, r):
+    """``r[0..2]`` = R_x, R_y, R_z and ``r[3..5]`` their derivatives by their own angle."""
+    for k in range(6):
+        for i in range(3):
+            for j in range(3):
+                r[k, i, j] = 0.0
+    cx, sx = np.cos(psi[0]), np.sin(psi[0])
+    cy, sy = np.cos(psi[1]), np.sin(psi[1])
+    cz, sz = np.cos(psi[2]), np.sin(psi[2])
+    r[0, 0, 0], r[0, 1, 1], r[0, 1, 2], r[0, 2, 1], r[0, 2, 2] = 1.0, cx, -sx, sx, cx
+    r[1, 1, 1], r[1, 0, 0], r[1, 0, 2], r[1, 2, 0], r[1, 2, 2] = 1.0, cy, sy, -sy, cy
+    r[2, 2, 2], r[2, 0, 0], r[2, 0, 1], r[2, 1, 0], r[2, 1, 1] = 1.0, cz, -sz, sz, cz
+    r[3, 1, 1], r[3, 1, 2], r[3, 2, 1], r[3, 2, 2] = -sx, -cx, cx, -sx
+    r[4, 0, 0], r[4, 0, 2], r[4, 2, 0], r[4, 2, 2] = -sy, cy, -cy, -sy
+    r[5, 0, 0], r[5, 0, 1], r[5, 1, 0], r[5, 1, 1] = -sz, -cz, cz, -sz
+
+
+@njit(cache=True)
+def _newton_kernel(home, guide_x, c, rods, k1, k2, q, seed, tolerance, max_iterations, out, pts):
+    """Compiled Newton iteration of :func:`solve_forward_kinematics` (same equations as the NumPy IK).
+
+    ``R = R_y R_z R_x`` (4.51); the residual is ``IK(psi) - q`` and the
+    Jacobian the derivative route (4.54) for unit rates of the two active
+    angles. Steps are least squares with a singular-value cut-off and never
+    rotate more than 0.2 rad. Returns
+    ``(iterations, residual)``, iterations -1 on failure.
+    """
+    psi = seed.copy()
+    r = np.empty((6, 3, 3))
+    order = (1, 2, 0)  # R = R_y R_z R_x: factor indices into r
+    jac = np.empty((2, 2))
+    res = np.empty(2)
+    for iteration in range(max_iterations + 1):
+        _rotation_factors(psi, r)
+        rot = r[1] @ r[2] @ r[0]
+        ok = True
+        residual = 0.0
+        sq = np.empty(2)
+        for i in range(2):
+            for a in range(3):
+                pts[i, a] = rot[a, 0] * home[i, 0] + rot[a, 1] * home[i, 1] + rot[a, 2] * home[i, 2]
+            rad = rods[i] ** 2 - (pts[i, 0] - guide_x[i]) ** 2 - (pts[i, 1] + c) ** 2
+            if not rad > 0.0:
+                ok = False
+                break
+            sq[i] = np.sqrt(rad)
+            res[i] = pts[i, 2] - sq[i] - q[i]
+            residual = max(residual, abs(res[i]))
+        if not ok:
+            return -1, np.inf
         if residual <= tolerance:
-            return ForwardKinematicsResult(psi, pts, iteration - 1, residual, "newton")
-        jac = actuation_jacobian(geometry, m, psi)
-        # least squares with a cut-off: at a type-2 singularity (the mode-2
-        # home) the step stays along the directions the actuators control
-        step = np.linalg.lstsq(jac, r, rcond=1e-10)[0]
-        # never rotate more than 0.2 rad in one step: keeps Newton on its branch
-        largest = float(np.max(np.abs(step)))
-        if largest > 0.2:
-            step *= 0.2 / largest
-        psi[active] -= step
-        if not np.all(np.isfinite(psi)):
+            for a in range(3):
+                out[a] = psi[a]
+            return iteration, residual
+        if iteration == max_iterations:
             break
-    return _polynomial_fallback(geometry, m, qq, start)
+        for col in range(2):
+            k = k1 if col == 0 else k2
+            # dR/dpsi_k: replace factor k of R_y R_z R_x by its derivative
+            f0 = r[order[0] + 3] if order[0] == k else r[order[0]]
+            f1 = r[order[1] + 3] if order[1] == k else r[order[1]]
+            f2 = r[order[2] + 3] if order[2] == k else r[order[2]]
+            drot = f0 @ f1 @ f2
+            for i in range(2):
+                vx = drot[0, 0] * home[i, 0] + drot[0, 1] * home[i, 1] + drot[0, 2] * home[i, 2]
+                vy = drot[1, 0] * home[i, 0] + drot[1, 1] * home[i, 1] + drot[1, 2] * home[i, 2]
+                vz = drot[2, 0] * home[i, 0] + drot[2, 1] * home[i, 1] + drot[2, 2] * home[i, 2]
+                jac[i, col] = vz + ((pts[i, 0] - guide_x[i]) * vx + (pts[i, 1] + c) * vy) / sq[i]
+        # least squares through the eigen-decomposition of J^T J, dropping a
+        # direction whose singular value is below 1e-10 of the largest (the
+        # mode-2 home singularity): the step stays along what the actuators control
+        a11 = jac[0, 0] ** 2 + jac[1, 0] ** 2
+        a22 = jac[0, 1] ** 2 + jac[1, 1] ** 2
+        a12 = jac[0, 0] * jac[0, 1] + jac[1, 0] * jac[1, 1]
+        b1 = jac[0, 0] * res[0] + jac[1, 0] * res[1]
+        b2 = jac[0, 1] * res[0] + jac[1, 1] * res[1]
+        mean = 0.5 * (a11 + a22)
+        spread = np.sqrt(0.25 * (a11 - a22) ** 2 + a12 * a12)
+        big, small = mean + spread, mean - spread
+        if not big > 0.0:
+            return -1, residual
+        if small > 1e-20 * big:
+            det = a11 * a22 - a12 * a12
+            s1 = (a22 * b1 - a12 * b2) / det
+            s2 = (a11 * b2 - a12 * b1) / det
+        else:
+            # eigenvector of the large eigenvalue
+            if abs(a12) > 0.0:
+                e1, e2 = big - a22, a12
+            elif a11 >= a22:
+                e1, e2 = 1.0, 0.0
+            else:
+                e1, e2 = 0.0, 1.0
+            norm = np.sqrt(e1 * e1 + e2 * e2)
+            e1, e2 = e1 / norm, e2 / norm
+            t = (e1 * b1 + e2 * b2) / big
+            s1, s2 = t * e1, t * e2
+        largest = max(abs(s1), abs(s2))
+        if not largest < np.inf:
+            return -1, np.inf
+        if largest > 0.2:
+            s1 *= 0.2 / largest
+            s2 *= 0.2 / largest
+        psi[k1] -= s1
+        psi[k2] -= s2
+    return -1, residual
 
 
 def _polynomial_fallback(geometry, mode, q, seed) -> ForwardKinematicsResult:
