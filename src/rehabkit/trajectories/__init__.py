@@ -1,0 +1,1 @@
+"""Reference trajectories: rest-to-rest profiles, polynomials, therapy programmes, gait."""

@@ -1,0 +1,128 @@
+"""Rest-to-rest profiles: the degree-10 "Bezier" polynomial of the ankle thesis.
+
+Eqs. (4.92)-(4.94) and (6.30) (after Sira-Ramirez & Agrawal, *Differentially
+Flat Systems*): with ``rho = (t - t0)/(tf - t0)``,
+
+    phi(rho) = rho^5 (252 - 1050 rho + 1800 rho^2 - 1575 rho^3 + 700 rho^4 - 126 rho^5)
+
+rises from 0 to 1 with its first four derivatives zero at both ends, and
+``psi(t) = psi0 + (psif - psi0) phi(rho)``. Its derivatives simplify to
+``dphi/drho = 1260 rho^4 (1 - rho)^5`` and
+``d2phi/drho2 = 1260 rho^3 (1 - rho)^4 (4 - 9 rho)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from rehabkit.errors import InvalidParameterError
+
+__all__ = ["SIGMA", "bezier_profile", "RestToRest", "PiecewiseProfile"]
+
+#: sigma_0..sigma_5 of (6.30), the gamma_1..gamma_6 of (4.92).
+SIGMA = (252.0, 1050.0, 1800.0, 1575.0, 700.0, 126.0)
+
+
+def bezier_profile(rho: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
+    """``(phi, dphi/drho, d2phi/drho2)`` at ``rho``, clamped to the rest values outside [0, 1]."""
+    r = np.clip(np.asarray(rho, dtype=float), 0.0, 1.0)
+    poly = sum(((-1) ** i) * s * r**i for i, s in enumerate(SIGMA))
+    phi = r**5 * poly
+    dphi = 1260.0 * r**4 * (1.0 - r) ** 5
+    ddphi = 1260.0 * r**3 * (1.0 - r) ** 4 * (4.0 - 9.0 * r)
+    return phi, dphi, ddphi
+
+
+def _finite(name: str, value: float) -> float:
+    v = float(value)
+    if not math.isfinite(v):
+        raise InvalidParameterError(f"{name} must be finite, got {value!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class RestToRest:
+    """One rest-to-rest segment from ``start`` at ``t0`` to ``end`` at ``tf`` (SI units of the quantity)."""
+
+    start: float
+    end: float
+    t0: float
+    tf: float
+
+    def __post_init__(self) -> None:
+        for name in ("start", "end", "t0", "tf"):
+            object.__setattr__(self, name, _finite(name, getattr(self, name)))
+        if not self.tf > self.t0:
+            raise InvalidParameterError(f"segment end time tf={self.tf} s must be after t0={self.t0} s")
+
+    @property
+    def duration(self) -> float:
+        return self.tf - self.t0
+
+    def evaluate(self, t: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
+        """Value, first and second time derivatives at ``t`` (held at the ends outside [t0, tf])."""
+        tt = np.asarray(t, dtype=float)
+        rho_dot = 1.0 / self.duration
+        phi, dphi, ddphi = bezier_profile((tt - self.t0) * rho_dot)
+        span = self.end - self.start
+        return self.start + span * phi, span * dphi * rho_dot, span * ddphi * rho_dot**2
+
+    def peak_rate(self) -> float:
+        """Largest |first derivative|: ``|end - start| * 2.60182419 / duration`` (at rho = 4/9)."""
+        return abs(self.end - self.start) * float(bezier_profile(4.0 / 9.0)[1]) / self.duration
+
+
+@dataclass(frozen=True)
+class PiecewiseProfile:
+    """Consecutive rest-to-rest segments of one quantity, held constant between and after them.
+
+    Segments must not overlap; each one starts from where the previous ended.
+    """
+
+    segments: tuple[RestToRest, ...]
+
+    def __post_init__(self) -> None:
+        segs = tuple(self.segments)
+        if not segs:
+            raise InvalidParameterError("a profile needs at least one segment")
+        for a, b in zip(segs, segs[1:]):
+            if b.t0 < a.tf - 1e-12:
+                raise InvalidParameterError(f"segments overlap: one ends at {a.tf} s, the next starts at {b.t0} s")
+            if abs(b.start - a.end) > 1e-12 * max(1.0, abs(a.end)):
+                raise InvalidParameterError(
+                    f"segment starting at {b.t0} s begins at {b.start}, but the previous one ended at {a.end}"
+                )
+        object.__setattr__(self, "segments", segs)
+
+    @classmethod
+    def through(cls, values: list[float], times: list[float]) -> PiecewiseProfile:
+        """Segments between consecutive ``values`` over consecutive ``times`` (len(times) = len(values))."""
+        if len(values) != len(times) or len(values) < 2:
+            raise InvalidParameterError("give at least two values and one time per value")
+        return cls(tuple(RestToRest(values[i], values[i + 1], times[i], times[i + 1]) for i in range(len(values) - 1)))
+
+    @property
+    def start_time(self) -> float:
+        return self.segments[0].t0
+
+    @property
+    def end_time(self) -> float:
+        return self.segments[-1].tf
+
+    def evaluate(self, t: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
+        tt = np.asarray(t, dtype=float)
+        pos = np.full(tt.shape, self.segments[0].start)
+        vel = np.zeros(tt.shape)
+        acc = np.zeros(tt.shape)
+        for seg in self.segments:
+            p, v, a = seg.evaluate(tt)
+            after = tt >= seg.t0
+            pos = np.where(after, p, pos)
+            inside = after & (tt <= seg.tf)
+            vel = np.where(inside, v, vel)
+            acc = np.where(inside, a, acc)
+        return pos, vel, acc
