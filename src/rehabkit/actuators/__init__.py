@@ -1,0 +1,1 @@
+"""Actuators: lead screws, DC motors, gearboxes and the datasheet catalogue."""
