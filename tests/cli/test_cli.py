@@ -145,3 +145,15 @@ def test_console_script_and_demo(tmp_path):
         timeout=120,
     )
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "Traceback" not in bad.stderr
+
+
+def test_statics(capsys):
+    p = run_json(capsys, "ankle", "statics", "--psi-x", "-29.8", "--massless")
+    assert p["rod1_force_N"] == pytest.approx(p["rod2_force_N"])
+    assert 300 < p["rod1_force_N"] < 316  # toward the thesis's 315 N peak at -30 deg
+    assert p["actuator1_force_N"] > 0 and abs(p["post_couple_Nm"]) < 1e-9
+    assert set(p["joint_forces_N"]) == {"0F1", "0F2", "1F3", "2F4", "3F5", "4F5", "0F5"}
+    p = run_json(capsys, "ankle", "statics", "--psi-x", "20", "--psi-y", "15")
+    assert p["masses"] == "prototype-estimate" and abs(p["post_couple_Nm"]) > 1e-3
+    code, _, err = run(capsys, "ankle", "statics", "--leg-load", "nan")
+    assert code == 2 and "--leg-load must be a finite" in err

@@ -240,3 +240,60 @@ def _fmt(v) -> str:
 
 
 __all__ = ["app", "math"]
+
+
+@app.command()
+def statics(
+    geometry_name: GeometryOpt = "prototype",
+    mode: ModeOpt = 1,
+    psi_x: PsiX = 0.0,
+    psi_y: PsiY = 0.0,
+    psi_z: PsiZ = 0.0,
+    massless: Annotated[
+        bool, typer.Option("--massless", help="Massless links (the thesis's static study, spec §7.5).")
+    ] = False,
+    no_passive_torque: Annotated[
+        bool, typer.Option("--no-passive-torque", help="Leave out the passive ankle torque M_P.")
+    ] = False,
+    leg_load: Annotated[float, typer.Option(help="Leg weight on the platform along -Y, N.")] = 157.0,
+    allow_beyond_range: BeyondOpt = False,
+    as_json: JsonOpt = False,
+) -> None:
+    """Joint reactions by stacked Newton-Euler statics with gravity, leg load and passive torque (§4.6)."""
+    from rehabkit.actuators.lead_screw import ACME_8MM
+    from rehabkit.mechanisms.ankle import statics as st
+
+    if not np.isfinite(leg_load) or leg_load < 0:
+        raise ValueError(f"--leg-load must be a finite non-negative force, got {leg_load} N")
+    g, m = _setup(geometry_name, mode)
+    masses = st.MASSLESS if massless else st.PROTOTYPE_MASSES
+    loads = st.AnkleLoads(leg_load=np.array([0.0, -leg_load, 0.0]), passive_torque=not no_passive_torque)
+    angles = _rad(psi_x, psi_y, psi_z)
+    f = st.solve_joint_forces(g, m, angles, masses, loads, allow_beyond_range=allow_beyond_range)
+    payload = {
+        "rod1_force_N": f.rod_forces[0],
+        "rod2_force_N": f.rod_forces[1],
+        "actuator1_force_N": f.actuator_forces[0],
+        "actuator2_force_N": f.actuator_forces[1],
+        "screw1_torque_Nm": float(ACME_8MM.torque_to_move(f.actuator_forces[0])),
+        "screw2_torque_Nm": float(ACME_8MM.torque_to_move(f.actuator_forces[1])),
+        "post_force_N": f.force("0F5").tolist(),
+        "post_couple_Nm": f.couple,
+        "passive_torque_Nm": float(st.passive_ankle_torque(angles[0])) if not no_passive_torque else 0.0,
+        "joint_forces_N": {name: f.force(name).tolist() for name in f.NAMES},
+        "masses": masses.name,
+        "residual": f.residual,
+    }
+    emit(
+        payload,
+        as_json,
+        lambda p: table(
+            f"Statics, {g.name}, mode {int(m)} ({masses.name} links); rods: + = compression",
+            ["quantity", "leg 1", "leg 2"],
+            [
+                ["rod force (N)", p["rod1_force_N"], p["rod2_force_N"]],
+                ["actuator force (N)", p["actuator1_force_N"], p["actuator2_force_N"]],
+                ["screw torque (N m)", p["screw1_torque_Nm"], p["screw2_torque_Nm"]],
+            ],
+        ),
+    )

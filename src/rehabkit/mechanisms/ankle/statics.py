@@ -1,0 +1,325 @@
+"""Joint reaction forces of the ankle robot by stacked Newton-Euler equations (thesis §4.6-4.7).
+
+Five bodies (Fig. 4.9): carriages 1 and 2, rods 3 and 4, platform 5. The
+unknowns are the seven joint forces of the thesis,
+``F = [0F1, 0F2, 1F3, 2F4, 3F5, 4F5, 0F5]`` (iFj: the force body i exerts on
+body j), plus the couple ``tau_c`` that the RR joint at O transmits about
+``n = j x s / |j x s|``, the direction perpendicular to both of its axes
+(deviation D16: without it the system is inconsistent at every pose with
+psi_y != 0). The 24 equations are assembled in code, eqs. (4.72)-(4.79) for
+statics and (4.83)-(4.90) for dynamics (with gravity, D17):
+
+* carriage i: ``0Fi - iF(i+2) + W_i = m_i a_i``;
+* rod: ``F_U - F_S + W = m a_G`` and, about its centre of gravity,
+  ``(A - G) x F_U - (B - G) x F_S = I_G alpha + omega x I_G omega``
+  (the lever arm is ``B - A``, D18);
+* platform: ``3F5 + 4F5 + 0F5 + F_P + W5 = m5 a_G5`` and, about the fixed
+  point O, ``B1 x 3F5 + B2 x 4F5 + tau_c n + M_P + G5 x W5 = I_O alpha + omega x I_O omega``.
+
+Each rod's moment about its own axis is 0 = 0 (the rod may spin), so the 24
+equations have rank 22; they are solved by least squares and the residual is
+reported. Forces are in N, torques in N m, lengths in m, angles in rad.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from rehabkit.errors import InvalidParameterError, SingularConfigurationError
+from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, check_mode, check_pose
+from rehabkit.mechanisms.ankle.kinematics import ROTATION_ORDER
+from rehabkit.mechanisms.ankle.velocity import second_rr_axis
+
+__all__ = [
+    "GRAVITY",
+    "LEG_LOAD",
+    "PASSIVE_TORQUE_COEFFICIENTS",
+    "passive_ankle_torque",
+    "AnkleLoads",
+    "AnkleMassModel",
+    "MASSLESS",
+    "PROTOTYPE_MASSES",
+    "JointForces",
+    "solve_joint_forces",
+]
+
+#: g = [0, -9.81, 0] m/s^2 (thesis §4.6: Y is up along the post).
+GRAVITY = np.array([0.0, -9.81, 0.0])
+
+#: F_P, the weight of an average leg (Plagenhoef et al. 1983), along -Y through O.
+LEG_LOAD = np.array([0.0, -157.0, 0.0])
+
+#: M_P(psi_x) of eq. (4.79)/(6.31), psi_x in degrees, N m: 4th-order fit of
+#: Andrade et al. 2016, highest power first.
+PASSIVE_TORQUE_COEFFICIENTS = (4.2614e-6, -6.4331e-4, 0.0212, -0.4632, 4.9973)
+
+
+def passive_ankle_torque(psi_x: ArrayLike) -> NDArray:
+    """Passive ankle flexion/extension torque M_P (N m) at ``psi_x`` (rad), eq. (6.31).
+
+    The polynomial takes degrees (spec I22: only degrees give the 30-65 N m
+    scale and the 315 N / 70 N forces the thesis reports).
+    """
+    return np.polyval(PASSIVE_TORQUE_COEFFICIENTS, np.degrees(np.asarray(psi_x, dtype=float)))
+
+
+@dataclass(frozen=True)
+class AnkleLoads:
+    """External loads on the platform.
+
+    ``passive_axis``: the thesis applies M_P about the global X axis even when
+    psi_y != 0 (spec I21, ``"global-x"``, the default); ``"flexion-axis"``
+    applies it about the rotated flexion axis ``R_y x``.
+    """
+
+    leg_load: NDArray = field(default_factory=lambda: LEG_LOAD.copy())
+    passive_torque: bool = True
+    passive_axis: Literal["global-x", "flexion-axis"] = "global-x"
+    gravity: NDArray = field(default_factory=lambda: GRAVITY.copy())
+
+    def __post_init__(self) -> None:
+        for key in ("leg_load", "gravity"):
+            v = np.asarray(getattr(self, key), dtype=float)
+            if v.shape != (3,) or not np.all(np.isfinite(v)):
+                raise InvalidParameterError(f"{key} must be a finite 3-vector, got {getattr(self, key)!r}")
+            object.__setattr__(self, key, v)
+        if self.passive_axis not in ("global-x", "flexion-axis"):
+            raise InvalidParameterError(f"passive_axis must be 'global-x' or 'flexion-axis', got {self.passive_axis!r}")
+
+
+def _inertia_ok(name: str, tensor: NDArray) -> NDArray:
+    t = np.asarray(tensor, dtype=float)
+    if t.shape != (3, 3) or not np.all(np.isfinite(t)) or not np.allclose(t, t.T, atol=1e-12):
+        raise InvalidParameterError(f"inertia {name} must be a finite symmetric 3x3 matrix")
+    eig = np.linalg.eigvalsh(t)
+    if eig.min() < -1e-15 or (eig.sum() > 0 and 2 * eig.max() > eig.sum() * (1 + 1e-9)):
+        raise InvalidParameterError(f"inertia {name} is not physical: principal moments {eig} (kg m^2)")
+    return t
+
+
+@dataclass(frozen=True)
+class AnkleMassModel:
+    """Masses and inertias of the five bodies (SI).
+
+    ``rod_cog_fraction``: l_G / d, the centre of gravity of each rod from its
+    U joint. ``platform_cog``: G5 in platform coordinates (the frame that
+    coincides with the global one at home). Inertia tensors are about the
+    centres of gravity, in body coordinates; rods are slender along their
+    axis (the axial component is ignored, see :func:`_rod_inertia_world`).
+    """
+
+    carriage_mass: float
+    rod_mass: float
+    rod_cog_fraction: float
+    rod_transverse_inertia: float
+    platform_mass: float
+    platform_cog: NDArray
+    platform_inertia: NDArray
+    name: str = "custom"
+
+    def __post_init__(self) -> None:
+        for key in ("carriage_mass", "rod_mass", "platform_mass", "rod_transverse_inertia"):
+            v = getattr(self, key)
+            if not (math.isfinite(v) and v >= 0):
+                raise InvalidParameterError(f"{key} must be >= 0 and finite, got {v!r}")
+        if not (0.0 <= self.rod_cog_fraction <= 1.0):
+            raise InvalidParameterError(f"rod_cog_fraction must be in [0, 1], got {self.rod_cog_fraction}")
+        cog = np.asarray(self.platform_cog, dtype=float)
+        if cog.shape != (3,) or not np.all(np.isfinite(cog)):
+            raise InvalidParameterError(f"platform_cog must be a finite 3-vector, got {self.platform_cog!r}")
+        object.__setattr__(self, "platform_cog", cog)
+        object.__setattr__(self, "platform_inertia", _inertia_ok("platform_inertia", self.platform_inertia))
+
+
+#: Massless links: the thesis's static re-computation (spec §7.5).
+MASSLESS = AnkleMassModel(0.0, 0.0, 0.5, 0.0, 0.0, np.zeros(3), np.zeros((3, 3)), name="massless")
+
+
+def _prototype_masses() -> AnkleMassModel:
+    """Documented estimates for the prototype (the thesis gives only the carriage mass).
+
+    * carriage: 0.2824474643 kg (Table 6.1);
+    * rod: 5.22 g, the "Varilla" drawing (spec §1.6), centre of gravity at
+      mid-length, slender-rod inertia m d^2 / 12 with d = 206 mm;
+    * platform: 344.9 g = "Base Movil" 302.88 g + "BR" 37.67 g + "BP2" 4.35 g;
+      its centre of gravity assumed at the centroid of the triangle O, B1, B2
+      (0, 0, 2h/3) = (0, 0, 108.39) mm, inertia of a uniform 120 x 10 x 200 mm
+      plate about it (X lateral, Y thickness, Z along the foot).
+    """
+    m5 = 0.30288 + 0.03767 + 0.00435
+    a, t, length = 0.120, 0.010, 0.200
+    inertia = (m5 / 12.0) * np.diag([t**2 + length**2, a**2 + length**2, a**2 + t**2])
+    h = 0.16257983565
+    return AnkleMassModel(
+        carriage_mass=0.2824474643,
+        rod_mass=0.00522,
+        rod_cog_fraction=0.5,
+        rod_transverse_inertia=0.00522 * 0.206**2 / 12.0,
+        platform_mass=m5,
+        platform_cog=np.array([0.0, 0.0, 2.0 * h / 3.0]),
+        platform_inertia=inertia,
+        name="prototype-estimate",
+    )
+
+
+PROTOTYPE_MASSES = _prototype_masses()
+
+
+@dataclass(frozen=True)
+class JointForces:
+    """Joint reactions for a batch of poses (leading dimension ``...``).
+
+    ``forces``: ``(..., 7, 3)`` in the thesis's order 0F1, 0F2, 1F3, 2F4, 3F5,
+    4F5, 0F5 (N); ``couple``: ``(...)`` tau_c about ``couple_axis`` (N m);
+    ``rod_forces``: axial force of each rod, compression positive (N);
+    ``actuator_forces``: the Z component of 0F1, 0F2, the force each actuator
+    applies to its carriage along its guide (N); ``residual``: max |A F - B|.
+    """
+
+    forces: NDArray
+    couple: NDArray
+    couple_axis: NDArray
+    rod_forces: NDArray
+    actuator_forces: NDArray
+    residual: NDArray
+
+    NAMES = ("0F1", "0F2", "1F3", "2F4", "3F5", "4F5", "0F5")
+
+    def force(self, name: str) -> NDArray:
+        return self.forces[..., self.NAMES.index(name), :]
+
+
+def _skew(v: NDArray) -> NDArray:
+    out = np.zeros(v.shape[:-1] + (3, 3))
+    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
+    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
+    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
+    return out
+
+
+def _rod_inertia_world(u: NDArray, transverse: float) -> NDArray:
+    """Slender rod: ``I = I_t (1 - u u^T)`` in the global frame."""
+    return transverse * (np.eye(3) - u[..., :, None] * u[..., None, :])
+
+
+def solve_joint_forces(
+    geometry: AnkleGeometry,
+    mode,
+    angles: ArrayLike,
+    masses: AnkleMassModel = MASSLESS,
+    loads: AnkleLoads | None = None,
+    motion=None,
+    allow_beyond_range: bool = False,
+) -> JointForces:
+    """All joint reaction forces at platform angles ``(..., 3)`` (rad).
+
+    Without ``motion`` this is the statics of §4.6; with a
+    :class:`rehabkit.mechanisms.ankle.dynamics.LinkMotion` it is the
+    inverse dynamics of §4.7 (the link accelerations enter the right-hand side).
+
+    Raises
+    ------
+    SingularConfigurationError
+        The stacked system has rank below 22 (a rod perpendicular to its guide,
+        or a type-2 singular pose, where no finite forces balance the load).
+    """
+    from rehabkit.core.rotations import rotation_from_angles
+    from rehabkit.mechanisms.ankle.kinematics import leg_radicands, platform_points, solve_inverse_kinematics
+
+    loads = AnkleLoads() if loads is None else loads
+    m = check_mode(geometry, mode)
+    a = check_pose(geometry, m, angles, allow_beyond_range)
+    pts = platform_points(geometry, a)  # (..., 2, 3): B1, B2
+    if np.any(leg_radicands(geometry, pts) < 0):
+        solve_inverse_kinematics(geometry, m, a, allow_beyond_range=True)  # raises the named error
+    q = solve_inverse_kinematics(geometry, m, a, allow_beyond_range=True)
+    guide = geometry.guide_points(q)  # A1, A2
+    shape = a.shape[:-1]
+    rot = rotation_from_angles(a, ROTATION_ORDER)
+    g = loads.gravity
+    u = (pts - guide) / geometry.rod_lengths[:, None]  # rod directions A -> B
+
+    mat = np.zeros(shape + (24, 22))
+    rhs = np.zeros(shape + (24,))
+    eye = np.broadcast_to(np.eye(3), shape + (3, 3))
+    col = {name: 3 * k for k, name in enumerate(JointForces.NAMES)}  # column of each force, tau_c at 21
+
+    kin = motion
+    # carriages (rows 0-5): 0Fi - iF(i+2) = m_i a_i - W_i
+    for i, (own, rod_end) in enumerate((("0F1", "1F3"), ("0F2", "2F4"))):
+        r0 = 3 * i
+        mat[..., r0 : r0 + 3, col[own] : col[own] + 3] = eye
+        mat[..., r0 : r0 + 3, col[rod_end] : col[rod_end] + 3] = -eye
+        acc = np.zeros(shape + (3,)) if kin is None else kin.carriage_acceleration[..., i, :]
+        rhs[..., r0 : r0 + 3] = masses.carriage_mass * (acc - g)
+    # rods (rows 6-17): F_U - F_S = m a_G - W ; (A-G) x F_U - (B-G) x F_S = I alpha + w x I w
+    for i, (f_u, f_s) in enumerate((("1F3", "3F5"), ("2F4", "4F5"))):
+        r0 = 6 + 6 * i
+        cog = guide[..., i, :] + masses.rod_cog_fraction * (pts[..., i, :] - guide[..., i, :])
+        mat[..., r0 : r0 + 3, col[f_u] : col[f_u] + 3] = eye
+        mat[..., r0 : r0 + 3, col[f_s] : col[f_s] + 3] = -eye
+        mat[..., r0 + 3 : r0 + 6, col[f_u] : col[f_u] + 3] = _skew(guide[..., i, :] - cog)
+        mat[..., r0 + 3 : r0 + 6, col[f_s] : col[f_s] + 3] = -_skew(pts[..., i, :] - cog)
+        acc = np.zeros(shape + (3,)) if kin is None else kin.rod_cog_acceleration[..., i, :]
+        rhs[..., r0 : r0 + 3] = masses.rod_mass * (acc - g)
+        if kin is not None and masses.rod_transverse_inertia > 0:
+            inertia = _rod_inertia_world(u[..., i, :], masses.rod_transverse_inertia)
+            w, al = kin.rod_angular_velocity[..., i, :], kin.rod_angular_acceleration[..., i, :]
+            iw = np.einsum("...ij,...j->...i", inertia, w)
+            rhs[..., r0 + 3 : r0 + 6] = np.einsum("...ij,...j->...i", inertia, al) + np.cross(w, iw)
+    # platform (rows 18-23), moments about the fixed point O
+    mat[..., 18:21, col["3F5"] : col["3F5"] + 3] = eye
+    mat[..., 18:21, col["4F5"] : col["4F5"] + 3] = eye
+    mat[..., 18:21, col["0F5"] : col["0F5"] + 3] = eye
+    mat[..., 21:24, col["3F5"] : col["3F5"] + 3] = _skew(pts[..., 0, :])
+    mat[..., 21:24, col["4F5"] : col["4F5"] + 3] = _skew(pts[..., 1, :])
+    s = second_rr_axis(pts, m)
+    n = np.cross(np.broadcast_to([0.0, 1.0, 0.0], s.shape), s)
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    mat[..., 21:24, 21] = n
+    g5 = np.einsum("...ij,j->...i", rot, masses.platform_cog)  # G5 from O, rotated (D19)
+    weight5 = masses.platform_mass * g
+    acc5 = np.zeros(shape + (3,)) if kin is None else kin.platform_cog_acceleration
+    rhs[..., 18:21] = masses.platform_mass * acc5 - weight5 - loads.leg_load
+    moment = np.cross(g5, weight5)
+    if loads.passive_torque:
+        axis = np.array([1.0, 0.0, 0.0])
+        if loads.passive_axis == "flexion-axis":
+            axis = np.stack([np.cos(a[..., 1]), np.zeros(shape), -np.sin(a[..., 1])], axis=-1)
+        moment = moment + passive_ankle_torque(a[..., 0])[..., None] * axis
+    dyn = np.zeros(shape + (3,))
+    if kin is not None and masses.platform_mass > 0:
+        i_g = rot @ masses.platform_inertia @ np.swapaxes(rot, -1, -2)
+        r2 = np.sum(g5 * g5, axis=-1)[..., None, None]
+        i_o = i_g + masses.platform_mass * (r2 * np.eye(3) - g5[..., :, None] * g5[..., None, :])
+        w, al = kin.platform_angular_velocity, kin.platform_angular_acceleration
+        dyn = np.einsum("...ij,...j->...i", i_o, al) + np.cross(w, np.einsum("...ij,...j->...i", i_o, w))
+    rhs[..., 21:24] = dyn - moment
+
+    sv = np.linalg.svd(mat, compute_uv=False)
+    if np.any(sv[..., 21] < 1e-9 * sv[..., 0]):
+        raise SingularConfigurationError(
+            "the joint-force system has rank below 22 at this pose (a rod perpendicular to its guide or a "
+            f"type-2 singularity): smallest kept singular value ratio {float(np.min(sv[..., 21] / sv[..., 0])):.3g}, "
+            "limit 1e-9"
+        )
+    pinv = np.linalg.pinv(mat, rcond=1e-10)
+    sol = np.einsum("...ij,...j->...i", pinv, rhs)
+    residual = np.max(np.abs(np.einsum("...ij,...j->...i", mat, sol) - rhs), axis=-1)
+    forces = sol[..., :21].reshape(shape + (7, 3))
+    rod_forces = np.stack(
+        [np.sum(forces[..., 4, :] * u[..., 0, :], axis=-1), np.sum(forces[..., 5, :] * u[..., 1, :], axis=-1)], axis=-1
+    )
+    return JointForces(
+        forces=forces,
+        couple=sol[..., 21],
+        couple_axis=n,
+        rod_forces=rod_forces,
+        actuator_forces=np.stack([forces[..., 0, 2], forces[..., 1, 2]], axis=-1),
+        residual=residual,
+    )
