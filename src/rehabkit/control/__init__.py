@@ -1,0 +1,1 @@
+"""Controllers and observers: backstepping, extended state observers, PD with gravity compensation."""

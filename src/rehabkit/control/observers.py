@@ -1,0 +1,69 @@
+"""Extended state (GPI) observer of the ankle thesis, eqs. (6.27)-(6.29).
+
+For ``x1' = x2``, ``x2' = Phi + g u`` with measured x1 and known input gain
+g = beta/J_eq, the fourth-order observer
+
+    y1' = y2 + l3 e,   y2' = eta1 + g u + l2 e,   eta1' = eta2 + l1 e,   eta2' = l0 e,   e = x1 - y1
+
+estimates x2 by y2 and the lumped disturbance Phi by eta1. Its error
+polynomial is ``(s^2 + 2 zeta wn s + wn^2)^2`` (6.28), which gives (6.29):
+``l0 = wn^4, l1 = 4 zeta wn^3, l2 = 4 zeta^2 wn^2 + 2 wn^2, l3 = 4 zeta wn``.
+Table 6.1 uses zeta = 1 (the thesis's text asks for 0 < zeta < 1, spec I26;
+zeta = 1 is a critically damped double pair and is allowed).
+
+The observer runs at the controller's rate. It is discretised exactly for
+inputs held over a period (zero-order hold), so that its poles map to
+``exp(s T)`` whatever the period.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from scipy.linalg import expm
+
+from rehabkit.errors import InvalidParameterError
+
+__all__ = ["eso_gains", "eso_matrices", "discretize_eso", "eso_step"]
+
+
+def eso_gains(zeta: float, omega_n: float) -> tuple[float, float, float, float]:
+    """``(l0, l1, l2, l3)`` of eq. (6.29)."""
+    if not (math.isfinite(zeta) and zeta > 0):
+        raise InvalidParameterError(f"observer damping zeta must be positive, got {zeta}")
+    if not (math.isfinite(omega_n) and omega_n > 0):
+        raise InvalidParameterError(f"observer bandwidth omega_n must be positive, got {omega_n} rad/s")
+    w = omega_n
+    return w**4, 4 * zeta * w**3, 4 * zeta**2 * w**2 + 2 * w**2, 4 * zeta * w
+
+
+def eso_matrices(zeta: float, omega_n: float, input_gain: float) -> tuple[np.ndarray, np.ndarray]:
+    """Continuous ``(A, B)`` of ``z' = A z + B [x1, u]`` for ``z = (y1, y2, eta1, eta2)``."""
+    l0, l1, l2, l3 = eso_gains(zeta, omega_n)
+    a = np.array([[-l3, 1, 0, 0], [-l2, 0, 1, 0], [-l1, 0, 0, 1], [-l0, 0, 0, 0]], dtype=float)
+    b = np.array([[l3, 0], [l2, input_gain], [l1, 0], [l0, 0]], dtype=float)
+    return a, b
+
+
+def discretize_eso(zeta: float, omega_n: float, input_gain: float, period: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretisation ``z[k+1] = Ad z[k] + Bd [x1[k], u[k]]``."""
+    if not (math.isfinite(period) and period > 0):
+        raise InvalidParameterError(f"observer period must be positive, got {period} s")
+    a, b = eso_matrices(zeta, omega_n, input_gain)
+    aug = np.zeros((6, 6))
+    aug[:4, :4] = a
+    aug[:4, 4:] = b
+    e = expm(aug * period)
+    return e[:4, :4].copy(), e[:4, 4:].copy()
+
+
+@njit(cache=True)
+def eso_step(z, ad, bd, x1, u):
+    """Advance the observer state ``z`` (4,) in place over one period with ``x1`` and ``u`` held."""
+    n0 = ad[0, 0] * z[0] + ad[0, 1] * z[1] + ad[0, 2] * z[2] + ad[0, 3] * z[3] + bd[0, 0] * x1 + bd[0, 1] * u
+    n1 = ad[1, 0] * z[0] + ad[1, 1] * z[1] + ad[1, 2] * z[2] + ad[1, 3] * z[3] + bd[1, 0] * x1 + bd[1, 1] * u
+    n2 = ad[2, 0] * z[0] + ad[2, 1] * z[1] + ad[2, 2] * z[2] + ad[2, 3] * z[3] + bd[2, 0] * x1 + bd[2, 1] * u
+    n3 = ad[3, 0] * z[0] + ad[3, 1] * z[1] + ad[3, 2] * z[2] + ad[3, 3] * z[3] + bd[3, 0] * x1 + bd[3, 1] * u
+    z[0], z[1], z[2], z[3] = n0, n1, n2, n3

@@ -1,0 +1,304 @@
+"""Closed-loop simulation of the ankle robot: encoders, backstepping + ESO per actuator, supervisor.
+
+The control structure of thesis Ch. 6 (spec §10): platform angle references
+go through the inverse kinematics to slider references ``(q*, q*', q*'')``;
+each actuator is controlled independently by backstepping (6.23) with the
+extended state observer (6.27) estimating its velocity and the lumped
+disturbance; encoders quantise the slider positions at 150 counts/mm; a
+supervisor stops the run with a voltage ramp-down when something is wrong.
+The loop is :func:`rehabkit.sim.loop.run_fixed_rate`; the plant is
+:mod:`rehabkit.mechanisms.ankle.plant`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from rehabkit.actuators.dc_motor import ScrewActuator, encoder_counts_per_metre
+from rehabkit.control.backstepping import backstepping_voltage, saturate
+from rehabkit.control.observers import discretize_eso, eso_step
+from rehabkit.errors import InvalidParameterError
+from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode, check_mode
+from rehabkit.mechanisms.ankle.kinematics import (
+    _newton_kernel,
+    inverse_acceleration_by_derivative,
+    inverse_velocity_by_derivative,
+    solve_inverse_kinematics,
+)
+from rehabkit.mechanisms.ankle.plant import AUX_SIZE, platform_load, plant_step
+from rehabkit.mechanisms.ankle.statics import (
+    GRAVITY,
+    PASSIVE_TORQUE_COEFFICIENTS,
+    PROTOTYPE_MASSES,
+    AnkleMassModel,
+)
+from rehabkit.sim.loop import run_fixed_rate
+from rehabkit.sim.metrics import max_abs, rms, time_at_limit
+from rehabkit.sim.safety import Fault, FaultKind, StopReason
+
+__all__ = ["ControllerGains", "SupervisorLimits", "ClosedLoopResult", "run_closed_loop"]
+
+SPIKE_SIZE = 0.05  # m: the absurd jump of a "sensor-spike" fault
+
+
+@dataclass(frozen=True)
+class ControllerGains:
+    """Backstepping and observer gains (Table 6.1) and the control period."""
+
+    k1: float = 600.0
+    k2: float = 580.0
+    zeta: float = 1.0
+    omega_n: float = 40.0
+    period: float = 1e-3
+
+    def __post_init__(self) -> None:
+        for key in ("k1", "k2", "zeta", "omega_n", "period"):
+            v = getattr(self, key)
+            if not (math.isfinite(v) and v > 0):
+                raise InvalidParameterError(f"controller {key} must be positive and finite, got {v!r}")
+        if self.period > 0.05:
+            raise InvalidParameterError(f"control period {self.period} s is longer than the 50 ms limit")
+
+
+@dataclass(frozen=True)
+class SupervisorLimits:
+    """When the supervisor stops a run (SI). ``det_a`` is |det A| / (e13 e23 c); 0 disables that check."""
+
+    tracking_error: float = 5e-3
+    saturation_time: float = 0.5
+    det_a: float = 1e-2
+    sensor_jump: float = 5e-3
+    ramp_time: float = 0.2
+
+    def __post_init__(self) -> None:
+        for key in ("tracking_error", "saturation_time", "sensor_jump", "ramp_time"):
+            v = getattr(self, key)
+            if not (math.isfinite(v) and v > 0):
+                raise InvalidParameterError(f"supervisor limit {key} must be positive and finite, got {v!r}")
+        if not (math.isfinite(self.det_a) and 0 <= self.det_a < 1):
+            raise InvalidParameterError(f"supervisor det_a limit must be in [0, 1), got {self.det_a}")
+
+
+@njit(cache=True)
+def encoder_sensor(t, x, params, y):
+    """Quantised slider positions; a dropped encoder reads NaN (status 1)."""
+    counts, dropout_time, spike_time, spike_size, dt = params
+    status = 0
+    for j in range(2):
+        if t >= dropout_time[j]:
+            y[j] = np.nan
+            status = 1
+        else:
+            y[j] = np.round(x[j] * counts) / counts
+            if abs(t - spike_time[j]) < 0.5 * dt:
+                y[j] += spike_size
+    return status
+
+
+@njit(cache=True)
+def backstepping_eso_controller(t, y, ref, params, state, u):
+    """Per-actuator backstepping (6.23) with the ESO (6.27); the command is clamped to +-vmax.
+
+    ``ref`` = (q1*, q2*, q1*', q2*', q1*'', q2*'', ...); ``state`` = (z (2, 4), started (1,)).
+    A missing reading (NaN) leaves the command and the observers as they were.
+    """
+    ad, bd, k1, k2, gain, vmax = params
+    z, started = state
+    if math.isnan(y[0]) or math.isnan(y[1]):
+        return
+    if started[0] == 0.0:
+        for j in range(2):
+            z[j, 0] = y[j]
+            z[j, 1] = ref[2 + j]
+            z[j, 2] = 0.0
+            z[j, 3] = 0.0
+        started[0] = 1.0
+    for j in range(2):
+        v = backstepping_voltage(y[j], z[j, 1], z[j, 2], ref[j], ref[2 + j], ref[4 + j], k1, k2, gain)
+        u[j] = saturate(v, vmax)
+        eso_step(z[j], ad, bd, y[j], u[j])
+
+
+@njit(cache=True)
+def ankle_supervisor(t, y, status, u, ref, aux, params, state):
+    """Stop reasons (see :class:`rehabkit.sim.safety.StopReason`); writes the estimated pose to aux[7:11]."""
+    err_limit, vmax, sat_limit, det_limit, jump_limit, dt, geo, det_scale = params
+    home, guide_x, c, rods, k1, k2, mode, g5, m5, gravity = geo
+    prev, sat_time, seed, pts, psi, rot, xi, started = state
+    if status != 0 or math.isnan(y[0]) or math.isnan(y[1]):
+        return 4
+    if started[0] != 0.0 and max(abs(y[0] - prev[0]), abs(y[1] - prev[1])) > jump_limit:
+        return 5
+    started[0] = 1.0
+    prev[0] = y[0]
+    prev[1] = y[1]
+    if max(abs(y[0] - ref[0]), abs(y[1] - ref[1])) > err_limit:
+        return 1
+    if abs(u[0]) >= vmax * (1.0 - 1e-12) or abs(u[1]) >= vmax * (1.0 - 1e-12):
+        sat_time[0] += dt
+    else:
+        sat_time[0] = 0.0
+    if sat_time[0] >= sat_limit:
+        return 2
+    it, res = _newton_kernel(home, guide_x, c, rods, k1, k2, y, seed, 1e-12, 50, psi, pts)
+    if it < 0:
+        return 6
+    for i in range(3):
+        seed[i] = psi[i]
+        aux[7 + i] = psi[i]
+    det = platform_load(pts, psi, y, guide_x, c, rods, mode, np.zeros(1), 0.0, g5, m5, gravity, xi, rot) / det_scale
+    aux[10] = det
+    if abs(det) < det_limit:
+        return 3
+    return 0
+
+
+@dataclass
+class ClosedLoopResult:
+    """Everything a run recorded, in SI, and its metrics (human units, unit-suffixed keys)."""
+
+    time: NDArray
+    reference: NDArray  # (n, 9): q*, q*', q*'' (2 each), desired angles (3)
+    state: NDArray  # (n, 4): q1, q2, q1', q2'
+    measured: NDArray  # (n, 2)
+    voltage: NDArray  # (n, 2)
+    aux: NDArray  # (n, AUX_SIZE), see rehabkit.mechanisms.ankle.plant
+    status: NDArray
+    stop_reason: StopReason
+    stop_time: float | None
+    metrics: dict = field(default_factory=dict)
+
+    @property
+    def platform_angles(self) -> NDArray:
+        return self.aux[:, 0:3]
+
+    @property
+    def estimated_angles(self) -> NDArray:
+        return self.aux[:, 7:10]
+
+    @property
+    def loads(self) -> NDArray:
+        return self.aux[:, 3:5]
+
+
+def _references(geometry, mode, time, angles, rates, accels):
+    q = solve_inverse_kinematics(geometry, mode, angles, allow_beyond_range=True)
+    qd = inverse_velocity_by_derivative(geometry, mode, angles, rates, allow_beyond_range=True)
+    qdd = inverse_acceleration_by_derivative(geometry, mode, angles, rates, accels, allow_beyond_range=True)
+    return np.ascontiguousarray(np.concatenate([q, qd, qdd, angles], axis=1))
+
+
+def run_closed_loop(
+    geometry: AnkleGeometry,
+    mode,
+    time: NDArray,
+    angles: NDArray,
+    rates: NDArray,
+    accels: NDArray,
+    actuator: ScrewActuator | None = None,
+    gains: ControllerGains | None = None,
+    limits: SupervisorLimits | None = None,
+    masses: AnkleMassModel = PROTOTYPE_MASSES,
+    passive_torque: bool = True,
+    quantize: bool = True,
+    faults: tuple[Fault, ...] = (),
+) -> ClosedLoopResult:
+    """Simulate the closed loop over the reference ``angles(time)`` (rad; ``time`` at the control period).
+
+    The plant starts at rest at the reference's first pose.
+    """
+    m = check_mode(geometry, mode)
+    act = ScrewActuator() if actuator is None else actuator
+    gains = ControllerGains() if gains is None else gains
+    limits = SupervisorLimits() if limits is None else limits
+    t = np.asarray(time, dtype=float)
+    dt = gains.period
+    if t.ndim != 1 or t.size < 2 or not np.allclose(np.diff(t), dt, rtol=1e-9, atol=1e-12):
+        raise InvalidParameterError(f"time must be a grid with the control period {dt} s")
+    ref = _references(geometry, m, t, angles, rates, accels)
+    n = t.size
+    k1, k2 = m.active_axes
+    scale = geometry.e13 * geometry.e23 * geometry.c
+    gravity = GRAVITY.copy()
+    plant_params = (
+        geometry.home_points, geometry.guide_x, geometry.c, geometry.rod_lengths, k1, k2, int(m),
+        np.array(PASSIVE_TORQUE_COEFFICIENTS), 1.0 if passive_torque else 0.0, masses.platform_cog,
+        masses.platform_mass, gravity, np.full(2, act.alpha / act.j_eq), np.full(2, act.input_gain),
+        np.full(2, act.p / act.j_eq), np.full(2, np.inf), scale,
+    )  # fmt: skip
+    stall = np.full(2, np.inf)
+    dropout = np.full(2, np.inf)
+    spike = np.full(2, np.inf)
+    for f in faults:
+        {FaultKind.ACTUATOR_STALL: stall, FaultKind.ENCODER_DROPOUT: dropout, FaultKind.SENSOR_SPIKE: spike}[
+            f.kind
+        ][f.channel] = f.time
+    plant_params = plant_params[:15] + (stall, scale)
+    x = np.zeros(4)
+    x[:2] = ref[0, :2]
+    aux = np.zeros(AUX_SIZE)
+    plant_work = (ref[0, 6:9].copy(), np.zeros((2, 3)), np.zeros(3), np.zeros((6, 3, 3)), np.zeros(2))
+    counts = encoder_counts_per_metre(act) if quantize else 1e15
+    sensor_params = (counts, dropout, spike, SPIKE_SIZE, dt)
+    ad, bd = discretize_eso(gains.zeta, gains.omega_n, act.input_gain, dt)
+    ctrl_params = (ad, bd, gains.k1, gains.k2, act.input_gain, act.voltage_limit)
+    ctrl_state = (np.zeros((2, 4)), np.zeros(1))
+    geo = (geometry.home_points, geometry.guide_x, geometry.c, geometry.rod_lengths, k1, k2, int(m),
+           masses.platform_cog, masses.platform_mass, gravity)  # fmt: skip
+    sup_params = (limits.tracking_error, act.voltage_limit, limits.saturation_time, limits.det_a,
+                  limits.sensor_jump, dt, geo, scale)  # fmt: skip
+    sup_state = (np.zeros(2), np.zeros(1), ref[0, 6:9].copy(), np.zeros((2, 3)), np.zeros(3),
+                 np.zeros((6, 3, 3)), np.zeros(2), np.zeros(1))  # fmt: skip
+    rec_x, rec_y, rec_u = np.zeros((n, 4)), np.zeros((n, 2)), np.zeros((n, 2))
+    rec_aux, rec_status = np.zeros((n, AUX_SIZE)), np.zeros(n, dtype=np.int64)
+    ramp = max(1, int(round(limits.ramp_time / dt)))
+    count, reason, stop_tick = run_fixed_rate(
+        n, dt, ramp, plant_step, plant_params, plant_work, x, aux, encoder_sensor, sensor_params, np.zeros(2),
+        backstepping_eso_controller, ctrl_params, ctrl_state, np.zeros(2), ankle_supervisor, sup_params, sup_state,
+        ref, rec_x, rec_y, rec_u, rec_aux, rec_status,
+    )  # fmt: skip
+    result = ClosedLoopResult(
+        time=t[:count],
+        reference=ref[:count],
+        state=rec_x[:count],
+        measured=rec_y[:count],
+        voltage=rec_u[:count],
+        aux=rec_aux[:count],
+        status=rec_status[:count],
+        stop_reason=StopReason(int(reason)),
+        stop_time=float(t[stop_tick]) if stop_tick >= 0 else None,
+    )
+    result.metrics = _metrics(result, act, dt)
+    return result
+
+
+def _metrics(r: ClosedLoopResult, act: ScrewActuator, dt: float) -> dict:
+    valid = ~np.isnan(r.measured).any(axis=1)
+    err = (r.measured - r.reference[:, :2])[valid]
+    true_err = r.state[:, :2] - r.reference[:, :2]
+    # platform error from the forward kinematics of the encoder readings (thesis Fig. 6.10c)
+    est_ok = valid & (np.abs(r.aux[:, 7:10]).sum(axis=1) + (r.time == r.time[0]) > 0)
+    perr = (r.aux[:, 7:10] - r.reference[:, 6:9])[est_ok]
+    return {
+        "duration_s": float(r.time[-1] + dt - r.time[0]),
+        "max_actuator_error_mm": max_abs(err) * 1e3,
+        "rms_actuator_error_mm": float(rms(err)) * 1e3,
+        "max_true_actuator_error_mm": max_abs(true_err) * 1e3,
+        "max_platform_error_deg": math.degrees(max_abs(perr)),
+        "max_voltage_V": max_abs(r.voltage),
+        "max_load_N": max_abs(r.loads),
+        "time_at_voltage_limit_s": time_at_limit(r.voltage, act.voltage_limit, dt),
+        "max_speed_mm_s": max_abs(r.state[:, 2:4]) * 1e3,
+        "max_motor_speed_rpm": max_abs(r.state[:, 2:4]) * 60.0 / act.lead,
+        "stopped": r.stop_reason is not StopReason.NONE,
+        "stop_reason": None if r.stop_reason is StopReason.NONE else r.stop_reason.label,
+        "stop_time_s": r.stop_time,
+    }
+
+
+__all__ += ["encoder_sensor", "backstepping_eso_controller", "ankle_supervisor", "OperatingMode"]

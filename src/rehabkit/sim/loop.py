@@ -1,0 +1,107 @@
+"""A fixed-rate control loop with zero-order hold, compiled, deterministic, every signal recorded.
+
+Each tick k at ``t_k = k dt``:
+
+1. the **sensor** reads the plant state ``x`` into the measurement ``y`` and
+   reports a status (0 valid, otherwise a fault code: the reading is missing
+   or absurd);
+2. the **controller** computes the command ``u`` from ``y`` and the
+   reference row ``references[k]``, updating its own state (an observer);
+3. the **supervisor** checks the tick (measurement, command, reference,
+   plant signals) and returns 0 or a stop reason;
+4. everything is recorded;
+5. the **plant** advances its state over ``[t_k, t_k + dt]`` with ``u`` held
+   (zero-order hold), with whatever integrator it owns, and writes its
+   auxiliary signals (loads, derived quantities) for the next tick.
+
+When the supervisor stops the run, the command ramps linearly from its value
+at the stop to zero over ``ramp_ticks`` ticks (the controller is bypassed),
+then the loop ends. The recording holds every tick up to the last.
+
+The components are numba-compiled functions passed as arguments, each with
+its parameters (a tuple or array) and mutable state (arrays):
+
+* ``plant_step(t, dt, x, u, params, work, aux)``
+* ``sensor(t, x, params, y) -> int``
+* ``controller(t, y, ref, params, state, u)``
+* ``supervisor(t, y, status, u, ref, aux, params, state) -> int``
+
+A reason code is a small positive integer whose meaning the caller defines.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["run_fixed_rate"]
+
+
+@njit(cache=True)
+def run_fixed_rate(
+    n_ticks,
+    dt,
+    ramp_ticks,
+    plant_step,
+    plant_params,
+    plant_work,
+    x,
+    aux,
+    sensor,
+    sensor_params,
+    y,
+    controller,
+    controller_params,
+    controller_state,
+    u,
+    supervisor,
+    supervisor_params,
+    supervisor_state,
+    references,
+    rec_x,
+    rec_y,
+    rec_u,
+    rec_aux,
+    rec_status,
+):
+    """Run up to ``n_ticks`` ticks; returns ``(ticks_recorded, stop_reason, stop_tick)``.
+
+    ``x``, ``aux``, ``y``, ``u`` are the initial plant state, plant signals,
+    measurement and command, updated in place. ``rec_*`` are preallocated
+    ``(n_ticks, dim)`` arrays (``rec_status`` ``(n_ticks,)``) filled tick by
+    tick. ``stop_reason`` is 0 when the run completed.
+    """
+    stop_reason = 0
+    stop_tick = -1
+    u_stop = np.zeros(u.shape[0])
+    for k in range(n_ticks):
+        t = k * dt
+        status = sensor(t, x, sensor_params, y)
+        if stop_reason == 0:
+            controller(t, y, references[k], controller_params, controller_state, u)
+            reason = supervisor(t, y, status, u, references[k], aux, supervisor_params, supervisor_state)
+            if reason != 0:
+                stop_reason = reason
+                stop_tick = k
+                for i in range(u.shape[0]):
+                    u_stop[i] = u[i]
+        if stop_reason != 0:
+            elapsed = k - stop_tick
+            scale = 1.0 - elapsed / ramp_ticks if ramp_ticks > 0 else 0.0
+            if scale < 0.0:
+                scale = 0.0
+            for i in range(u.shape[0]):
+                u[i] = u_stop[i] * scale
+        for i in range(x.shape[0]):
+            rec_x[k, i] = x[i]
+        for i in range(y.shape[0]):
+            rec_y[k, i] = y[i]
+        for i in range(u.shape[0]):
+            rec_u[k, i] = u[i]
+        for i in range(aux.shape[0]):
+            rec_aux[k, i] = aux[i]
+        rec_status[k] = status
+        if stop_reason != 0 and k - stop_tick >= ramp_ticks:
+            return k + 1, stop_reason, stop_tick
+        plant_step(t, dt, x, u, plant_params, plant_work, aux)
+    return n_ticks, stop_reason, stop_tick
