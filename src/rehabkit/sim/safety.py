@@ -27,7 +27,7 @@ class StopReason(enum.IntEnum):
         return self.name.lower().replace("_", "-")
 
 
-class FaultKind(str, enum.Enum):
+class FaultKind(enum.StrEnum):
     ENCODER_DROPOUT = "encoder-dropout"  # the encoder of actuator 1 stops answering
     ACTUATOR_STALL = "actuator-stall"  # actuator 1 seizes: its carriage stops
     SENSOR_SPIKE = "sensor-spike"  # one absurd reading of encoder 1 (a 50 mm jump)

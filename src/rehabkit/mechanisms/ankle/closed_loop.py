@@ -25,12 +25,19 @@ from rehabkit.control.observers import discretize_eso, eso_step
 from rehabkit.errors import InvalidParameterError
 from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode, check_mode
 from rehabkit.mechanisms.ankle.kinematics import (
-    _newton_kernel,
-    inverse_acceleration_by_derivative,
-    inverse_velocity_by_derivative,
+    _slider_motion_kernel,
     solve_inverse_kinematics,
 )
-from rehabkit.mechanisms.ankle.plant import AUX_SIZE, platform_load, plant_step
+from rehabkit.mechanisms.ankle.plant import (
+    AUX_SIZE,
+    cog_coordinates,
+    det_a_of_pose,
+    plant_output,
+    plant_step,
+    pose_history,
+    track_pose,
+    zoh_coefficients,
+)
 from rehabkit.mechanisms.ankle.statics import (
     GRAVITY,
     PASSIVE_TORQUE_COEFFICIENTS,
@@ -128,8 +135,8 @@ def backstepping_eso_controller(t, y, ref, params, state, u):
 def ankle_supervisor(t, y, status, u, ref, aux, params, state):
     """Stop reasons (see :class:`rehabkit.sim.safety.StopReason`); writes the estimated pose to aux[7:11]."""
     err_limit, vmax, sat_limit, det_limit, jump_limit, dt, geo, det_scale = params
-    home, guide_x, c, rods, k1, k2, mode, g5, m5, gravity = geo
-    prev, sat_time, seed, pts, psi, rot, xi, started = state
+    home, guide_x, c, rods, k1, k2, mode = geo
+    prev, sat_time, seed, pts, psi, xi, started = state
     if status != 0 or math.isnan(y[0]) or math.isnan(y[1]):
         return 4
     if started[0] != 0.0 and max(abs(y[0] - prev[0]), abs(y[1] - prev[1])) > jump_limit:
@@ -145,13 +152,11 @@ def ankle_supervisor(t, y, status, u, ref, aux, params, state):
         sat_time[0] = 0.0
     if sat_time[0] >= sat_limit:
         return 2
-    it, res = _newton_kernel(home, guide_x, c, rods, k1, k2, y, seed, 1e-12, 50, psi, pts)
-    if it < 0:
+    if track_pose(home, guide_x, c, rods, k1, k2, y, seed, psi, pts) < 0:
         return 6
     for i in range(3):
-        seed[i] = psi[i]
         aux[7 + i] = psi[i]
-    det = platform_load(pts, psi, y, guide_x, c, rods, mode, np.zeros(1), 0.0, g5, m5, gravity, xi, rot) / det_scale
+    det = det_a_of_pose(pts, y, guide_x, c, rods, mode) / det_scale
     aux[10] = det
     if abs(det) < det_limit:
         return 3
@@ -187,10 +192,18 @@ class ClosedLoopResult:
 
 
 def _references(geometry, mode, time, angles, rates, accels):
-    q = solve_inverse_kinematics(geometry, mode, angles, allow_beyond_range=True)
-    qd = inverse_velocity_by_derivative(geometry, mode, angles, rates, allow_beyond_range=True)
-    qdd = inverse_acceleration_by_derivative(geometry, mode, angles, rates, accels, allow_beyond_range=True)
-    return np.ascontiguousarray(np.concatenate([q, qd, qdd, angles], axis=1))
+    """Slider references (q*, q*', q*'') from the platform references, compiled derivative route (4.54)-(4.61)."""
+    a = np.ascontiguousarray(angles, dtype=float)
+    out = np.zeros((a.shape[0], 9))
+    k1, k2 = mode.active_axes
+    bad = _slider_motion_kernel(
+        geometry.home_points, geometry.guide_x, geometry.c, geometry.rod_lengths, k1, k2, a,
+        np.ascontiguousarray(rates, dtype=float), np.ascontiguousarray(accels, dtype=float), out,
+    )  # fmt: skip
+    if bad >= 0:
+        solve_inverse_kinematics(geometry, mode, a[bad], allow_beyond_range=True)  # raises, naming the leg
+    out[:, 6:9] = a
+    return out
 
 
 def run_closed_loop(
@@ -225,35 +238,37 @@ def run_closed_loop(
     k1, k2 = m.active_axes
     scale = geometry.e13 * geometry.e23 * geometry.c
     gravity = GRAVITY.copy()
+    g5 = cog_coordinates(geometry.home_points, masses.platform_cog)
     plant_params = (
         geometry.home_points, geometry.guide_x, geometry.c, geometry.rod_lengths, k1, k2, int(m),
-        np.array(PASSIVE_TORQUE_COEFFICIENTS), 1.0 if passive_torque else 0.0, masses.platform_cog,
-        masses.platform_mass, gravity, np.full(2, act.alpha / act.j_eq), np.full(2, act.input_gain),
+        np.array(PASSIVE_TORQUE_COEFFICIENTS), 1.0 if passive_torque else 0.0, g5,
+        masses.platform_mass, gravity, np.stack([zoh_coefficients(act.alpha / act.j_eq, dt)] * 2),
+        np.full(2, act.input_gain),
         np.full(2, act.p / act.j_eq), np.full(2, np.inf), scale,
     )  # fmt: skip
     stall = np.full(2, np.inf)
     dropout = np.full(2, np.inf)
     spike = np.full(2, np.inf)
     for f in faults:
-        {FaultKind.ACTUATOR_STALL: stall, FaultKind.ENCODER_DROPOUT: dropout, FaultKind.SENSOR_SPIKE: spike}[
-            f.kind
-        ][f.channel] = f.time
+        {FaultKind.ACTUATOR_STALL: stall, FaultKind.ENCODER_DROPOUT: dropout, FaultKind.SENSOR_SPIKE: spike}[f.kind][
+            f.channel
+        ] = f.time
     plant_params = plant_params[:15] + (stall, scale)
     x = np.zeros(4)
     x[:2] = ref[0, :2]
     aux = np.zeros(AUX_SIZE)
-    plant_work = (ref[0, 6:9].copy(), np.zeros((2, 3)), np.zeros(3), np.zeros((6, 3, 3)), np.zeros(2))
+    plant_work = (pose_history(ref[0, 6:9]), np.zeros((2, 3)), np.zeros(3), np.zeros(2))
+    plant_output(x, plant_params, plant_work, aux)
     counts = encoder_counts_per_metre(act) if quantize else 1e15
     sensor_params = (counts, dropout, spike, SPIKE_SIZE, dt)
     ad, bd = discretize_eso(gains.zeta, gains.omega_n, act.input_gain, dt)
     ctrl_params = (ad, bd, gains.k1, gains.k2, act.input_gain, act.voltage_limit)
     ctrl_state = (np.zeros((2, 4)), np.zeros(1))
-    geo = (geometry.home_points, geometry.guide_x, geometry.c, geometry.rod_lengths, k1, k2, int(m),
-           masses.platform_cog, masses.platform_mass, gravity)  # fmt: skip
+    geo = (geometry.home_points, geometry.guide_x, geometry.c, geometry.rod_lengths, k1, k2, int(m))
     sup_params = (limits.tracking_error, act.voltage_limit, limits.saturation_time, limits.det_a,
                   limits.sensor_jump, dt, geo, scale)  # fmt: skip
-    sup_state = (np.zeros(2), np.zeros(1), ref[0, 6:9].copy(), np.zeros((2, 3)), np.zeros(3),
-                 np.zeros((6, 3, 3)), np.zeros(2), np.zeros(1))  # fmt: skip
+    sup_state = (np.zeros(2), np.zeros(1), pose_history(ref[0, 6:9]), np.zeros((2, 3)), np.zeros(3),
+                 np.zeros(2), np.zeros(1))  # fmt: skip
     rec_x, rec_y, rec_u = np.zeros((n, 4)), np.zeros((n, 2)), np.zeros((n, 2))
     rec_aux, rec_status = np.zeros((n, AUX_SIZE)), np.zeros(n, dtype=np.int64)
     ramp = max(1, int(round(limits.ramp_time / dt)))

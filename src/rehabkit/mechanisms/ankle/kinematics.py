@@ -237,83 +237,93 @@ def solve_forward_kinematics(
     return _polynomial_fallback(geometry, m, qq, psi)
 
 
-@njit(cache=True)
-def _rotation_factors(psi, r):
-    """``r[0..2]`` = R_x, R_y, R_z and ``r[3..5]`` their derivatives by their own angle."""
-    for k in range(6):
-        for i in range(3):
-            for j in range(3):
-                r[k, i, j] = 0.0
-    cx, sx = np.cos(psi[0]), np.sin(psi[0])
-    cy, sy = np.cos(psi[1]), np.sin(psi[1])
-    cz, sz = np.cos(psi[2]), np.sin(psi[2])
-    r[0, 0, 0], r[0, 1, 1], r[0, 1, 2], r[0, 2, 1], r[0, 2, 2] = 1.0, cx, -sx, sx, cx
-    r[1, 1, 1], r[1, 0, 0], r[1, 0, 2], r[1, 2, 0], r[1, 2, 2] = 1.0, cy, sy, -sy, cy
-    r[2, 2, 2], r[2, 0, 0], r[2, 0, 1], r[2, 1, 0], r[2, 1, 1] = 1.0, cz, -sz, sz, cz
-    r[3, 1, 1], r[3, 1, 2], r[3, 2, 1], r[3, 2, 2] = -sx, -cx, cx, -sx
-    r[4, 0, 0], r[4, 0, 2], r[4, 2, 0], r[4, 2, 2] = -sy, cy, -cy, -sy
-    r[5, 0, 0], r[5, 0, 1], r[5, 1, 0], r[5, 1, 1] = -sz, -cz, cz, -sz
+@njit(cache=True, inline="always")
+def _ry(c, s, w0, w1, w2):
+    return c * w0 + s * w2, w1, -s * w0 + c * w2
+
+
+@njit(cache=True, inline="always")
+def _ry1(c, s, w0, w1, w2):  # dR_y/dangle w
+    return -s * w0 + c * w2, 0.0, -c * w0 - s * w2
+
+
+@njit(cache=True, inline="always")
+def _ry2(c, s, w0, w1, w2):  # d2R_y/dangle2 w
+    return -c * w0 - s * w2, 0.0, s * w0 - c * w2
+
+
+@njit(cache=True, inline="always")
+def _rotate_mode(k1, ca, sa, cb, sb, v0, v1, v2):
+    """``R v``, ``dR/da v`` and ``dR/db v`` for the two-angle rotation of a mode (9 numbers).
+
+    Mode 1 (``k1 = 0``): ``R = R_y(b) R_x(a)`` with a = psi_x, b = psi_y.
+    Mode 2 (``k1 = 1``): ``R = R_y(a) R_z(b)`` with a = psi_y, b = psi_z.
+    These are (4.51) with the mode's locked angle at zero, in closed form.
+    """
+    if k1 == 0:
+        w0, w1, w2 = v0, ca * v1 - sa * v2, sa * v1 + ca * v2  # R_x v
+        d0, d1, d2 = 0.0, -sa * v1 - ca * v2, ca * v1 - sa * v2  # R_x' v
+        x, y, z = cb * w0 + sb * w2, w1, -sb * w0 + cb * w2
+        xa, ya, za = cb * d0 + sb * d2, d1, -sb * d0 + cb * d2
+        xb, yb, zb = -sb * w0 + cb * w2, 0.0, -cb * w0 - sb * w2
+    else:
+        w0, w1, w2 = cb * v0 - sb * v1, sb * v0 + cb * v1, v2  # R_z v
+        d0, d1, d2 = -sb * v0 - cb * v1, cb * v0 - sb * v1, 0.0  # R_z' v
+        x, y, z = ca * w0 + sa * w2, w1, -sa * w0 + ca * w2
+        xa, ya, za = -sa * w0 + ca * w2, 0.0, -ca * w0 - sa * w2
+        xb, yb, zb = ca * d0 + sa * d2, d1, -sa * d0 + ca * d2
+    return x, y, z, xa, ya, za, xb, yb, zb
 
 
 @njit(cache=True)
 def _newton_kernel(home, guide_x, c, rods, k1, k2, q, seed, tolerance, max_iterations, out, pts):
     """Compiled Newton iteration of :func:`solve_forward_kinematics` (same equations as the NumPy IK).
 
-    ``R = R_y R_z R_x`` (4.51); the residual is ``IK(psi) - q`` and the
-    Jacobian the derivative route (4.54) for unit rates of the two active
-    angles. Steps are least squares with a singular-value cut-off and never
-    rotate more than 0.2 rad. Returns
+    The residual is ``IK(psi) - q`` with the minus branch (4.48)-(4.49) and the
+    Jacobian the derivative route (4.54) for unit rates of the mode's two
+    angles, both from :func:`_rotate_mode`. Steps are least squares with a
+    singular-value cut-off and never rotate more than 0.2 rad. Returns
     ``(iterations, residual)``, iterations -1 on failure.
     """
-    psi = seed.copy()
-    r = np.empty((6, 3, 3))
-    order = (1, 2, 0)  # R = R_y R_z R_x: factor indices into r
-    jac = np.empty((2, 2))
-    res = np.empty(2)
+    a = seed[k1]
+    b = seed[k2]
+    residual = np.inf
     for iteration in range(max_iterations + 1):
-        _rotation_factors(psi, r)
-        rot = r[1] @ r[2] @ r[0]
-        ok = True
+        ca, sa, cb, sb = np.cos(a), np.sin(a), np.cos(b), np.sin(b)
         residual = 0.0
-        sq = np.empty(2)
+        res0 = res1 = 0.0
+        j00 = j01 = j10 = j11 = 0.0
         for i in range(2):
-            for a in range(3):
-                pts[i, a] = rot[a, 0] * home[i, 0] + rot[a, 1] * home[i, 1] + rot[a, 2] * home[i, 2]
-            rad = rods[i] ** 2 - (pts[i, 0] - guide_x[i]) ** 2 - (pts[i, 1] + c) ** 2
+            x, y, z, xa, ya, za, xb, yb, zb = _rotate_mode(k1, ca, sa, cb, sb, home[i, 0], home[i, 1], home[i, 2])
+            pts[i, 0], pts[i, 1], pts[i, 2] = x, y, z
+            dx, dy = x - guide_x[i], y + c
+            rad = rods[i] ** 2 - dx * dx - dy * dy
             if not rad > 0.0:
-                ok = False
-                break
-            sq[i] = np.sqrt(rad)
-            res[i] = pts[i, 2] - sq[i] - q[i]
-            residual = max(residual, abs(res[i]))
-        if not ok:
-            return -1, np.inf
+                return -1, np.inf
+            sq = np.sqrt(rad)
+            r = z - sq - q[i]
+            ja = za + (dx * xa + dy * ya) / sq
+            jb = zb + (dx * xb + dy * yb) / sq
+            if i == 0:
+                res0, j00, j01 = r, ja, jb
+            else:
+                res1, j10, j11 = r, ja, jb
+            residual = max(residual, abs(r))
         if residual <= tolerance:
-            for a in range(3):
-                out[a] = psi[a]
+            out[0] = out[1] = out[2] = 0.0
+            out[k1] = a
+            out[k2] = b
             return iteration, residual
         if iteration == max_iterations:
             break
-        for col in range(2):
-            k = k1 if col == 0 else k2
-            # dR/dpsi_k: replace factor k of R_y R_z R_x by its derivative
-            f0 = r[order[0] + 3] if order[0] == k else r[order[0]]
-            f1 = r[order[1] + 3] if order[1] == k else r[order[1]]
-            f2 = r[order[2] + 3] if order[2] == k else r[order[2]]
-            drot = f0 @ f1 @ f2
-            for i in range(2):
-                vx = drot[0, 0] * home[i, 0] + drot[0, 1] * home[i, 1] + drot[0, 2] * home[i, 2]
-                vy = drot[1, 0] * home[i, 0] + drot[1, 1] * home[i, 1] + drot[1, 2] * home[i, 2]
-                vz = drot[2, 0] * home[i, 0] + drot[2, 1] * home[i, 1] + drot[2, 2] * home[i, 2]
-                jac[i, col] = vz + ((pts[i, 0] - guide_x[i]) * vx + (pts[i, 1] + c) * vy) / sq[i]
         # least squares through the eigen-decomposition of J^T J, dropping a
         # direction whose singular value is below 1e-10 of the largest (the
         # mode-2 home singularity): the step stays along what the actuators control
-        a11 = jac[0, 0] ** 2 + jac[1, 0] ** 2
-        a22 = jac[0, 1] ** 2 + jac[1, 1] ** 2
-        a12 = jac[0, 0] * jac[0, 1] + jac[1, 0] * jac[1, 1]
-        b1 = jac[0, 0] * res[0] + jac[1, 0] * res[1]
-        b2 = jac[0, 1] * res[0] + jac[1, 1] * res[1]
+        a11 = j00 * j00 + j10 * j10
+        a22 = j01 * j01 + j11 * j11
+        a12 = j00 * j01 + j10 * j11
+        b1 = j00 * res0 + j10 * res1
+        b2 = j01 * res0 + j11 * res1
         mean = 0.5 * (a11 + a22)
         spread = np.sqrt(0.25 * (a11 - a22) ** 2 + a12 * a12)
         big, small = mean + spread, mean - spread
@@ -324,7 +334,6 @@ def _newton_kernel(home, guide_x, c, rods, k1, k2, q, seed, tolerance, max_itera
             s1 = (a22 * b1 - a12 * b2) / det
             s2 = (a11 * b2 - a12 * b1) / det
         else:
-            # eigenvector of the large eigenvalue
             if abs(a12) > 0.0:
                 e1, e2 = big - a22, a12
             elif a11 >= a22:
@@ -341,9 +350,77 @@ def _newton_kernel(home, guide_x, c, rods, k1, k2, q, seed, tolerance, max_itera
         if largest > 0.2:
             s1 *= 0.2 / largest
             s2 *= 0.2 / largest
-        psi[k1] -= s1
-        psi[k2] -= s2
+        a -= s1
+        b -= s2
     return -1, residual
+
+
+@njit(cache=True, inline="always")
+def _put_row(out, r, v):
+    out[r, 0], out[r, 1], out[r, 2] = v[0], v[1], v[2]
+
+
+@njit(cache=True)
+def _rotate_mode2(k1, ca, sa, cb, sb, v0, v1, v2, out):
+    """``out[0..5] = (R v, dR/da v, dR/db v, d2R/da2 v, d2R/dadb v, d2R/db2 v)`` for the mode's rotation.
+
+    The angles (a, b) are as in :func:`_rotate_mode`; ``out`` is (6, 3).
+    """
+    if k1 == 0:  # R_y(b) R_x(a): differentiate R_x by a, R_y by b
+        w0, w1, w2 = v0, ca * v1 - sa * v2, sa * v1 + ca * v2
+        a0, a1, a2 = 0.0, -sa * v1 - ca * v2, ca * v1 - sa * v2
+        aa0, aa1, aa2 = 0.0, -ca * v1 + sa * v2, -sa * v1 - ca * v2
+        _put_row(out, 0, _ry(cb, sb, w0, w1, w2))
+        _put_row(out, 1, _ry(cb, sb, a0, a1, a2))
+        _put_row(out, 2, _ry1(cb, sb, w0, w1, w2))
+        _put_row(out, 3, _ry(cb, sb, aa0, aa1, aa2))
+        _put_row(out, 4, _ry1(cb, sb, a0, a1, a2))
+        _put_row(out, 5, _ry2(cb, sb, w0, w1, w2))
+    else:  # R_y(a) R_z(b): differentiate R_y by a, R_z by b
+        w0, w1, w2 = cb * v0 - sb * v1, sb * v0 + cb * v1, v2
+        b0, b1, b2 = -sb * v0 - cb * v1, cb * v0 - sb * v1, 0.0
+        bb0, bb1, bb2 = -cb * v0 + sb * v1, -sb * v0 - cb * v1, 0.0
+        _put_row(out, 0, _ry(ca, sa, w0, w1, w2))
+        _put_row(out, 1, _ry1(ca, sa, w0, w1, w2))
+        _put_row(out, 2, _ry(ca, sa, b0, b1, b2))
+        _put_row(out, 3, _ry2(ca, sa, w0, w1, w2))
+        _put_row(out, 4, _ry1(ca, sa, b0, b1, b2))
+        _put_row(out, 5, _ry(ca, sa, bb0, bb1, bb2))
+
+
+@njit(cache=True)
+def _slider_motion_kernel(home, guide_x, c, rods, k1, k2, angles, rates, accels, out):
+    """Compiled inverse kinematics with derivatives: ``out[n] = (q1, q2, q1', q2', q1'', q2'')``.
+
+    The derivative route (4.54)-(4.64) for the mode's two angles (a, b):
+    ``B' = B_a a' + B_b b'``, ``B'' = B_a a'' + B_b b'' + B_aa a'^2 + 2 B_ab a' b' + B_bb b'^2``.
+    Returns the index of the first unreachable sample, or -1.
+    """
+    d = np.empty((6, 3))
+    for n in range(angles.shape[0]):
+        a, b = angles[n, k1], angles[n, k2]
+        ad, bd = rates[n, k1], rates[n, k2]
+        add, bdd = accels[n, k1], accels[n, k2]
+        ca, sa, cb, sb = np.cos(a), np.sin(a), np.cos(b), np.sin(b)
+        for leg in range(2):
+            _rotate_mode2(k1, ca, sa, cb, sb, home[leg, 0], home[leg, 1], home[leg, 2], d)
+            x, y, z = d[0, 0], d[0, 1], d[0, 2]
+            xd = d[1, 0] * ad + d[2, 0] * bd
+            yd = d[1, 1] * ad + d[2, 1] * bd
+            zd = d[1, 2] * ad + d[2, 2] * bd
+            xdd = d[1, 0] * add + d[2, 0] * bdd + d[3, 0] * ad * ad + 2 * d[4, 0] * ad * bd + d[5, 0] * bd * bd
+            ydd = d[1, 1] * add + d[2, 1] * bdd + d[3, 1] * ad * ad + 2 * d[4, 1] * ad * bd + d[5, 1] * bd * bd
+            zdd = d[1, 2] * add + d[2, 2] * bdd + d[3, 2] * ad * ad + 2 * d[4, 2] * ad * bd + d[5, 2] * bd * bd
+            dx, dy = x - guide_x[leg], y + c
+            rad = rods[leg] ** 2 - dx * dx - dy * dy
+            if not rad > 0.0:
+                return n
+            root = np.sqrt(rad)
+            first = dx * xd + dy * yd
+            out[n, leg] = z - root
+            out[n, 2 + leg] = zd + first / root
+            out[n, 4 + leg] = zdd + (dx * xdd + xd * xd + dy * ydd + yd * yd) / root + first * first / root**3
+    return -1
 
 
 def _polynomial_fallback(geometry, mode, q, seed) -> ForwardKinematicsResult:

@@ -29,9 +29,19 @@ import math
 import numpy as np
 from numba import njit
 
-from rehabkit.mechanisms.ankle.kinematics import _newton_kernel, _rotation_factors
+from rehabkit.mechanisms.ankle.kinematics import _newton_kernel
 
-__all__ = ["AUX_SIZE", "platform_load", "plant_step", "actuator_zoh_step"]
+__all__ = [
+    "AUX_SIZE",
+    "platform_load",
+    "det_a_of_pose",
+    "plant_step",
+    "actuator_zoh_step",
+    "zoh_coefficients",
+    "track_pose",
+    "pose_history",
+    "cog_coordinates",
+]
 
 AUX_SIZE = 11  # 0-6 written by the plant, 7-10 by the supervisor (estimated angles, det A)
 
@@ -42,18 +52,22 @@ def _cross(a0, a1, a2, b0, b1, b2):
 
 
 @njit(cache=True)
-def platform_load(pts, psi, q, guide_x, c, rods, mode, mp_coeffs, passive, g5_local, m5, gravity, xi, rot_work):
-    """Carriage loads ``xi`` (2,) for platform points ``pts`` (2, 3) and angles ``psi``; returns det A / scale.
+def platform_load(pts, psi, q, guide_x, c, rods, mode, mp_coeffs, passive, g5_local, m5, gravity, xi):
+    """Carriage loads ``xi`` (2,) for platform points ``pts`` (2, 3) and angles ``psi``; returns det A.
 
     ``mode`` is 1 or 2 (the second RR axis), ``mp_coeffs`` the M_P polynomial
-    (degrees, highest power first), ``passive`` 1.0 to apply it.
+    (degrees, highest power first), ``passive`` 1.0 to apply it, ``g5_local``
+    the platform's centre of gravity in the basis (b1, b2, b1 x b2) of the home
+    points (:func:`cog_coordinates`). No allocation; the 3x3 balance is solved by
+    Cramer's rule. ``det A`` is the determinant of the moment block
+    ``[B1 x u1; B2 x u2; s x c j]`` of (4.44), in m^3.
     """
-    # rod directions
-    u = np.empty((2, 3))
-    for i in range(2):
-        u[i, 0] = (pts[i, 0] - guide_x[i]) / rods[i]
-        u[i, 1] = (pts[i, 1] + c) / rods[i]
-        u[i, 2] = (pts[i, 2] - q[i]) / rods[i]
+    u00 = (pts[0, 0] - guide_x[0]) / rods[0]
+    u01 = (pts[0, 1] + c) / rods[0]
+    u02 = (pts[0, 2] - q[0]) / rods[0]
+    u10 = (pts[1, 0] - guide_x[1]) / rods[1]
+    u11 = (pts[1, 1] + c) / rods[1]
+    u12 = (pts[1, 2] - q[1]) / rods[1]
     if mode == 1:
         s0, s1, s2 = pts[1, 0] - pts[0, 0], pts[1, 1] - pts[0, 1], pts[1, 2] - pts[0, 2]
     else:
@@ -63,75 +77,141 @@ def platform_load(pts, psi, q, guide_x, c, rods, mode, mp_coeffs, passive, g5_lo
     n0, n1, n2 = _cross(0.0, 1.0, 0.0, s0, s1, s2)
     nn = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
     n0, n1, n2 = n0 / nn, n1 / nn, n2 / nn
-    mat = np.empty((3, 3))
-    for i in range(2):
-        m0, m1, m2 = _cross(pts[i, 0], pts[i, 1], pts[i, 2], u[i, 0], u[i, 1], u[i, 2])
-        mat[0, i], mat[1, i], mat[2, i] = m0, m1, m2
-    mat[0, 2], mat[1, 2], mat[2, 2] = n0, n1, n2
-    # load moment about O: passive torque along X and the platform's weight at G5 = R g5
-    _rotation_factors(psi, rot_work)
-    rot = rot_work[1] @ rot_work[2] @ rot_work[0]
-    gx = rot[0, 0] * g5_local[0] + rot[0, 1] * g5_local[1] + rot[0, 2] * g5_local[2]
-    gy = rot[1, 0] * g5_local[0] + rot[1, 1] * g5_local[1] + rot[1, 2] * g5_local[2]
-    gz = rot[2, 0] * g5_local[0] + rot[2, 1] * g5_local[1] + rot[2, 2] * g5_local[2]
+    a0, a1, a2 = _cross(pts[0, 0], pts[0, 1], pts[0, 2], u00, u01, u02)  # column of f1
+    b0, b1, b2 = _cross(pts[1, 0], pts[1, 1], pts[1, 2], u10, u11, u12)  # column of f2
+    # load moment about O: passive torque along X and the platform's weight at G5 = R g5, where
+    # g5 = g5_local[0] b1 + g5_local[1] b2 + g5_local[2] (b1 x b2) in the home points' basis, so
+    # that R g5 follows from the rotated points without trigonometry
+    cx, cy, cz = _cross(pts[0, 0], pts[0, 1], pts[0, 2], pts[1, 0], pts[1, 1], pts[1, 2])
+    gx = g5_local[0] * pts[0, 0] + g5_local[1] * pts[1, 0] + g5_local[2] * cx
+    gy = g5_local[0] * pts[0, 1] + g5_local[1] * pts[1, 1] + g5_local[2] * cy
+    gz = g5_local[0] * pts[0, 2] + g5_local[1] * pts[1, 2] + g5_local[2] * cz
     w0, w1, w2 = _cross(gx, gy, gz, m5 * gravity[0], m5 * gravity[1], m5 * gravity[2])
     deg = psi[0] * 180.0 / math.pi
     mp = 0.0
     for coef in mp_coeffs:
         mp = mp * deg + coef
-    rhs = np.empty(3)
-    rhs[0] = -(passive * mp + w0)
-    rhs[1] = -w1
-    rhs[2] = -w2
-    sol = np.linalg.solve(mat, rhs)
-    xi[0] = sol[0] * u[0, 2]
-    xi[1] = sol[1] * u[1, 2]
-    # det A = det of the moment block [B1 x u1; B2 x u2; s x c j] (rows)
+    r0, r1, r2 = -(passive * mp + w0), -w1, -w2
+    # Cramer's rule on [a | b | n] (f1, f2, tau) = r
+    det3 = a0 * (b1 * n2 - b2 * n1) - b0 * (a1 * n2 - a2 * n1) + n0 * (a1 * b2 - a2 * b1)
+    f1 = (r0 * (b1 * n2 - b2 * n1) - b0 * (r1 * n2 - r2 * n1) + n0 * (r1 * b2 - r2 * b1)) / det3
+    f2 = (a0 * (r1 * n2 - r2 * n1) - r0 * (a1 * n2 - a2 * n1) + n0 * (a1 * r2 - a2 * r1)) / det3
+    xi[0] = f1 * u02
+    xi[1] = f2 * u12
     c0, c1, c2 = _cross(s0, s1, s2, 0.0, c, 0.0)
-    det = (mat[0, 0] * (mat[1, 1] * c2 - mat[2, 1] * c1) - mat[1, 0] * (mat[0, 1] * c2 - mat[2, 1] * c0)
-           + mat[2, 0] * (mat[0, 1] * c1 - mat[1, 1] * c0))  # fmt: skip
-    return det
+    return a0 * (b1 * c2 - b2 * c1) - a1 * (b0 * c2 - b2 * c0) + a2 * (b0 * c1 - b1 * c0)
+
+
+def cog_coordinates(home_points: np.ndarray, cog: np.ndarray) -> np.ndarray:
+    """Coordinates of ``cog`` in the basis (b1, b2, b1 x b2) of the home points, for :func:`platform_load`."""
+    b1, b2 = home_points
+    basis = np.column_stack([b1, b2, np.cross(b1, b2)])
+    return np.linalg.solve(basis, cog)
+
+
+def pose_history(start) -> np.ndarray:
+    """History array for :func:`track_pose` starting at the pose ``start`` (3,)."""
+    h = np.full((3, 3), np.nan)
+    h[1] = start
+    return h
 
 
 @njit(cache=True)
-def actuator_zoh_step(q, v, decay, drive, dt):
-    """Exact solution of ``q'' = -decay q' + drive`` over ``dt``; returns ``(q, v)``."""
-    if decay * dt < 1e-9:
-        return q + v * dt + 0.5 * drive * dt * dt, v + drive * dt
-    e = math.exp(-decay * dt)
-    frac = (1.0 - e) / decay
-    return q + v * frac + drive * (dt - frac) / decay, v * e + drive * frac
+def track_pose(home, guide_x, c, rods, k1, k2, q, history, psi, pts):
+    """Forward kinematics along a trajectory: Newton from the linear extrapolation of the last two poses.
 
-
-@njit(cache=True)
-def plant_step(t, dt, x, u, params, work, aux):
-    """Advance the two actuators over ``dt`` with the voltages ``u`` held (see the module notes).
-
-    ``params``: (home (2,3), guide_x (2,), c, rods (2,), k1, k2, mode, mp_coeffs (5,), passive,
-    g5_local (3,), m5, gravity (3,), decay (2,), gain_u (2,), gain_xi (2,), stall_time (2,), det_scale).
-    ``work``: (seed (3,), pts (2, 3), psi (3,), rot (6, 3, 3), xi (2,)).
+    ``history`` (3, 3) holds the previous and the last pose (NaN in row 0 before the
+    second call), updated, and scratch in row 2 (:func:`pose_history`). Returns
+    Newton's iteration count, -1 on failure.
     """
+    guess = history[2]
+    for i in range(3):
+        last = history[1, i]
+        guess[i] = last if math.isnan(history[0, i]) else 2.0 * last - history[0, i]
+    it, res = _newton_kernel(home, guide_x, c, rods, k1, k2, q, guess, 1e-12, 50, psi, pts)
+    if it < 0 and not math.isnan(history[0, 0]):  # the extrapolation overshot: start from the last pose
+        it, res = _newton_kernel(home, guide_x, c, rods, k1, k2, q, history[1], 1e-12, 50, psi, pts)
+    if it >= 0:
+        for i in range(3):
+            history[0, i] = history[1, i]
+            history[1, i] = psi[i]
+    return it
+
+
+@njit(cache=True)
+def det_a_of_pose(pts, q, guide_x, c, rods, mode):
+    """det A (m^3) of (4.44) at platform points ``pts`` and sliders ``q``: the determinant of its moment block."""
+    u00 = (pts[0, 0] - guide_x[0]) / rods[0]
+    u01 = (pts[0, 1] + c) / rods[0]
+    u02 = (pts[0, 2] - q[0]) / rods[0]
+    u10 = (pts[1, 0] - guide_x[1]) / rods[1]
+    u11 = (pts[1, 1] + c) / rods[1]
+    u12 = (pts[1, 2] - q[1]) / rods[1]
+    if mode == 1:
+        s0, s1, s2 = pts[1, 0] - pts[0, 0], pts[1, 1] - pts[0, 1], pts[1, 2] - pts[0, 2]
+    else:
+        s0, s1, s2 = pts[1, 0] + pts[0, 0], pts[1, 1] + pts[0, 1], pts[1, 2] + pts[0, 2]
+    ns = math.sqrt(s0 * s0 + s1 * s1 + s2 * s2)
+    a0, a1, a2 = _cross(pts[0, 0], pts[0, 1], pts[0, 2], u00, u01, u02)
+    b0, b1, b2 = _cross(pts[1, 0], pts[1, 1], pts[1, 2], u10, u11, u12)
+    c0, c1, c2 = _cross(s0 / ns, s1 / ns, s2 / ns, 0.0, c, 0.0)
+    return a0 * (b1 * c2 - b2 * c1) - a1 * (b0 * c2 - b2 * c0) + a2 * (b0 * c1 - b1 * c0)
+
+
+def zoh_coefficients(rate: float, dt: float) -> np.ndarray:
+    """``(e, f, g)`` such that ``q'' = -rate q' + drive`` held over ``dt`` gives
+    ``q+ = q + f v + g drive`` and ``v+ = e v + f drive`` exactly."""
+    if rate * dt < 1e-9:
+        return np.array([1.0, dt, 0.5 * dt * dt])
+    e = math.exp(-rate * dt)
+    f = (1.0 - e) / rate
+    return np.array([e, f, (dt - f) / rate])
+
+
+@njit(cache=True)
+def actuator_zoh_step(q, v, coeffs, drive):
+    """One exact zero-order-hold step of ``q'' = -rate q' + drive`` with :func:`zoh_coefficients`."""
+    e, f, g = coeffs[0], coeffs[1], coeffs[2]
+    return q + f * v + g * drive, e * v + f * drive
+
+
+@njit(cache=True)
+def plant_output(x, params, work, aux):
+    """Platform pose and carriage loads of the state ``x``: fills ``aux[0:7]`` and the held load in ``work``."""
     home, guide_x, c, rods, k1, k2, mode, mp_coeffs, passive, g5, m5, gravity = params[:12]
-    decay, gain_u, gain_xi, stall_time, det_scale = params[12:]
-    seed, pts, psi, rot, xi = work
+    det_scale = params[16]
+    history, pts, psi, xi = work
     q = x[:2]
-    it, res = _newton_kernel(home, guide_x, c, rods, k1, k2, q, seed, 1e-12, 50, psi, pts)
-    if it < 0:
+    if track_pose(home, guide_x, c, rods, k1, k2, q, history, psi, pts) < 0:
         aux[6] = 1.0
         xi[0] = 0.0
         xi[1] = 0.0
     else:
         aux[6] = 0.0
         for i in range(3):
-            seed[i] = psi[i]
             aux[i] = psi[i]
-        det = platform_load(pts, psi, q, guide_x, c, rods, mode, mp_coeffs, passive, g5, m5, gravity, xi, rot)
+        det = platform_load(pts, psi, q, guide_x, c, rods, mode, mp_coeffs, passive, g5, m5, gravity, xi)
         aux[5] = det / det_scale
     aux[3] = xi[0]
     aux[4] = xi[1]
+
+
+@njit(cache=True)
+def plant_step(t, dt, x, u, params, work, aux):
+    """Advance the two actuators over ``dt`` with the voltages ``u`` and the loads held, then update the outputs.
+
+    ``params``: (home (2,3), guide_x (2,), c, rods (2,), k1, k2, mode, mp_coeffs (5,), passive,
+    g5 (3,) (:func:`cog_coordinates`), m5, gravity (3,), zoh (2, 3) (:func:`zoh_coefficients` per actuator for
+    its alpha/J_eq and the period), gain_u (2,), gain_xi (2,), stall_time (2,), det_scale).
+    ``work``: (history (3, 3) of :func:`pose_history`, pts (2, 3), psi (3,), xi (2,)), with ``xi`` the
+    loads of the current state (call :func:`plant_output` once before the first step).
+    """
+    zoh, gain_u, gain_xi, stall_time = params[12:16]
+    xi = work[3]
     for j in range(2):
         if t >= stall_time[j]:  # a seized actuator: the carriage stays where it is
             x[2 + j] = 0.0
             continue
         drive = gain_u[j] * u[j] - gain_xi[j] * xi[j]
-        x[j], x[2 + j] = actuator_zoh_step(x[j], x[2 + j], decay[j], drive, dt)
+        x[j], x[2 + j] = actuator_zoh_step(x[j], x[2 + j], zoh[j], drive)
+    plant_output(x, params, work, aux)

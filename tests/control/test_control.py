@@ -1,0 +1,57 @@
+"""Backstepping (6.23) and the extended state observer (6.27)-(6.29): spec V22 and the error dynamics."""
+
+import numpy as np
+import pytest
+
+from rehabkit.control.backstepping import backstepping_voltage, saturate
+from rehabkit.control.observers import discretize_eso, eso_gains, eso_matrices, eso_step
+from rehabkit.errors import InvalidParameterError
+
+
+def test_v22_observer_gains_and_poles():
+    assert eso_gains(1.0, 40.0) == pytest.approx((2.56e6, 256000.0, 9600.0, 160.0))
+    a, _ = eso_matrices(1.0, 40.0, 0.1257)
+    np.testing.assert_allclose(np.linalg.eigvals(a), -40.0, atol=0.05)  # a quadruple pole: ~eps^(1/4) spread
+    ad, _ = discretize_eso(1.0, 40.0, 0.1257, 1e-3)
+    np.testing.assert_allclose(np.abs(np.linalg.eigvals(ad)), np.exp(-40e-3), atol=1e-4)
+
+
+def test_observer_recovers_velocity_and_the_lumped_disturbance():
+    """A carriage-like motion x1 = A sin(w t): y2 -> x2 and eta1 -> Phi = x1'' - g u."""
+    g, dt, amp, w = 0.126, 1e-3, 0.05, 2 * np.pi * 0.5
+    ad, bd = discretize_eso(1.0, 40.0, g, dt)
+    z = np.zeros(4)
+    errs_v, errs_phi = [], []
+    for k in range(4000):
+        t = k * dt
+        x1, x2, x1dd = amp * np.sin(w * t), amp * w * np.cos(w * t), -amp * w * w * np.sin(w * t)
+        u = 3.0 * np.sin(3.0 * t)
+        if k > 2000:  # after the observer's transient (poles at -40 rad/s)
+            errs_v.append(z[1] - x2)
+            errs_phi.append(z[2] - (x1dd - g * u))
+        eso_step(z, ad, bd, x1, u)
+    assert np.max(np.abs(errs_v)) < 0.02 * amp * w
+    assert np.max(np.abs(errs_phi)) < 0.05 * amp * w * w + 0.05 * g * 3.0
+
+
+def test_backstepping_closes_the_error_dynamics_of_the_thesis():
+    """With exact x2 and Phi, z1' = -k1 z1 + z2 and z2' = -z1 - k2 z2: eigenvalues -599.950, -580.050."""
+    k1, k2 = 600.0, 580.0
+    np.testing.assert_allclose(
+        np.sort(np.linalg.eigvals([[-k1, 1.0], [-1.0, -k2]]).real), [-599.950, -580.050], atol=1e-3
+    )
+    g, phi = 0.2, 1.5
+    x1, x2, r, rd, rdd = 0.01, 0.02, 0.0, 0.0, 0.0
+    u = backstepping_voltage(x1, x2, phi, r, rd, rdd, k1, k2, g)
+    z1 = x1 - r
+    z2 = x2 + k1 * z1 - rd
+    z2_dot = (phi + g * u) + k1 * (x2 - rd) - rdd
+    assert z2_dot == pytest.approx(-z1 - k2 * z2)
+    assert saturate(20.0, 12.0) == 12.0 and saturate(-20.0, 12.0) == -12.0 and saturate(3.0, 12.0) == 3.0
+
+
+def test_bad_observer_settings():
+    with pytest.raises(InvalidParameterError, match="omega_n"):
+        eso_gains(1.0, -1.0)
+    with pytest.raises(InvalidParameterError, match="period"):
+        discretize_eso(1.0, 40.0, 0.1, 0.0)
