@@ -44,7 +44,7 @@ def test_v23_motor_model_with_the_literal_p():
 
 
 def test_motor_model_with_the_physical_p_deviation_d14():
-    act = ScrewActuator()
+    act = ScrewActuator(back_emf=0.1186)
     assert act.p == pytest.approx(1.27324e-3, rel=1e-5)
     assert act.j_eq == pytest.approx(0.3930587050, rel=1e-9)
     assert act.input_gain == pytest.approx(0.12572337, rel=1e-7)
@@ -61,6 +61,14 @@ def test_model_equations_are_consistent():
     # (6.32): the shaft torque drives the carriage: tau_L = p F_q with F_q = m q'' + b_q q' + xi
     tau = act.shaft_torque(v, a, u)
     assert float(tau) == pytest.approx(act.p * (act.carriage_mass * a + act.guide_friction * v + xi))
+
+
+def test_default_motor_respects_the_datasheet_free_speed():
+    act = ScrewActuator()
+    # free running at 12 V with no load: q' = beta u / alpha, i.e. k_e theta' = u (friction-free)
+    speed = act.beta * 12.0 / act.alpha
+    # k_e = 0.2154 is the free-running point rounded to 4 digits
+    assert speed * 60 / act.lead == pytest.approx(POLOLU_37D_19.free_speed_rpm * 12.0 / (12.0 - 0.3 * 2.4), rel=1e-3)
 
 
 def test_v24_encoder_scaling_and_pololu_consistency():

@@ -33,14 +33,17 @@ class ScrewActuator:
     ``lead`` is the screw lead per revolution (8 mm); ``transmission`` selects
     ``p``: ``"physical"`` (L/2 pi) or ``"thesis"`` (p = lead, Table 6.1).
     Defaults not given by the thesis (spec I25) are documented assumptions:
-    ``back_emf`` = ``torque_constant`` (an ideal SI motor), no viscous
-    friction, +-12 V supply.
+    ``back_emf`` = 0.2154 V s/rad from the motor's free-running point
+    (12 V - 0.3 A x 2.4 Ohm at 500 RPM), so that the simulated motor cannot run
+    faster than its datasheet allows (with k_e = k_m = 0.1186 it would reach
+    965 RPM at 12 V); no viscous friction; +-12 V supply.
+    :data:`TABLE_6_1` is the thesis's set with the literal p and k_e = k_m.
     """
 
     carriage_mass: float = 0.2824474643  # m, Table 6.1
     armature_resistance: float = 2.4  # R_a, Table 6.1
     torque_constant: float = 0.1186  # k_m, Table 6.1 (output shaft)
-    back_emf: float = 0.1186  # k_e, assumption (spec I25)
+    back_emf: float = 0.2154  # k_e, from the Pololu free-running point (spec I25)
     rotor_inertia: float = 0.0005  # J_m, Table 6.1 (output shaft)
     motor_friction: float = 0.0  # b_m, assumption
     guide_friction: float = 0.0  # b_q, assumption
@@ -116,8 +119,8 @@ class ScrewActuator:
                 * np.asarray(speed, float))  # fmt: skip
 
 
-#: Table 6.1 with the thesis's literal p = 0.008 m.
-TABLE_6_1 = ScrewActuator(transmission="thesis")
+#: Table 6.1 with the thesis's literal p = 0.008 m and k_e = k_m (an ideal SI motor).
+TABLE_6_1 = ScrewActuator(transmission="thesis", back_emf=0.1186)
 
 
 def encoder_counts_per_metre(actuator: ScrewActuator) -> float:

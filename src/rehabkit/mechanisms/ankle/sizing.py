@@ -1,0 +1,152 @@
+"""Actuator sizing for a trajectory (thesis §5.3, spec §8).
+
+For every sample of a platform trajectory: slider speed and acceleration
+(derivative route), the axial load on each carriage from the stacked
+Newton-Euler inverse dynamics, the screw torque by Shigley's (5.1), the motor
+speed ``60 q'/L`` RPM (5.2 corrected, D15) and the voltage the actuator model
+(6.7) needs. They are compared with the gear motor's datasheet: free speed,
+the linear torque-speed line at the supply voltage, and the voltage limit.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rehabkit.actuators.catalog import POLOLU_37D_19, GearMotor
+from rehabkit.actuators.dc_motor import ScrewActuator
+from rehabkit.actuators.lead_screw import ACME_8MM, LeadScrew
+from rehabkit.mechanisms.ankle.dynamics import solve_inverse_dynamics
+from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, check_mode
+from rehabkit.mechanisms.ankle.kinematics import _slider_motion_kernel, solve_inverse_kinematics
+from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES, AnkleLoads, AnkleMassModel
+from rehabkit.trajectories.therapy import AngleReference
+
+__all__ = ["TRAVEL", "ActuatorDemand", "SizingReport", "slider_motion", "size_actuators"]
+
+#: Usable carriage travel (m): about -150 to +160 mm on the prototype (spec §2.2 note).
+TRAVEL = (-0.150, 0.160)
+
+
+def slider_motion(geometry: AnkleGeometry, mode, reference: AngleReference) -> np.ndarray:
+    """``(n, 6)``: q1, q2, q1', q2', q1'', q2'' of the reference (m, m/s, m/s^2)."""
+    m = check_mode(geometry, mode)
+    k1, k2 = m.active_axes
+    out = np.zeros((reference.time.size, 6))
+    bad = _slider_motion_kernel(
+        geometry.home_points, geometry.guide_x, geometry.c, geometry.rod_lengths, k1, k2,
+        np.ascontiguousarray(reference.angles), np.ascontiguousarray(reference.rates),
+        np.ascontiguousarray(reference.accels), out,
+    )  # fmt: skip
+    if bad >= 0:
+        solve_inverse_kinematics(geometry, m, reference.angles[bad], allow_beyond_range=True)
+    return out
+
+
+@dataclass(frozen=True)
+class ActuatorDemand:
+    """Peaks one actuator needs over the trajectory and the datasheet limits they break."""
+
+    travel_mm: tuple[float, float]
+    peak_speed_mm_s: float
+    peak_motor_speed_rpm: float
+    peak_force_N: float
+    peak_screw_torque_Nm: float
+    peak_voltage_V: float
+    violations: tuple[str, ...]
+
+    @property
+    def ok(self) -> bool:
+        return not self.violations
+
+
+@dataclass(frozen=True)
+class SizingReport:
+    motor: str
+    actuators: tuple[ActuatorDemand, ActuatorDemand]
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def ok(self) -> bool:
+        return all(a.ok for a in self.actuators)
+
+    @property
+    def violations(self) -> list[str]:
+        return [f"actuator {i + 1}: {v}" for i, a in enumerate(self.actuators) for v in a.violations]
+
+    def as_dict(self) -> dict:
+        return {
+            "motor": self.motor,
+            "ok": self.ok,
+            "actuators": [{**a.__dict__, "violations": list(a.violations), "ok": a.ok} for a in self.actuators],
+            "violations": self.violations,
+        }
+
+
+def size_actuators(
+    geometry: AnkleGeometry,
+    mode,
+    reference: AngleReference,
+    actuator: ScrewActuator | None = None,
+    screw: LeadScrew = ACME_8MM,
+    motor: GearMotor = POLOLU_37D_19,
+    masses: AnkleMassModel = PROTOTYPE_MASSES,
+    loads: AnkleLoads | None = None,
+    travel: tuple[float, float] = TRAVEL,
+    max_samples: int = 4000,
+) -> SizingReport:
+    """Speed, force, torque and voltage each actuator needs for ``reference``, against ``motor``.
+
+    The inverse dynamics is evaluated on at most ``max_samples`` evenly spaced
+    samples (the slider speeds on all of them).
+    """
+    act = ScrewActuator() if actuator is None else actuator
+    m = check_mode(geometry, mode)
+    motion = slider_motion(geometry, m, reference)
+    step = max(1, int(math.ceil(reference.time.size / max_samples)))
+    idx = np.arange(0, reference.time.size, step)
+    forces = solve_inverse_dynamics(
+        geometry, m, reference.angles[idx], reference.rates[idx], reference.accels[idx], masses, loads,
+        allow_beyond_range=True,
+    )  # fmt: skip
+    # the load on the carriage is the force it exerts on its rod (1F3, 2F4): the carriage's own
+    # inertia is part of the actuator model
+    xi = np.stack([forces.force("1F3")[:, 2], forces.force("2F4")[:, 2]], axis=1)
+    qd, qdd = motion[idx, 2:4], motion[idx, 4:6]
+    pushed = act.carriage_mass * qdd + act.guide_friction * qd + xi  # axial force the screw delivers
+    torque = screw.torque_to_move(np.abs(pushed))
+    volts = act.voltage_for(qd, qdd, xi)
+    omega = screw.angular_speed_from_speed(np.abs(qd))
+    available = motor.stall_torque * (1.0 - omega / motor.free_speed)
+    demands = []
+    for j in range(2):
+        q = motion[:, j]
+        speed = np.abs(motion[:, 2 + j])
+        rpm = float(np.max(screw.rpm_from_speed(speed)))
+        v = []
+        if q.min() < travel[0] - 1e-12 or q.max() > travel[1] + 1e-12:
+            v.append(f"travel {q.min() * 1e3:.1f}..{q.max() * 1e3:.1f} mm beyond {travel[0] * 1e3:g}..{travel[1] * 1e3:g} mm")
+        if rpm > motor.free_speed_rpm:
+            v.append(f"speed {rpm:.0f} RPM beyond the motor's {motor.free_speed_rpm:.0f} RPM free speed")
+        short = torque[:, j] > available[:, j]
+        if np.any(short):
+            k = int(np.argmax(torque[:, j] - available[:, j]))
+            v.append(f"torque {torque[k, j]:.3f} N m at {omega[k, j] * 60 / (2 * math.pi):.0f} RPM beyond the "
+                     f"{max(available[k, j], 0.0):.3f} N m the motor gives there")  # fmt: skip
+        peak_v = float(np.max(np.abs(volts[:, j])))
+        if peak_v > act.voltage_limit:
+            v.append(f"voltage {peak_v:.1f} V beyond the {act.voltage_limit:g} V limit")
+        demands.append(
+            ActuatorDemand(
+                travel_mm=(float(q.min() * 1e3), float(q.max() * 1e3)),
+                peak_speed_mm_s=float(speed.max() * 1e3),
+                peak_motor_speed_rpm=rpm,
+                peak_force_N=float(np.max(np.abs(pushed[:, j]))),
+                peak_screw_torque_Nm=float(np.max(torque[:, j])),
+                peak_voltage_V=peak_v,
+                violations=tuple(v),
+            )
+        )
+    return SizingReport(motor=motor.name, actuators=tuple(demands))

@@ -1,0 +1,290 @@
+"""Therapy programmes for the ankle robot: movements, amplitudes, repetitions, rate, pauses.
+
+A repetition of a movement goes ``0 -> +A -> -B -> 0`` (or ``0 -> +A -> 0``
+when it has one direction) in equal rest-to-rest segments of the degree-10
+profile (:mod:`rehabkit.trajectories.bezier`); its period is ``60 / rate``
+seconds; ``pause`` seconds of rest follow each repetition. Two movements of
+the same operating mode run together with the same timing (thesis §11.3: the
+console takes the operating mode, the movement, the angles, the duration, the
+number of repetitions and their speed).
+
+Angles are radians here; programme files (TOML) use degrees with ``_deg``
+keys. The requirement of the thesis is 20-30 repetitions per minute (Table 3.1).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rehabkit.errors import InvalidParameterError, LimitExceededError
+from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode
+from rehabkit.trajectories.bezier import PiecewiseProfile, RestToRest
+
+__all__ = ["MOVEMENTS", "Movement", "TherapyProgramme", "AngleReference", "named_profile", "PROFILES"]
+
+#: movement name -> (angle index, name of the + direction, name of the - direction)
+MOVEMENTS: dict[str, tuple[int, str, str]] = {
+    "flexion-extension": (0, "flexion", "extension"),
+    "abduction-adduction": (1, "adduction", "abduction"),
+    "inversion-eversion": (2, "eversion", "inversion"),
+}
+
+#: movements each operating mode can perform (thesis §3.3, Fig. 3.5)
+MODE_MOVEMENTS = {
+    OperatingMode.MODE_1: ("flexion-extension", "abduction-adduction"),
+    OperatingMode.MODE_2: ("inversion-eversion", "abduction-adduction"),
+}
+
+
+@dataclass(frozen=True)
+class Movement:
+    """One movement with its amplitudes (rad, >= 0) in the + and - directions."""
+
+    name: str
+    positive: float
+    negative: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.name not in MOVEMENTS:
+            raise InvalidParameterError(f"movement must be one of {sorted(MOVEMENTS)}, got {self.name!r}")
+        for key in ("positive", "negative"):
+            v = getattr(self, key)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise InvalidParameterError(f"{self.name} amplitude '{key}' must be a finite angle >= 0, got {v!r}")
+        if self.positive == 0 and self.negative == 0:
+            raise InvalidParameterError(f"{self.name}: both amplitudes are zero")
+
+    @property
+    def axis(self) -> int:
+        return MOVEMENTS[self.name][0]
+
+    def waypoints(self) -> list[float]:
+        pts = [0.0]
+        if self.positive > 0:
+            pts.append(self.positive)
+        if self.negative > 0:
+            pts.append(-self.negative)
+        pts.append(0.0)
+        return pts
+
+
+@dataclass(frozen=True)
+class AngleReference:
+    """Platform angle references on a time grid: ``angles``, ``rates``, ``accels`` are (n, 3)."""
+
+    time: NDArray
+    angles: NDArray
+    rates: NDArray
+    accels: NDArray
+
+
+def _reference_from_profiles(profiles: dict[int, PiecewiseProfile], duration: float, dt: float) -> AngleReference:
+    n = int(round(duration / dt))
+    t = np.arange(n) * dt
+    angles, rates, accels = (np.zeros((n, 3)) for _ in range(3))
+    for axis, prof in profiles.items():
+        angles[:, axis], rates[:, axis], accels[:, axis] = prof.evaluate(t)
+    return AngleReference(t, angles, rates, accels)
+
+
+@dataclass(frozen=True)
+class TherapyProgramme:
+    """A passive-mobilisation programme.
+
+    ``rate`` is in repetitions per minute, ``pause`` and ``start_delay`` in
+    seconds; ``duration`` (s), when given, is the session length (it must hold
+    every repetition; the robot rests at home for the remainder).
+    """
+
+    mode: OperatingMode
+    movements: tuple[Movement, ...]
+    repetitions: int
+    rate: float
+    pause: float = 0.0
+    start_delay: float = 1.0
+    duration: float | None = None
+    name: str = "programme"
+    allow_mode2_abduction: bool = False
+    extra: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mode", OperatingMode.parse(self.mode))
+        movements = tuple(self.movements)
+        if not movements:
+            raise InvalidParameterError("a programme needs at least one movement")
+        names = [m.name for m in movements]
+        if len(set(names)) != len(names):
+            raise InvalidParameterError(f"movement listed twice: {names}")
+        allowed = MODE_MOVEMENTS[self.mode]
+        for m in movements:
+            if m.name not in allowed:
+                raise InvalidParameterError(f"mode {int(self.mode)} cannot perform {m.name}; it allows {list(allowed)}")
+            if self.mode is OperatingMode.MODE_2 and m.name == "abduction-adduction" and not self.allow_mode2_abduction:
+                raise InvalidParameterError(
+                    "abduction/adduction in mode 2 crosses the type-2 singularity at psi_z = 0 (docs/deviations.md "
+                    "D10); the prototype locks psi_y in mode 2. Set allow_mode2_abduction to override"
+                )
+        object.__setattr__(self, "movements", movements)
+        if not (isinstance(self.repetitions, int) and not isinstance(self.repetitions, bool) and self.repetitions >= 1):
+            raise InvalidParameterError(f"repetitions must be a whole number >= 1, got {self.repetitions!r}")
+        if self.repetitions > 10_000:
+            raise LimitExceededError(f"repetitions = {self.repetitions} is beyond the limit of 10000")
+        if not (math.isfinite(self.rate) and 0 < self.rate <= 60):
+            raise InvalidParameterError(f"rate must be in (0, 60] repetitions/min, got {self.rate}")
+        for key in ("pause", "start_delay"):
+            v = getattr(self, key)
+            if not (math.isfinite(v) and 0 <= v <= 3600):
+                raise InvalidParameterError(f"{key} must be in [0, 3600] s, got {v}")
+        needed = self.active_time
+        if self.duration is not None:
+            if not (math.isfinite(self.duration) and self.duration > 0):
+                raise InvalidParameterError(f"duration must be a positive number of seconds, got {self.duration}")
+            if self.duration + 1e-9 < needed:
+                raise LimitExceededError(
+                    f"duration {self.duration:g} s is shorter than the {needed:g} s the repetitions need "
+                    f"({self.repetitions} x {self.period:g} s + pauses + start delay)"
+                )
+
+    @property
+    def period(self) -> float:
+        """Seconds per repetition: 60 / rate."""
+        return 60.0 / self.rate
+
+    @property
+    def active_time(self) -> float:
+        return self.start_delay + self.repetitions * (self.period + self.pause)
+
+    @property
+    def total_duration(self) -> float:
+        return self.duration if self.duration is not None else self.active_time + 0.5
+
+    def profiles(self) -> dict[int, PiecewiseProfile]:
+        """One piecewise rest-to-rest profile per moving axis."""
+        out = {}
+        for mv in self.movements:
+            pts = mv.waypoints()
+            seg = self.period / (len(pts) - 1)
+            segments = []
+            for r in range(self.repetitions):
+                t0 = self.start_delay + r * (self.period + self.pause)
+                for i in range(len(pts) - 1):
+                    segments.append(RestToRest(pts[i], pts[i + 1], t0 + i * seg, t0 + (i + 1) * seg))
+            out[mv.axis] = PiecewiseProfile(tuple(segments))
+        return out
+
+    def reference(self, dt: float = 1e-3) -> AngleReference:
+        return _reference_from_profiles(self.profiles(), self.total_duration, dt)
+
+    def check_range_of_motion(self, geometry: AnkleGeometry, allow_beyond_range: bool = False) -> None:
+        """Every amplitude within the geometry's range of motion (per anatomical direction)."""
+        if allow_beyond_range:
+            return
+        rom = geometry.range_of_motion
+        for mv in self.movements:
+            _, plus, minus = MOVEMENTS[mv.name]
+            for value, direction in ((mv.positive, plus), (mv.negative, minus)):
+                limit = getattr(rom, direction)
+                if value > limit + 1e-12:
+                    raise LimitExceededError(
+                        f"{direction} amplitude {math.degrees(value):.4g} deg is beyond the range of motion "
+                        f"(limit {math.degrees(limit):.4g} deg)"
+                    )
+
+    # -- I/O -------------------------------------------------------------
+
+    @classmethod
+    def from_mapping(cls, data: dict[str, Any], source: str = "programme") -> TherapyProgramme:
+        """Read the TOML layout documented in ``docs/therapy.md``."""
+        known = {"name", "mode", "repetitions", "rate_rep_per_min", "pause_s", "start_delay_s", "duration_s",
+                 "allow_mode2_abduction", "movement"}  # fmt: skip
+        unknown = set(data) - known
+        if unknown:
+            raise InvalidParameterError(f"{source}: unknown keys {sorted(unknown)}")
+        try:
+            movements = []
+            for entry in data.get("movement", []):
+                extra = set(entry) - {"name", "positive_deg", "negative_deg"}
+                if extra:
+                    raise InvalidParameterError(f"{source}: unknown keys in a [[movement]]: {sorted(extra)}")
+                movements.append(
+                    Movement(
+                        str(entry["name"]),
+                        math.radians(float(entry.get("positive_deg", 0.0))),
+                        math.radians(float(entry.get("negative_deg", 0.0))),
+                    )
+                )
+            return cls(
+                mode=OperatingMode.parse(data["mode"]),
+                movements=tuple(movements),
+                repetitions=data["repetitions"],
+                rate=float(data["rate_rep_per_min"]),
+                pause=float(data.get("pause_s", 0.0)),
+                start_delay=float(data.get("start_delay_s", 1.0)),
+                duration=None if data.get("duration_s") is None else float(data["duration_s"]),
+                name=str(data.get("name", source)),
+                allow_mode2_abduction=bool(data.get("allow_mode2_abduction", False)),
+            )
+        except KeyError as exc:
+            raise InvalidParameterError(f"{source}: missing key {exc.args[0]!r}") from None
+        except (TypeError, ValueError) as exc:
+            if isinstance(exc, InvalidParameterError):
+                raise
+            raise InvalidParameterError(f"{source}: {exc}") from None
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> TherapyProgramme:
+        p = Path(path)
+        try:
+            data = tomllib.loads(p.read_text(encoding="utf-8"))
+        except OSError as exc:
+            raise InvalidParameterError(f"cannot read programme file '{p}': {exc.strerror}") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise InvalidParameterError(f"programme file '{p}' is not valid TOML: {exc}") from None
+        return cls.from_mapping(data, source=str(p))
+
+    def to_toml(self) -> str:
+        lines = [f'name = "{self.name}"', f"mode = {int(self.mode)}", f"repetitions = {self.repetitions}",
+                 f"rate_rep_per_min = {self.rate!r}", f"pause_s = {self.pause!r}",
+                 f"start_delay_s = {self.start_delay!r}"]  # fmt: skip
+        if self.duration is not None:
+            lines.append(f"duration_s = {self.duration!r}")
+        if self.allow_mode2_abduction:
+            lines.append("allow_mode2_abduction = true")
+        for mv in self.movements:
+            lines += ["", "[[movement]]", f'name = "{mv.name}"', f"positive_deg = {math.degrees(mv.positive)!r}",
+                      f"negative_deg = {math.degrees(mv.negative)!r}"]  # fmt: skip
+        return "\n".join(lines) + "\n"
+
+
+def _co_simulation() -> tuple[OperatingMode, dict[int, PiecewiseProfile], float]:
+    """Spec §10.5 (thesis §6.5): psi_x 0 -> 46 deg on [0, 1] s, 46 -> -30 deg on [1, 2] s; psi_y 0 -> 15 deg on [0, 2] s."""
+    d = math.radians
+    return (
+        OperatingMode.MODE_1,
+        {0: PiecewiseProfile.through([0.0, d(46), d(-30)], [0.0, 1.0, 2.0]), 1: PiecewiseProfile.through([0.0, d(15)], [0.0, 2.0])},
+        2.5,
+    )  # fmt: skip
+
+
+def _flexion_test() -> tuple[OperatingMode, dict[int, PiecewiseProfile], float]:
+    """Spec §10.5 (thesis §6.6): psi_x 0 -> 30 deg on [1.25, 4.25] s, then back to 0 on [4.25, 7.25] s."""
+    return OperatingMode.MODE_1, {0: PiecewiseProfile.through([0.0, math.radians(30), 0.0], [1.25, 4.25, 7.25])}, 8.0
+
+
+PROFILES = {"co-simulation": _co_simulation, "flexion-test": _flexion_test}
+
+
+def named_profile(name: str, dt: float = 1e-3) -> tuple[OperatingMode, AngleReference]:
+    """One of the thesis's reference motions: ``co-simulation`` or ``flexion-test``."""
+    try:
+        mode, profiles, duration = PROFILES[name]()
+    except KeyError:
+        raise InvalidParameterError(f"profile must be one of {sorted(PROFILES)}, got {name!r}") from None
+    return mode, _reference_from_profiles(profiles, duration, dt)
