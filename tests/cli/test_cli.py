@@ -157,3 +157,50 @@ def test_statics(capsys):
     assert p["masses"] == "prototype-estimate" and abs(p["post_couple_Nm"]) > 1e-3
     code, _, err = run(capsys, "ankle", "statics", "--leg-load", "nan")
     assert code == 2 and "--leg-load must be a finite" in err
+
+
+def test_sizing_command(capsys):
+    p = run_json(capsys, "ankle", "sizing", "--profile", "co-simulation")
+    assert not p["ok"] and p["actuators"][0]["peak_motor_speed_rpm"] == pytest.approx(2796.3, abs=0.5)
+    p = run_json(capsys, "ankle", "sizing", "--profile", "flexion-test")
+    assert p["ok"]
+
+
+def test_therapy_command_with_outputs(capsys, tmp_path):
+    out = tmp_path / "run"
+    p = run_json(capsys, "ankle", "therapy", "--repetitions", "1", "--out", str(out))
+    for key in ("max_actuator_error_mm", "rms_actuator_error_mm", "max_platform_error_deg", "max_voltage_V",
+                "stopped", "stop_reason"):  # fmt: skip
+        assert key in p
+    assert p["stopped"] is False and p["stop_reason"] is None and p["max_actuator_error_mm"] < 1.0
+    for name in ("timeseries.csv", "actuator_tracking.png", "platform_angles.png", "voltages.png", "forces.png",
+                 "report.html", "programme.toml"):  # fmt: skip
+        assert (out / name).stat().st_size > 0
+    header = (out / "timeseries.csv").read_text().splitlines()[0]
+    assert header.startswith("time_s,q1_ref_mm,q1_encoder_mm")
+
+
+def test_therapy_refuses_the_co_simulation_profile_unless_told(capsys):
+    code, out, err = run(capsys, "ankle", "therapy", "--profile", "co-simulation", "--allow-beyond-range", "--json")
+    assert code == 2 and "beyond the motor" in err and "--ignore-motor-limits" in err and out == ""
+    p = run_json(capsys, "ankle", "therapy", "--profile", "co-simulation", "--allow-beyond-range",
+                 "--ignore-motor-limits")  # fmt: skip
+    assert p["motor_limits_ok"] is False and p["motor_limit_violations"]
+
+
+@pytest.mark.parametrize("fault, reason", [("encoder-dropout@2", "sensor-missing"), ("sensor-spike@2", "sensor-absurd"),
+                                           ("actuator-stall@2", "tracking-error")])  # fmt: skip
+def test_therapy_fault_injection(capsys, fault, reason):
+    p = run_json(capsys, "ankle", "therapy", "--repetitions", "1", "--inject-fault", fault)
+    assert p["stopped"] is True and p["stop_reason"] == reason and p["stop_time_s"] >= 2.0
+
+
+def test_therapy_bad_input(capsys, tmp_path):
+    code, _, err = run(capsys, "ankle", "therapy", "--inject-fault", "meltdown@3")
+    assert code == 2 and "fault kind must be one of" in err
+    code, _, err = run(capsys, "ankle", "therapy", "--positive-deg", "60")
+    assert code == 2 and "flexion amplitude 60 deg is beyond the range of motion" in err
+    bad = tmp_path / "p.toml"
+    bad.write_text("mode = 1\n")
+    code, _, err = run(capsys, "ankle", "therapy", "--programme", str(bad))
+    assert code == 2 and "missing key" in err

@@ -297,3 +297,124 @@ def statics(
             ],
         ),
     )
+
+
+def _reference_from_options(g, programme_file, profile, mode, movement, positive_deg, negative_deg, repetitions,
+                            rate, pause, duration):  # fmt: skip
+    from rehabkit.trajectories.therapy import Movement, TherapyProgramme, named_profile
+
+    chosen = [x for x in (programme_file, profile) if x is not None]
+    if len(chosen) > 1:
+        raise ValueError("give either --programme or --profile, not both")
+    if profile is not None:
+        m, ref = named_profile(profile)
+        return m, ref, None
+    if programme_file is not None:
+        prog = TherapyProgramme.from_toml(programme_file)
+    else:
+        prog = TherapyProgramme(
+            mode=mode,
+            movements=(Movement(movement, np.radians(positive_deg), np.radians(negative_deg)),),
+            repetitions=repetitions,
+            rate=rate,
+            pause=pause,
+            duration=duration,
+            name="command-line",
+        )
+    return prog.mode, prog.reference(), prog
+
+
+ProgrammeOpt = Annotated[Path | None, typer.Option("--programme", help="Therapy programme TOML file.")]
+ProfileOpt = Annotated[str | None, typer.Option("--profile", help="A thesis profile: co-simulation or flexion-test.")]
+MovementOpt = Annotated[str, typer.Option(help="flexion-extension, abduction-adduction or inversion-eversion.")]
+
+
+@app.command()
+def sizing(
+    geometry_name: GeometryOpt = "prototype",
+    programme_file: ProgrammeOpt = None,
+    profile: ProfileOpt = None,
+    mode: ModeOpt = 1,
+    movement: MovementOpt = "flexion-extension",
+    positive_deg: Annotated[float, typer.Option(help="Amplitude in the + direction, deg.")] = 30.0,
+    negative_deg: Annotated[float, typer.Option(help="Amplitude in the - direction, deg.")] = 20.0,
+    repetitions: Annotated[int, typer.Option(help="Number of repetitions.")] = 3,
+    rate: Annotated[float, typer.Option(help="Repetitions per minute.")] = 5.0,
+    pause: Annotated[float, typer.Option(help="Rest after each repetition, s.")] = 0.0,
+    duration: Annotated[float | None, typer.Option(help="Session length, s (default: as needed).")] = None,
+    as_json: JsonOpt = False,
+) -> None:
+    """Speed, force, torque and voltage a trajectory needs, against the Pololu 37D 19:1 (thesis §5.3)."""
+    from rehabkit.mechanisms.ankle.sizing import size_actuators
+
+    g = geometry.load_geometry(geometry_name)
+    m, ref, _ = _reference_from_options(g, programme_file, profile, mode, movement, positive_deg, negative_deg,
+                                        repetitions, rate, pause, duration)  # fmt: skip
+    report = size_actuators(g, geometry.check_mode(g, m), ref)
+    payload = report.as_dict()
+
+    def render(p):
+        keys = ("peak_speed_mm_s", "peak_motor_speed_rpm", "peak_force_N", "peak_screw_torque_Nm", "peak_voltage_V")
+        table(f"Actuator sizing against the {p['motor']}", ["quantity", "actuator 1", "actuator 2"],
+              [[k, p["actuators"][0][k], p["actuators"][1][k]] for k in keys])  # fmt: skip
+        verdict = "within the motor's limits" if p["ok"] else "BEYOND the motor: " + "; ".join(p["violations"])
+        console.print(f"Verdict: {verdict}")
+
+    emit(payload, as_json, render)
+
+
+@app.command()
+def therapy(
+    geometry_name: GeometryOpt = "prototype",
+    programme_file: ProgrammeOpt = None,
+    profile: ProfileOpt = None,
+    mode: ModeOpt = 1,
+    movement: MovementOpt = "flexion-extension",
+    positive_deg: Annotated[float, typer.Option(help="Amplitude in the + direction, deg.")] = 30.0,
+    negative_deg: Annotated[float, typer.Option(help="Amplitude in the - direction, deg.")] = 20.0,
+    repetitions: Annotated[int, typer.Option(help="Number of repetitions.")] = 3,
+    rate: Annotated[float, typer.Option(help="Repetitions per minute (the thesis asks for 20-30).")] = 5.0,
+    pause: Annotated[float, typer.Option(help="Rest after each repetition, s.")] = 0.0,
+    duration: Annotated[float | None, typer.Option(help="Session length, s (default: as needed).")] = None,
+    transmission: Annotated[
+        str, typer.Option(help="Screw constant p: physical (L/2 pi) or thesis (p = 0.008, Table 6.1).")
+    ] = "physical",
+    inject_fault: Annotated[
+        list[str] | None,
+        typer.Option("--inject-fault", help="KIND@SECONDS: encoder-dropout, actuator-stall or sensor-spike."),
+    ] = None,
+    ignore_motor_limits: Annotated[
+        bool, typer.Option("--ignore-motor-limits", help="Run even if the motor cannot follow the programme.")
+    ] = False,
+    allow_beyond_range: BeyondOpt = False,
+    plant: Annotated[str, typer.Option(help="Plant: model (rehabkit's equations).")] = "model",
+    out: Annotated[Path | None, typer.Option(help="Folder for the CSV, the plots and the report.")] = None,
+    as_json: JsonOpt = False,
+) -> None:
+    """Run a therapy programme in closed loop (backstepping + ESO, encoders, supervisor) and report it."""
+    from rehabkit.actuators.dc_motor import ScrewActuator
+    from rehabkit.mechanisms.ankle.session import run_session, save_session
+    from rehabkit.sim.safety import parse_fault
+
+    if plant != "model":
+        raise ValueError(f"--plant must be 'model' (the multibody plant is not available yet), got {plant!r}")
+    g = geometry.load_geometry(geometry_name)
+    faults = tuple(parse_fault(f) for f in (inject_fault or []))
+    act = ScrewActuator(transmission=transmission)
+    m, ref, prog = _reference_from_options(g, programme_file, profile, mode, movement, positive_deg, negative_deg,
+                                           repetitions, rate, pause, duration)  # fmt: skip
+    session = run_session(g, geometry.check_mode(g, m), ref, programme=prog, actuator=act, faults=faults,
+                          ignore_motor_limits=ignore_motor_limits, allow_beyond_range=allow_beyond_range)  # fmt: skip
+    payload = session.summary()
+    if out is not None:
+        payload["files"] = save_session(session, out)
+
+    def render(p):
+        rows = [[k, _fmt(v)] for k, v in p.items() if k not in ("files", "motor_limit_violations")]
+        table("Therapy session (closed loop)", ["metric", "value"], rows)
+        if p["motor_limit_violations"]:
+            console.print("[yellow]Beyond the motor (run anyway): " + "; ".join(p["motor_limit_violations"]))
+        if "files" in p:
+            console.print(f"Report: {p['files']['report']}")
+
+    emit(payload, as_json, render)

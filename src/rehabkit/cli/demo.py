@@ -1,4 +1,4 @@
-"""``rehabkit demo``: the ankle robot's home pose, its assembly modes and its singularity map."""
+"""``rehabkit demo``: the ankle robot from kinematics to a closed-loop therapy session with a report."""
 
 from __future__ import annotations
 
@@ -7,19 +7,23 @@ from typing import Annotated
 
 import numpy as np
 import typer
+from rich.progress import Progress
 
 from rehabkit.cli.common import console, table
 
 
 def demo(
-    out: Annotated[Path, typer.Option(help="Folder for the figures.")] = Path("rehabkit-demo"),
+    out: Annotated[Path, typer.Option(help="Folder for the figures and the report.")] = Path("rehabkit-demo"),
     grid: Annotated[int, typer.Option(help="Grid points per axis of the singularity map.", min=11, max=1000)] = 153,
 ) -> None:
-    """Show the prototype ankle robot: home pose, forward-kinematics assembly modes, singularity map."""
+    """The prototype ankle robot: home pose, assembly modes, singularity map, and the thesis's
+    co-simulation profile (spec §10.5) in closed loop, with an HTML report."""
     from rehabkit.mechanisms.ankle.fk_polynomial import solve_forward_displacement
     from rehabkit.mechanisms.ankle.geometry import load_geometry
     from rehabkit.mechanisms.ankle.kinematics import solve_inverse_kinematics
+    from rehabkit.mechanisms.ankle.session import run_session, save_session
     from rehabkit.mechanisms.ankle.singularity import singularity_map
+    from rehabkit.trajectories.therapy import named_profile
     from rehabkit.viz.singularity import plot_singularity_maps
 
     g = load_geometry("prototype")
@@ -37,30 +41,46 @@ def demo(
         table(
             f"Forward kinematics at the home sliders, mode {mode}: {len(res.solutions)} solutions, "
             f"{len(res.assembly_modes)} real",
-            ["#", "B1 (mm)", "B2 (mm)", "psi_x, psi_y, psi_z (deg)", "working"],
+            ["#", "B1 (mm)", "B2 (mm)", "psi (deg)", "working"],
             [
-                [
-                    i + 1,
-                    _vec(a.points[0] * 1e3),
-                    _vec(a.points[1] * 1e3),
-                    _vec(np.degrees(a.angles)),
-                    "yes" if a is working else "",
-                ]
+                [i + 1, _vec(a.points[0] * 1e3), _vec(a.points[1] * 1e3), _vec(np.degrees(a.angles)),
+                 "yes" if a is working else ""]
                 for i, a in enumerate(res.assembly_modes)
             ],
-        )
-    with console.status("Computing singularity maps..."):
+        )  # fmt: skip
+    sessions = {}
+    with Progress(console=console, transient=True) as progress:
+        task = progress.add_task("singularity maps", total=5)
         maps = [singularity_map(g, mode, grid) for mode in (1, 2)]
-    path = plot_singularity_maps(maps, out / "singularity_map.png")
+        path = plot_singularity_maps(maps, out / "singularity_map.png")
+        for name in ("co-simulation", "flexion-test"):
+            progress.update(task, advance=1, description=f"{name}: closed loop")
+            mode, ref = named_profile(name)
+            # the thesis profiles reach 46 deg (prototype §5.4), past the 45.8 deg design range
+            sessions[name] = run_session(g, mode, ref, ignore_motor_limits=True, allow_beyond_range=True)
+            progress.update(task, advance=1, description=f"{name}: plots and report")
+            save_session(sessions[name], out / name, title=f"Ankle robot, {name} profile (thesis spec §10.5)")
+        progress.update(task, advance=1)
     for smap in maps:
         s = smap.summary()
         console.print(
             f"mode {s['mode']}: |det A| in [{s['min_abs_det_A_mm3']:.4g}, {s['max_abs_det_A_mm3']:.4g}] mm^3, "
-            f"|det B| in [{s['min_abs_det_B']:.4g}, {s['max_abs_det_B']:.4g}], "
             f"{s['type2_points']} type-2 and {s['type1_points']} type-1 grid points"
         )
     console.print("[yellow]Mode 2 is type-2 singular along psi_z = 0 (det A = 0 at home); the built robot locks psi_y.")
-    console.print(f"Singularity map written to [bold]{path}[/bold]")
+    console.print(f"Singularity map: [bold]{path}[/bold]")
+    for name, s in sessions.items():
+        m = s.result.metrics
+        verdict = "within" if s.sizing.ok else "BEYOND"
+        console.print(
+            f"[bold]{name}[/bold]: {verdict} the Pololu 37D's limits; max actuator error "
+            f"{m['max_actuator_error_mm']:.3f} mm, max platform error {m['max_platform_error_deg']:.3f} deg, "
+            f"max voltage {m['max_voltage_V']:.1f} V"
+            + (f"; stopped at {m['stop_time_s']:.3f} s ({m['stop_reason']})" if m["stopped"] else "")
+        )
+        if not s.sizing.ok:
+            console.print("  " + s.sizing.violations[0])
+        console.print(f"  report: {out / name / 'report.html'}")
 
 
 def _vec(v) -> str:

@@ -37,7 +37,11 @@ from numba import njit
 __all__ = ["run_fixed_rate"]
 
 
-@njit(cache=True)
+# Not cached: numba's cache keys a function that takes other compiled functions
+# as arguments by their dispatcher objects, and loading such an entry in a
+# later process can fail ("underlying object has vanished"). The components
+# themselves are cached; this driver compiles in about a second per process.
+@njit(cache=False)
 def run_fixed_rate(
     n_ticks,
     dt,

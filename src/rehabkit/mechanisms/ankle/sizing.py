@@ -127,7 +127,9 @@ def size_actuators(
         rpm = float(np.max(screw.rpm_from_speed(speed)))
         v = []
         if q.min() < travel[0] - 1e-12 or q.max() > travel[1] + 1e-12:
-            v.append(f"travel {q.min() * 1e3:.1f}..{q.max() * 1e3:.1f} mm beyond {travel[0] * 1e3:g}..{travel[1] * 1e3:g} mm")
+            v.append(
+                f"travel {q.min() * 1e3:.1f}..{q.max() * 1e3:.1f} mm beyond {travel[0] * 1e3:g}..{travel[1] * 1e3:g} mm"
+            )
         if rpm > motor.free_speed_rpm:
             v.append(f"speed {rpm:.0f} RPM beyond the motor's {motor.free_speed_rpm:.0f} RPM free speed")
         short = torque[:, j] > available[:, j]
