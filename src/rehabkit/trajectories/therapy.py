@@ -264,13 +264,11 @@ class TherapyProgramme:
 
 
 def _co_simulation() -> tuple[OperatingMode, dict[int, PiecewiseProfile], float]:
-    """Spec §10.5 (thesis §6.5): psi_x 0 -> 46 deg on [0, 1] s, 46 -> -30 deg on [1, 2] s; psi_y 0 -> 15 deg on [0, 2] s."""
+    """Spec §10.5 (thesis §6.5): psi_x 0 -> 46 -> -30 deg over [0, 1, 2] s; psi_y 0 -> 15 deg over [0, 2] s."""
     d = math.radians
-    return (
-        OperatingMode.MODE_1,
-        {0: PiecewiseProfile.through([0.0, d(46), d(-30)], [0.0, 1.0, 2.0]), 1: PiecewiseProfile.through([0.0, d(15)], [0.0, 2.0])},
-        2.5,
-    )  # fmt: skip
+    flexion = PiecewiseProfile.through([0.0, d(46), d(-30)], [0.0, 1.0, 2.0])
+    abduction = PiecewiseProfile.through([0.0, d(15)], [0.0, 2.0])
+    return OperatingMode.MODE_1, {0: flexion, 1: abduction}, 2.5
 
 
 def _flexion_test() -> tuple[OperatingMode, dict[int, PiecewiseProfile], float]:

@@ -10,7 +10,6 @@ can be waived explicitly (``ignore_motor_limits``), the travel cannot.
 
 from __future__ import annotations
 
-
 from dataclasses import dataclass
 from pathlib import Path
 
