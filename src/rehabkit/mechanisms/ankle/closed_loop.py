@@ -48,7 +48,15 @@ from rehabkit.sim.loop import run_fixed_rate
 from rehabkit.sim.metrics import max_abs, rms, time_at_limit
 from rehabkit.sim.safety import Fault, FaultKind, StopReason
 
-__all__ = ["ControllerGains", "SupervisorLimits", "ClosedLoopResult", "run_closed_loop"]
+__all__ = [
+    "ControllerGains",
+    "SupervisorLimits",
+    "ClosedLoopResult",
+    "LoopSetup",
+    "build_closed_loop",
+    "run_closed_loop",
+    "result_from_record",
+]
 
 SPIKE_SIZE = 0.05  # m: the absurd jump of a "sensor-spike" fault
 
@@ -206,7 +214,7 @@ def _references(geometry, mode, time, angles, rates, accels):
     return out
 
 
-def run_closed_loop(
+def build_closed_loop(
     geometry: AnkleGeometry,
     mode,
     time: NDArray,
@@ -220,11 +228,8 @@ def run_closed_loop(
     passive_torque: bool = True,
     quantize: bool = True,
     faults: tuple[Fault, ...] = (),
-) -> ClosedLoopResult:
-    """Simulate the closed loop over the reference ``angles(time)`` (rad; ``time`` at the control period).
-
-    The plant starts at rest at the reference's first pose.
-    """
+) -> LoopSetup:
+    """Everything :func:`run_closed_loop` hands to the compiled loop (references, components, records)."""
     m = check_mode(geometry, mode)
     act = ScrewActuator() if actuator is None else actuator
     gains = ControllerGains() if gains is None else gains
@@ -272,11 +277,61 @@ def run_closed_loop(
     rec_x, rec_y, rec_u = np.zeros((n, 4)), np.zeros((n, 2)), np.zeros((n, 2))
     rec_aux, rec_status = np.zeros((n, AUX_SIZE)), np.zeros(n, dtype=np.int64)
     ramp = max(1, int(round(limits.ramp_time / dt)))
-    count, reason, stop_tick = run_fixed_rate(
+    args = (
         n, dt, ramp, plant_step, plant_params, plant_work, x, aux, encoder_sensor, sensor_params, np.zeros(2),
         backstepping_eso_controller, ctrl_params, ctrl_state, np.zeros(2), ankle_supervisor, sup_params, sup_state,
         ref, rec_x, rec_y, rec_u, rec_aux, rec_status,
     )  # fmt: skip
+    return LoopSetup(args=args, time=t, actuator=act, dt=dt)
+
+
+@dataclass
+class LoopSetup:
+    """The arguments of :func:`rehabkit.sim.loop.run_fixed_rate` for one run, and what interprets its record."""
+
+    args: tuple
+    time: NDArray
+    actuator: ScrewActuator
+    dt: float
+
+    @property
+    def reference(self) -> NDArray:
+        return self.args[18]
+
+    @property
+    def records(self) -> tuple:
+        return self.args[19:]
+
+
+def run_closed_loop(
+    geometry: AnkleGeometry,
+    mode,
+    time: NDArray,
+    angles: NDArray,
+    rates: NDArray,
+    accels: NDArray,
+    actuator: ScrewActuator | None = None,
+    gains: ControllerGains | None = None,
+    limits: SupervisorLimits | None = None,
+    masses: AnkleMassModel = PROTOTYPE_MASSES,
+    passive_torque: bool = True,
+    quantize: bool = True,
+    faults: tuple[Fault, ...] = (),
+) -> ClosedLoopResult:
+    """Simulate the closed loop over the reference ``angles(time)`` (rad; ``time`` at the control period).
+
+    The plant starts at rest at the reference's first pose.
+    """
+    setup = build_closed_loop(geometry, mode, time, angles, rates, accels, actuator, gains, limits, masses,
+                              passive_torque, quantize, faults)  # fmt: skip
+    count, reason, stop_tick = run_fixed_rate(*setup.args)
+    return result_from_record(setup, count, reason, stop_tick)
+
+
+def result_from_record(setup: LoopSetup, count: int, reason: int, stop_tick: int) -> ClosedLoopResult:
+    """Package the first ``count`` recorded ticks of a run and compute its metrics."""
+    t, ref = setup.time, setup.reference
+    rec_x, rec_y, rec_u, rec_aux, rec_status = setup.records
     result = ClosedLoopResult(
         time=t[:count],
         reference=ref[:count],
@@ -288,7 +343,7 @@ def run_closed_loop(
         stop_reason=StopReason(int(reason)),
         stop_time=float(t[stop_tick]) if stop_tick >= 0 else None,
     )
-    result.metrics = _metrics(result, act, dt)
+    result.metrics = _metrics(result, setup.actuator, setup.dt)
     return result
 
 
@@ -296,8 +351,11 @@ def _metrics(r: ClosedLoopResult, act: ScrewActuator, dt: float) -> dict:
     valid = ~np.isnan(r.measured).any(axis=1)
     err = (r.measured - r.reference[:, :2])[valid]
     true_err = r.state[:, :2] - r.reference[:, :2]
-    # platform error from the forward kinematics of the encoder readings (thesis Fig. 6.10c)
-    est_ok = valid & (np.abs(r.aux[:, 7:10]).sum(axis=1) + (r.time == r.time[0]) > 0)
+    # platform error from the forward kinematics of the encoder readings (thesis Fig. 6.10c), while
+    # the supervisor was estimating the pose (it stops at a stop)
+    est_ok = valid.copy()
+    if r.stop_time is not None:
+        est_ok &= r.time < r.stop_time
     perr = (r.aux[:, 7:10] - r.reference[:, 6:9])[est_ok]
     return {
         "duration_s": float(r.time[-1] + dt - r.time[0]),

@@ -1,0 +1,124 @@
+"""A 60-s therapy session at 1 kHz: wall time and real-time factor, against python-control.
+
+Ours: :func:`rehabkit.mechanisms.ankle.closed_loop.run_closed_loop`, the
+compiled fixed-rate loop (plant with mechanism loads, encoders, backstepping +
+ESO, supervisor), reference generation and metrics included.
+
+Baseline: the same closed loop as a user would write it with python-control:
+one discrete-time ``control.nlsys`` (dt = 1 ms) whose update function calls
+the very same compiled components (sensor, controller, supervisor, plant
+step), simulated with ``control.input_output_response`` over the slider
+references. It runs on a shorter session (``--baseline-seconds``) and its rate
+is extrapolated; both produce the same trajectory (checked below).
+
+Run: ``python benchmarks/bench_ankle_therapy.py`` (one core; medians).
+"""
+
+from __future__ import annotations
+
+import os
+
+for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ.setdefault(var, "1")
+
+import argparse  # noqa: E402
+import math  # noqa: E402
+import statistics  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from rehabkit.mechanisms.ankle.closed_loop import build_closed_loop, run_closed_loop  # noqa: E402
+from rehabkit.mechanisms.ankle.geometry import load_geometry  # noqa: E402
+from rehabkit.trajectories.therapy import Movement, TherapyProgramme  # noqa: E402
+
+
+def programme(seconds: float) -> TherapyProgramme:
+    """Flexion 30 deg / extension 20 deg at 5 rep/min: 12-s repetitions filling ``seconds``."""
+    reps = max(1, int((seconds - 1.0) // 12.0))
+    return TherapyProgramme(
+        mode=1,
+        movements=(Movement("flexion-extension", math.radians(30), math.radians(20)),),
+        repetitions=reps,
+        rate=5.0,
+        duration=max(seconds, 1.0 + 12.0 * reps),
+    )
+
+
+def run_ours(g, ref):
+    return run_closed_loop(g, 1, ref.time, ref.angles, ref.rates, ref.accels)
+
+
+def run_python_control(g, ref):
+    import control as ct
+
+    setup = build_closed_loop(g, 1, ref.time, ref.angles, ref.rates, ref.accels)
+    (n, dt, ramp, plant_step, plant_params, plant_work, x0, aux, sensor, sensor_params, y, controller,
+     ctrl_params, ctrl_state, u, supervisor, sup_params, sup_state, references, *_) = setup.args  # fmt: skip
+    z, started = ctrl_state
+
+    def update(t, state, r, params):
+        x = state[:4].copy()
+        z[:] = state[4:12].reshape(2, 4)
+        started[0] = state[12]
+        status = sensor(t, x, sensor_params, y)
+        controller(t, y, r, ctrl_params, ctrl_state, u)
+        supervisor(t, y, status, u, r, aux, sup_params, sup_state)
+        plant_step(t, dt, x, u, plant_params, plant_work, aux)
+        return np.concatenate([x, z.ravel(), started, u])
+
+    def output(t, state, r, params):
+        return state[:4]
+
+    system = ct.nlsys(update, output, states=15, inputs=9, outputs=4, dt=dt, name="ankle-closed-loop")
+    x_init = np.concatenate([x0, np.zeros(8), [0.0], np.zeros(2)])
+    resp = ct.input_output_response(system, ref.time, references.T, X0=x_init)
+    return resp.outputs.T
+
+
+def median_time(fn, repeats):
+    times = []
+    out = None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=60.0)
+    parser.add_argument("--baseline-seconds", type=float, default=10.0)
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args()
+    g = load_geometry("prototype")
+    ref = programme(args.seconds).reference()
+    run_ours(g, programme(13.0).reference())  # compile / load the numba cache
+    t_ours, result = median_time(lambda: run_ours(g, ref), args.repeats)
+
+    short = programme(args.baseline_seconds).reference()
+    t_base, states = median_time(lambda: run_python_control(g, short), max(1, args.repeats // 2))
+    ours_short = run_ours(g, short)
+    # python-control records the state after each update: compare with our record one tick later
+    gap = float(np.max(np.abs(states[1:, :2] - ours_short.state[1:, :2]))) if states.shape[0] > 1 else math.nan
+
+    sim = ref.time.size * 1e-3
+    base_rate = args.baseline_seconds / t_base  # simulated seconds per wall second
+    print(f"# ankle therapy session at 1 kHz (prototype, mode 1; medians of {args.repeats})")
+    print()
+    print("| loop | simulated | wall time | real-time factor |")
+    print("|---|---:|---:|---:|")
+    print(f"| rehabkit compiled loop | {sim:.0f} s | {t_ours * 1e3:.1f} ms | {sim / t_ours:,.0f}x |")
+    print(f"| python-control input_output_response | {args.baseline_seconds:.0f} s | {t_base:.2f} s | "
+          f"{base_rate:,.1f}x |")  # fmt: skip
+    print()
+    print(f"speed-up over the baseline: {(sim / t_ours) / base_rate:,.0f}x")
+    print(f"same trajectory: max |q difference| {gap:.2e} m over the {args.baseline_seconds:.0f}-s session")
+    m = result.metrics
+    print(f"60-s session: max actuator error {m['max_actuator_error_mm']:.4f} mm, max platform error "
+          f"{m['max_platform_error_deg']:.4f} deg, stopped: {m['stopped']}")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
