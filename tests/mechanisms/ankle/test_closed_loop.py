@@ -113,3 +113,32 @@ def test_bad_time_grid_is_refused(prototype):
     t, a, v, acc = _flexion_test(1.0)
     with pytest.raises(InvalidParameterError, match="control period"):
         run_closed_loop(prototype, 1, t * 2, a, v, acc)
+
+
+def test_supervisor_stops_on_persistent_saturation(prototype):
+    """A profile the motor cannot follow: with a loose tracking limit the saturation check trips."""
+    from rehabkit.trajectories.therapy import named_profile
+
+    mode, ref = named_profile("co-simulation")
+    limits = SupervisorLimits(tracking_error=0.5, saturation_time=0.05)
+    r = run_closed_loop(prototype, mode, ref.time, ref.angles, ref.rates, ref.accels, limits=limits)
+    assert r.stop_reason is StopReason.VOLTAGE_SATURATED
+    stop = int(round(r.stop_time / DT))
+    assert np.all(np.abs(r.voltage[stop - 49 : stop + 1]).max(axis=1) >= 12.0 * (1 - 1e-9))
+
+
+def test_supervisor_stops_near_a_singularity(prototype):
+    """|det A| / (e13 e23 c) is 0.495 at the mode-1 home: a limit above it stops the run at once."""
+    r = run_closed_loop(prototype, 1, *_flexion_test(2.0), limits=SupervisorLimits(det_a=0.6))
+    assert r.stop_reason is StopReason.NEAR_SINGULARITY and r.stop_time == 0.0
+    assert r.aux[0, 10] == pytest.approx(0.495, abs=1e-3)
+
+
+def test_mode_2_sessions_are_refused_clearly(prototype):
+    from rehabkit.errors import InvalidParameterError
+    from rehabkit.mechanisms.ankle.session import validate_session
+    from rehabkit.trajectories.therapy import Movement, TherapyProgramme
+
+    prog = TherapyProgramme(mode=2, movements=(Movement("inversion-eversion", 0.2, 0.2),), repetitions=1, rate=5.0)
+    with pytest.raises(InvalidParameterError, match="mode 2 are not available yet"):
+        validate_session(prototype, 2, prog.reference(), prog)
