@@ -57,25 +57,19 @@ def plot_closed_loop(result, out_dir: str | Path) -> list[Path]:
     paths.append(save_figure(fig, out / "platform_angles.png"))
     plt.close(fig)
 
-    fig, ax = plt.subplots(figsize=(9, 3.5))
-    for j in range(2):
-        ax.plot(t, result.voltage[:, j], linewidth=0.8, label=f"u{j + 1}")
-    mark_stop(ax)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("voltage (V)")
-    ax.legend(fontsize=8)
-    ax.set_title("Motor voltages")
-    paths.append(save_figure(fig, out / "voltages.png"))
-    plt.close(fig)
-
-    fig, ax = plt.subplots(figsize=(9, 3.5))
-    for j in range(2):
-        ax.plot(t, result.loads[:, j], label=f"load on carriage {j + 1}")
-    mark_stop(ax)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("force (N)")
-    ax.legend(fontsize=8)
-    ax.set_title("Carriage loads from the mechanism (passive torque, platform weight)")
-    paths.append(save_figure(fig, out / "forces.png"))
-    plt.close(fig)
+    for values, label, ylabel, title, name in (
+        (result.voltage, "u{}", "voltage (V)", "Motor voltages", "voltages.png"),
+        (result.loads, "load on carriage {}", "force (N)",
+         "Carriage loads from the mechanism (passive torque, platform weight)", "forces.png"),
+    ):  # fmt: skip
+        fig, ax = plt.subplots(figsize=(9, 3.5))
+        for j in range(2):
+            ax.plot(t, values[:, j], linewidth=0.8, label=label.format(j + 1))
+        mark_stop(ax)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel(ylabel)
+        ax.legend(fontsize=8)
+        ax.set_title(title)
+        paths.append(save_figure(fig, out / name))
+        plt.close(fig)
     return paths

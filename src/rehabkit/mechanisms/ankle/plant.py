@@ -51,17 +51,9 @@ def _cross(a0, a1, a2, b0, b1, b2):
     return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
 
 
-@njit(cache=True)
-def platform_load(pts, psi, q, guide_x, c, rods, mode, mp_coeffs, passive, g5_local, m5, gravity, xi):
-    """Carriage loads ``xi`` (2,) for platform points ``pts`` (2, 3) and angles ``psi``; returns det A.
-
-    ``mode`` is 1 or 2 (the second RR axis), ``mp_coeffs`` the M_P polynomial
-    (degrees, highest power first), ``passive`` 1.0 to apply it, ``g5_local``
-    the platform's centre of gravity in the basis (b1, b2, b1 x b2) of the home
-    points (:func:`cog_coordinates`). No allocation; the 3x3 balance is solved by
-    Cramer's rule. ``det A`` is the determinant of the moment block
-    ``[B1 x u1; B2 x u2; s x c j]`` of (4.44), in m^3.
-    """
+@njit(cache=True, inline="always")
+def _moment_columns(pts, q, guide_x, c, rods, mode):
+    """``B1 x u1``, ``B2 x u2`` (the moment rows of A), the unit second RR axis s, and u1z, u2z."""
     u00 = (pts[0, 0] - guide_x[0]) / rods[0]
     u01 = (pts[0, 1] + c) / rods[0]
     u02 = (pts[0, 2] - q[0]) / rods[0]
@@ -73,12 +65,26 @@ def platform_load(pts, psi, q, guide_x, c, rods, mode, mp_coeffs, passive, g5_lo
     else:
         s0, s1, s2 = pts[1, 0] + pts[0, 0], pts[1, 1] + pts[0, 1], pts[1, 2] + pts[0, 2]
     ns = math.sqrt(s0 * s0 + s1 * s1 + s2 * s2)
-    s0, s1, s2 = s0 / ns, s1 / ns, s2 / ns
+    a0, a1, a2 = _cross(pts[0, 0], pts[0, 1], pts[0, 2], u00, u01, u02)
+    b0, b1, b2 = _cross(pts[1, 0], pts[1, 1], pts[1, 2], u10, u11, u12)
+    return a0, a1, a2, b0, b1, b2, s0 / ns, s1 / ns, s2 / ns, u02, u12
+
+
+@njit(cache=True)
+def platform_load(pts, psi, q, guide_x, c, rods, mode, mp_coeffs, passive, g5_local, m5, gravity, xi):
+    """Carriage loads ``xi`` (2,) for platform points ``pts`` (2, 3) and angles ``psi``; returns det A.
+
+    ``mode`` is 1 or 2 (the second RR axis), ``mp_coeffs`` the M_P polynomial
+    (degrees, highest power first), ``passive`` 1.0 to apply it, ``g5_local``
+    the platform's centre of gravity in the basis (b1, b2, b1 x b2) of the home
+    points (:func:`cog_coordinates`). No allocation; the 3x3 balance is solved by
+    Cramer's rule. ``det A`` is the determinant of the moment block
+    ``[B1 x u1; B2 x u2; s x c j]`` of (4.44), in m^3.
+    """
+    a0, a1, a2, b0, b1, b2, s0, s1, s2, u02, u12 = _moment_columns(pts, q, guide_x, c, rods, mode)
     n0, n1, n2 = _cross(0.0, 1.0, 0.0, s0, s1, s2)
     nn = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
     n0, n1, n2 = n0 / nn, n1 / nn, n2 / nn
-    a0, a1, a2 = _cross(pts[0, 0], pts[0, 1], pts[0, 2], u00, u01, u02)  # column of f1
-    b0, b1, b2 = _cross(pts[1, 0], pts[1, 1], pts[1, 2], u10, u11, u12)  # column of f2
     # load moment about O: passive torque along X and the platform's weight at G5 = R g5, where
     # g5 = g5_local[0] b1 + g5_local[1] b2 + g5_local[2] (b1 x b2) in the home points' basis, so
     # that R g5 follows from the rotated points without trigonometry
@@ -141,20 +147,8 @@ def track_pose(home, guide_x, c, rods, k1, k2, q, history, psi, pts):
 @njit(cache=True)
 def det_a_of_pose(pts, q, guide_x, c, rods, mode):
     """det A (m^3) of (4.44) at platform points ``pts`` and sliders ``q``: the determinant of its moment block."""
-    u00 = (pts[0, 0] - guide_x[0]) / rods[0]
-    u01 = (pts[0, 1] + c) / rods[0]
-    u02 = (pts[0, 2] - q[0]) / rods[0]
-    u10 = (pts[1, 0] - guide_x[1]) / rods[1]
-    u11 = (pts[1, 1] + c) / rods[1]
-    u12 = (pts[1, 2] - q[1]) / rods[1]
-    if mode == 1:
-        s0, s1, s2 = pts[1, 0] - pts[0, 0], pts[1, 1] - pts[0, 1], pts[1, 2] - pts[0, 2]
-    else:
-        s0, s1, s2 = pts[1, 0] + pts[0, 0], pts[1, 1] + pts[0, 1], pts[1, 2] + pts[0, 2]
-    ns = math.sqrt(s0 * s0 + s1 * s1 + s2 * s2)
-    a0, a1, a2 = _cross(pts[0, 0], pts[0, 1], pts[0, 2], u00, u01, u02)
-    b0, b1, b2 = _cross(pts[1, 0], pts[1, 1], pts[1, 2], u10, u11, u12)
-    c0, c1, c2 = _cross(s0 / ns, s1 / ns, s2 / ns, 0.0, c, 0.0)
+    a0, a1, a2, b0, b1, b2, s0, s1, s2, _, _ = _moment_columns(pts, q, guide_x, c, rods, mode)
+    c0, c1, c2 = _cross(s0, s1, s2, 0.0, c, 0.0)
     return a0 * (b1 * c2 - b2 * c1) - a1 * (b0 * c2 - b2 * c0) + a2 * (b0 * c1 - b1 * c0)
 
 
