@@ -204,3 +204,10 @@ def test_therapy_bad_input(capsys, tmp_path):
     bad.write_text("mode = 1\n")
     code, _, err = run(capsys, "ankle", "therapy", "--programme", str(bad))
     assert code == 2 and "missing key" in err
+
+
+def test_therapy_control_period(capsys):
+    fast = run_json(capsys, "ankle", "therapy", "--repetitions", "1", "--period-ms", "1")
+    slow = run_json(capsys, "ankle", "therapy", "--repetitions", "1", "--period-ms", "4")
+    assert slow["duration_s"] == pytest.approx(fast["duration_s"], abs=0.01)
+    assert fast["max_actuator_error_mm"] < slow["max_actuator_error_mm"]

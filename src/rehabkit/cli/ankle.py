@@ -300,14 +300,14 @@ def statics(
 
 
 def _reference_from_options(g, programme_file, profile, mode, movement, positive_deg, negative_deg, repetitions,
-                            rate, pause, duration):  # fmt: skip
+                            rate, pause, duration, dt=1e-3):  # fmt: skip
     from rehabkit.trajectories.therapy import Movement, TherapyProgramme, named_profile
 
     chosen = [x for x in (programme_file, profile) if x is not None]
     if len(chosen) > 1:
         raise ValueError("give either --programme or --profile, not both")
     if profile is not None:
-        m, ref = named_profile(profile)
+        m, ref = named_profile(profile, dt)
         return m, ref, None
     if programme_file is not None:
         prog = TherapyProgramme.from_toml(programme_file)
@@ -321,7 +321,7 @@ def _reference_from_options(g, programme_file, profile, mode, movement, positive
             duration=duration,
             name="command-line",
         )
-    return prog.mode, prog.reference(), prog
+    return prog.mode, prog.reference(dt), prog
 
 
 ProgrammeOpt = Annotated[Path | None, typer.Option("--programme", help="Therapy programme TOML file.")]
@@ -388,11 +388,13 @@ def therapy(
     ] = False,
     allow_beyond_range: BeyondOpt = False,
     plant: Annotated[str, typer.Option(help="Plant: model (rehabkit's equations).")] = "model",
+    period_ms: Annotated[float, typer.Option(help="Control period, ms.", min=0.1, max=50.0)] = 1.0,
     out: Annotated[Path | None, typer.Option(help="Folder for the CSV, the plots and the report.")] = None,
     as_json: JsonOpt = False,
 ) -> None:
     """Run a therapy programme in closed loop (backstepping + ESO, encoders, supervisor) and report it."""
     from rehabkit.actuators.dc_motor import ScrewActuator
+    from rehabkit.mechanisms.ankle.closed_loop import ControllerGains
     from rehabkit.mechanisms.ankle.session import run_session, save_session
     from rehabkit.sim.safety import parse_fault
 
@@ -401,10 +403,12 @@ def therapy(
     g = geometry.load_geometry(geometry_name)
     faults = tuple(parse_fault(f) for f in (inject_fault or []))
     act = ScrewActuator(transmission=transmission)
+    gains = ControllerGains(period=period_ms * 1e-3)
     m, ref, prog = _reference_from_options(g, programme_file, profile, mode, movement, positive_deg, negative_deg,
-                                           repetitions, rate, pause, duration)  # fmt: skip
-    session = run_session(g, geometry.check_mode(g, m), ref, programme=prog, actuator=act, faults=faults,
-                          ignore_motor_limits=ignore_motor_limits, allow_beyond_range=allow_beyond_range)  # fmt: skip
+                                           repetitions, rate, pause, duration, gains.period)  # fmt: skip
+    session = run_session(g, geometry.check_mode(g, m), ref, programme=prog, actuator=act, gains=gains,
+                          faults=faults, ignore_motor_limits=ignore_motor_limits,
+                          allow_beyond_range=allow_beyond_range)  # fmt: skip
     payload = session.summary()
     if out is not None:
         payload["files"] = save_session(session, out)
