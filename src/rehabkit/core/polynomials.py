@@ -21,6 +21,7 @@ import numpy as np
 from numba import njit
 
 __all__ = [
+    "complex_divide",
     "poly_mul",
     "poly_mul_into",
     "poly2_mul_into",
@@ -138,23 +139,15 @@ def quadratic_resultant_into(a1, b1, c1, a2, b2, c2, out, scratch):
     poly2_mul_into(a2, b1, v, -1.0)
     poly2_mul_into(b1, c2, w)
     poly2_mul_into(b2, c1, w, -1.0)
-    nu = _support(u)
-    nv = _support(v)
-    nw = _support(w)
-    poly2_mul_into(u[: nu[0], : nu[1]], u[: nu[0], : nu[1]], out)
-    poly2_mul_into(v[: nv[0], : nv[1]], w[: nw[0], : nw[1]], out, -1.0)
-
-
-@njit(cache=True)
-def _support(a):
-    """Smallest (rows, cols) that hold every non-zero entry of a 2-D array (at least 1x1)."""
-    rows, cols = 1, 1
-    for i in range(a.shape[0]):
-        for j in range(a.shape[1]):
-            if a[i, j] != 0.0:
-                rows = max(rows, i + 1)
-                cols = max(cols, j + 1)
-    return rows, cols
+    # shapes of the three combinations from those of the products (no scan of the arrays)
+    nu0 = max(a1.shape[0] + c2.shape[0], a2.shape[0] + c1.shape[0]) - 1
+    nu1 = max(a1.shape[1] + c2.shape[1], a2.shape[1] + c1.shape[1]) - 1
+    nv0 = max(a1.shape[0] + b2.shape[0], a2.shape[0] + b1.shape[0]) - 1
+    nv1 = max(a1.shape[1] + b2.shape[1], a2.shape[1] + b1.shape[1]) - 1
+    nw0 = max(b1.shape[0] + c2.shape[0], b2.shape[0] + c1.shape[0]) - 1
+    nw1 = max(b1.shape[1] + c2.shape[1], b2.shape[1] + c1.shape[1]) - 1
+    poly2_mul_into(u[:nu0, :nu1], u[:nu0, :nu1], out)
+    poly2_mul_into(v[:nv0, :nv1], w[:nw0, :nw1], out, -1.0)
 
 
 @njit(cache=True)
@@ -352,8 +345,13 @@ def polynomial_matrix_determinant_4x4(m):
 
 
 @njit(cache=True, inline="always")
-def _divide(a, b):
-    """``a / b`` for complex numbers with one real division (|b| is far from over/underflow here)."""
+def complex_divide(a, b):
+    """``a / b`` for complex numbers with one real division.
+
+    Without the scaling of Smith's algorithm that ``a / b`` uses, so only for
+    divisors whose squared modulus neither overflows nor underflows (true of
+    the O(1) quantities of the scaled eliminants here).
+    """
     inv = 1.0 / (b.real * b.real + b.imag * b.imag)
     return complex((a.real * b.real + a.imag * b.imag) * inv, (a.imag * b.real - a.real * b.imag) * inv)
 
@@ -450,7 +448,7 @@ def poly_roots_aberth(coeffs, roots, max_iterations=200, tolerance=1e-14, warm_s
             if abs(p.real) + abs(p.imag) <= 4.0 * 2.220446049250313e-16 * bound:
                 done[k] = True
                 continue
-            ratio = _divide(p, dp) if dp != 0 else p
+            ratio = complex_divide(p, dp) if dp != 0 else p
             sr = 0.0
             si = 0.0
             for j in range(n):
@@ -462,7 +460,7 @@ def poly_roots_aberth(coeffs, roots, max_iterations=200, tolerance=1e-14, warm_s
                         inv = 1.0 / mag
                         sr += dr * inv
                         si -= di * inv
-            step = _divide(ratio, 1.0 - ratio * complex(sr, si))
+            step = complex_divide(ratio, 1.0 - ratio * complex(sr, si))
             roots[k] = z - step
             if abs(step.real) + abs(step.imag) <= tolerance * (1.0 + az):
                 done[k] = True

@@ -39,6 +39,7 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from rehabkit.core.polynomials import (
+    complex_divide,
     poly2_mul_into,
     poly_mul_into,
     poly_roots_aberth,
@@ -346,7 +347,7 @@ def _solve5(a, rhs):
             for j in range(n):
                 a[k, j], a[piv, j] = a[piv, j], a[k, j]
             rhs[k], rhs[piv] = rhs[piv], rhs[k]
-        inv = 1.0 / a[k, k]
+        inv = complex_divide(1.0 + 0.0j, a[k, k])
         a[k, k] = inv
         for i in range(k + 1, n):
             factor = a[i, k] * inv
@@ -413,8 +414,8 @@ def _second_unknown_candidates(y, m1, p12, p13, p14):
     c_ = _eval1(p14, y)
     disc = np.sqrt(b_ * b_ - 4.0 * a_ * c_)
     t = -0.5 * (b_ + disc) if (b_.real * disc.real + b_.imag * disc.imag) >= 0 else -0.5 * (b_ - disc)
-    xa = t / a_
-    xb = c_ / t if t != 0 else xa
+    xa = t * (1.0 / a_)
+    xb = complex_divide(c_, t) if t != 0 else xa
     # det M1 = P7 v^4 + ... + P11 with P(7+k) = m1[4 - k](y)
     # det M1 has total degree <= 4: the coefficient of v^k has degree <= 4 - k in y
     c0, c1, c2 = _eval1(m1[0, :5], y), _eval1(m1[1, :4], y), _eval1(m1[2, :3], y)
@@ -442,7 +443,7 @@ def _complete_solution(y, v, u, variant, lam, b, c, k1, k2, q1, q2, q1e, q2e, si
     v6 = _eval2(p6, v, y)
     den = v2 - lam * v5
     if _l1(den) > 1e-12 * (_l1(v2) + lam * _l1(v5) + 1e-300):
-        w = -(v3 - lam * v6) / den
+        w = -complex_divide(v3 - lam * v6, den)
     else:  # fall back to the root of (4.17) that best satisfies (4.16)
         s4 = p4[0, 0]
         dd = np.sqrt(v5 * v5 - 4.0 * s4 * v6 + 0j)
@@ -813,8 +814,9 @@ def _snake_order(q: NDArray) -> NDArray:
     rows = max(1, int(np.sqrt(n) / 2))
     span = np.ptp(q[:, 0]) or 1.0
     row = np.minimum(((q[:, 0] - q[:, 0].min()) / span * rows).astype(np.int64), rows - 1)
-    along = np.where(row % 2 == 0, q[:, 1], -q[:, 1])
-    return np.lexsort((along, row)).astype(np.int64)
+    along = (q[:, 1] - q[:, 1].min()) / ((np.ptp(q[:, 1]) or 1.0) * (1.0 + 1e-9))  # in [0, 1)
+    along = np.where(row % 2 == 0, along, 1.0 - 1e-12 - along)
+    return np.argsort(row + along).astype(np.int64)  # one sort on a single key: row, then along
 
 
 def solve_forward_displacement_batch(
