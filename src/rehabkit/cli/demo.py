@@ -16,8 +16,11 @@ def demo(
     out: Annotated[Path, typer.Option(help="Folder for the figures and the report.")] = Path("rehabkit-demo"),
     grid: Annotated[int, typer.Option(help="Grid points per axis of the singularity map.", min=11, max=1000)] = 153,
 ) -> None:
-    """The prototype ankle robot: home pose, assembly modes, singularity map, and the thesis's
-    co-simulation profile (spec §10.5) in closed loop, with an HTML report."""
+    """The prototype ankle robot: home pose, assembly modes, singularity map, and closed-loop runs with reports.
+
+    Runs the thesis's co-simulation and flexion-test profiles (spec §10.5) and writes an
+    HTML report for each.
+    """
     from rehabkit.mechanisms.ankle.fk_polynomial import solve_forward_displacement
     from rehabkit.mechanisms.ankle.geometry import load_geometry
     from rehabkit.mechanisms.ankle.kinematics import solve_inverse_kinematics
