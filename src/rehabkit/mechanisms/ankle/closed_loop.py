@@ -24,10 +24,7 @@ from rehabkit.control.backstepping import backstepping_voltage, saturate
 from rehabkit.control.observers import discretize_eso, eso_step
 from rehabkit.errors import InvalidParameterError
 from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode, check_mode
-from rehabkit.mechanisms.ankle.kinematics import (
-    _slider_motion_kernel,
-    solve_inverse_kinematics,
-)
+from rehabkit.mechanisms.ankle.kinematics import slider_motion
 from rehabkit.mechanisms.ankle.plant import (
     AUX_SIZE,
     cog_coordinates,
@@ -200,18 +197,9 @@ class ClosedLoopResult:
 
 
 def _references(geometry, mode, time, angles, rates, accels):
-    """Slider references (q*, q*', q*'') from the platform references, compiled derivative route (4.54)-(4.61)."""
-    a = np.ascontiguousarray(angles, dtype=float)
-    out = np.zeros((a.shape[0], 9))
-    k1, k2 = mode.active_axes
-    bad = _slider_motion_kernel(
-        geometry.home_points, geometry.guide_x, geometry.c, geometry.rod_lengths, k1, k2, a,
-        np.ascontiguousarray(rates, dtype=float), np.ascontiguousarray(accels, dtype=float), out,
-    )  # fmt: skip
-    if bad >= 0:
-        solve_inverse_kinematics(geometry, mode, a[bad], allow_beyond_range=True)  # raises, naming the leg
-    out[:, 6:9] = a
-    return out
+    """Slider references (q*, q*', q*'') and the platform references, one row per tick (n, 9)."""
+    a = np.asarray(angles, dtype=float)
+    return np.ascontiguousarray(np.concatenate([slider_motion(geometry, mode, a, rates, accels), a], axis=1))
 
 
 def build_closed_loop(

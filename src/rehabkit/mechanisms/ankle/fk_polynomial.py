@@ -763,9 +763,10 @@ def _points_from_solution(sol: NDArray, sigma: float) -> NDArray:
     return np.array([[x1, y, z1], [x2, sigma * y, z2]])
 
 
-def _assemble(geometry, mode, qq, sols, resid, count, ell) -> FKSolutions:
-    s = sols[:count] * ell
-    r = resid[:count] * ell**2
+def _assemble(geometry, mode, qq, sols, resid, count) -> FKSolutions:
+    """The solutions of one input (SI) with its real assembly modes."""
+    s, r = sols[:count], resid[:count]
+    ell = geometry.characteristic_length
     modes = []
     for k in range(count):
         if np.max(np.abs(s[k].imag)) <= REAL_TOLERANCE * ell:
@@ -795,15 +796,24 @@ def solve_forward_displacement(
     """
     m = check_mode(geometry, mode)
     qq = _check_q(q).reshape(2)
+    sols, resid, counts = _solve_scaled(geometry, m, qq[None, :], variant, printed_typo, eliminant, refine_steps,
+                                        continuation=False)  # fmt: skip
+    return _assemble(geometry, m, qq, sols[0], resid[0], int(counts[0]))
+
+
+def _solve_scaled(geometry, mode, q, variant, printed_typo, eliminant, refine_steps, continuation):
+    """Run the compiled solver on ``q`` (n, 2) in metres; solutions (m) and residuals (m^2) back in SI."""
     p, ell = _scaled_params(geometry)
-    sols = np.zeros((1, _DEGREE, 5), dtype=np.complex128)
-    resid = np.zeros((1, _DEGREE))
-    counts = np.zeros(1, dtype=np.int64)
-    method = _eliminant_method(eliminant)
-    one = np.zeros(1, dtype=np.int64)
-    args = (p, (qq / ell)[None, :], m.sigma, _variant(variant), printed_typo, method)
-    _solve_batch(*args, refine_steps, sols, resid, counts, one, False)
-    return _assemble(geometry, m, qq, sols[0], resid[0], int(counts[0]), ell)
+    n = q.shape[0]
+    sols = np.zeros((n, _DEGREE, 5), dtype=np.complex128)
+    resid = np.zeros((n, _DEGREE))
+    counts = np.zeros(n, dtype=np.int64)
+    order = _snake_order(q) if continuation else np.arange(n, dtype=np.int64)
+    args = (p, q / ell, mode.sigma, _variant(variant), printed_typo, _eliminant_method(eliminant))
+    _solve_batch(*args, refine_steps, sols, resid, counts, order, continuation)
+    sols *= ell  # in place: a second array of 640 bytes per input would cost more than the scaling
+    resid *= ell**2
+    return sols, resid, counts
 
 
 def _snake_order(q: NDArray) -> NDArray:
@@ -844,13 +854,5 @@ def solve_forward_displacement_batch(
     """
     m = check_mode(geometry, mode)
     qq = np.ascontiguousarray(_check_q(q).reshape(-1, 2))
-    p, ell = _scaled_params(geometry)
-    sols = np.zeros((qq.shape[0], _DEGREE, 5), dtype=np.complex128)
-    resid = np.zeros((qq.shape[0], _DEGREE))
-    counts = np.zeros(qq.shape[0], dtype=np.int64)
-    order = _snake_order(qq) if continuation else np.arange(qq.shape[0], dtype=np.int64)
-    args = (p, qq / ell, m.sigma, _variant(variant), False, _eliminant_method(eliminant))
-    _solve_batch(*args, refine_steps, sols, resid, counts, order, continuation)
-    sols *= ell  # in place: a second 64-byte-per-entry array would cost more than the scaling
-    resid *= ell**2
+    sols, resid, counts = _solve_scaled(geometry, m, qq, variant, False, eliminant, refine_steps, continuation)
     return sols, resid, counts

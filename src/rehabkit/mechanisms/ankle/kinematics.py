@@ -48,6 +48,7 @@ __all__ = [
     "actuation_jacobian",
     "ForwardKinematicsResult",
     "solve_forward_kinematics",
+    "slider_motion",
 ]
 
 #: The rotation of the platform, eq. (4.51): R = R_y(psi_y) R_z(psi_z) R_x(psi_x).
@@ -421,6 +422,24 @@ def _slider_motion_kernel(home, guide_x, c, rods, k1, k2, angles, rates, accels,
             out[n, 2 + leg] = zd + first / root
             out[n, 4 + leg] = zdd + (dx * xdd + xd * xd + dy * ydd + yd * yd) / root + first * first / root**3
     return -1
+
+
+def slider_motion(geometry: AnkleGeometry, mode, angles: ArrayLike, rates: ArrayLike, accels: ArrayLike) -> NDArray:
+    """``(n, 6)``: q1, q2, q1', q2', q1'', q2'' for angle samples ``(n, 3)`` (compiled derivative route).
+
+    Raises the named :class:`UnreachablePoseError` of the first unreachable sample.
+    """
+    m = check_mode(geometry, mode)
+    k1, k2 = m.active_axes
+    a = np.ascontiguousarray(angles, dtype=float)
+    out = np.zeros((a.shape[0], 6))
+    bad = _slider_motion_kernel(
+        geometry.home_points, geometry.guide_x, geometry.c, geometry.rod_lengths, k1, k2, a,
+        np.ascontiguousarray(rates, dtype=float), np.ascontiguousarray(accels, dtype=float), out,
+    )  # fmt: skip
+    if bad >= 0:
+        solve_inverse_kinematics(geometry, m, a[bad], allow_beyond_range=True)  # raises, naming the leg
+    return out
 
 
 def _polynomial_fallback(geometry, mode, q, seed) -> ForwardKinematicsResult:

@@ -20,29 +20,14 @@ from rehabkit.actuators.dc_motor import ScrewActuator
 from rehabkit.actuators.lead_screw import ACME_8MM, LeadScrew
 from rehabkit.mechanisms.ankle.dynamics import solve_inverse_dynamics
 from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, check_mode
-from rehabkit.mechanisms.ankle.kinematics import _slider_motion_kernel, solve_inverse_kinematics
+from rehabkit.mechanisms.ankle.kinematics import slider_motion
 from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES, AnkleLoads, AnkleMassModel
 from rehabkit.trajectories.therapy import AngleReference
 
-__all__ = ["TRAVEL", "ActuatorDemand", "SizingReport", "slider_motion", "size_actuators"]
+__all__ = ["TRAVEL", "ActuatorDemand", "SizingReport", "size_actuators"]
 
 #: Usable carriage travel (m): about -150 to +160 mm on the prototype (spec §2.2 note).
 TRAVEL = (-0.150, 0.160)
-
-
-def slider_motion(geometry: AnkleGeometry, mode, reference: AngleReference) -> np.ndarray:
-    """``(n, 6)``: q1, q2, q1', q2', q1'', q2'' of the reference (m, m/s, m/s^2)."""
-    m = check_mode(geometry, mode)
-    k1, k2 = m.active_axes
-    out = np.zeros((reference.time.size, 6))
-    bad = _slider_motion_kernel(
-        geometry.home_points, geometry.guide_x, geometry.c, geometry.rod_lengths, k1, k2,
-        np.ascontiguousarray(reference.angles), np.ascontiguousarray(reference.rates),
-        np.ascontiguousarray(reference.accels), out,
-    )  # fmt: skip
-    if bad >= 0:
-        solve_inverse_kinematics(geometry, m, reference.angles[bad], allow_beyond_range=True)
-    return out
 
 
 @dataclass(frozen=True)
@@ -104,7 +89,7 @@ def size_actuators(
     """
     act = ScrewActuator() if actuator is None else actuator
     m = check_mode(geometry, mode)
-    motion = slider_motion(geometry, m, reference)
+    motion = slider_motion(geometry, m, reference.angles, reference.rates, reference.accels)
     step = max(1, int(math.ceil(reference.time.size / max_samples)))
     idx = np.arange(0, reference.time.size, step)
     forces = solve_inverse_dynamics(

@@ -229,15 +229,13 @@ def solve_joint_forces(
         or a type-2 singular pose, where no finite forces balance the load).
     """
     from rehabkit.core.rotations import rotation_from_angles
-    from rehabkit.mechanisms.ankle.kinematics import leg_radicands, platform_points, solve_inverse_kinematics
+    from rehabkit.mechanisms.ankle.kinematics import platform_points, solve_inverse_kinematics
 
     loads = AnkleLoads() if loads is None else loads
     m = check_mode(geometry, mode)
     a = check_pose(geometry, m, angles, allow_beyond_range)
+    q = solve_inverse_kinematics(geometry, m, a, allow_beyond_range=True)  # raises the named error
     pts = platform_points(geometry, a)  # (..., 2, 3): B1, B2
-    if np.any(leg_radicands(geometry, pts) < 0):
-        solve_inverse_kinematics(geometry, m, a, allow_beyond_range=True)  # raises the named error
-    q = solve_inverse_kinematics(geometry, m, a, allow_beyond_range=True)
     guide = geometry.guide_points(q)  # A1, A2
     shape = a.shape[:-1]
     rot = rotation_from_angles(a, ROTATION_ORDER)

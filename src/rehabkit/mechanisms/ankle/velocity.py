@@ -29,7 +29,6 @@ from rehabkit.mechanisms.ankle.kinematics import (
     _check_reachable,
     leg_radicands,
     platform_points,
-    solve_inverse_kinematics,
 )
 
 __all__ = [
@@ -87,8 +86,9 @@ def screw_state(geometry: AnkleGeometry, mode, angles: ArrayLike, allow_beyond_r
     m = check_mode(geometry, mode)
     a = check_pose(geometry, m, angles, allow_beyond_range)
     pts = platform_points(geometry, a)
-    _check_reachable(leg_radicands(geometry, pts), a)
-    q = solve_inverse_kinematics(geometry, m, a, allow_beyond_range=True)
+    radicand = leg_radicands(geometry, pts)
+    _check_reachable(radicand, a)
+    q = pts[..., :, 2] - np.sqrt(radicand)  # the IK's minus branch (4.48)-(4.49)
     guide = geometry.guide_points(q)  # A_i
     u = (pts - guide) / geometry.rod_lengths[:, None]  # $34 direction, along the rod
     k = np.broadcast_to(_K, u.shape)
