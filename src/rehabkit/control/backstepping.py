@@ -18,7 +18,7 @@ from numba import njit
 __all__ = ["backstepping_voltage", "saturate"]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def backstepping_voltage(x1, x2_hat, phi_hat, r, r_dot, r_ddot, k1, k2, input_gain):
     """Command of eq. (6.23) with estimated velocity and disturbance (unsaturated)."""
     z1 = x1 - r
@@ -27,7 +27,7 @@ def backstepping_voltage(x1, x2_hat, phi_hat, r, r_dot, r_ddot, k1, k2, input_ga
     return -(k2 * z2 + z1 + phi_hat + k1 * z1_dot - r_ddot) / input_gain
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def saturate(value, limit):
     """Clamp ``value`` to ``[-limit, limit]``."""
     if value > limit:

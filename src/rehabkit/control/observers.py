@@ -59,7 +59,7 @@ def discretize_eso(zeta: float, omega_n: float, input_gain: float, period: float
     return e[:4, :4].copy(), e[:4, 4:].copy()
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def eso_step(z, ad, bd, x1, u):
     """Advance the observer state ``z`` (4,) in place over one period with ``x1`` and ``u`` held."""
     n0 = ad[0, 0] * z[0] + ad[0, 1] * z[1] + ad[0, 2] * z[2] + ad[0, 3] * z[3] + bd[0, 0] * x1 + bd[0, 1] * u

@@ -19,7 +19,12 @@ at the stop to zero over ``ramp_ticks`` ticks (the controller is bypassed),
 then the loop ends. The recording holds every tick up to the last.
 
 The components are numba-compiled functions passed as arguments, each with
-its parameters (a tuple or array) and mutable state (arrays):
+its parameters (a tuple or array) and mutable state (arrays). They must not
+allocate: compile them with ``@njit(cache=True, _nrt=False)``. Without the
+runtime, passing arrays and tuples of arrays costs no reference counting
+(atomic increments and decrements that otherwise took two thirds of the
+ankle loop's time); a component that allocates then fails to compile instead
+of slowing down.
 
 * ``plant_step(t, dt, x, u, params, work, aux)``
 * ``sensor(t, x, params, y) -> int``
@@ -37,11 +42,6 @@ from numba import njit
 __all__ = ["run_fixed_rate"]
 
 
-# Not cached: numba's cache keys a function that takes other compiled functions
-# as arguments by their dispatcher objects, and loading such an entry in a
-# later process can fail ("underlying object has vanished"). The components
-# themselves are cached; this driver compiles in about a second per process.
-@njit(cache=False)
 def run_fixed_rate(
     n_ticks,
     dt,
@@ -75,9 +75,51 @@ def run_fixed_rate(
     ``(n_ticks, dim)`` arrays (``rec_status`` ``(n_ticks,)``) filled tick by
     tick. ``stop_reason`` is 0 when the run completed.
     """
+    for name, rec in (("rec_x", rec_x), ("rec_y", rec_y), ("rec_u", rec_u), ("rec_aux", rec_aux),
+                      ("rec_status", rec_status), ("references", references)):  # fmt: skip
+        if rec.shape[0] < n_ticks:
+            raise ValueError(f"{name} has {rec.shape[0]} rows, fewer than the {n_ticks} ticks")
+    return _run_kernel(n_ticks, dt, ramp_ticks, plant_step, plant_params, plant_work, x, aux, sensor,
+                       sensor_params, y, controller, controller_params, controller_state, u, supervisor,
+                       supervisor_params, supervisor_state, references, rec_x, rec_y, rec_u, rec_aux,
+                       rec_status, np.zeros(u.shape[0]))  # fmt: skip
+
+
+# Not cached: numba's cache keys a function that takes other compiled functions
+# as arguments by their dispatcher objects, and loading such an entry in a
+# later process can fail ("underlying object has vanished"). The components
+# themselves are cached; this driver compiles in about a second per process.
+@njit(cache=False, _nrt=False)
+def _run_kernel(
+    n_ticks,
+    dt,
+    ramp_ticks,
+    plant_step,
+    plant_params,
+    plant_work,
+    x,
+    aux,
+    sensor,
+    sensor_params,
+    y,
+    controller,
+    controller_params,
+    controller_state,
+    u,
+    supervisor,
+    supervisor_params,
+    supervisor_state,
+    references,
+    rec_x,
+    rec_y,
+    rec_u,
+    rec_aux,
+    rec_status,
+    u_stop,
+):
+    """The compiled loop of :func:`run_fixed_rate`; ``u_stop`` is scratch of the command's size."""
     stop_reason = 0
     stop_tick = -1
-    u_stop = np.zeros(u.shape[0])
     for k in range(n_ticks):
         t = k * dt
         status = sensor(t, x, sensor_params, y)

@@ -96,7 +96,7 @@ class SupervisorLimits:
             raise InvalidParameterError(f"supervisor det_a limit must be in [0, 1), got {self.det_a}")
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def encoder_sensor(t, x, params, y):
     """Quantised slider positions; a dropped encoder reads NaN (status 1)."""
     counts, dropout_time, spike_time, spike_size, dt = params
@@ -112,7 +112,7 @@ def encoder_sensor(t, x, params, y):
     return status
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def backstepping_eso_controller(t, y, ref, params, state, u):
     """Per-actuator backstepping (6.23) with the ESO (6.27); the command is clamped to +-vmax.
 
@@ -136,7 +136,7 @@ def backstepping_eso_controller(t, y, ref, params, state, u):
         eso_step(z[j], ad, bd, y[j], u[j])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def ankle_supervisor(t, y, status, u, ref, aux, params, state):
     """Stop reasons (see :class:`rehabkit.sim.safety.StopReason`); writes the estimated pose to aux[7:11]."""
     err_limit, vmax, sat_limit, det_limit, jump_limit, dt, geo, det_scale = params
@@ -337,14 +337,18 @@ def result_from_record(setup: LoopSetup, count: int, reason: int, stop_tick: int
 
 def _metrics(r: ClosedLoopResult, act: ScrewActuator, dt: float) -> dict:
     valid = ~np.isnan(r.measured).any(axis=1)
-    err = (r.measured - r.reference[:, :2])[valid]
+    err = r.measured - r.reference[:, :2]
     true_err = r.state[:, :2] - r.reference[:, :2]
     # platform error from the forward kinematics of the encoder readings (thesis Fig. 6.10c), while
     # the supervisor was estimating the pose (it stops at a stop)
     est_ok = valid.copy()
     if r.stop_time is not None:
         est_ok &= r.time < r.stop_time
-    perr = (r.aux[:, 7:10] - r.reference[:, 6:9])[est_ok]
+    perr = r.aux[:, 7:10] - r.reference[:, 6:9]
+    if not valid.all():  # masks copy: only when a reading was missing
+        err = err[valid]
+    if not est_ok.all():
+        perr = perr[est_ok]
     return {
         "duration_s": float(r.time[-1] + dt - r.time[0]),
         "max_actuator_error_mm": max_abs(err) * 1e3,

@@ -276,7 +276,7 @@ def _rotate_mode(k1, ca, sa, cb, sb, v0, v1, v2):
     return x, y, z, xa, ya, za, xb, yb, zb
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _newton_kernel(home, guide_x, c, rods, k1, k2, q, seed, tolerance, max_iterations, out, pts):
     """Compiled Newton iteration of :func:`solve_forward_kinematics` (same equations as the NumPy IK).
 

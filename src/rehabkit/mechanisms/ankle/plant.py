@@ -70,7 +70,7 @@ def _moment_columns(pts, q, guide_x, c, rods, mode):
     return a0, a1, a2, b0, b1, b2, s0 / ns, s1 / ns, s2 / ns, u02, u12
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def platform_load(pts, psi, q, guide_x, c, rods, mode, mp_coeffs, passive, g5_local, m5, gravity, xi):
     """Carriage loads ``xi`` (2,) for platform points ``pts`` (2, 3) and angles ``psi``; returns det A.
 
@@ -122,7 +122,7 @@ def pose_history(start) -> np.ndarray:
     return h
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def track_pose(home, guide_x, c, rods, k1, k2, q, history, psi, pts):
     """Forward kinematics along a trajectory: Newton from the linear extrapolation of the last two poses.
 
@@ -144,7 +144,7 @@ def track_pose(home, guide_x, c, rods, k1, k2, q, history, psi, pts):
     return it
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def det_a_of_pose(pts, q, guide_x, c, rods, mode):
     """det A (m^3) of (4.44) at platform points ``pts`` and sliders ``q``: the determinant of its moment block."""
     a0, a1, a2, b0, b1, b2, s0, s1, s2, _, _ = _moment_columns(pts, q, guide_x, c, rods, mode)
@@ -162,14 +162,14 @@ def zoh_coefficients(rate: float, dt: float) -> np.ndarray:
     return np.array([e, f, (dt - f) / rate])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def actuator_zoh_step(q, v, coeffs, drive):
     """One exact zero-order-hold step of ``q'' = -rate q' + drive`` with :func:`zoh_coefficients`."""
     e, f, g = coeffs[0], coeffs[1], coeffs[2]
     return q + f * v + g * drive, e * v + f * drive
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def plant_output(x, params, work, aux):
     """Platform pose and carriage loads of the state ``x``: fills ``aux[0:7]`` and the held load in ``work``."""
     home, guide_x, c, rods, k1, k2, mode, mp_coeffs, passive, g5, m5, gravity = params[:12]
@@ -190,7 +190,7 @@ def plant_output(x, params, work, aux):
     aux[4] = xi[1]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def plant_step(t, dt, x, u, params, work, aux):
     """Advance the two actuators over ``dt`` with the voltages ``u`` and the loads held, then update the outputs.
 
