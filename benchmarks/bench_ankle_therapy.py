@@ -45,8 +45,20 @@ def programme(seconds: float) -> TherapyProgramme:
     )
 
 
-def run_ours(g, ref):
-    return run_closed_loop(g, 1, ref.time, ref.angles, ref.rates, ref.accels)
+def run_ours(g, ref, mode=1):
+    return run_closed_loop(g, mode, ref.time, ref.angles, ref.rates, ref.accels)
+
+
+def programme_mode_2(seconds: float) -> TherapyProgramme:
+    """Mode 2 as built (psi_y locked): inversion/eversion 15 deg each way at 5 rep/min."""
+    reps = max(1, int((seconds - 1.0) // 12.0))
+    return TherapyProgramme(
+        mode=2,
+        movements=(Movement("inversion-eversion", math.radians(15), math.radians(15)),),
+        repetitions=reps,
+        rate=5.0,
+        duration=max(seconds, 1.0 + 12.0 * reps),
+    )
 
 
 def run_python_control(g, ref):
@@ -96,6 +108,9 @@ def main() -> None:
     ref = programme(args.seconds).reference()
     run_ours(g, programme(13.0).reference())  # compile / load the numba cache
     t_ours, result = median_time(lambda: run_ours(g, ref), args.repeats)
+    ref2 = programme_mode_2(args.seconds).reference()
+    run_ours(g, programme_mode_2(13.0).reference(), 2)
+    t_ours2, result2 = median_time(lambda: run_ours(g, ref2, 2), args.repeats)
 
     short = programme(args.baseline_seconds).reference()
     t_base, states = median_time(lambda: run_python_control(g, short), max(1, args.repeats // 2))
@@ -110,6 +125,9 @@ def main() -> None:
     print("| loop | simulated | wall time | real-time factor |")
     print("|---|---:|---:|---:|")
     print(f"| rehabkit compiled loop | {sim:.0f} s | {t_ours * 1e3:.1f} ms | {sim / t_ours:,.0f}x |")
+    sim2 = ref2.time.size * 1e-3
+    print(f"| rehabkit compiled loop, mode 2 as built (psi_y locked) | {sim2:.0f} s | {t_ours2 * 1e3:.1f} ms | "
+          f"{sim2 / t_ours2:,.0f}x |")  # fmt: skip
     print(f"| python-control input_output_response | {args.baseline_seconds:.0f} s | {t_base:.2f} s | "
           f"{base_rate:,.1f}x |")  # fmt: skip
     print()
@@ -117,6 +135,9 @@ def main() -> None:
     print(f"same trajectory: max |q difference| {gap:.2e} m over the {args.baseline_seconds:.0f}-s session")
     m = result.metrics
     print(f"60-s session: max actuator error {m['max_actuator_error_mm']:.4f} mm, max platform error "
+          f"{m['max_platform_error_deg']:.4f} deg, stopped: {m['stopped']}")  # fmt: skip
+    m = result2.metrics
+    print(f"60-s session, mode 2: max actuator error {m['max_actuator_error_mm']:.4f} mm, max platform error "
           f"{m['max_platform_error_deg']:.4f} deg, stopped: {m['stopped']}")  # fmt: skip
 
 

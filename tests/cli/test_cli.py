@@ -211,3 +211,15 @@ def test_therapy_control_period(capsys):
     slow = run_json(capsys, "ankle", "therapy", "--repetitions", "1", "--period-ms", "4")
     assert slow["duration_s"] == pytest.approx(fast["duration_s"], abs=0.01)
     assert fast["max_actuator_error_mm"] < slow["max_actuator_error_mm"]
+
+
+def test_mode_2_runs_as_built_with_psi_y_locked(capsys):
+    p = run_json(capsys, "ankle", "therapy", "--mode", "2", "--movement", "inversion-eversion", "--positive-deg", "15",
+                 "--negative-deg", "15", "--repetitions", "1")  # fmt: skip
+    assert not p["stopped"] and p["max_actuator_error_mm"] < 1.0 and p["max_platform_error_deg"] < 0.5
+    code, _, err = run(capsys, "ankle", "statics", "--mode", "2", "--json")
+    assert code == 2 and "--lock-psi-y" in err
+    p = run_json(capsys, "ankle", "statics", "--mode", "2", "--lock-psi-y")
+    assert p["residual"] < 1e-9 and p["lock_couple_Nm"] is not None
+    code, _, err = run(capsys, "ankle", "statics", "--mode", "2", "--lock-psi-y", "--psi-y", "5", "--json")
+    assert code == 2 and "psi_y is locked" in err

@@ -256,6 +256,10 @@ def statics(
         bool, typer.Option("--no-passive-torque", help="Leave out the passive ankle torque M_P.")
     ] = False,
     leg_load: Annotated[float, typer.Option(help="Leg weight on the platform along -Y, N.")] = 157.0,
+    lock_psi_y: Annotated[
+        bool,
+        typer.Option("--lock-psi-y", help="Mode 2 as built: psi_y locked (thesis §5.4); holds the singular home."),
+    ] = False,
     allow_beyond_range: BeyondOpt = False,
     as_json: JsonOpt = False,
 ) -> None:
@@ -269,7 +273,8 @@ def statics(
     masses = st.MASSLESS if massless else st.PROTOTYPE_MASSES
     loads = st.AnkleLoads(leg_load=np.array([0.0, -leg_load, 0.0]), passive_torque=not no_passive_torque)
     angles = _rad(psi_x, psi_y, psi_z)
-    f = st.solve_joint_forces(g, m, angles, masses, loads, allow_beyond_range=allow_beyond_range)
+    f = st.solve_joint_forces(g, m, angles, masses, loads, allow_beyond_range=allow_beyond_range,
+                              lock_psi_y=lock_psi_y)  # fmt: skip
     payload = {
         "rod1_force_N": f.rod_forces[0],
         "rod2_force_N": f.rod_forces[1],
@@ -279,6 +284,7 @@ def statics(
         "screw2_torque_Nm": float(ACME_8MM.torque_to_move(f.actuator_forces[1])),
         "post_force_N": f.force("0F5").tolist(),
         "post_couple_Nm": f.couple,
+        "lock_couple_Nm": None if f.lock_couple is None else float(f.lock_couple),
         "passive_torque_Nm": float(st.passive_ankle_torque(angles[0])) if not no_passive_torque else 0.0,
         "joint_forces_N": {name: f.force(name).tolist() for name in f.NAMES},
         "masses": masses.name,

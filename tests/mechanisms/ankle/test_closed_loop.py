@@ -71,17 +71,31 @@ def test_plant_loads_agree_with_the_stacked_newton_euler_statics(prototype):
         np.testing.assert_allclose(xi, full.actuator_forces, rtol=1e-9, atol=1e-9)
 
 
+def _inversion_eversion(duration=8.0, amplitude_deg=15.0):
+    """Mode 2 as built: psi_z 0 -> +A -> -A -> 0 in 2-s segments from 1 s."""
+    t = np.arange(0.0, duration, DT)
+    knots = list(np.radians([0.0, amplitude_deg, -amplitude_deg, 0.0]))
+    p, v, a = PiecewiseProfile.through(knots, [1.0, 3.0, 5.0, 7.0]).evaluate(t)
+    angles, rates, accels = (np.zeros((t.size, 3)) for _ in range(3))
+    angles[:, 2], rates[:, 2], accels[:, 2] = p, v, a
+    return t, angles, rates, accels
+
+
+@pytest.mark.parametrize("mode", [1, 2])
 @pytest.mark.parametrize(
     "fault, reason",
     [
-        (Fault(FaultKind.ENCODER_DROPOUT, 2.0), StopReason.SENSOR_MISSING),
-        (Fault(FaultKind.SENSOR_SPIKE, 2.0), StopReason.SENSOR_ABSURD),
-        (Fault(FaultKind.ACTUATOR_STALL, 2.0), StopReason.TRACKING_ERROR),
+        (Fault(FaultKind.ENCODER_DROPOUT, 2.0), (StopReason.SENSOR_MISSING,) * 2),
+        (Fault(FaultKind.SENSOR_SPIKE, 2.0), (StopReason.SENSOR_ABSURD,) * 2),
+        # a seized actuator stops the locked platform: the other one saturates before the error reaches 5 mm
+        (Fault(FaultKind.ACTUATOR_STALL, 2.0), (StopReason.TRACKING_ERROR, StopReason.VOLTAGE_SATURATED)),
     ],
 )
-def test_each_injected_fault_stops_the_run_with_its_reason(prototype, fault, reason):
+def test_each_injected_fault_stops_the_run_with_its_reason(prototype, fault, reason, mode):
     limits = SupervisorLimits()
-    r = run_closed_loop(prototype, 1, *_flexion_test(), faults=(fault,), limits=limits)
+    profile = _flexion_test() if mode == 1 else _inversion_eversion()
+    r = run_closed_loop(prototype, mode, *profile, faults=(fault,), limits=limits)
+    reason = reason[mode - 1]
     assert r.stop_reason is reason
     assert r.metrics["stopped"] and r.metrics["stop_reason"] == reason.label
     assert r.stop_time >= fault.time
@@ -134,11 +148,70 @@ def test_supervisor_stops_near_a_singularity(prototype):
     assert r.aux[0, 10] == pytest.approx(0.495, abs=1e-3)
 
 
-def test_mode_2_sessions_are_refused_clearly(prototype):
+@pytest.fixture(scope="module")
+def locked_runs(prototype):
+    profile = _inversion_eversion()
+    return (run_closed_loop(prototype, 2, *profile),
+            run_closed_loop(prototype, 2, *profile, coordinate_locked=False))  # fmt: skip
+
+
+def test_mode_2_as_built_tracks_inversion_eversion_within_the_hardware_bounds(locked_runs, prototype):
+    """psi_y locked (thesis §5.4): one DOF, two actuators; the sliders stay on q_i(psi_z) exactly."""
+    r, _ = locked_runs
+    m = r.metrics
+    assert not m["stopped"]
+    assert m["max_actuator_error_mm"] < 1.0 and m["max_platform_error_deg"] < 0.5
+    assert np.all(r.platform_angles[:, :2] == 0.0)
+    k = 4000
+    np.testing.assert_allclose(solve_inverse_kinematics(prototype, 2, r.platform_angles[k], True), r.state[k, :2],
+                               atol=1e-12)  # fmt: skip
+    assert r.platform_angles[:, 2].max() == pytest.approx(np.radians(15.0), abs=np.radians(0.1))
+    # the home pose is singular for the 2-DOF design (D10); the locked transmission is not
+    assert r.aux[0, 5] == pytest.approx(1.0) and r.aux[:, 10].min() > 0.9
+
+
+def test_projecting_the_commands_stops_the_actuators_fighting_deviation_d21(locked_runs):
+    """Independent control of two actuators on one DOF winds them up against each other through the lock
+    (quantisation errors that no motion removes, integrated by the observers); the projection does not."""
+    coordinated, independent = locked_runs
+    assert coordinated.metrics["max_load_N"] < 10.0
+    assert independent.metrics["max_load_N"] > 10 * coordinated.metrics["max_load_N"]
+
+
+def test_locked_plant_loads_balance_the_weight_moment(prototype):
+    """Massless rods and platform: the carriages' loads satisfy sum_i (dq_i/dpsi_z) xi_i = -M_z (the
+    power balance), here with the platform's centre of gravity moved off the Z axis."""
+    from rehabkit.mechanisms.ankle.kinematics import locked_slider_motion
+
+    cog = np.array([0.02, 0.03, 0.05])
+    masses = PROTOTYPE_MASSES.__class__(**{**PROTOTYPE_MASSES.__dict__, "platform_cog": cog})
+    r = run_closed_loop(prototype, 2, *_inversion_eversion(4.0), masses=masses)
+    assert not r.metrics["stopped"]
+    qs, d = np.zeros(6), np.zeros((6, 3))
+    for k in (1500, 2100, 3300):
+        theta = r.platform_angles[k - 1, 2]  # the loads at tick k act over the period from tick k - 1
+        locked_slider_motion(prototype.home_points, prototype.guide_x, prototype.c, prototype.rod_lengths, theta,
+                             d, qs)  # fmt: skip
+        g5_x = np.cos(theta) * cog[0] - np.sin(theta) * cog[1]  # R_z(theta) cog; the weight is along -Y
+        mz = masses.platform_mass * g5_x * -9.81
+        assert qs[2:4] @ r.loads[k] == pytest.approx(-mz, rel=1e-9)
+        assert abs(mz) > 0.01
+
+
+def test_mode_2_sessions_refuse_abduction_adduction(prototype):
     from rehabkit.errors import InvalidParameterError
     from rehabkit.mechanisms.ankle.session import validate_session
     from rehabkit.trajectories.therapy import Movement, TherapyProgramme
 
-    prog = TherapyProgramme(mode=2, movements=(Movement("inversion-eversion", 0.2, 0.2),), repetitions=1, rate=5.0)
-    with pytest.raises(InvalidParameterError, match="mode 2 are not available yet"):
+    prog = TherapyProgramme(
+        mode=2,
+        movements=(Movement("abduction-adduction", 0.2, 0.2),),
+        repetitions=1,
+        rate=5.0,
+        allow_mode2_abduction=True,
+    )
+    with pytest.raises(InvalidParameterError, match="psi_y is locked in mode 2"):
         validate_session(prototype, 2, prog.reference(), prog)
+    prog = TherapyProgramme(mode=2, movements=(Movement("inversion-eversion", 0.2, 0.2),), repetitions=1, rate=5.0)
+    report = validate_session(prototype, 2, prog.reference(), prog)  # sized as built, through the singular home
+    assert report.ok

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from rehabkit.errors import UnreachablePoseError
+from rehabkit.errors import InvalidParameterError, SingularConfigurationError, UnreachablePoseError
 from rehabkit.mechanisms.ankle.dynamics import link_motion, solve_inverse_dynamics
 from rehabkit.mechanisms.ankle.kinematics import platform_points, solve_inverse_kinematics
 from rehabkit.mechanisms.ankle.statics import (
@@ -127,17 +127,19 @@ def test_link_motion_matches_finite_differences(prototype, mode, psi, rates, acc
     np.testing.assert_allclose(mo.carriage_acceleration[..., 2], qdd_fd, atol=1e-5)
 
 
-@pytest.mark.parametrize("mode, psi, rates, accels", [
-    (1, (20, 10, 0), (60, -30, 0), (200, 100, 0)),
-    (1, (-15, -20, 0), (-90, 45, 0), (-300, 250, 0)),
-    (2, (0, 10, 8), (0, 40, -30), (0, -120, 180)),
+@pytest.mark.parametrize("mode, psi, rates, accels, lock", [
+    (1, (20, 10, 0), (60, -30, 0), (200, 100, 0), False),
+    (1, (-15, -20, 0), (-90, 45, 0), (-300, 250, 0), False),
+    (2, (0, 10, 8), (0, 40, -30), (0, -120, 180), False),
+    (2, (0, 0, 0), (0, 0, 60), (0, 0, -400), True),  # the singular home, held by the psi_y lock
+    (2, (0, 0, -14), (0, 0, -35), (0, 0, 250), True),
 ])  # fmt: skip
-def test_actuator_power_equals_energy_rate_minus_load_power(prototype, mode, psi, rates, accels):
+def test_actuator_power_equals_energy_rate_minus_load_power(prototype, mode, psi, rates, accels, lock):
     """An independent check of the whole Newton-Euler assembly: the power balance of the mechanism."""
     psi, rates, accels = deg(*psi), deg(*rates), deg(*accels)
     mm = PROTOTYPE_MASSES
     loads = AnkleLoads()
-    f = solve_inverse_dynamics(prototype, mode, psi, rates, accels, mm, loads)
+    f = solve_inverse_dynamics(prototype, mode, psi, rates, accels, mm, loads, lock_psi_y=lock)
     mo = link_motion(prototype, mode, psi, rates, accels, mm)
     g = loads.gravity
     power_in = np.sum(f.actuator_forces * mo.carriage_velocity[..., 2])
@@ -172,3 +174,23 @@ def test_forces_over_a_batch_and_unreachable_poses(prototype):
     assert f.forces.shape == (5, 7, 3) and f.rod_forces.shape == (5, 2)
     with pytest.raises(UnreachablePoseError, match="leg 1"):
         solve_joint_forces(prototype, 1, deg(-29.8, 36, 0))
+
+
+def test_psi_y_lock_holds_the_mode_2_home_and_splits_the_load_least_squares(prototype):
+    """Mode 2 as built (thesis §5.4): without the lock the home pose is singular (D10); with it the
+    forces exist, and the internal load between the two actuators is the least-squares split."""
+    psi, rates, accels = deg(0, 0, 0), deg(0, 0, 40), deg(0, 0, 300)
+    with pytest.raises(SingularConfigurationError, match="locks psi_y"):
+        solve_inverse_dynamics(prototype, 2, psi, rates, accels, PROTOTYPE_MASSES)
+    f = solve_inverse_dynamics(prototype, 2, psi, rates, accels, PROTOTYPE_MASSES, lock_psi_y=True)
+    assert f.residual < 1e-9 and f.lock_couple is not None
+    # another split adds internal forces w that do no work, w . dq/dpsi_z = 0; the least F1^2 + F2^2
+    # is then the one parallel to dq/dpsi_z (the carriage velocities at psi_z' != 0)
+    s = link_motion(prototype, 2, psi, rates, accels, PROTOTYPE_MASSES).carriage_velocity[..., 2]
+    forces = f.actuator_forces
+    assert np.linalg.norm(forces) > 0.1
+    assert abs(forces @ s) / (np.linalg.norm(forces) * np.linalg.norm(s)) == pytest.approx(1.0, abs=1e-9)
+    with pytest.raises(InvalidParameterError, match="psi_y is locked"):
+        solve_joint_forces(prototype, 2, deg(0, 5, 3), lock_psi_y=True)
+    with pytest.raises(InvalidParameterError, match="mode 2"):
+        solve_joint_forces(prototype, 1, deg(5, 0, 0), lock_psi_y=True)

@@ -23,12 +23,14 @@ from rehabkit.actuators.dc_motor import ScrewActuator, encoder_counts_per_metre
 from rehabkit.control.backstepping import backstepping_voltage, saturate
 from rehabkit.control.observers import discretize_eso, eso_step
 from rehabkit.errors import InvalidParameterError
-from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode, check_mode
-from rehabkit.mechanisms.ankle.kinematics import slider_motion
+from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode, check_locked_pose, check_mode
+from rehabkit.mechanisms.ankle.kinematics import locked_slider_motion, slider_motion
 from rehabkit.mechanisms.ankle.plant import (
     AUX_SIZE,
     cog_coordinates,
     det_a_of_pose,
+    locked_plant_start,
+    locked_plant_step,
     plant_output,
     plant_step,
     pose_history,
@@ -79,7 +81,11 @@ class ControllerGains:
 
 @dataclass(frozen=True)
 class SupervisorLimits:
-    """When the supervisor stops a run (SI). ``det_a`` is |det A| / (e13 e23 c); 0 disables that check."""
+    """When the supervisor stops a run (SI).
+
+    ``det_a`` is the near-singularity limit: of |det A| / (e13 e23 c) in mode 1, of the transmission
+    |dq/dpsi_z| relative to home in mode 2 with psi_y locked; 0 disables that check.
+    """
 
     tracking_error: float = 5e-3
     saturation_time: float = 0.5
@@ -119,7 +125,7 @@ def backstepping_eso_controller(t, y, ref, params, state, u):
     ``ref`` = (q1*, q2*, q1*', q2*', q1*'', q2*'', ...); ``state`` = (z (2, 4), started (1,)).
     A missing reading (NaN) leaves the command and the observers as they were.
     """
-    ad, bd, k1, k2, gain, vmax = params
+    ad, bd, k1, k2, gain, vmax = params[:6]
     z, started = state
     if math.isnan(y[0]) or math.isnan(y[1]):
         return
@@ -137,11 +143,47 @@ def backstepping_eso_controller(t, y, ref, params, state, u):
 
 
 @njit(cache=True, _nrt=False)
-def ankle_supervisor(t, y, status, u, ref, aux, params, state):
-    """Stop reasons (see :class:`rehabkit.sim.safety.StopReason`); writes the estimated pose to aux[7:11]."""
-    err_limit, vmax, sat_limit, det_limit, jump_limit, dt, geo, det_scale = params
-    home, guide_x, c, rods, k1, k2, mode = geo
-    prev, sat_time, seed, pts, psi, xi, started = state
+def locked_backstepping_eso_controller(t, y, ref, params, state, u):
+    """Mode 2 with psi_y locked: the per-actuator law of :func:`backstepping_eso_controller`, with the
+    commands projected onto the mechanism's one motion.
+
+    The two actuators drive one DOF; a command component ``w`` with ``w . dq/dpsi_z = 0`` moves
+    nothing and only presses the actuators against each other through the lock. The projection
+    ``u <- s (s . u) / |s|^2`` (s = dq/dpsi_z at the sensor's estimate, ``params[6][3:5]``) removes it
+    before saturation (which scales both commands, keeping their direction) and before the
+    observers see the command. ``params[7]`` = 0.0 disables the projection (the thesis's
+    independent control, for comparison).
+    """
+    ad, bd, k1, k2, gain, vmax, est, project = params
+    z, started = state
+    if math.isnan(y[0]) or math.isnan(y[1]):
+        return
+    if started[0] == 0.0:
+        for j in range(2):
+            z[j, 0] = y[j]
+            z[j, 1] = ref[2 + j]
+            z[j, 2] = 0.0
+            z[j, 3] = 0.0
+        started[0] = 1.0
+    for j in range(2):
+        u[j] = backstepping_voltage(y[j], z[j, 1], z[j, 2], ref[j], ref[2 + j], ref[4 + j], k1, k2, gain)
+    if project != 0.0:
+        s0, s1 = est[3], est[4]
+        along = (s0 * u[0] + s1 * u[1]) / (s0 * s0 + s1 * s1)
+        u[0] = along * s0
+        u[1] = along * s1
+    peak = max(abs(u[0]), abs(u[1]))
+    if peak > vmax:
+        for j in range(2):
+            u[j] = saturate(u[j] * (vmax / peak), vmax)
+    for j in range(2):
+        eso_step(z[j], ad, bd, y[j], u[j])
+
+
+@njit(cache=True, inline="always")
+def _signal_checks(y, status, u, ref, params, prev, sat_time, started):
+    """The checks of the readings and the command, common to both plants; 0 or a stop reason."""
+    err_limit, vmax, sat_limit, _, jump_limit, dt = params[:6]
     if status != 0 or math.isnan(y[0]) or math.isnan(y[1]):
         return 4
     if started[0] != 0.0 and max(abs(y[0] - prev[0]), abs(y[1] - prev[1])) > jump_limit:
@@ -157,6 +199,18 @@ def ankle_supervisor(t, y, status, u, ref, aux, params, state):
         sat_time[0] = 0.0
     if sat_time[0] >= sat_limit:
         return 2
+    return 0
+
+
+@njit(cache=True, _nrt=False)
+def ankle_supervisor(t, y, status, u, ref, aux, params, state):
+    """Stop reasons (see :class:`rehabkit.sim.safety.StopReason`); writes the estimated pose to aux[7:11]."""
+    det_limit, geo, det_scale = params[3], params[6], params[7]
+    home, guide_x, c, rods, k1, k2, mode = geo
+    prev, sat_time, seed, pts, psi, xi, started = state
+    reason = _signal_checks(y, status, u, ref, params, prev, sat_time, started)
+    if reason != 0:
+        return reason
     if track_pose(home, guide_x, c, rods, k1, k2, y, seed, psi, pts) < 0:
         return 6
     for i in range(3):
@@ -164,6 +218,78 @@ def ankle_supervisor(t, y, status, u, ref, aux, params, state):
     det = det_a_of_pose(pts, y, guide_x, c, rods, mode) / det_scale
     aux[10] = det
     if abs(det) < det_limit:
+        return 3
+    return 0
+
+
+@njit(cache=True, _nrt=False)
+def locked_encoder_sensor(t, x, params, y):
+    """Mode 2 with psi_y locked: both encoders, projected onto the one-DOF mechanism.
+
+    The quantised readings of :func:`encoder_sensor` give psi_z by least squares (Gauss-Newton on
+    ``q_i(psi_z) = y_i``, seeded by extrapolating the last two estimates), and the readings become
+    ``q_i(psi_z)``. Without the projection the two per-actuator controllers see quantisation errors
+    that no motion of the rigid mechanism can remove (at home both sliders read the same offset while
+    psi_z moves them oppositely), and their observers wind the actuators up against each other.
+    Status: 0 valid, 1 a reading missing, 2 readings that no psi_z explains to within the limit
+    (the encoders disagree about the rigid mechanism), 3 no psi_z found. ``params[6]`` (5,) holds
+    (previous, last psi_z estimate, |dq/dpsi_z|, dq1/dpsi_z, dq2/dpsi_z there), shared with
+    :func:`locked_supervisor` and :func:`locked_backstepping_eso_controller`.
+    """
+    status = encoder_sensor(t, x, params[:5], y)
+    if status != 0:
+        return status
+    geo, est, d, qs, limit = params[5:10]
+    home, guide_x, c, rods = geo[0], geo[1], geo[2], geo[3]
+    th = est[1] if math.isnan(est[0]) else 2.0 * est[1] - est[0]
+    converged = False
+    r0 = r1 = ss = 0.0
+    for _ in range(30):
+        if not locked_slider_motion(home, guide_x, c, rods, th, d, qs):
+            return 3
+        r0, r1 = qs[0] - y[0], qs[1] - y[1]
+        ss = qs[2] * qs[2] + qs[3] * qs[3]
+        step = (qs[2] * r0 + qs[3] * r1) / ss
+        th -= step
+        if abs(step) < 1e-13:
+            converged = True
+            break
+    if not converged:
+        return 3
+    if max(abs(r0), abs(r1)) > limit:
+        return 2
+    est[0] = est[1]
+    est[1] = th
+    est[2] = math.sqrt(ss)
+    est[3] = qs[2]
+    est[4] = qs[3]
+    y[0] = qs[0] - (qs[2] * step)  # q_i at the final estimate, to first order in the last (tiny) step
+    y[1] = qs[1] - (qs[3] * step)
+    return 0
+
+
+@njit(cache=True, _nrt=False)
+def locked_supervisor(t, y, status, u, ref, aux, params, state):
+    """The supervisor of mode 2 with psi_y locked, on the readings of :func:`locked_encoder_sensor`.
+
+    The common checks, then: sensor status 2 (encoders that disagree about the rigid mechanism) is
+    absurd, 3 unsolvable; the transmission |dq/dpsi_z| relative to home below the ``det_a`` limit is
+    near a singularity. Writes (0, 0, psi_z) and the transmission to aux[7:11].
+    """
+    trans_limit, trans_scale = params[3], params[7]
+    prev, sat_time, est, started = state
+    if status == 2:
+        return 5
+    if status == 3:
+        return 6
+    reason = _signal_checks(y, status, u, ref, params, prev, sat_time, started)
+    if reason != 0:
+        return reason
+    aux[7] = 0.0
+    aux[8] = 0.0
+    aux[9] = est[1]
+    aux[10] = est[2] / trans_scale
+    if aux[10] < trans_limit:
         return 3
     return 0
 
@@ -196,6 +322,14 @@ class ClosedLoopResult:
         return self.aux[:, 3:5]
 
 
+def locked_transmission_scale(geometry: AnkleGeometry) -> float:
+    """|dq/dpsi_z| (m/rad) at the home pose of mode 2 with psi_y locked: the unit of its transmission ratio."""
+    qs = np.zeros(6)
+    locked_slider_motion(geometry.home_points, geometry.guide_x, geometry.c, geometry.rod_lengths, 0.0,
+                         np.zeros((6, 3)), qs)  # fmt: skip
+    return float(math.hypot(qs[2], qs[3]))
+
+
 def _references(geometry, mode, time, angles, rates, accels):
     """Slider references (q*, q*', q*'') and the platform references, one row per tick (n, 9)."""
     a = np.asarray(angles, dtype=float)
@@ -216,6 +350,7 @@ def build_closed_loop(
     passive_torque: bool = True,
     quantize: bool = True,
     faults: tuple[Fault, ...] = (),
+    coordinate_locked: bool = True,
 ) -> LoopSetup:
     """Everything :func:`run_closed_loop` hands to the compiled loop (references, components, records)."""
     m = check_mode(geometry, mode)
@@ -250,8 +385,21 @@ def build_closed_loop(
     x = np.zeros(4)
     x[:2] = ref[0, :2]
     aux = np.zeros(AUX_SIZE)
-    plant_work = (pose_history(ref[0, 6:9]), np.zeros((2, 3)), np.zeros(3), np.zeros(2))
-    plant_output(x, plant_params, plant_work, aux)
+    if m is OperatingMode.MODE_2:  # the built robot: psi_y locked, one DOF (D21)
+        check_locked_pose(m, ref[:, 6:9])
+        scale = locked_transmission_scale(geometry)
+        step_fn = locked_plant_step
+        plant_params = (
+            geometry.home_points, geometry.guide_x, geometry.c, geometry.rod_lengths, masses.platform_cog,
+            masses.platform_mass, gravity, np.full(2, act.input_gain), np.full(2, act.p / act.j_eq),
+            np.full(2, act.alpha / act.j_eq), stall, scale,
+        )  # fmt: skip
+        plant_work = (np.array([ref[0, 8], 0.0]), np.zeros((6, 3)), np.zeros(6), np.zeros(2))
+        locked_plant_start(x, plant_params, plant_work, aux)
+    else:
+        step_fn = plant_step
+        plant_work = (pose_history(ref[0, 6:9]), np.zeros((2, 3)), np.zeros(3), np.zeros(2))
+        plant_output(x, plant_params, plant_work, aux)
     counts = encoder_counts_per_metre(act) if quantize else 1e15
     sensor_params = (counts, dropout, spike, SPIKE_SIZE, dt)
     ad, bd = discretize_eso(gains.zeta, gains.omega_n, act.input_gain, dt)
@@ -260,14 +408,28 @@ def build_closed_loop(
     geo = (geometry.home_points, geometry.guide_x, geometry.c, geometry.rod_lengths, k1, k2, int(m))
     sup_params = (limits.tracking_error, act.voltage_limit, limits.saturation_time, limits.det_a,
                   limits.sensor_jump, dt, geo, scale)  # fmt: skip
-    sup_state = (np.zeros(2), np.zeros(1), pose_history(ref[0, 6:9]), np.zeros((2, 3)), np.zeros(3),
-                 np.zeros(2), np.zeros(1))  # fmt: skip
+    sensor, controller = encoder_sensor, backstepping_eso_controller
+    if m is OperatingMode.MODE_2:
+        qs0 = np.zeros(6)
+        locked_slider_motion(geometry.home_points, geometry.guide_x, geometry.c, geometry.rod_lengths, ref[0, 8],
+                             np.zeros((6, 3)), qs0)  # fmt: skip
+        estimate = np.array([np.nan, ref[0, 8], math.hypot(qs0[2], qs0[3]), qs0[2], qs0[3]])
+        controller = locked_backstepping_eso_controller
+        ctrl_params = ctrl_params + (estimate, 1.0 if coordinate_locked else 0.0)
+        sensor = locked_encoder_sensor
+        sensor_params = sensor_params + (geo, estimate, np.zeros((6, 3)), np.zeros(6), limits.sensor_jump)
+        supervisor = locked_supervisor
+        sup_state = (np.zeros(2), np.zeros(1), estimate, np.zeros(1))
+    else:
+        supervisor = ankle_supervisor
+        sup_state = (np.zeros(2), np.zeros(1), pose_history(ref[0, 6:9]), np.zeros((2, 3)), np.zeros(3),
+                     np.zeros(2), np.zeros(1))  # fmt: skip
     rec_x, rec_y, rec_u = np.zeros((n, 4)), np.zeros((n, 2)), np.zeros((n, 2))
     rec_aux, rec_status = np.zeros((n, AUX_SIZE)), np.zeros(n, dtype=np.int64)
     ramp = max(1, int(round(limits.ramp_time / dt)))
     args = (
-        n, dt, ramp, plant_step, plant_params, plant_work, x, aux, encoder_sensor, sensor_params, np.zeros(2),
-        backstepping_eso_controller, ctrl_params, ctrl_state, np.zeros(2), ankle_supervisor, sup_params, sup_state,
+        n, dt, ramp, step_fn, plant_params, plant_work, x, aux, sensor, sensor_params, np.zeros(2),
+        controller, ctrl_params, ctrl_state, np.zeros(2), supervisor, sup_params, sup_state,
         ref, rec_x, rec_y, rec_u, rec_aux, rec_status,
     )  # fmt: skip
     return LoopSetup(args=args, time=t, actuator=act, dt=dt)
@@ -305,13 +467,16 @@ def run_closed_loop(
     passive_torque: bool = True,
     quantize: bool = True,
     faults: tuple[Fault, ...] = (),
+    coordinate_locked: bool = True,
 ) -> ClosedLoopResult:
     """Simulate the closed loop over the reference ``angles(time)`` (rad; ``time`` at the control period).
 
-    The plant starts at rest at the reference's first pose.
+    The plant starts at rest at the reference's first pose. Mode 2 runs the robot as built, psi_y
+    locked (D21): a one-DOF plant driven by both actuators, whose readings and commands are
+    projected onto that DOF (``coordinate_locked=False``: the commands are not, for comparison).
     """
     setup = build_closed_loop(geometry, mode, time, angles, rates, accels, actuator, gains, limits, masses,
-                              passive_torque, quantize, faults)  # fmt: skip
+                              passive_torque, quantize, faults, coordinate_locked)  # fmt: skip
     count, reason, stop_tick = run_fixed_rate(*setup.args)
     return result_from_record(setup, count, reason, stop_tick)
 

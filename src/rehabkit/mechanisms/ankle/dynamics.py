@@ -112,9 +112,11 @@ def solve_inverse_dynamics(
     masses: AnkleMassModel = MASSLESS,
     loads: AnkleLoads | None = None,
     allow_beyond_range: bool = False,
+    lock_psi_y: bool = False,
 ) -> JointForces:
     """Joint forces for a motion (Newton-Euler, eqs. 4.83-4.90 with gravity): the stacked system of
-    :func:`rehabkit.mechanisms.ankle.statics.solve_joint_forces` with the link accelerations on its right.
+    :func:`rehabkit.mechanisms.ankle.statics.solve_joint_forces` with the link accelerations on its right
+    (``lock_psi_y``: mode 2 as built, see there).
     """
     motion = link_motion(geometry, mode, angles, rates, accels, masses, allow_beyond_range)
-    return solve_joint_forces(geometry, mode, angles, masses, loads, motion, allow_beyond_range)
+    return solve_joint_forces(geometry, mode, angles, masses, loads, motion, allow_beyond_range, lock_psi_y)

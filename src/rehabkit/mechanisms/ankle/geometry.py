@@ -30,6 +30,8 @@ __all__ = [
     "load_geometry",
     "check_mode",
     "check_pose",
+    "check_locked_pose",
+    "LOCK_TOLERANCE",
 ]
 
 #: Relative tolerance for "equal" lengths (e13 = e23 in mode 2). The thesis
@@ -334,6 +336,30 @@ def check_mode(geometry: AnkleGeometry, mode: Any) -> OperatingMode:
             f"mode 2 needs a symmetric platform, e13 = e23; got e13={geometry.e13} m, e23={geometry.e23} m"
         )
     return m
+
+
+def check_locked_pose(mode: OperatingMode, angles: ArrayLike) -> NDArray:
+    """Check angles ``(..., 3)`` for mode 2 with psi_y locked, the robot as built (thesis §5.4).
+
+    The locking piece blocks the RR joint's first axis (Y), so only psi_z
+    (inversion/eversion) moves: psi_y must be 0, and there is no psi_y lock in mode 1.
+    """
+    if OperatingMode.parse(mode) is not OperatingMode.MODE_2:
+        raise InvalidParameterError("the psi_y lock belongs to mode 2 (the built robot's inversion/eversion mode)")
+    a = np.asarray(angles, dtype=float)
+    if a.shape[-1:] != (3,):
+        raise InvalidParameterError(f"angles must be (psi_x, psi_y, psi_z), got shape {a.shape}")
+    worst = float(np.max(np.abs(a[..., 1]))) if a.size else 0.0
+    if not worst <= LOCK_TOLERANCE:
+        raise InvalidParameterError(
+            f"psi_y is locked in mode 2 (the built robot, thesis §5.4): it must stay 0, got |psi_y| up to "
+            f"{math.degrees(worst):.4g} deg (abduction/adduction cannot run in mode 2)"
+        )
+    return a
+
+
+#: |psi_y| (rad) still counted as locked: rounding of a reference that should be exactly 0.
+LOCK_TOLERANCE = 1e-9
 
 
 def check_pose(

@@ -361,7 +361,7 @@ def _put_row(out, r, v):
     out[r, 0], out[r, 1], out[r, 2] = v[0], v[1], v[2]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _rotate_mode2(k1, ca, sa, cb, sb, v0, v1, v2, out):
     """``out[0..5] = (R v, dR/da v, dR/db v, d2R/da2 v, d2R/dadb v, d2R/db2 v)`` for the mode's rotation.
 
@@ -412,16 +412,51 @@ def _slider_motion_kernel(home, guide_x, c, rods, k1, k2, angles, rates, accels,
             xdd = d[1, 0] * add + d[2, 0] * bdd + d[3, 0] * ad * ad + 2 * d[4, 0] * ad * bd + d[5, 0] * bd * bd
             ydd = d[1, 1] * add + d[2, 1] * bdd + d[3, 1] * ad * ad + 2 * d[4, 1] * ad * bd + d[5, 1] * bd * bd
             zdd = d[1, 2] * add + d[2, 2] * bdd + d[3, 2] * ad * ad + 2 * d[4, 2] * ad * bd + d[5, 2] * bd * bd
-            dx, dy = x - guide_x[leg], y + c
-            rad = rods[leg] ** 2 - dx * dx - dy * dy
-            if not rad > 0.0:
+            ok, q, qd, qdd = _slider_from_point(x, y, z, xd, yd, zd, xdd, ydd, zdd, guide_x[leg], c, rods[leg])
+            if not ok:
                 return n
-            root = np.sqrt(rad)
-            first = dx * xd + dy * yd
-            out[n, leg] = z - root
-            out[n, 2 + leg] = zd + first / root
-            out[n, 4 + leg] = zdd + (dx * xdd + xd * xd + dy * ydd + yd * yd) / root + first * first / root**3
+            out[n, leg] = q
+            out[n, 2 + leg] = qd
+            out[n, 4 + leg] = qdd
     return -1
+
+
+@njit(cache=True, inline="always")
+def _slider_from_point(x, y, z, xd, yd, zd, xdd, ydd, zdd, guide_x, c, rod):
+    """Slider position, rate and acceleration (minus branch, 4.48) of a platform point moving as given.
+
+    ``q = z - sqrt(L^2 - (x - x_A)^2 - (y + c)^2)`` differentiated twice; ``ok`` is False when the
+    point is out of the rod's reach.
+    """
+    dx, dy = x - guide_x, y + c
+    rad = rod * rod - dx * dx - dy * dy
+    if not rad > 0.0:
+        return False, np.nan, np.nan, np.nan
+    root = np.sqrt(rad)
+    first = dx * xd + dy * yd
+    return (True, z - root, zd + first / root,
+            zdd + (dx * xdd + xd * xd + dy * ydd + yd * yd) / root + first * first / root**3)  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def locked_slider_motion(home, guide_x, c, rods, theta, d, out):
+    """Mode 2 with psi_y locked at 0 (the built robot): the sliders as functions of psi_z = ``theta``.
+
+    ``out`` (6,) = (q1, q2, dq1/dtheta, dq2/dtheta, d2q1/dtheta2, d2q2/dtheta2): the derivative route of
+    :func:`_slider_motion_kernel` for a unit rate of psi_z; ``d`` is (6, 3) scratch. Returns False when
+    a leg cannot reach.
+    """
+    ct, st = np.cos(theta), np.sin(theta)
+    for leg in range(2):
+        _rotate_mode2(1, 1.0, 0.0, ct, st, home[leg, 0], home[leg, 1], home[leg, 2], d)
+        ok, q, qd, qdd = _slider_from_point(d[0, 0], d[0, 1], d[0, 2], d[2, 0], d[2, 1], d[2, 2],
+                                            d[5, 0], d[5, 1], d[5, 2], guide_x[leg], c, rods[leg])  # fmt: skip
+        if not ok:
+            return False
+        out[leg] = q
+        out[2 + leg] = qd
+        out[4 + leg] = qdd
+    return True
 
 
 def slider_motion(geometry: AnkleGeometry, mode, angles: ArrayLike, rates: ArrayLike, accels: ArrayLike) -> NDArray:

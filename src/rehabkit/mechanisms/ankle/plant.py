@@ -29,7 +29,7 @@ import math
 import numpy as np
 from numba import njit
 
-from rehabkit.mechanisms.ankle.kinematics import _newton_kernel
+from rehabkit.mechanisms.ankle.kinematics import _newton_kernel, locked_slider_motion
 
 __all__ = [
     "AUX_SIZE",
@@ -41,6 +41,8 @@ __all__ = [
     "track_pose",
     "pose_history",
     "cog_coordinates",
+    "locked_plant_start",
+    "locked_plant_step",
 ]
 
 AUX_SIZE = 11  # 0-6 written by the plant, 7-10 by the supervisor (estimated angles, det A)
@@ -209,3 +211,109 @@ def plant_step(t, dt, x, u, params, work, aux):
         drive = gain_u[j] * u[j] - gain_xi[j] * xi[j]
         x[j], x[2 + j] = actuator_zoh_step(x[j], x[2 + j], zoh[j], drive)
     plant_output(x, params, work, aux)
+
+
+# --- mode 2 as built: psi_y locked, one degree of freedom driven by two actuators -----------------
+#
+# With the locking piece (thesis §5.4) the platform turns about Z only (R = R_z(theta), theta = psi_z)
+# and the sliders follow q_i = f_i(theta) (:func:`locked_slider_motion`). Each actuator obeys (6.8),
+# m_i q_i'' + c_i q_i' + xi_i = F_i with m_i = J_eq/p, c_i = alpha/p, F_i = beta u_i / p (in the
+# plant's gains: m_i = 1/gain_xi, c_i = rate/gain_xi, F_i = gain_u u_i/gain_xi). The rods and platform
+# are massless here as in mode 1, so the carriages' power goes into the load: sum xi_i q_i' = -M_z theta',
+# i.e. sum s_i xi_i = -M_z with s_i = f_i'. Multiplying each actuator's equation by s_i and summing
+# eliminates the (statically indeterminate) loads:
+#
+#     (sum m_i s_i^2) theta'' = sum s_i F_i + M_z - (sum m_i s_i k_i) theta'^2 - (sum c_i s_i^2) theta',
+#
+# k_i = f_i''. Over a period the configuration-dependent terms are held (as the loads are in mode 1)
+# and the linear damping is integrated exactly. The loads then follow from each actuator's equation.
+# M_z is the moment of the platform's weight about Z (the passive torque M_P(psi_x) acts about X,
+# with psi_x = 0 here, and does no work).
+
+
+@njit(cache=True, inline="always")
+def _locked_load_moment(theta, cog, m5, gravity):
+    """M_z of the platform's weight at psi_z = ``theta``: (R_z cog) x (m5 g), Z component."""
+    ct, st = math.cos(theta), math.sin(theta)
+    gx = ct * cog[0] - st * cog[1]
+    gy = st * cog[0] + ct * cog[1]
+    return m5 * (gx * gravity[1] - gy * gravity[0])
+
+
+@njit(cache=True, inline="always")
+def locked_plant_output(x, params, work, aux):
+    """Sliders, platform angle and transmission of the locked state; ``x`` and ``aux[0:3], aux[5:7]``."""
+    home, guide_x, c, rods = params[0], params[1], params[2], params[3]
+    trans_scale = params[11]
+    state, d, qs, xi = work
+    if not locked_slider_motion(home, guide_x, c, rods, state[0], d, qs):
+        aux[6] = 1.0
+        return
+    aux[6] = 0.0
+    x[0] = qs[0]
+    x[1] = qs[1]
+    x[2] = qs[2] * state[1]
+    x[3] = qs[3] * state[1]
+    aux[0] = 0.0
+    aux[1] = 0.0
+    aux[2] = state[0]
+    aux[3] = xi[0]
+    aux[4] = xi[1]
+    aux[5] = math.sqrt(qs[2] * qs[2] + qs[3] * qs[3]) / trans_scale
+
+
+@njit(cache=True, _nrt=False)
+def locked_plant_start(x, params, work, aux):
+    """Before the first step: the outputs, and the least-squares static split of the load (a plant at rest)."""
+    cog, m5, gravity = params[4], params[5], params[6]
+    state, _, qs, xi = work
+    locked_plant_output(x, params, work, aux)
+    mz = _locked_load_moment(state[0], cog, m5, gravity)
+    ss = qs[2] * qs[2] + qs[3] * qs[3]
+    for j in range(2):
+        xi[j] = -mz * qs[2 + j] / ss
+    aux[3] = xi[0]
+    aux[4] = xi[1]
+
+
+@njit(cache=True, _nrt=False)
+def locked_plant_step(t, dt, x, u, params, work, aux):
+    """One period of the locked mode-2 plant (see the block comment above) with the voltages ``u`` held.
+
+    ``params``: (home, guide_x, c, rods, cog (3,) in the home platform frame, m5, gravity (3,),
+    gain_u (2,), gain_xi (2,), rate (2,) = alpha/J_eq, stall_time (2,), trans_scale).
+    ``work``: ((theta, theta'), d (6, 3), sliders (6,) of :func:`locked_slider_motion`, xi (2,)).
+    ``aux[3:5]`` are the loads over the period just simulated (at its start); ``aux[5]`` is the
+    transmission |dq/dpsi_z| relative to home. A seized actuator stops the whole platform.
+    """
+    cog, m5, gravity, gain_u, gain_xi, rate, stall_time = params[4:11]
+    state, _, qs, xi = work
+    th, om = state[0], state[1]
+    if t >= stall_time[0] or t >= stall_time[1]:
+        state[1] = 0.0
+    else:
+        meff = 0.0
+        ceff = 0.0
+        force = 0.0
+        curv = 0.0
+        for j in range(2):
+            s, k, m = qs[2 + j], qs[4 + j], 1.0 / gain_xi[j]
+            meff += m * s * s
+            ceff += rate[j] * m * s * s
+            force += s * gain_u[j] * u[j] * m
+            curv += m * s * k
+        lam = ceff / meff
+        drive = (force + _locked_load_moment(th, cog, m5, gravity) - curv * om * om) / meff
+        acc = drive - lam * om
+        for j in range(2):
+            qdd = qs[2 + j] * acc + qs[4 + j] * om * om
+            xi[j] = (gain_u[j] * u[j] - qdd - rate[j] * qs[2 + j] * om) / gain_xi[j]
+        if lam * dt < 1e-9:
+            e, f, g = 1.0, dt, 0.5 * dt * dt
+        else:
+            e = math.exp(-lam * dt)
+            f = (1.0 - e) / lam
+            g = (dt - f) / lam
+        state[0] = th + f * om + g * drive
+        state[1] = e * om + f * drive
+    locked_plant_output(x, params, work, aux)

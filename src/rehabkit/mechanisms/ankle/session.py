@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 
 from rehabkit.actuators.dc_motor import ScrewActuator
-from rehabkit.errors import InvalidParameterError, LimitExceededError
+from rehabkit.errors import LimitExceededError
 from rehabkit.mechanisms.ankle.closed_loop import ClosedLoopResult, ControllerGains, SupervisorLimits, run_closed_loop
-from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode, check_mode, check_pose
+from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode, check_locked_pose, check_mode, check_pose
 from rehabkit.mechanisms.ankle.sizing import SizingReport, size_actuators
 from rehabkit.sim.record import write_csv, write_html_report
 from rehabkit.sim.safety import Fault
@@ -53,11 +53,8 @@ def validate_session(
 ) -> SizingReport:
     """Check everything before a run; returns the sizing report (raises on a violation)."""
     m = check_mode(geometry, mode)
-    if m is OperatingMode.MODE_2:
-        raise InvalidParameterError(
-            "closed-loop sessions in mode 2 are not available yet: the built robot locks psi_y there, which makes "
-            "the two actuators an over-constrained 1-DOF drive that the plant does not model (mode 1 is)"
-        )
+    if m is OperatingMode.MODE_2:  # sessions run the robot as built: psi_y locked (thesis §5.4, D21)
+        check_locked_pose(m, reference.angles)
     if programme is not None:
         programme.check_range_of_motion(geometry, allow_beyond_range)
     check_pose(geometry, m, reference.angles, allow_beyond_range)  # the reference itself

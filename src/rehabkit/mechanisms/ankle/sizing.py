@@ -19,7 +19,7 @@ from rehabkit.actuators.catalog import POLOLU_37D_19, GearMotor
 from rehabkit.actuators.dc_motor import ScrewActuator
 from rehabkit.actuators.lead_screw import ACME_8MM, LeadScrew
 from rehabkit.mechanisms.ankle.dynamics import solve_inverse_dynamics
-from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, check_mode
+from rehabkit.mechanisms.ankle.geometry import LOCK_TOLERANCE, AnkleGeometry, OperatingMode, check_mode
 from rehabkit.mechanisms.ankle.kinematics import slider_motion
 from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES, AnkleLoads, AnkleMassModel
 from rehabkit.trajectories.therapy import AngleReference
@@ -81,20 +81,26 @@ def size_actuators(
     loads: AnkleLoads | None = None,
     travel: tuple[float, float] = TRAVEL,
     max_samples: int = 4000,
+    lock_psi_y: bool | None = None,
 ) -> SizingReport:
     """Speed, force, torque and voltage each actuator needs for ``reference``, against ``motor``.
 
     The inverse dynamics is evaluated on at most ``max_samples`` evenly spaced
-    samples (the slider speeds on all of them).
+    samples (the slider speeds on all of them). ``lock_psi_y``: mode 2 with the
+    built robot's psi_y lock (see :func:`rehabkit.mechanisms.ankle.statics.solve_joint_forces`);
+    by default, mode-2 references without abduction/adduction (psi_y = 0 throughout) are sized
+    as built, locked, and others as the thesis's 2-DOF design.
     """
     act = ScrewActuator() if actuator is None else actuator
     m = check_mode(geometry, mode)
+    if lock_psi_y is None:
+        lock_psi_y = m is OperatingMode.MODE_2 and bool(np.all(np.abs(reference.angles[:, 1]) <= LOCK_TOLERANCE))
     motion = slider_motion(geometry, m, reference.angles, reference.rates, reference.accels)
     step = max(1, int(math.ceil(reference.time.size / max_samples)))
     idx = np.arange(0, reference.time.size, step)
     forces = solve_inverse_dynamics(
         geometry, m, reference.angles[idx], reference.rates[idx], reference.accels[idx], masses, loads,
-        allow_beyond_range=True,
+        allow_beyond_range=True, lock_psi_y=lock_psi_y,
     )  # fmt: skip
     # the load on the carriage is the force it exerts on its rod (1F3, 2F4): the carriage's own
     # inertia is part of the actuator model

@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rehabkit.errors import InvalidParameterError, SingularConfigurationError
-from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, check_mode, check_pose
+from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode, check_locked_pose, check_mode, check_pose
 from rehabkit.mechanisms.ankle.kinematics import ROTATION_ORDER
 from rehabkit.mechanisms.ankle.velocity import second_rr_axis
 
@@ -187,6 +187,7 @@ class JointForces:
     rod_forces: NDArray
     actuator_forces: NDArray
     residual: NDArray
+    lock_couple: NDArray | None = None  # the psi_y lock's couple about Y on the platform (N m), when locked
 
     NAMES = ("0F1", "0F2", "1F3", "2F4", "3F5", "4F5", "0F5")
 
@@ -215,12 +216,23 @@ def solve_joint_forces(
     loads: AnkleLoads | None = None,
     motion=None,
     allow_beyond_range: bool = False,
+    lock_psi_y: bool = False,
 ) -> JointForces:
     """All joint reaction forces at platform angles ``(..., 3)`` (rad).
 
     Without ``motion`` this is the statics of §4.6; with a
     :class:`rehabkit.mechanisms.ankle.dynamics.LinkMotion` it is the
     inverse dynamics of §4.7 (the link accelerations enter the right-hand side).
+
+    ``lock_psi_y`` (mode 2 only) adds the locking piece of the built robot
+    (thesis §5.4): the RR joint's first axis (Y, the post) is blocked, so the
+    joint also transmits a couple about Y, one more unknown. The robot is then
+    a 1-DOF mechanism (psi_z) driven by two actuators: one internal load (the
+    actuators pushing against each other through the lock) is not fixed by the
+    equations. It is chosen as the one with the least ``F1z^2 + F2z^2``, the
+    split two identical actuators under the same control take (their commands
+    are proportional to their own errors, which are ``dq_i/dpsi_z`` times the
+    platform's). The lock also removes the mode-2 singularity at psi_z = 0.
 
     Raises
     ------
@@ -233,6 +245,8 @@ def solve_joint_forces(
 
     loads = AnkleLoads() if loads is None else loads
     m = check_mode(geometry, mode)
+    if lock_psi_y:
+        check_locked_pose(m, angles)
     a = check_pose(geometry, m, angles, allow_beyond_range)
     q = solve_inverse_kinematics(geometry, m, a, allow_beyond_range=True)  # raises the named error
     pts = platform_points(geometry, a)  # (..., 2, 3): B1, B2
@@ -242,7 +256,8 @@ def solve_joint_forces(
     g = loads.gravity
     u = (pts - guide) / geometry.rod_lengths[:, None]  # rod directions A -> B
 
-    mat = np.zeros(shape + (24, 22))
+    unknowns = 23 if lock_psi_y else 22
+    mat = np.zeros(shape + (24, unknowns))
     rhs = np.zeros(shape + (24,))
     eye = np.broadcast_to(np.eye(3), shape + (3, 3))
     col = {name: 3 * k for k, name in enumerate(JointForces.NAMES)}  # column of each force, tau_c at 21
@@ -280,6 +295,8 @@ def solve_joint_forces(
     n = np.cross(np.broadcast_to([0.0, 1.0, 0.0], s.shape), s)
     n /= np.linalg.norm(n, axis=-1, keepdims=True)
     mat[..., 21:24, 21] = n
+    if lock_psi_y:
+        mat[..., 22, 22] = 1.0  # the lock's couple on the platform, about Y (row 22: the Y moment)
     g5 = np.einsum("...ij,j->...i", rot, masses.platform_cog)  # G5 from O, rotated (D19)
     weight5 = masses.platform_mass * g
     acc5 = np.zeros(shape + (3,)) if kin is None else kin.platform_cog_acceleration
@@ -299,15 +316,27 @@ def solve_joint_forces(
         dyn = np.einsum("...ij,...j->...i", i_o, al) + np.cross(w, np.einsum("...ij,...j->...i", i_o, w))
     rhs[..., 21:24] = dyn - moment
 
-    sv = np.linalg.svd(mat, compute_uv=False)
+    u_sv, sv, vt = np.linalg.svd(mat, full_matrices=False)
     if np.any(sv[..., 21] < 1e-9 * sv[..., 0]):
+        hint = (
+            ""
+            if lock_psi_y or m is not OperatingMode.MODE_2
+            else "; the built robot locks psi_y in mode 2 (lock_psi_y, --lock-psi-y)"
+        )
         raise SingularConfigurationError(
             "the joint-force system has rank below 22 at this pose (a rod perpendicular to its guide or a "
             f"type-2 singularity): smallest kept singular value ratio {float(np.min(sv[..., 21] / sv[..., 0])):.3g}, "
-            "limit 1e-9"
+            f"limit 1e-9{hint}"
         )
-    pinv = np.linalg.pinv(mat, rcond=1e-10)
-    sol = np.einsum("...ij,...j->...i", pinv, rhs)
+    # least squares over the 22 kept directions (the two rods' spin rows are 0 = 0)
+    coef = np.einsum("...jk,...j->...k", u_sv[..., :22], rhs) / sv[..., :22]
+    sol = np.einsum("...ki,...k->...i", vt[..., :22, :], coef)
+    if lock_psi_y:  # the internal load: the null direction, scaled to least actuator forces
+        null = vt[..., 22, :]
+        act_cols = [col["0F1"] + 2, col["0F2"] + 2]
+        na = null[..., act_cols]
+        t = -np.sum(sol[..., act_cols] * na, axis=-1) / np.sum(na * na, axis=-1)
+        sol = sol + t[..., None] * null
     residual = np.max(np.abs(np.einsum("...ij,...j->...i", mat, sol) - rhs), axis=-1)
     forces = sol[..., :21].reshape(shape + (7, 3))
     rod_forces = np.stack(
@@ -320,4 +349,5 @@ def solve_joint_forces(
         rod_forces=rod_forces,
         actuator_forces=np.stack([forces[..., 0, 2], forces[..., 1, 2]], axis=-1),
         residual=residual,
+        lock_couple=sol[..., 22] if lock_psi_y else None,
     )
