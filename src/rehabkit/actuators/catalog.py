@@ -70,3 +70,59 @@ POLOLU_37D_19 = GearMotor(
     gear_ratio=18.75,
     encoder_counts_per_motor_rev=64,
 )
+
+
+# --- the biped's joint motors (biped thesis App. D, Figs. D.1-D.2; spec biped §4.4) ---------------
+#
+# f_m is not on the datasheets: K_t I_nl / omega_nl, the friction that explains the no-load current
+# at the no-load speed (spec §4.4, a placeholder). K_b = K_t for the Crouzet motors (B.19); the
+# ME1003's K_b is its voltage constant, 0.02 V/rpm.
+
+from rehabkit.actuators.gearbox import DCMotor  # noqa: E402
+
+_RPM = 2.0 * math.pi / 60.0
+
+#: Crouzet 82 850 002, 24 V, 52 W (ankles): no-load 4050 rpm at 0.31 A, start 490 mN m at 9.6 A.
+CROUZET_82_850_002 = DCMotor(
+    name="Crouzet 82 850 002 (52 W)",
+    voltage_limit=24.0,
+    torque_constant=0.052,
+    back_emf_constant=0.052,
+    resistance=2.5,
+    inductance=2.5e-3,
+    rotor_inertia=140e-7,  # 140 g cm^2
+    viscous_friction=0.052 * 0.31 / (4050 * _RPM),
+    continuous_current=2.15,  # nominal absorbed current
+    peak_current=9.6,  # starting current
+)
+
+#: Crouzet 82 830 502, 24 V, 67 W (knees): no-load 3660 rpm at 0.5 A, start 700 mN m at 11.8 A.
+CROUZET_82_830_502 = DCMotor(
+    name="Crouzet 82 830 502 (67 W)",
+    voltage_limit=24.0,
+    torque_constant=0.0619,
+    back_emf_constant=0.0619,
+    resistance=2.03,
+    inductance=4.68e-3,
+    rotor_inertia=500e-7,  # 500 g cm^2
+    viscous_friction=0.0619 * 0.5 / (3660 * _RPM),
+    continuous_current=3.0,
+    peak_current=11.8,
+)
+
+#: Motenergy ME1003 (hips): 0-96 V, 0.2 N m/A, 0.02 V/rpm, 0.01 Ohm, 268 kg cm^2, 200 A continuous,
+#: 500 A peak (10 s), no-load current 6 A; 3000 rpm rated at 72 V.
+MOTENERGY_ME1003 = DCMotor(
+    name="Motenergy ME1003",
+    voltage_limit=96.0,
+    torque_constant=0.2,
+    back_emf_constant=0.02 / _RPM,
+    resistance=0.01,
+    inductance=93e-6,
+    rotor_inertia=268e-4,  # 268 kg cm^2
+    viscous_friction=0.2 * 6.0 / (72.0 / (0.02 / _RPM)),
+    continuous_current=200.0,
+    peak_current=500.0,
+)
+
+__all__ += ["CROUZET_82_850_002", "CROUZET_82_830_502", "MOTENERGY_ME1003"]

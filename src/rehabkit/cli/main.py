@@ -9,6 +9,7 @@ from typer.exceptions import Abort, Exit, TyperException
 
 from rehabkit import __version__
 from rehabkit.cli.ankle import app as ankle_app
+from rehabkit.cli.biped import app as biped_app
 from rehabkit.cli.demo import demo
 from rehabkit.errors import RehabkitError
 
@@ -19,6 +20,7 @@ app = typer.Typer(
     add_completion=False,
 )
 app.add_typer(ankle_app, name="ankle")
+app.add_typer(biped_app, name="biped")
 app.command()(demo)
 
 

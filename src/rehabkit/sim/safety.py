@@ -21,6 +21,8 @@ class StopReason(enum.IntEnum):
     SENSOR_MISSING = 4
     SENSOR_ABSURD = 5
     POSE_UNSOLVABLE = 6
+    JOINT_LIMIT = 7
+    STATE_INVALID = 8
 
     @property
     def label(self) -> str:

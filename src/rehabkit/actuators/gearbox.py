@@ -1,0 +1,173 @@
+"""Gear-reduced permanent-magnet DC motors driving revolute joints (biped thesis §2.2.3, App. B).
+
+Armature control with the inductance neglected (B.38) and linear viscous rotor
+friction (B.40). With the gear ratio ``r`` (motor angle ``q_m = r q``, B.28) and
+the load-side joint torque ``tau``, one motor obeys (B.41) = (2.27):
+
+    J_m q'' + (f_m + K_a K_b / R_a) q' + tau / r^2 = K_a / (r R_a) v,
+
+so the joint sees (2.33)/(2.35), per joint,
+
+    (M(q) + r^2 J_m) q'' + C q' + g + r^2 (f_m + K_a K_b/R_a) q' = r K_a / R_a v:
+
+the reflected rotor inertia ``r^2 J_m``, the reflected damping ``r^2 B`` and the
+input gain ``r K_a / R_a`` (N m per volt). :class:`GearedJoint` gives both uses
+of the model in the thesis (spec biped §4.3): the motor signals that a joint
+motion and torque need (option M1, "supplementary" outputs) and the voltage
+that makes the motor deliver a commanded torque (option M2, an actuated
+plant).
+
+The gear ratios are not in the thesis; the defaults (hip 10, knee 50, ankle
+20) are the documented placeholders of spec §4.3.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from rehabkit.errors import InvalidParameterError
+
+__all__ = ["DCMotor", "GearedJoint", "MotorSignals"]
+
+
+def _positive(name: str, value: float, unit: str, allow_zero: bool = False) -> None:
+    ok = math.isfinite(value) and (value >= 0 if allow_zero else value > 0)
+    if not ok:
+        bound = ">= 0" if allow_zero else "> 0"
+        raise InvalidParameterError(f"{name} must be finite and {bound} {unit}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class DCMotor:
+    """An armature-controlled permanent-magnet DC motor's datasheet constants (SI, motor side).
+
+    ``viscous_friction`` f_m (N m s/rad) is rarely on a datasheet; the catalog
+    estimates it from the no-load current, ``K_t I_nl / omega_nl`` (spec biped §4.4).
+    """
+
+    name: str
+    voltage_limit: float  # V, the largest supply voltage
+    torque_constant: float  # K_a = K_t, N m/A
+    back_emf_constant: float  # K_b, V s/rad
+    resistance: float  # R_a, Ohm
+    inductance: float  # L_a, H (neglected by the model, kept for the time constant)
+    rotor_inertia: float  # J_m, kg m^2
+    viscous_friction: float  # f_m, N m s/rad
+    continuous_current: float  # A, the current the motor carries indefinitely
+    peak_current: float  # A, the largest current it tolerates briefly
+
+    def __post_init__(self) -> None:
+        for key, unit in (("voltage_limit", "V"), ("torque_constant", "N m/A"), ("back_emf_constant", "V s/rad"),
+                          ("resistance", "Ohm"), ("rotor_inertia", "kg m^2"), ("continuous_current", "A"),
+                          ("peak_current", "A")):  # fmt: skip
+            _positive(f"motor {self.name!r} {key}", getattr(self, key), unit)
+        _positive(f"motor {self.name!r} inductance", self.inductance, "H", allow_zero=True)
+        _positive(f"motor {self.name!r} viscous_friction", self.viscous_friction, "N m s/rad", allow_zero=True)
+
+    @property
+    def damping(self) -> float:
+        """``B = f_m + K_a K_b / R_a`` (N m s/rad), eq. (2.30)."""
+        return self.viscous_friction + self.torque_constant * self.back_emf_constant / self.resistance
+
+    @property
+    def stall_torque(self) -> float:
+        """``K_t V / R_a`` (N m) at the voltage limit, eq. (B.23)."""
+        return self.torque_constant * self.voltage_limit / self.resistance
+
+    @property
+    def stall_current(self) -> float:
+        """``V / R_a`` (A), the starting current at the voltage limit."""
+        return self.voltage_limit / self.resistance
+
+    @property
+    def no_load_speed(self) -> float:
+        """``V / K_b`` (rad/s), eq. (B.24), friction neglected."""
+        return self.voltage_limit / self.back_emf_constant
+
+    @property
+    def electrical_time_constant(self) -> float:
+        return self.inductance / self.resistance
+
+    @property
+    def mechanical_time_constant(self) -> float:
+        """``J_m R_a / (K_t K_b)`` (s)."""
+        return self.rotor_inertia * self.resistance / (self.torque_constant * self.back_emf_constant)
+
+
+@dataclass(frozen=True)
+class MotorSignals:
+    """What a motor does while its joint follows a motion (arrays of one shape)."""
+
+    voltage: NDArray  # V
+    current: NDArray  # A
+    motor_torque: NDArray  # N m at the rotor, K_a i_a
+    motor_speed: NDArray  # rad/s at the rotor, r q'
+    electrical_power: NDArray  # W, v i_a
+    mechanical_power: NDArray  # W, motor torque times rotor speed
+
+
+@dataclass(frozen=True)
+class GearedJoint:
+    """A :class:`DCMotor` behind a gear train of ratio ``ratio`` (r >= 1) on one joint."""
+
+    motor: DCMotor
+    ratio: float
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.ratio) and self.ratio >= 1.0):
+            raise InvalidParameterError(
+                f"gear ratio of {self.motor.name!r} must be finite and >= 1, got {self.ratio!r}"
+            )
+
+    @property
+    def reflected_inertia(self) -> float:
+        """``r^2 J_m`` (kg m^2) added to the joint's diagonal of M, eq. (2.35)."""
+        return self.ratio**2 * self.motor.rotor_inertia
+
+    @property
+    def reflected_damping(self) -> float:
+        """``r^2 (f_m + K_a K_b/R_a)`` (N m s/rad), eq. (2.35)."""
+        return self.ratio**2 * self.motor.damping
+
+    @property
+    def torque_per_volt(self) -> float:
+        """``r K_a / R_a`` (N m/V), the joint torque per armature volt at rest, eq. (2.35)."""
+        return self.ratio * self.motor.torque_constant / self.motor.resistance
+
+    def voltage_for_torque(self, torque: ArrayLike) -> NDArray:
+        """Option M2: the voltage whose ``K v = R tau`` (2.33) makes the motor deliver ``torque`` (N m)."""
+        return np.asarray(torque, dtype=float) / self.torque_per_volt
+
+    def signals(self, speed: ArrayLike, accel: ArrayLike, torque: ArrayLike) -> MotorSignals:
+        """Option M1: motor signals for a joint moving at ``speed``, ``accel`` under the load torque ``torque``.
+
+        (B.41): ``v = (r R_a / K_a) [J_m q'' + B q' + tau / r^2]``; ``i_a = (v - K_b r q') / R_a``;
+        motor torque ``K_a i_a``; electrical power ``v i_a``; mechanical power ``K_a i_a r q'``.
+        """
+        m, r = self.motor, self.ratio
+        qd, qdd, tau = (np.asarray(a, dtype=float) for a in (speed, accel, torque))
+        v = (r * m.resistance / m.torque_constant) * (m.rotor_inertia * qdd + m.damping * qd + tau / r**2)
+        i = (v - m.back_emf_constant * r * qd) / m.resistance
+        tm = m.torque_constant * i
+        return MotorSignals(voltage=v, current=i, motor_torque=tm, motor_speed=r * qd, electrical_power=v * i,
+                            mechanical_power=tm * r * qd)  # fmt: skip
+
+    def violations(self, signals: MotorSignals) -> list[str]:
+        """The motor's limits that ``signals`` break: supply voltage, peak current, no-load speed."""
+        m = self.motor
+        out = []
+        peak_v = float(np.max(np.abs(signals.voltage))) if signals.voltage.size else 0.0
+        peak_i = float(np.max(np.abs(signals.current))) if signals.current.size else 0.0
+        peak_w = float(np.max(np.abs(signals.motor_speed))) if signals.motor_speed.size else 0.0
+        if peak_v > m.voltage_limit:
+            out.append(f"{m.name}: voltage {peak_v:.1f} V beyond its {m.voltage_limit:g} V supply")
+        if peak_i > m.peak_current:
+            out.append(f"{m.name}: current {peak_i:.1f} A beyond its {m.peak_current:g} A peak")
+        if peak_w > m.no_load_speed:
+            out.append(f"{m.name}: speed {peak_w * 60 / (2 * math.pi):.0f} RPM beyond its "
+                       f"{m.no_load_speed * 60 / (2 * math.pi):.0f} RPM no-load speed")  # fmt: skip
+        return out

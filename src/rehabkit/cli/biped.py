@@ -1,0 +1,215 @@
+"""``rehabkit biped``: the fixed-hip 6-DOF biped gait simulator.
+
+Joint vectors are ``[right hip, knee, ankle, left hip, knee, ankle]``. ``dynamics``
+takes radians and rad/s (SI, like its output); ``gait`` and ``simulate`` speak
+degrees. ``--height-m H --mass-kg M`` builds the legs from a person (de Leva
+1996) instead of the thesis's Table 4.2.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
+import typer
+
+from rehabkit.cli.common import console, emit, table
+from rehabkit.errors import InvalidParameterError
+
+app = typer.Typer(help="The fixed-hip 6-DOF biped gait simulator.", no_args_is_help=True)
+
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object with unit-suffixed keys.")]
+ModelOpt = Annotated[str, typer.Option("--model", help="p-a (Table 4.2 with the P-A lengths) or a model TOML file.")]
+HeightOpt = Annotated[float | None, typer.Option("--height-m", help="Build the legs from a person: body height, m.")]
+MassOpt = Annotated[float | None, typer.Option("--mass-kg", help="Build the legs from a person: body mass, kg.")]
+SexOpt = Annotated[str, typer.Option("--sex", help="male or female (de Leva's tables).")]
+
+JOINTS = ("right_hip", "right_knee", "right_ankle", "left_hip", "left_knee", "left_ankle")
+
+
+def _vector(text: str, name: str) -> np.ndarray:
+    try:
+        values = [float(v) for v in str(text).split(",")]
+    except ValueError:
+        raise InvalidParameterError(f"{name} must be six comma-separated numbers, got {text!r}") from None
+    if len(values) != 6:
+        raise InvalidParameterError(
+            f"{name} must have six values (right hip, knee, ankle, left ...), got {len(values)}"
+        )
+    a = np.array(values)
+    if not np.all(np.isfinite(a)):
+        raise InvalidParameterError(f"{name} must be finite, got {text!r}")
+    return a
+
+
+def _model(model: str, height: float | None, mass: float | None, sex: str):
+    from rehabkit.mechanisms.biped.model import load_biped
+
+    if (height is None) != (mass is None):
+        raise InvalidParameterError("a person needs both --height-m and --mass-kg")
+    if height is not None:
+        from rehabkit.mechanisms.biped.anthropometry import model_from_person
+
+        return model_from_person(height, mass, sex)
+    return load_biped(model)
+
+
+@app.command()
+def dynamics(
+    q: Annotated[str, typer.Option("--q", help="Joint angles Q1,..,Q6, rad.")] = "0,0,0,0,0,0",
+    qd: Annotated[str, typer.Option("--qd", help="Joint rates QD1,..,QD6, rad/s.")] = "0,0,0,0,0,0",
+    variant: Annotated[
+        str,
+        typer.Option(
+            help="derived (from the energies), printed (the thesis's matrices as printed) or "
+            "printed-fixed (the printed matrices with the typos of spec §12.2 corrected)."
+        ),
+    ] = "derived",
+    model: ModelOpt = "p-a",
+    height_m: HeightOpt = None,
+    mass_kg: MassOpt = None,
+    sex: SexOpt = "male",
+    check_limits: Annotated[bool, typer.Option(help="Refuse angles beyond the anatomical limits.")] = True,
+    as_json: JsonOpt = False,
+) -> None:
+    """M(q), C(q, q')q' and g(q) of the coupled model (3.101), SI."""
+    from rehabkit.mechanisms.biped import dynamics as dyn
+    from rehabkit.mechanisms.biped.model import check_joint_angles
+
+    m = _model(model, height_m, mass_kg, sex)
+    qv, qdv = _vector(q, "--q"), _vector(qd, "--qd")
+    if check_limits:
+        check_joint_angles(m, qv)
+    mass, h, g = dyn.dynamics_terms(m, qv, qdv, variant=variant)
+    payload = {"M": mass.tolist(), "C_qd": h.tolist(), "g": g.tolist(), "variant": variant, "model": m.name}
+    emit(
+        payload,
+        as_json,
+        lambda p: (
+            table(f"M(q), {m.name} ({variant})", [""] + list(JOINTS), [[JOINTS[i], *p["M"][i]] for i in range(6)]),
+            table(
+                "C(q, q')q' and g(q) (N m)",
+                ["joint", "C qd", "g"],
+                [[JOINTS[i], p["C_qd"][i], p["g"][i]] for i in range(6)],
+            ),  # fmt: skip
+        ),
+    )
+
+
+@app.command()
+def gait(
+    at_percent: Annotated[float, typer.Option("--at-percent", help="Point of the gait cycle, 0-100 %.")] = 0.0,
+    as_json: JsonOpt = False,
+) -> None:
+    """The six reference joint angles at a point of the gait cycle (Table 4.7; left leg half a cycle behind)."""
+    from rehabkit.trajectories.gait import anatomical_angles_at_percent, gait_angles_at_percent
+
+    q = np.degrees(gait_angles_at_percent(at_percent))
+    anatomical = np.degrees(anatomical_angles_at_percent(at_percent))
+    payload = {
+        "percent": float(at_percent),
+        "q_deg": [round(float(v), 9) for v in q],
+        "right_leg_anatomical_deg": {
+            "hip": float(anatomical[0]),
+            "knee": float(anatomical[1]),
+            "ankle": float(anatomical[2]),
+        },  # fmt: skip
+    }
+    emit(payload, as_json, lambda p: table(f"Gait reference at {at_percent:g} % (deg)", list(JOINTS), [p["q_deg"]]))
+
+
+@app.command()
+def simulate(
+    experiment: Annotated[str, typer.Option(help="position (set-points, §5.2.1) or gait (§5.2.2).")] = "gait",
+    law: Annotated[str, typer.Option(help="PD + gravity law: 4.3 (damping on q') or 2.79 (on the error).")] = "4.3",
+    cycles: Annotated[float, typer.Option(help="Gait cycles of 12 s.")] = 2.0,
+    duration: Annotated[float, typer.Option(help="Position experiment length, s.")] = 8.0,
+    set_points: Annotated[
+        str, typer.Option("--set-points", help="Position set-points, six angles in deg (default: §5.2.1).")
+    ] = "90,0,20,-15,-90,-25",
+    kp: Annotated[str | None, typer.Option(help="Six proportional gains, N m/rad (default Table 4.4).")] = None,
+    kv: Annotated[str | None, typer.Option(help="Six derivative gains, N m s/rad (default Table 4.4).")] = None,
+    motors: Annotated[
+        str,
+        typer.Option(
+            help="post: motor signals computed from the motion (the thesis's equations model); "
+            "actuated: the motors (voltage-limited) in the loop."
+        ),
+    ] = "post",
+    model: ModelOpt = "p-a",
+    height_m: HeightOpt = None,
+    mass_kg: MassOpt = None,
+    sex: SexOpt = "male",
+    out: Annotated[Path | None, typer.Option("--out", help="Write CSV, plots and an animation here.")] = None,
+    animation: Annotated[bool, typer.Option(help="Write the stick-figure GIF with --out.")] = True,
+    as_json: JsonOpt = False,
+) -> None:
+    """Closed-loop PD + gravity compensation on the equations model: metrics, and with --out CSV, plots, GIF."""
+    from rehabkit.mechanisms.biped.simulation import BipedGains, gait_experiment, position_experiment
+
+    if experiment not in ("position", "gait"):
+        raise InvalidParameterError(f"--experiment must be position or gait, got {experiment!r}")
+    m = _model(model, height_m, mass_kg, sex)
+    defaults = BipedGains()
+    gains = BipedGains(
+        kp=tuple(_vector(kp, "--kp")) if kp else defaults.kp,
+        kv=tuple(_vector(kv, "--kv")) if kv else defaults.kv,
+        law=law,
+    )
+    if experiment == "position":
+        run = position_experiment(m, tuple(_vector(set_points, "--set-points")), duration, gains=gains,
+                                  motor_mode=motors)  # fmt: skip
+    else:
+        run = gait_experiment(m, cycles, gains=gains, motor_mode=motors)
+    payload = dict(run.metrics)
+    payload["model"] = m.name
+    payload["law"] = gains.law.name.lower()
+    if out is not None:
+        payload["files"] = save_biped_run(run, out, animation)
+    emit(payload, as_json, lambda p: _render(run, p))
+
+
+def save_biped_run(run, out: Path, animation: bool = True) -> dict[str, str]:
+    """Time series (CSV), plots (PNG) and the stick-figure animation (GIF) of a run into ``out``."""
+    from rehabkit.sim.record import write_csv
+    from rehabkit.viz.biped import animate_biped, plot_biped_run
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    cols = {"time_s": run.time}
+    deg = np.degrees
+    signals = run.motor_signals()
+    for k, name in enumerate(JOINTS):
+        cols[f"{name}_ref_deg"] = deg(run.reference[:, k])
+        cols[f"{name}_deg"] = deg(run.q[:, k])
+        cols[f"{name}_rate_deg_s"] = deg(run.qd[:, k])
+        cols[f"{name}_torque_Nm"] = run.torque[:, k]
+        cols[f"{name}_motor_V"] = signals[k].voltage
+        cols[f"{name}_motor_A"] = signals[k].current
+    files = {"csv": str(write_csv(out / "timeseries.csv", cols))}
+    for p in plot_biped_run(run, out):
+        files[p.stem] = str(p)
+    if animation:
+        files["animation"] = str(animate_biped(run, out / f"{run.experiment}.gif"))
+    return files
+
+
+def _render(run, p: dict) -> None:
+    rows = []
+    for name in JOINTS:
+        row = [name, p["max_abs_error_deg"][name], p["peak_torque_Nm"][name], p["peak_motor_voltage_V"][name]]
+        if "settling_time_s" in p:
+            s = p["settling_time_s"][name]
+            row.append(float("nan") if s is None else s)
+        rows.append(row)
+    cols = ["joint", "max |error| (deg)", "peak torque (N m)", "peak motor V"]
+    if "settling_time_s" in p:
+        cols.append("settling (s)")
+    table(f"Biped {run.experiment} experiment, {p['model']}, law {p['law']}", cols, rows)
+    for v in p["motor_limit_violations"]:
+        console.print(f"[yellow]beyond the motor:[/yellow] {v}")
+    if p["stopped"]:
+        console.print(f"[red]stopped[/red] at {p['stop_time_s']:.3f} s: {p['stop_reason']}")
+    if "files" in p:
+        console.print(f"files in {Path(p['files']['csv']).parent}")

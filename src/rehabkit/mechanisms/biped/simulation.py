@@ -1,0 +1,421 @@
+"""Closed-loop simulation of the fixed-hip biped: PD + gravity compensation at a fixed rate.
+
+The experiments of biped thesis chapter 5 on the equations model (M, C, g of
+:mod:`rehabkit.mechanisms.biped.dynamics`), run by the same fixed-rate
+zero-order-hold loop as the ankle robot (:func:`rehabkit.sim.loop.run_fixed_rate`):
+
+* the **sensor** reads the joint angles and rates;
+* the **controller** is PD + gravity compensation (:mod:`rehabkit.control.pd`),
+  law (4.3) or (2.79), gains Table 4.4; with ``motors="actuated"`` it sends
+  each motor the voltage ``v = R_a tau / (r K_a)`` (option M2 of spec §4.3),
+  clamped to the motor's supply;
+* the **supervisor** stops the run when the state stops being finite or a
+  joint goes beyond its anatomical limit by more than a margin;
+* the **plant** is ``(M(q) + D_J) q'' + C q' + g + D_B q' = tau`` integrated by
+  classical Runge-Kutta (the thesis's block model used RK4, §4.5) over each
+  control period with the command held. ``D_J = diag(r^2 J_m)`` and
+  ``D_B = diag(r^2 B)`` are the motors' reflected inertia and damping with
+  ``motors="actuated"``, zero otherwise (the thesis's equations model, where
+  the motors' signals are computed afterwards from the motion, option M1).
+
+Experiment 1 (position control, §5.2.1): from the hanging pose q = 0, the
+right leg to flexion (hip 90°, knee 0°, ankle 20°), the left to extension
+(hip -15°, knee -90°, ankle -25°). Experiment 2 (motion control, §5.2.2):
+the gait references of :mod:`rehabkit.trajectories.gait`, 12-s cycles, left
+leg half a cycle behind, starting on the reference (angles and rates).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from rehabkit.actuators.catalog import CROUZET_82_830_502, CROUZET_82_850_002, MOTENERGY_ME1003
+from rehabkit.actuators.gearbox import GearedJoint, MotorSignals
+from rehabkit.control.pd import TABLE_4_4, PDLaw, pd_gravity_torque_into
+from rehabkit.errors import InvalidParameterError
+from rehabkit.mechanisms.biped import _generated as gen
+from rehabkit.mechanisms.biped.model import JOINT_NAMES, BipedModel, check_joint_angles, load_biped
+from rehabkit.sim.loop import run_fixed_rate
+from rehabkit.sim.safety import StopReason
+
+__all__ = [
+    "BipedGains",
+    "default_motors",
+    "BipedRun",
+    "simulate",
+    "position_experiment",
+    "gait_experiment",
+    "POSITION_SET_POINTS_DEG",
+    "settling_times",
+]
+
+#: Experiment 1 set-points (deg): right leg to flexion, left leg to extension (thesis §5.2.1, Table 5.2).
+POSITION_SET_POINTS_DEG = (90.0, 0.0, 20.0, -15.0, -90.0, -25.0)
+
+#: Gear ratios (hip, knee, ankle): not in the thesis; the placeholders of spec biped §4.3.
+DEFAULT_GEAR_RATIOS = (10.0, 50.0, 20.0)
+
+
+def default_motors(ratios: tuple[float, float, float] = DEFAULT_GEAR_RATIOS) -> tuple[GearedJoint, ...]:
+    """The thesis's motors (§4.3.3) on the six joints: ME1003 hips, 82 830 502 knees, 82 850 002 ankles."""
+    motors = (MOTENERGY_ME1003, CROUZET_82_830_502, CROUZET_82_850_002)
+    return tuple(GearedJoint(m, r) for m, r in zip(motors * 2, tuple(ratios) * 2))
+
+
+@dataclass(frozen=True)
+class BipedGains:
+    """PD gains per joint (N m/rad, N m s/rad), the law, and the control period (s). Default: Table 4.4, (4.3)."""
+
+    kp: tuple[float, ...] = tuple(TABLE_4_4["kp"])
+    kv: tuple[float, ...] = tuple(TABLE_4_4["kv"])
+    law: PDLaw = PDLaw.VELOCITY_DAMPING
+    period: float = 1e-3
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "law", PDLaw.parse(self.law))
+        for key in ("kp", "kv"):
+            v = np.asarray(getattr(self, key), dtype=float)
+            if v.shape != (6,) or not np.all(np.isfinite(v)) or np.any(v < 0):
+                raise InvalidParameterError(f"gain {key} must be six finite values >= 0, got {getattr(self, key)!r}")
+            object.__setattr__(self, key, tuple(float(x) for x in v))
+        if not (math.isfinite(self.period) and 0 < self.period <= 0.01):
+            raise InvalidParameterError(f"control period must be in (0, 10 ms], got {self.period!r} s")
+
+
+# --- compiled components ---------------------------------------------------------------------
+
+
+@njit(cache=True, _nrt=False)
+def _acceleration(x, tau, theta, extra_inertia, extra_damping, work, xdot):
+    """``xdot = (q', q'')`` of the plant at ``x = (q, q')`` under joint torques ``tau``; returns 0 or a code."""
+    M, h, g = work[0], work[1], work[2]
+    q, qd = x[:6], x[6:]
+    status = gen.dynamics_terms_into(q, qd, theta, M, h, g)
+    if status != 0:
+        return status
+    qdd = xdot[6:]
+    for i in range(6):
+        M[i, i] += extra_inertia[i]
+        qdd[i] = tau[i] - h[i] - g[i] - extra_damping[i] * qd[i]
+        xdot[i] = qd[i]
+    if not (gen.solve_leg_spd(M, 0, qdd, qdd) and gen.solve_leg_spd(M, 3, qdd, qdd)):
+        return 2
+    return 0
+
+
+@njit(cache=True, _nrt=False)
+def biped_plant_step(t, dt, x, u, params, work, aux):
+    """RK4 over ``dt`` in ``substeps`` steps with the command ``u`` held; ``aux[0]`` = 0 or a failure code.
+
+    ``params``: (theta (2, 9), extra_inertia (6,), extra_damping (6,), input_gain (6,) (N m per unit of
+    ``u``), substeps). ``work``: (M (6, 6), h (6,), g (6,), tau (6,), stages (4, 12), scratch (12,)).
+    """
+    theta, extra_inertia, extra_damping, input_gain, substeps = params
+    tau, k, xs = work[3], work[4], work[5]
+    for i in range(6):
+        tau[i] = input_gain[i] * u[i]
+    h = dt / substeps
+    for _ in range(substeps):
+        for stage in range(4):
+            if stage == 0:
+                for i in range(12):
+                    xs[i] = x[i]
+            else:
+                c = 0.5 * h if stage < 3 else h
+                for i in range(12):
+                    xs[i] = x[i] + c * k[stage - 1, i]
+            status = _acceleration(xs, tau, theta, extra_inertia, extra_damping, work, k[stage])
+            if status != 0:
+                aux[0] = float(status)
+                return
+        for i in range(12):
+            x[i] += h / 6.0 * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
+    aux[0] = 0.0
+
+
+@njit(cache=True, _nrt=False)
+def joint_sensor(t, x, params, y):
+    """Joint angles and rates as they are (the thesis's simulator measures them exactly)."""
+    for i in range(12):
+        y[i] = x[i]
+    return 0
+
+
+@njit(cache=True, _nrt=False)
+def biped_pd_controller(t, y, ref, params, state, u):
+    """PD + gravity compensation; ``u = tau * out_gain`` clamped to ``+-u_limit`` (torques, or volts for M2).
+
+    ``ref`` = (q_d (6), q_d' (6), q_d'' (6)); ``params``: (kp, kv, law, theta, out_gain (6,), u_limit (6,)).
+    ``state``: (g (6,), tau (6,)) work.
+    """
+    kp, kv, law, theta, out_gain, u_limit = params
+    g, tau = state
+    q, qd = y[:6], y[6:]
+    gen.gravity_vector_into(q, theta, g)
+    pd_gravity_torque_into(q, qd, ref[:6], ref[6:12], kp, kv, law, g, tau)
+    for i in range(6):
+        v = tau[i] * out_gain[i]
+        if v > u_limit[i]:
+            v = u_limit[i]
+        elif v < -u_limit[i]:
+            v = -u_limit[i]
+        u[i] = v
+
+
+@njit(cache=True, _nrt=False)
+def biped_supervisor(t, y, status, u, ref, aux, params, state):
+    """Stop when the plant failed or the state is not finite (8), or a joint left its limits by the margin (7)."""
+    lower, upper = params
+    if aux[0] != 0.0:
+        return 8
+    for i in range(12):
+        if not math.isfinite(y[i]):
+            return 8
+    for i in range(6):
+        if y[i] < lower[i] or y[i] > upper[i]:
+            return 7
+    return 0
+
+
+# --- running ----------------------------------------------------------------------------------
+
+
+@dataclass
+class BipedRun:
+    """A recorded run (SI) and its metrics (human units, unit-suffixed keys)."""
+
+    model: BipedModel
+    time: NDArray
+    reference: NDArray  # (n, 18): q_d, q_d', q_d''
+    state: NDArray  # (n, 12): q, q'
+    command: NDArray  # (n, 6): joint torque (N m) or motor voltage (V) with actuated motors
+    torque: NDArray  # (n, 6): the controller's joint torque (N m)
+    motors: tuple[GearedJoint, ...]
+    motor_mode: str
+    stop_reason: StopReason
+    stop_time: float | None
+    experiment: str = "custom"
+    metrics: dict = field(default_factory=dict)
+
+    @property
+    def q(self) -> NDArray:
+        return self.state[:, :6]
+
+    @property
+    def qd(self) -> NDArray:
+        return self.state[:, 6:]
+
+    @property
+    def error(self) -> NDArray:
+        """``q_d - q`` (rad), as the thesis plots it."""
+        return self.reference[:, :6] - self.q
+
+    def accelerations(self) -> NDArray:
+        """q'' (n, 6) of the plant at each recorded tick under that tick's command (for the motor signals)."""
+        m = self.model
+        extra_j, extra_b, gain = _motor_terms(self.motors, self.motor_mode)
+        out = np.zeros((self.time.size, 12))
+        work = (np.zeros((6, 6)), np.zeros(6), np.zeros(6))
+        _accelerations_batch(self.state, self.command * gain, m.lumped_parameters, extra_j, extra_b, work, out)
+        return out[:, 6:]
+
+    def motor_signals(self) -> list[MotorSignals]:
+        """Per joint: voltage, current, motor torque and speed, electrical and mechanical power (option M1/M2)."""
+        qdd = self.accelerations()
+        if self.motor_mode == "actuated":  # the motor's own equation (B.42) with the voltage the controller sent
+            out = []
+            for j, gj in enumerate(self.motors):
+                mot, r = gj.motor, gj.ratio
+                v = self.command[:, j]
+                i = (v - mot.back_emf_constant * r * self.qd[:, j]) / mot.resistance
+                tm = mot.torque_constant * i
+                w = r * self.qd[:, j]
+                out.append(MotorSignals(voltage=v, current=i, motor_torque=tm, motor_speed=w,
+                                        electrical_power=v * i, mechanical_power=tm * w))  # fmt: skip
+            return out
+        return [gj.signals(self.qd[:, j], qdd[:, j], self.torque[:, j]) for j, gj in enumerate(self.motors)]
+
+
+@njit(cache=True)
+def _accelerations_batch(states, tau, theta, extra_j, extra_b, work, out):
+    for k in range(states.shape[0]):
+        _acceleration(states[k], tau[k], theta, extra_j, extra_b, work, out[k])
+
+
+def _motor_terms(motors, motor_mode):
+    if motor_mode == "actuated":
+        return (np.array([m.reflected_inertia for m in motors]), np.array([m.reflected_damping for m in motors]),
+                np.array([m.torque_per_volt for m in motors]))  # fmt: skip
+    return np.zeros(6), np.zeros(6), np.ones(6)
+
+
+def simulate(
+    model: BipedModel,
+    time: NDArray,
+    q_ref: NDArray,
+    qd_ref: NDArray,
+    qdd_ref: NDArray,
+    q0: NDArray | None = None,
+    qd0: NDArray | None = None,
+    gains: BipedGains | None = None,
+    motors: tuple[GearedJoint, ...] | None = None,
+    motor_mode: Literal["post", "actuated"] = "post",
+    limit_margin_deg: float = 5.0,
+    substeps: int = 2,
+    experiment: str = "custom",
+) -> BipedRun:
+    """Run the closed loop over the references ``(q_d, q_d', q_d'')(time)`` (n, 6), ``time`` at the control period.
+
+    ``motor_mode``: ``"post"`` simulates the equations model and computes the motor signals from the
+    motion (option M1); ``"actuated"`` puts the motors in the loop (option M2, voltage-limited).
+    The run starts at ``q0``, ``qd0`` (default: the reference's first sample, at rest).
+    """
+    gains = BipedGains() if gains is None else gains
+    motors = default_motors() if motors is None else tuple(motors)
+    if len(motors) != 6:
+        raise InvalidParameterError(f"six geared motors are needed (one per joint), got {len(motors)}")
+    if motor_mode not in ("post", "actuated"):
+        raise InvalidParameterError(f"motor_mode must be 'post' or 'actuated', got {motor_mode!r}")
+    if not (isinstance(substeps, int) and 1 <= substeps <= 100):
+        raise InvalidParameterError(f"substeps must be an integer in [1, 100], got {substeps!r}")
+    if not (math.isfinite(limit_margin_deg) and limit_margin_deg >= 0):
+        raise InvalidParameterError(f"joint-limit margin must be finite and >= 0 deg, got {limit_margin_deg!r}")
+    t = np.asarray(time, dtype=float)
+    dt = gains.period
+    if t.ndim != 1 or t.size < 2 or not np.allclose(np.diff(t), dt, rtol=1e-9, atol=1e-12):
+        raise InvalidParameterError(f"time must be a grid with the control period {dt} s")
+    ref = np.ascontiguousarray(np.concatenate([np.asarray(a, dtype=float).reshape(t.size, 6)
+                                               for a in (q_ref, qd_ref, qdd_ref)], axis=1))  # fmt: skip
+    if not np.all(np.isfinite(ref)):
+        raise InvalidParameterError("the references must be finite")
+    check_joint_angles(model, ref[:, :6])
+    x = np.zeros(12)
+    x[:6] = ref[0, :6] if q0 is None else check_joint_angles(model, q0)
+    if qd0 is not None:
+        x[6:] = np.asarray(qd0, dtype=float)
+    n = t.size
+    theta = np.ascontiguousarray(model.lumped_parameters)
+    extra_j, extra_b, gain = _motor_terms(motors, motor_mode)
+    if motor_mode == "actuated":
+        out_gain, u_limit = 1.0 / gain, np.array([m.motor.voltage_limit for m in motors])
+    else:
+        out_gain, u_limit = np.ones(6), np.full(6, np.inf)
+    margin = math.radians(limit_margin_deg)
+    plant_params = (theta, extra_j, extra_b, gain, int(substeps))
+    plant_work = (np.zeros((6, 6)), np.zeros(6), np.zeros(6), np.zeros(6), np.zeros((4, 12)), np.zeros(12))
+    ctrl_params = (np.array(gains.kp), np.array(gains.kv), int(gains.law), theta, out_gain, u_limit)
+    sup_params = (model.limits.lower - margin, model.limits.upper + margin)
+    rec_x, rec_y, rec_u = np.zeros((n, 12)), np.zeros((n, 12)), np.zeros((n, 6))
+    rec_aux, rec_status = np.zeros((n, 1)), np.zeros(n, dtype=np.int64)
+    count, reason, stop_tick = run_fixed_rate(
+        n, dt, 1, biped_plant_step, plant_params, plant_work, x, np.zeros(1), joint_sensor, (0.0,), np.zeros(12),
+        biped_pd_controller, ctrl_params, (np.zeros(6), np.zeros(6)), np.zeros(6), biped_supervisor, sup_params,
+        (np.zeros(1),), ref, rec_x, rec_y, rec_u, rec_aux, rec_status,
+    )  # fmt: skip
+    command = rec_u[:count]
+    run = BipedRun(
+        model=model, time=t[:count], reference=ref[:count], state=rec_x[:count], command=command,
+        torque=command * gain if motor_mode == "actuated" else command.copy(), motors=motors, motor_mode=motor_mode,
+        stop_reason=StopReason(int(reason)), stop_time=float(t[stop_tick]) if stop_tick >= 0 else None,
+        experiment=experiment,
+    )  # fmt: skip
+    run.metrics = run_metrics(run)
+    return run
+
+
+def settling_times(time: NDArray, q: NDArray, target: NDArray, start: NDArray, band_deg: float = 0.5,
+                   fraction: float = 0.02) -> NDArray:  # fmt: skip
+    """Time after which each joint stays within ``max(fraction |step|, band)`` of its target (s; NaN if never).
+
+    The band of spec biped §12.1 (the thesis gives no criterion, §12.2 item 30).
+    """
+    band = np.maximum(fraction * np.abs(target - start), math.radians(band_deg))
+    outside = np.abs(q - target) > band
+    out = np.full(q.shape[1], np.nan)
+    for j in range(q.shape[1]):
+        idx = np.flatnonzero(outside[:, j])
+        if idx.size == 0:
+            out[j] = time[0]
+        elif idx[-1] < time.size - 1:
+            out[j] = time[idx[-1] + 1]
+    return out - time[0]
+
+
+def run_metrics(run: BipedRun) -> dict:
+    """Per-joint metrics in degrees, seconds, N m, V, A (keys carry their unit)."""
+    err = np.degrees(run.error)
+    names = [n.replace(" ", "_") for n in JOINT_NAMES]
+    out: dict = {
+        "experiment": run.experiment,
+        "duration_s": float(run.time[-1] - run.time[0] + (run.time[1] - run.time[0])) if run.time.size > 1 else 0.0,
+        "stopped": run.stop_reason is not StopReason.NONE,
+        "stop_reason": None if run.stop_reason is StopReason.NONE else run.stop_reason.label,
+        "stop_time_s": run.stop_time,
+        "motors": run.motor_mode,
+        "max_abs_error_deg": dict(zip(names, np.max(np.abs(err), axis=0).tolist())),
+        "final_error_deg": dict(zip(names, err[-1].tolist())),
+        "peak_torque_Nm": dict(zip(names, np.max(np.abs(run.torque), axis=0).tolist())),
+    }
+    signals = run.motor_signals()
+    out["peak_motor_voltage_V"] = dict(zip(names, [float(np.max(np.abs(s.voltage))) for s in signals]))
+    out["peak_motor_current_A"] = dict(zip(names, [float(np.max(np.abs(s.current))) for s in signals]))
+    out["motor_limit_violations"] = [f"{n}: {v}" for n, gj, s in zip(names, run.motors, signals)
+                                     for v in gj.violations(s)]  # fmt: skip
+    return out
+
+
+def position_experiment(
+    model: BipedModel | None = None,
+    set_points_deg=POSITION_SET_POINTS_DEG,
+    duration: float = 8.0,
+    **kwargs,
+) -> BipedRun:
+    """Experiment 1 (thesis §5.2.1): from the hanging pose, constant set-points (deg), ``duration`` s."""
+    model = load_biped() if model is None else model
+    gains = kwargs.get("gains") or BipedGains()
+    target = np.radians(np.asarray(set_points_deg, dtype=float))
+    if target.shape != (6,):
+        raise InvalidParameterError(f"six set-points are needed, got {set_points_deg!r}")
+    check_joint_angles(model, target)
+    if not (math.isfinite(duration) and 0 < duration <= 600):
+        raise InvalidParameterError(f"duration must be in (0, 600] s, got {duration!r}")
+    t = np.arange(0.0, duration, gains.period)
+    q_ref = np.broadcast_to(target, (t.size, 6))
+    zeros = np.zeros((t.size, 6))
+    run = simulate(model, t, q_ref, zeros, zeros, q0=np.zeros(6), experiment="position", **kwargs)
+    settle = settling_times(run.time, run.q, target, np.zeros(6))
+    names = [n.replace(" ", "_") for n in JOINT_NAMES]
+    run.metrics["settling_time_s"] = dict(zip(names, [None if math.isnan(s) else float(s) for s in settle]))
+    overshoot = np.degrees(np.max(np.sign(target - 0.0)[None, :] * (run.q - target), axis=0))
+    run.metrics["overshoot_deg"] = dict(zip(names, np.maximum(overshoot, 0.0).tolist()))
+    run.metrics["initial_torque_Nm"] = dict(zip(names, run.torque[0].tolist()))
+    return run
+
+
+def gait_experiment(model: BipedModel | None = None, cycles: float = 2.0, **kwargs) -> BipedRun:
+    """Experiment 2 (thesis §5.2.2): ``cycles`` 12-s gait cycles starting on the reference (pose and rates:
+    the left leg starts at 50 %, between two of the ankle's via points, where its reference moves).
+
+    ``max_abs_error_deg`` covers the whole run; ``last_cycle_max_abs_error_deg`` the last full cycle.
+    """
+    from rehabkit.trajectories.gait import gait_reference
+
+    model = load_biped() if model is None else model
+    gains = kwargs.get("gains") or BipedGains()
+    if not (math.isfinite(cycles) and 0 < cycles <= 50):
+        raise InvalidParameterError(f"number of gait cycles must be in (0, 50], got {cycles!r}")
+    t = np.arange(0.0, 12.0 * cycles, gains.period)
+    q, qd, qdd = gait_reference(t)
+    run = simulate(model, t, q, qd, qdd, qd0=qd[0], experiment="gait", **kwargs)
+    names = [n.replace(" ", "_") for n in JOINT_NAMES]
+    last = run.time >= max(0.0, run.time[-1] - 12.0 + 1e-9)
+    err = np.degrees(np.abs(run.error[last]))
+    run.metrics["last_cycle_max_abs_error_deg"] = dict(zip(names, err.max(axis=0).tolist()))
+    run.metrics["last_cycle_rms_error_deg"] = dict(zip(names, np.sqrt(np.mean(err**2, axis=0)).tolist()))
+    return run

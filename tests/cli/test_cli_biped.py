@@ -1,0 +1,61 @@
+"""``rehabkit biped``: dynamics, gait, simulate, a person's legs, and bad input."""
+
+import numpy as np
+import pytest
+
+from .test_cli import run, run_json
+
+
+def test_dynamics_json(capsys):
+    p = run_json(capsys, "biped", "dynamics", "--q", "0.17,-0.52,0.3,0,0,0", "--qd", "0.5,-1,0.8,0,0,0")
+    assert set(p) >= {"M", "C_qd", "g"}
+    M = np.array(p["M"])
+    assert M.shape == (6, 6) and np.allclose(M, M.T) and np.all(np.linalg.eigvalsh(M) > 0)
+    assert np.allclose(M[:3, 3:], 0.0)  # the legs are coupled only through the fixed hip
+    assert len(p["C_qd"]) == 6 and len(p["g"]) == 6
+    assert p["g"][3:] == pytest.approx([0, 0, 0], abs=1e-12) and p["C_qd"][3:] == pytest.approx([0, 0, 0], abs=1e-12)
+    printed = run_json(capsys, "biped", "dynamics", "--q", "0.17,-0.52,0.3,0,0,0", "--qd", "0.5,-1,0.8,0,0,0",
+                       "--variant", "printed")  # fmt: skip
+    assert not np.allclose(printed["C_qd"], p["C_qd"])  # the printed C lacks a term (spec §12.2 item 9)
+
+
+def test_gait_at_percent_reproduces_table_4_7(capsys):
+    p = run_json(capsys, "biped", "gait", "--at-percent", "10")
+    # right leg at 10 %: hip 22.683, knee 21 (robot sign -1), ankle 1; left leg at 60 %: -5.136, -53.037, -16
+    assert p["q_deg"] == pytest.approx([22.683, -21.0, 1.0, -5.136, -53.037, -16.0], abs=1e-3)
+
+
+def test_simulate_position_and_gait_with_outputs(capsys, tmp_path):
+    p = run_json(capsys, "biped", "simulate", "--experiment", "position", "--duration", "4")
+    assert p["settling_time_s"]["right_hip"] == pytest.approx(0.39, abs=0.015)
+    assert not p["stopped"]
+    out = tmp_path / "gait"
+    p = run_json(capsys, "biped", "simulate", "--experiment", "gait", "--cycles", "0.25", "--out", str(out))
+    for key in ("csv", "joint_angles", "errors", "torques", "motors", "sagittal_patterns", "animation"):
+        assert (out / p["files"][key].split("/")[-1]).exists(), key
+    header = (out / "timeseries.csv").read_text().splitlines()[0]
+    assert "right_hip_deg" in header and "left_ankle_torque_Nm" in header
+
+
+def test_a_persons_legs(capsys):
+    small = run_json(capsys, "biped", "simulate", "--experiment", "gait", "--cycles", "0.5", "--height-m", "1.55",
+                     "--mass-kg", "50")  # fmt: skip
+    tall = run_json(capsys, "biped", "simulate", "--experiment", "gait", "--cycles", "0.5", "--height-m", "1.95",
+                    "--mass-kg", "100")  # fmt: skip
+    assert tall["peak_torque_Nm"]["right_hip"] > 2 * small["peak_torque_Nm"]["right_hip"]
+    assert "1.95 m" in tall["model"]
+
+
+def test_biped_bad_input(capsys):
+    code, _, err = run(capsys, "biped", "dynamics", "--q", "1,2,3", "--json")
+    assert code == 2 and "six values" in err
+    code, _, err = run(capsys, "biped", "dynamics", "--q", "3,0,0,0,0,0", "--json")
+    assert code == 2 and "right hip angle" in err and "limit" in err
+    code, _, err = run(capsys, "biped", "gait", "--at-percent", "120", "--json")
+    assert code == 2 and "120" in err
+    code, _, err = run(capsys, "biped", "simulate", "--height-m", "2.5", "--mass-kg", "80", "--json")
+    assert code == 2 and "height" in err
+    code, _, err = run(capsys, "biped", "simulate", "--height-m", "1.8", "--json")
+    assert code == 2 and "--mass-kg" in err
+    code, _, err = run(capsys, "biped", "simulate", "--experiment", "running", "--json")
+    assert code == 2 and "position or gait" in err
