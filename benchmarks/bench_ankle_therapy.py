@@ -4,6 +4,9 @@ Ours: :func:`rehabkit.mechanisms.ankle.closed_loop.run_closed_loop`, the
 compiled fixed-rate loop (plant with mechanism loads, encoders, backstepping +
 ESO, supervisor), reference generation and metrics included.
 
+The same loop with the MuJoCo multibody plant (:mod:`rehabkit.multibody.ankle`) is timed too
+(issue target: at least 20x real time).
+
 Baseline: the same closed loop as a user would write it with python-control:
 one discrete-time ``control.nlsys`` (dt = 1 ms) whose update function calls
 the very same compiled components (sensor, controller, supervisor, plant
@@ -45,8 +48,8 @@ def programme(seconds: float) -> TherapyProgramme:
     )
 
 
-def run_ours(g, ref, mode=1):
-    return run_closed_loop(g, mode, ref.time, ref.angles, ref.rates, ref.accels)
+def run_ours(g, ref, mode=1, plant="model"):
+    return run_closed_loop(g, mode, ref.time, ref.angles, ref.rates, ref.accels, plant=plant)
 
 
 def programme_mode_2(seconds: float) -> TherapyProgramme:
@@ -111,6 +114,8 @@ def main() -> None:
     ref2 = programme_mode_2(args.seconds).reference()
     run_ours(g, programme_mode_2(13.0).reference(), 2)
     t_ours2, result2 = median_time(lambda: run_ours(g, ref2, 2), args.repeats)
+    run_ours(g, programme(13.0).reference(), 1, "mujoco")  # compile the MuJoCo adapter
+    t_mj, result_mj = median_time(lambda: run_ours(g, ref, 1, "mujoco"), args.repeats)
 
     short = programme(args.baseline_seconds).reference()
     t_base, states = median_time(lambda: run_python_control(g, short), max(1, args.repeats // 2))
@@ -125,6 +130,8 @@ def main() -> None:
     print("| loop | simulated | wall time | real-time factor |")
     print("|---|---:|---:|---:|")
     print(f"| rehabkit compiled loop | {sim:.0f} s | {t_ours * 1e3:.1f} ms | {sim / t_ours:,.0f}x |")
+    print(f"| rehabkit compiled loop, MuJoCo multibody plant (4 MuJoCo steps per tick) | {sim:.0f} s | "
+          f"{t_mj * 1e3:.1f} ms | {sim / t_mj:,.0f}x |")  # fmt: skip
     sim2 = ref2.time.size * 1e-3
     print(f"| rehabkit compiled loop, mode 2 as built (psi_y locked) | {sim2:.0f} s | {t_ours2 * 1e3:.1f} ms | "
           f"{sim2 / t_ours2:,.0f}x |")  # fmt: skip
@@ -136,6 +143,11 @@ def main() -> None:
     m = result.metrics
     print(f"60-s session: max actuator error {m['max_actuator_error_mm']:.4f} mm, max platform error "
           f"{m['max_platform_error_deg']:.4f} deg, stopped: {m['stopped']}")  # fmt: skip
+    m = result_mj.metrics
+    print(
+        f"60-s session on MuJoCo: max actuator error {m['max_actuator_error_mm']:.4f} mm, max platform error "
+        f"{m['max_platform_error_deg']:.4f} deg, worst loop-closure error {m['max_constraint_violation_m']:.2e} m"
+    )
     m = result2.metrics
     print(f"60-s session, mode 2: max actuator error {m['max_actuator_error_mm']:.4f} mm, max platform error "
           f"{m['max_platform_error_deg']:.4f} deg, stopped: {m['stopped']}")  # fmt: skip

@@ -138,6 +138,12 @@ def test_console_script_and_demo(tmp_path):
     assert "Home pose" in proc.stdout and "-8.2367" in proc.stdout
     assert "assembly" in proc.stdout.lower() or "real" in proc.stdout
     assert (out / "singularity_map.png").read_bytes()[:4] == b"\x89PNG"
+    # the therapy runs on the MuJoCo plant, with frames of the multibody scene in the report
+    for name in ("co-simulation", "flexion-test", "co-simulation-feasible"):
+        report = (out / name / "report.html").read_text()
+        assert "multibody frames" in report and "MuJoCo multibody model" in report, name
+        assert (out / name / "multibody_frames.png").read_bytes()[:4] == b"\x89PNG"
+    assert "times slower" in proc.stdout
     bad = subprocess.run(
         [sys.executable, "-m", "rehabkit.cli.main", "ankle", "ik", "--psi-x", "99"],
         capture_output=True,
@@ -223,3 +229,13 @@ def test_mode_2_runs_as_built_with_psi_y_locked(capsys):
     assert p["residual"] < 1e-9 and p["lock_couple_Nm"] is not None
     code, _, err = run(capsys, "ankle", "statics", "--mode", "2", "--lock-psi-y", "--psi-y", "5", "--json")
     assert code == 2 and "psi_y is locked" in err
+
+
+def test_therapy_on_the_mujoco_plant(capsys):
+    p = run_json(capsys, "ankle", "therapy", "--repetitions", "1", "--plant", "mujoco")
+    assert p["plant"] == "mujoco" and 0 < p["max_constraint_violation_m"] < 1e-6
+    assert p["max_actuator_error_mm"] < 1.0 and not p["stopped"]
+    p = run_json(capsys, "biped", "simulate", "--experiment", "gait", "--cycles", "0.2", "--plant", "mujoco")
+    assert p["plant"] == "mujoco" and p["max_constraint_violation_m"] == 0.0
+    code, _, err = run(capsys, "ankle", "therapy", "--plant", "adams", "--json")
+    assert code == 2 and "mujoco" in err

@@ -393,7 +393,9 @@ def therapy(
         bool, typer.Option("--ignore-motor-limits", help="Run even if the motor cannot follow the programme.")
     ] = False,
     allow_beyond_range: BeyondOpt = False,
-    plant: Annotated[str, typer.Option(help="Plant: model (rehabkit's equations).")] = "model",
+    plant: Annotated[
+        str, typer.Option(help="Plant: model (rehabkit's equations) or mujoco (the multibody model, MuJoCo).")
+    ] = "model",
     period_ms: Annotated[float, typer.Option(help="Control period, ms.", min=0.1, max=50.0)] = 1.0,
     out: Annotated[Path | None, typer.Option(help="Folder for the CSV, the plots and the report.")] = None,
     as_json: JsonOpt = False,
@@ -404,8 +406,8 @@ def therapy(
     from rehabkit.mechanisms.ankle.session import run_session, save_session
     from rehabkit.sim.safety import parse_fault
 
-    if plant != "model":
-        raise ValueError(f"--plant must be 'model' (the multibody plant is not available yet), got {plant!r}")
+    if plant not in ("model", "mujoco"):
+        raise ValueError(f"--plant must be 'model' or 'mujoco', got {plant!r}")
     g = geometry.load_geometry(geometry_name)
     faults = tuple(parse_fault(f) for f in (inject_fault or []))
     act = ScrewActuator(transmission=transmission)
@@ -414,7 +416,7 @@ def therapy(
                                            repetitions, rate, pause, duration, gains.period)  # fmt: skip
     session = run_session(g, geometry.check_mode(g, m), ref, programme=prog, actuator=act, gains=gains,
                           faults=faults, ignore_motor_limits=ignore_motor_limits,
-                          allow_beyond_range=allow_beyond_range)  # fmt: skip
+                          allow_beyond_range=allow_beyond_range, plant=plant)  # fmt: skip
     payload = session.summary()
     if out is not None:
         payload["files"] = save_session(session, out)

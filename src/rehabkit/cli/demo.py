@@ -15,16 +15,22 @@ from rehabkit.cli.common import console, table
 def demo(
     out: Annotated[Path, typer.Option(help="Folder for the figures and the report.")] = Path("rehabkit-demo"),
     grid: Annotated[int, typer.Option(help="Grid points per axis of the singularity map.", min=11, max=1000)] = 153,
+    plant: Annotated[
+        str, typer.Option(help="Plant of the closed-loop runs: mujoco (the multibody model) or model (our equations).")
+    ] = "mujoco",
 ) -> None:
     """The prototype ankle robot: home pose, assembly modes, singularity map, and closed-loop runs with reports.
 
-    Runs the thesis's co-simulation and flexion-test profiles (spec §10.5) and writes an
-    HTML report for each.
+    Runs the thesis's co-simulation and flexion-test profiles (spec §10.5) on the MuJoCo multibody
+    plant and, since the co-simulation profile is beyond the motor, also the fastest playback of it
+    that the motor can follow; writes an HTML report for each, with frames of the multibody scene.
     """
+    if plant not in ("mujoco", "model"):
+        raise ValueError(f"--plant must be mujoco or model, got {plant!r}")
     from rehabkit.mechanisms.ankle.fk_polynomial import solve_forward_displacement
     from rehabkit.mechanisms.ankle.geometry import load_geometry
     from rehabkit.mechanisms.ankle.kinematics import solve_inverse_kinematics
-    from rehabkit.mechanisms.ankle.session import run_session, save_session
+    from rehabkit.mechanisms.ankle.session import fastest_feasible_profile, run_session, save_session
     from rehabkit.mechanisms.ankle.singularity import singularity_map
     from rehabkit.trajectories.therapy import named_profile
     from rehabkit.viz.singularity import plot_singularity_maps
@@ -52,17 +58,32 @@ def demo(
             ],
         )  # fmt: skip
     sessions = {}
+    notes = {}
     with Progress(console=console, transient=True) as progress:
-        task = progress.add_task("singularity maps", total=5)
+        task = progress.add_task("singularity maps", total=8)
         maps = [singularity_map(g, mode, grid) for mode in (1, 2)]
         path = plot_singularity_maps(maps, out / "singularity_map.png")
-        for name in ("co-simulation", "flexion-test"):
-            progress.update(task, advance=1, description=f"{name}: closed loop")
-            mode, ref = named_profile(name)
+        progress.update(task, advance=1, description="the fastest co-simulation the motor can follow")
+        scale, _, feasible, _ = fastest_feasible_profile(g, "co-simulation")
+        runs = [("co-simulation", named_profile("co-simulation")[1]),
+                ("flexion-test", named_profile("flexion-test")[1]),
+                ("co-simulation-feasible", feasible)]  # fmt: skip
+        notes["co-simulation"] = (
+            "The thesis's co-simulation profile needs more than the Pololu 37D can give at 12 V (spec I30): the "
+            f"supervisor stops it. The fastest playback the motor can follow is {scale:g} times slower: see "
+            "../co-simulation-feasible/report.html.",
+        )
+        notes["co-simulation-feasible"] = (
+            f"The co-simulation profile (spec §10.5) played {scale:g} times slower, the fastest the motor can "
+            "follow (actuator sizing: speed, torque and voltage within the datasheet).",
+        )
+        for name, ref in runs:
+            progress.update(task, advance=1, description=f"{name}: closed loop on the {plant} plant")
             # the thesis profiles reach 46 deg (prototype §5.4), past the 45.8 deg design range
-            sessions[name] = run_session(g, mode, ref, ignore_motor_limits=True, allow_beyond_range=True)
+            sessions[name] = run_session(g, 1, ref, ignore_motor_limits=True, allow_beyond_range=True, plant=plant)
             progress.update(task, advance=1, description=f"{name}: plots and report")
-            save_session(sessions[name], out / name, title=f"Ankle robot, {name} profile (thesis spec §10.5)")
+            save_session(sessions[name], out / name, title=f"Ankle robot, {name} profile (thesis spec §10.5)",
+                         extra_notes=notes.get(name, ()))  # fmt: skip
         progress.update(task, advance=1)
     for smap in maps:
         s = smap.summary()
@@ -83,7 +104,12 @@ def demo(
         )
         if not s.sizing.ok:
             console.print("  " + s.sizing.violations[0])
+        if "max_constraint_violation_m" in m:
+            console.print(f"  multibody plant: largest loop-closure error {m['max_constraint_violation_m']:.2e} m")
         console.print(f"  report: {out / name / 'report.html'}")
+    console.print(
+        f"The fastest co-simulation profile the motor can follow is {scale:g} times slower than the thesis's."
+    )
 
 
 def _vec(v) -> str:

@@ -263,26 +263,32 @@ class TherapyProgramme:
         return "\n".join(lines) + "\n"
 
 
-def _co_simulation() -> tuple[OperatingMode, dict[int, PiecewiseProfile], float]:
+def _co_simulation(s: float = 1.0) -> tuple[OperatingMode, dict[int, PiecewiseProfile], float]:
     """Spec §10.5 (thesis §6.5): psi_x 0 -> 46 -> -30 deg over [0, 1, 2] s; psi_y 0 -> 15 deg over [0, 2] s."""
     d = math.radians
-    flexion = PiecewiseProfile.through([0.0, d(46), d(-30)], [0.0, 1.0, 2.0])
-    abduction = PiecewiseProfile.through([0.0, d(15)], [0.0, 2.0])
-    return OperatingMode.MODE_1, {0: flexion, 1: abduction}, 2.5
+    flexion = PiecewiseProfile.through([0.0, d(46), d(-30)], [0.0, 1.0 * s, 2.0 * s])
+    abduction = PiecewiseProfile.through([0.0, d(15)], [0.0, 2.0 * s])
+    return OperatingMode.MODE_1, {0: flexion, 1: abduction}, 2.0 * s + 0.5
 
 
-def _flexion_test() -> tuple[OperatingMode, dict[int, PiecewiseProfile], float]:
+def _flexion_test(s: float = 1.0) -> tuple[OperatingMode, dict[int, PiecewiseProfile], float]:
     """Spec §10.5 (thesis §6.6): psi_x 0 -> 30 deg on [1.25, 4.25] s, then back to 0 on [4.25, 7.25] s."""
-    return OperatingMode.MODE_1, {0: PiecewiseProfile.through([0.0, math.radians(30), 0.0], [1.25, 4.25, 7.25])}, 8.0
+    times = [1.25, 1.25 + 3.0 * s, 1.25 + 6.0 * s]
+    return OperatingMode.MODE_1, {0: PiecewiseProfile.through([0.0, math.radians(30), 0.0], times)}, times[-1] + 0.75
 
 
 PROFILES = {"co-simulation": _co_simulation, "flexion-test": _flexion_test}
 
 
-def named_profile(name: str, dt: float = 1e-3) -> tuple[OperatingMode, AngleReference]:
-    """One of the thesis's reference motions: ``co-simulation`` or ``flexion-test``."""
-    try:
-        mode, profiles, duration = PROFILES[name]()
-    except KeyError:
-        raise InvalidParameterError(f"profile must be one of {sorted(PROFILES)}, got {name!r}") from None
+def named_profile(name: str, dt: float = 1e-3, time_scale: float = 1.0) -> tuple[OperatingMode, AngleReference]:
+    """One of the thesis's reference motions: ``co-simulation`` or ``flexion-test``.
+
+    ``time_scale`` > 1 plays the motion that many times slower (the same angles; rates divided by it,
+    accelerations by its square).
+    """
+    if not (math.isfinite(time_scale) and 1e-3 <= time_scale <= 1e3):
+        raise InvalidParameterError(f"time_scale must be in [0.001, 1000], got {time_scale!r}")
+    if name not in PROFILES:
+        raise InvalidParameterError(f"profile must be one of {sorted(PROFILES)}, got {name!r}")
+    mode, profiles, duration = PROFILES[name](time_scale)
     return mode, _reference_from_profiles(profiles, duration, dt)

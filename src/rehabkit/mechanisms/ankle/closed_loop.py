@@ -308,6 +308,7 @@ class ClosedLoopResult:
     stop_reason: StopReason
     stop_time: float | None
     metrics: dict = field(default_factory=dict)
+    plant: str = "model"
 
     @property
     def platform_angles(self) -> NDArray:
@@ -320,6 +321,11 @@ class ClosedLoopResult:
     @property
     def loads(self) -> NDArray:
         return self.aux[:, 3:5]
+
+    @property
+    def constraint_violation(self) -> NDArray:
+        """Loop-closure error of the plant (m): 0 for the analytic model, MuJoCo's for the multibody plant."""
+        return self.aux[:, 11]
 
 
 def locked_transmission_scale(geometry: AnkleGeometry) -> float:
@@ -351,8 +357,16 @@ def build_closed_loop(
     quantize: bool = True,
     faults: tuple[Fault, ...] = (),
     coordinate_locked: bool = True,
+    plant: str = "model",
 ) -> LoopSetup:
-    """Everything :func:`run_closed_loop` hands to the compiled loop (references, components, records)."""
+    """Everything :func:`run_closed_loop` hands to the compiled loop (references, components, records).
+
+    ``plant``: ``"model"`` (the compiled actuator + platform model of :mod:`rehabkit.mechanisms.ankle.plant`)
+    or ``"mujoco"`` (the multibody model of :mod:`rehabkit.multibody.ankle`, with rods, carriages and
+    platform inertia and the loops closed by constraints).
+    """
+    if plant not in ("model", "mujoco"):
+        raise InvalidParameterError(f"plant must be 'model' or 'mujoco', got {plant!r}")
     m = check_mode(geometry, mode)
     act = ScrewActuator() if actuator is None else actuator
     gains = ControllerGains() if gains is None else gains
@@ -400,6 +414,14 @@ def build_closed_loop(
         step_fn = plant_step
         plant_work = (pose_history(ref[0, 6:9]), np.zeros((2, 3)), np.zeros(3), np.zeros(2))
         plant_output(x, plant_params, plant_work, aux)
+    multibody = None
+    if plant == "mujoco":
+        from rehabkit.multibody.ankle import build_ankle, mujoco_plant_args, set_ankle_pose
+
+        multibody = build_ankle(geometry, m, masses=masses, actuator=act)
+        set_ankle_pose(multibody, ref[0, 6:9])
+        # the same start: the exact assembly at the first pose, at rest (x and aux of the analytic plant above)
+        step_fn, plant_params, plant_work = mujoco_plant_args(multibody, stall, passive_torque, scale, dt)
     counts = encoder_counts_per_metre(act) if quantize else 1e15
     sensor_params = (counts, dropout, spike, SPIKE_SIZE, dt)
     ad, bd = discretize_eso(gains.zeta, gains.omega_n, act.input_gain, dt)
@@ -432,7 +454,7 @@ def build_closed_loop(
         controller, ctrl_params, ctrl_state, np.zeros(2), supervisor, sup_params, sup_state,
         ref, rec_x, rec_y, rec_u, rec_aux, rec_status,
     )  # fmt: skip
-    return LoopSetup(args=args, time=t, actuator=act, dt=dt)
+    return LoopSetup(args=args, time=t, actuator=act, dt=dt, multibody=multibody)
 
 
 @dataclass
@@ -443,6 +465,7 @@ class LoopSetup:
     time: NDArray
     actuator: ScrewActuator
     dt: float
+    multibody: object = None  # the MuJoCo model and data a multibody plant steps (kept alive with the run)
 
     @property
     def reference(self) -> NDArray:
@@ -468,6 +491,7 @@ def run_closed_loop(
     quantize: bool = True,
     faults: tuple[Fault, ...] = (),
     coordinate_locked: bool = True,
+    plant: str = "model",
 ) -> ClosedLoopResult:
     """Simulate the closed loop over the reference ``angles(time)`` (rad; ``time`` at the control period).
 
@@ -476,7 +500,7 @@ def run_closed_loop(
     projected onto that DOF (``coordinate_locked=False``: the commands are not, for comparison).
     """
     setup = build_closed_loop(geometry, mode, time, angles, rates, accels, actuator, gains, limits, masses,
-                              passive_torque, quantize, faults, coordinate_locked)  # fmt: skip
+                              passive_torque, quantize, faults, coordinate_locked, plant)  # fmt: skip
     count, reason, stop_tick = run_fixed_rate(*setup.args)
     return result_from_record(setup, count, reason, stop_tick)
 
@@ -495,6 +519,7 @@ def result_from_record(setup: LoopSetup, count: int, reason: int, stop_tick: int
         status=rec_status[:count],
         stop_reason=StopReason(int(reason)),
         stop_time=float(t[stop_tick]) if stop_tick >= 0 else None,
+        plant="model" if setup.multibody is None else "mujoco",
     )
     result.metrics = _metrics(result, setup.actuator, setup.dt)
     return result
@@ -528,7 +553,8 @@ def _metrics(r: ClosedLoopResult, act: ScrewActuator, dt: float) -> dict:
         "stopped": r.stop_reason is not StopReason.NONE,
         "stop_reason": None if r.stop_reason is StopReason.NONE else r.stop_reason.label,
         "stop_time_s": r.stop_time,
-    }
+        "plant": r.plant,
+    } | ({"max_constraint_violation_m": max_abs(r.constraint_violation)} if r.plant == "mujoco" else {})
 
 
 __all__ += ["encoder_sensor", "backstepping_eso_controller", "ankle_supervisor", "OperatingMode"]

@@ -19,7 +19,8 @@ loads no actuator.
 
 ``aux`` layout written by :func:`plant_step`: 0-2 true platform angles, 3-4
 loads xi (N), 5 det A / (e13 e23 c) of the true pose, 6 forward-kinematics
-failure flag (1.0 when the sliders cannot be assembled).
+failure flag (1.0 when the sliders cannot be assembled); 11 the loop-closure
+error of a multibody plant (m; 0 here, where the loops close exactly).
 """
 
 from __future__ import annotations
@@ -45,7 +46,7 @@ __all__ = [
     "locked_plant_step",
 ]
 
-AUX_SIZE = 11  # 0-6 written by the plant, 7-10 by the supervisor (estimated angles, det A)
+AUX_SIZE = 12  # 0-6 written by the plant, 7-10 by the supervisor (estimated angles, det A), 11 loop-closure error (m)
 
 
 @njit(cache=True)

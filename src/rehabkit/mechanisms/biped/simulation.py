@@ -201,6 +201,7 @@ class BipedRun:
     stop_reason: StopReason
     stop_time: float | None
     experiment: str = "custom"
+    plant: str = "model"
     metrics: dict = field(default_factory=dict)
 
     @property
@@ -269,13 +270,18 @@ def simulate(
     limit_margin_deg: float = 5.0,
     substeps: int = 2,
     experiment: str = "custom",
+    plant: Literal["model", "mujoco"] = "model",
 ) -> BipedRun:
     """Run the closed loop over the references ``(q_d, q_d', q_d'')(time)`` (n, 6), ``time`` at the control period.
 
     ``motor_mode``: ``"post"`` simulates the equations model and computes the motor signals from the
     motion (option M1); ``"actuated"`` puts the motors in the loop (option M2, voltage-limited).
     The run starts at ``q0``, ``qd0`` (default: the reference's first sample, at rest).
+    ``plant``: ``"model"`` (the equations model, RK4 here) or ``"mujoco"`` (the multibody model of
+    :mod:`rehabkit.multibody.biped`, RK4 at the same step: the plant is MuJoCo's, not our equations).
     """
+    if plant not in ("model", "mujoco"):
+        raise InvalidParameterError(f"plant must be 'model' or 'mujoco', got {plant!r}")
     gains = BipedGains() if gains is None else gains
     motors = default_motors() if motors is None else tuple(motors)
     if len(motors) != 6:
@@ -307,14 +313,22 @@ def simulate(
     else:
         out_gain, u_limit = np.ones(6), np.full(6, np.inf)
     margin = math.radians(limit_margin_deg)
+    step_fn = biped_plant_step
     plant_params = (theta, extra_j, extra_b, gain, int(substeps))
     plant_work = (np.zeros((6, 6)), np.zeros(6), np.zeros(6), np.zeros(6), np.zeros((4, 12)), np.zeros(12))
+    multibody = None
+    if plant == "mujoco":
+        from rehabkit.multibody.biped import build_biped, mujoco_biped_plant_args, set_biped_state
+
+        multibody = build_biped(model, dt / substeps, armature=extra_j, damping=extra_b, gear=gain)
+        set_biped_state(multibody, x[:6], x[6:])
+        step_fn, plant_params, plant_work = mujoco_biped_plant_args(multibody, dt)
     ctrl_params = (np.array(gains.kp), np.array(gains.kv), int(gains.law), theta, out_gain, u_limit)
     sup_params = (model.limits.lower - margin, model.limits.upper + margin)
     rec_x, rec_y, rec_u = np.zeros((n, 12)), np.zeros((n, 12)), np.zeros((n, 6))
     rec_aux, rec_status = np.zeros((n, 1)), np.zeros(n, dtype=np.int64)
     count, reason, stop_tick = run_fixed_rate(
-        n, dt, 1, biped_plant_step, plant_params, plant_work, x, np.zeros(1), joint_sensor, (0.0,), np.zeros(12),
+        n, dt, 1, step_fn, plant_params, plant_work, x, np.zeros(1), joint_sensor, (0.0,), np.zeros(12),
         biped_pd_controller, ctrl_params, (np.zeros(6), np.zeros(6)), np.zeros(6), biped_supervisor, sup_params,
         (np.zeros(1),), ref, rec_x, rec_y, rec_u, rec_aux, rec_status,
     )  # fmt: skip
@@ -323,8 +337,9 @@ def simulate(
         model=model, time=t[:count], reference=ref[:count], state=rec_x[:count], command=command,
         torque=command * gain if motor_mode == "actuated" else command.copy(), motors=motors, motor_mode=motor_mode,
         stop_reason=StopReason(int(reason)), stop_time=float(t[stop_tick]) if stop_tick >= 0 else None,
-        experiment=experiment,
+        experiment=experiment, plant=plant,
     )  # fmt: skip
+    del multibody  # the run is over: MuJoCo's model and data may go
     run.metrics = run_metrics(run)
     return run
 
@@ -358,6 +373,7 @@ def run_metrics(run: BipedRun) -> dict:
         "stop_reason": None if run.stop_reason is StopReason.NONE else run.stop_reason.label,
         "stop_time_s": run.stop_time,
         "motors": run.motor_mode,
+        "plant": run.plant,
         "max_abs_error_deg": dict(zip(names, np.max(np.abs(err), axis=0).tolist())),
         "final_error_deg": dict(zip(names, err[-1].tolist())),
         "peak_torque_Nm": dict(zip(names, np.max(np.abs(run.torque), axis=0).tolist())),

@@ -1,0 +1,152 @@
+"""The fixed-hip biped as a MuJoCo model, generated from a :class:`~rehabkit.mechanisms.biped.model.BipedModel`.
+
+Base frame {0} of the thesis: x0 lateral towards the right leg, y0 forward, z0
+up; gravity along -z0. Each leg is a chain of three bodies (thigh, shank, foot)
+hanging from its hip joint at x0 = +-L, each on a hinge about x0 (positive
+swings the distal link forward, the joint convention of
+:mod:`rehabkit.mechanisms.biped.kinematics`); link i's centre of mass lies l_ci
+below its proximal joint, its sagittal moment of inertia is the model's I_i
+(the two other principal moments, which a planar motion never excites, are set
+to I_i and 1e-3 I_i so that the inertia is physical). The pelvis is welded to
+the world (the thesis's fixed hip). Joint torques enter as motor actuators of
+gear 1; MuJoCo integrates with RK4 at the control period divided by
+``substeps``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from rehabkit.mechanisms.biped.model import BipedModel
+from rehabkit.multibody.engine import MujocoModel, mujoco_library
+
+__all__ = ["biped_mjcf", "build_biped", "set_biped_state", "mujoco_biped_plant_step", "mujoco_biped_plant_args"]
+
+_JOINTS = ("hip", "knee", "ankle")
+_SIDES = (("right", 1.0), ("left", -1.0))
+
+
+def biped_mjcf(model: BipedModel, timestep: float = 5e-4, armature=None, damping=None, gear=None) -> str:
+    """The MJCF text of the biped (see the module docstring).
+
+    ``armature``, ``damping`` (per joint, our order) add the motors' reflected rotor inertia and damping
+    r^2 J_m, r^2 B; ``gear`` (N m per unit of control, e.g. r K_a / R_a per volt) scales the actuators.
+    """
+    armature = np.zeros(6) if armature is None else np.asarray(armature, dtype=float)
+    damping = np.zeros(6) if damping is None else np.asarray(damping, dtype=float)
+    gear = np.ones(6) if gear is None else np.asarray(gear, dtype=float)
+    if not (math.isfinite(timestep) and 0 < timestep <= 0.01):
+        from rehabkit.errors import InvalidParameterError
+
+        raise InvalidParameterError(f"MuJoCo timestep must be in (0, 10 ms], got {timestep!r} s")
+    legs = []
+    for leg_index, ((side, sign), leg) in enumerate(zip(_SIDES, model.legs)):
+        segs = leg.segments
+        positions = (f"{sign * model.hip_half_width:.17g} 0 0", f"0 0 {-segs[0].length:.17g}",
+                     f"0 0 {-segs[1].length:.17g}")  # fmt: skip
+        color = "0.2 0.45 0.8 1" if sign > 0 else "0.9 0.55 0.2 1"
+        body = ""
+        for k in (2, 1, 0):  # innermost first: the foot, then the shank around it, then the thigh
+            seg, j = segs[k], 3 * leg_index + k
+            body = (
+                f'<body name="{side}_{seg.name}" pos="{positions[k]}">'
+                f'<joint name="{side}_{_JOINTS[k]}" type="hinge" axis="1 0 0" armature="{armature[j]:.17g}" '
+                f'damping="{damping[j]:.17g}"/>'
+                f'<inertial pos="0 0 {-seg.com:.17g}" mass="{seg.mass:.17g}" '
+                f'diaginertia="{seg.inertia:.17g} {seg.inertia:.17g} {1e-3 * seg.inertia:.17g}"/>'
+                f'<geom type="capsule" fromto="0 0 0 0 0 {-seg.length:.17g}" size="0.02" contype="0" '
+                f'conaffinity="0" rgba="{color}"/>{body}</body>'
+            )
+        legs.append(body)
+    motors = "".join(
+        f'<motor name="{side}_{jn}_motor" joint="{side}_{jn}" gear="{gear[3 * li + k]:.17g}"/>'
+        for li, (side, _) in enumerate(_SIDES)
+        for k, jn in enumerate(_JOINTS)
+    )
+    return f"""<mujoco model="biped-{model.name}">
+  <compiler angle="radian"/>
+  <option timestep="{timestep:.17g}" integrator="RK4" gravity="0 0 {-model.gravity:.17g}">
+    <flag contact="disable"/>
+  </option>
+  <visual><global offwidth="800" offheight="600"/></visual>
+  <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.95 0.95 0.97" rgb2="0.75 0.8 0.88"
+             width="64" height="64"/>
+  </asset>
+  <worldbody>
+    <light pos="1 1 1.5" dir="-1 -1 -1.5"/>
+    <camera name="side" pos="1.6 0 -0.35" xyaxes="0 1 0 0 0 1"/>
+    <body name="pelvis">
+      <geom type="box" size="{model.hip_half_width * 1.3:.6g} 0.04 0.03" contype="0" conaffinity="0"
+            rgba="0.5 0.5 0.5 1"/>
+      {"".join(legs)}
+    </body>
+  </worldbody>
+  <actuator>{motors}</actuator>
+</mujoco>
+"""
+
+
+def build_biped(model: BipedModel, timestep: float = 5e-4, **motors) -> MujocoModel:
+    """Compile :func:`biped_mjcf` (``motors``: its armature, damping, gear); ``info["qpos"]`` maps our joint
+    order to MuJoCo's qpos addresses."""
+    import mujoco
+
+    mm = MujocoModel.from_xml(biped_mjcf(model, timestep, **motors))
+    adr = []
+    for side, _ in _SIDES:
+        for j in _JOINTS:
+            jid = mujoco.mj_name2id(mm.model, mujoco.mjtObj.mjOBJ_JOINT, f"{side}_{j}")
+            adr.append(int(mm.model.jnt_qposadr[jid]))
+    mm.info.update({"qpos": np.array(adr), "dof": np.array(adr), "biped": model})
+    return mm
+
+
+def set_biped_state(mm: MujocoModel, q, qd=None) -> None:
+    """Joint angles (and rates) in our order [right hip, knee, ankle, left ...], then ``mj_forward``."""
+    import mujoco
+
+    mujoco.mj_resetData(mm.model, mm.data)
+    mm.data.qpos[mm.info["qpos"]] = np.asarray(q, dtype=float)
+    if qd is not None:
+        mm.data.qvel[mm.info["dof"]] = np.asarray(qd, dtype=float)
+    mujoco.mj_forward(mm.model, mm.data)
+
+
+_MJ_STEP = mujoco_library().mj_step
+
+
+@njit(cache=False)
+def mujoco_biped_plant_step(t, dt, x, u, params, work, aux):
+    """One control period on MuJoCo: joint torques ``u`` held for ``substeps`` RK4 steps; ``x`` = (q, q')."""
+    mp, dp, qpos, qvel, ctrl, qadr, substeps = params
+    for i in range(6):
+        ctrl[i] = u[i]
+    for _ in range(substeps):
+        _MJ_STEP(mp, dp)
+    ok = True
+    for i in range(6):
+        x[i] = qpos[qadr[i]]
+        x[6 + i] = qvel[qadr[i]]
+        if not (math.isfinite(x[i]) and math.isfinite(x[6 + i])):
+            ok = False
+    aux[0] = 0.0 if ok else 3.0
+
+
+def mujoco_biped_plant_args(mm: MujocoModel, dt: float):
+    """``(plant_step, params, work)`` for :func:`rehabkit.sim.loop.run_fixed_rate`; the period must be a whole
+    number of MuJoCo steps."""
+    n = dt / mm.model.opt.timestep
+    if abs(n - round(n)) > 1e-6 or round(n) < 1:
+        from rehabkit.errors import InvalidParameterError
+
+        raise InvalidParameterError(
+            f"the control period {dt * 1e3:g} ms must be a whole number of MuJoCo steps of "
+            f"{mm.model.opt.timestep * 1e3:g} ms"
+        )
+    d = mm.data
+    params = (mm.model_address, mm.data_address, d.qpos, d.qvel, d.ctrl, mm.info["qpos"], int(round(n)))
+    return mujoco_biped_plant_step, params, (np.zeros(1),)
