@@ -11,7 +11,9 @@ from rehabkit import __version__
 from rehabkit.cli.ankle import app as ankle_app
 from rehabkit.cli.biped import app as biped_app
 from rehabkit.cli.demo import demo
-from rehabkit.errors import RehabkitError
+from rehabkit.cli.serve import serve
+from rehabkit.cli.shoulder import app as shoulder_app
+from rehabkit.errors import ConvergenceError, RehabkitError
 
 app = typer.Typer(
     help="rehabkit: analyse, synthesise, control and simulate rehabilitation robots.",
@@ -21,7 +23,9 @@ app = typer.Typer(
 )
 app.add_typer(ankle_app, name="ankle")
 app.add_typer(biped_app, name="biped")
+app.add_typer(shoulder_app, name="shoulder")
 app.command()(demo)
+app.command()(serve)
 
 
 @app.command()
@@ -42,6 +46,9 @@ def main(argv: list[str] | None = None) -> int:
     except TyperException as exc:  # usage errors: bad option, bad value
         sys.stderr.write(f"error: {exc.format_message()}\n")
         return 2
+    except ConvergenceError as exc:  # a solver that did not converge: not a usage error, and never a result
+        sys.stderr.write(f"error: {exc}\n")
+        return 1
     except RehabkitError as exc:
         sys.stderr.write(f"error: {exc}\n")
         return 2

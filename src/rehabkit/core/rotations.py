@@ -257,3 +257,159 @@ def angular_velocity_from_rotation_rate(rotation: ArrayLike, rotation_dot: Array
     return 0.5 * np.stack(
         [w[..., 2, 1] - w[..., 1, 2], w[..., 0, 2] - w[..., 2, 0], w[..., 1, 0] - w[..., 0, 1]], axis=-1
     )
+
+
+# --- Linear transformations of the shoulder thesis, §3.2 ----------------------------------------------------------
+#
+# The shoulder thesis (seed 2, spec ``shoulder.md`` §5) writes every displacement with four matrices: the elementary
+# rotations (3.2.10)-(3.2.12), which are :func:`rot_z`, :func:`rot_y` and :func:`rot_x` above; the axis-angle "Phi"
+# matrix (3.2.13); the 4x4 homogeneous matrix (3.2.17)-(3.2.24); and Suh & Radcliffe's spatial displacement matrix
+# (3.2.25)-(3.2.29). They follow; like the functions above they broadcast over leading dimensions.
+
+__all__ += [
+    "skew",
+    "axis_angle_matrix",
+    "homogeneous_matrix",
+    "translation_matrix",
+    "homogeneous_rot_x",
+    "homogeneous_rot_y",
+    "homogeneous_rot_z",
+    "homogeneous_axis_angle",
+    "spatial_displacement_matrix",
+    "transform_points",
+]
+
+
+def skew(vector: ArrayLike) -> NDArray:
+    """The cross-product matrix ``[v]x`` with ``skew(v) @ x = v x x``, shoulder thesis (2.3.9).
+
+    ``skew(a0)``, ``skew(b1)``, ``skew(d1)``, ``skew(k)`` and ``skew(j)`` are the thesis's ``[E1]`` ... ``[E5]``.
+    """
+    v = np.asarray(vector, dtype=float)
+    if v.shape[-1:] != (3,):
+        raise ValueError(f"vector must have a last dimension of 3, got shape {v.shape}")
+    zero = np.zeros_like(v[..., 0])
+    x, y, z = v[..., 0], v[..., 1], v[..., 2]
+    return _stack([[zero, -z, y], [z, zero, -x], [-y, x, zero]], v.shape[:-1])
+
+
+def axis_angle_matrix(angle: ArrayLike, axis: ArrayLike, normalize: bool = False) -> NDArray:
+    """The "Phi" matrix ``[R_{phi,u}]``: rotation by ``angle`` about the axis ``u``, shoulder thesis (3.2.13).
+
+    ``R = c I + s [u]x + V u u^T`` with ``c = cos phi``, ``s = sin phi`` and ``V = vers phi = 1 - cos phi``
+    (3.2.14)-(3.2.16), Rodrigues' formula, right-hand rule.
+
+    Parameters
+    ----------
+    angle : array_like
+        Rotation angle(s) (rad), shape ``(...)``.
+    axis : array_like
+        Axis direction(s), shape ``(..., 3)``; broadcast against ``angle``.
+    normalize : bool
+        Divide the axis by its norm first, as Mathematica's ``RotationMatrix[phi, u]`` does. Without it the axis
+        must be a unit vector (to ``1e-6``), because (3.2.13) is a rotation only for ``|u| = 1``.
+
+    Raises
+    ------
+    ValueError
+        The axis is zero, not finite, or (without ``normalize``) not a unit vector.
+    """
+    u = np.asarray(axis, dtype=float)
+    if u.shape[-1:] != (3,):
+        raise ValueError(f"axis must have a last dimension of 3, got shape {u.shape}")
+    norm = np.linalg.norm(u, axis=-1)
+    if not np.all(np.isfinite(norm)) or np.any(norm == 0.0):
+        raise ValueError(f"axis must be finite and non-zero, got norm {norm}")
+    if normalize:
+        u = u / norm[..., None]
+    elif not np.all(np.abs(norm - 1.0) <= 1e-6):
+        raise ValueError(f"axis must be a unit vector: its norm is {norm}, limit |norm - 1| <= 1e-06")
+    t = np.asarray(angle, dtype=float)
+    shape = np.broadcast_shapes(t.shape, u.shape[:-1])
+    t = np.broadcast_to(t, shape)
+    u = np.broadcast_to(u, shape + (3,))
+    c, s = np.cos(t), np.sin(t)
+    v = 1.0 - c
+    ux, uy, uz = u[..., 0], u[..., 1], u[..., 2]
+    return _stack(
+        [
+            [ux * ux * v + c, ux * uy * v - uz * s, ux * uz * v + uy * s],
+            [ux * uy * v + uz * s, uy * uy * v + c, uy * uz * v - ux * s],
+            [ux * uz * v - uy * s, uy * uz * v + ux * s, uz * uz * v + c],
+        ],
+        shape,
+    )
+
+
+def homogeneous_matrix(rotation: ArrayLike, translation: ArrayLike | None = None) -> NDArray:
+    """The 4x4 homogeneous matrix ``[[R, P], [0 0 0, 1]]``, shoulder thesis (3.2.17)-(3.2.18).
+
+    The perspective row is ``F = (0, 0, 0)`` and the scale ``W = 1``, as (3.2.18) sets for mechanisms; ``P`` is a
+    3x1 column (the thesis's "P_{3x3}" is a typo, spec §11 #27). Without ``translation`` the matrix is a pure
+    rotation, (3.2.21)-(3.2.24).
+    """
+    r = np.asarray(rotation, dtype=float)
+    if r.shape[-2:] != (3, 3):
+        raise ValueError(f"rotation must have trailing shape (3, 3), got {r.shape}")
+    p = np.zeros(r.shape[:-2] + (3,)) if translation is None else np.asarray(translation, dtype=float)
+    if p.shape[-1:] != (3,):
+        raise ValueError(f"translation must have a last dimension of 3, got shape {p.shape}")
+    shape = np.broadcast_shapes(r.shape[:-2], p.shape[:-1])
+    out = np.zeros(shape + (4, 4))
+    out[..., :3, :3] = r
+    out[..., :3, 3] = p
+    out[..., 3, 3] = 1.0
+    return out
+
+
+def translation_matrix(translation: ArrayLike) -> NDArray:
+    """``T(p)``: the homogeneous matrix of a pure translation by ``p``, shoulder thesis (3.2.20)."""
+    p = np.asarray(translation, dtype=float)
+    return homogeneous_matrix(np.broadcast_to(np.eye(3), p.shape[:-1] + (3, 3)), p)
+
+
+def homogeneous_rot_x(theta: ArrayLike) -> NDArray:
+    """``[T_{gamma,x}]``, the homogeneous form of :func:`rot_x`, shoulder thesis (3.2.23)."""
+    return homogeneous_matrix(rot_x(theta))
+
+
+def homogeneous_rot_y(theta: ArrayLike) -> NDArray:
+    """``[T_{beta,y}]``, the homogeneous form of :func:`rot_y`, shoulder thesis (3.2.22)."""
+    return homogeneous_matrix(rot_y(theta))
+
+
+def homogeneous_rot_z(theta: ArrayLike) -> NDArray:
+    """``[T_{alpha,z}]``, the homogeneous form of :func:`rot_z`, shoulder thesis (3.2.21)."""
+    return homogeneous_matrix(rot_z(theta))
+
+
+def homogeneous_axis_angle(angle: ArrayLike, axis: ArrayLike, normalize: bool = False) -> NDArray:
+    """``[T_{phi,u}]``, the Phi matrix (3.2.13) embedded in a 4x4 matrix, shoulder thesis (3.2.24)."""
+    return homogeneous_matrix(axis_angle_matrix(angle, axis, normalize))
+
+
+def spatial_displacement_matrix(rotation: ArrayLike, p1: ArrayLike, p2: ArrayLike) -> NDArray:
+    """Suh & Radcliffe's displacement matrix ``[D12] = [[R, p2 - R p1], [0, 1]]``, shoulder thesis (3.2.26).
+
+    A rigid body that rotates by ``R`` and carries its reference point from ``p1`` to ``p2`` moves every point
+    ``q1`` to ``q2 = R q1 + (p2 - R p1)``, (3.2.25); in homogeneous coordinates ``(q2, 1) = [D12] (q1, 1)``,
+    (3.2.27)-(3.2.29). For a spherical mechanism with the reference point on a fixed axis through the centre
+    (``p2 = p1``, ``R p1 = p1``) the translation column vanishes, which is why the thesis's ``[D_1j]`` (3.3.10)
+    reduces to a rotation.
+    """
+    r = np.asarray(rotation, dtype=float)
+    if r.shape[-2:] != (3, 3):
+        raise ValueError(f"rotation must have trailing shape (3, 3), got {r.shape}")
+    a, b = np.asarray(p1, dtype=float), np.asarray(p2, dtype=float)
+    if a.shape[-1:] != (3,) or b.shape[-1:] != (3,):
+        raise ValueError(f"p1 and p2 must have a last dimension of 3, got shapes {a.shape} and {b.shape}")
+    return homogeneous_matrix(r, b - np.einsum("...ij,...j->...i", r, a))
+
+
+def transform_points(matrix: ArrayLike, points: ArrayLike) -> NDArray:
+    """Apply a 4x4 homogeneous matrix to 3D points: ``(q2, 1) = T (q1, 1)``, shoulder thesis (3.2.19)."""
+    t = np.asarray(matrix, dtype=float)
+    q = np.asarray(points, dtype=float)
+    if t.shape[-2:] != (4, 4) or q.shape[-1:] != (3,):
+        raise ValueError(f"expected a (..., 4, 4) matrix and (..., 3) points, got {t.shape} and {q.shape}")
+    return np.einsum("...ij,...j->...i", t[..., :3, :3], q) + t[..., :3, 3]

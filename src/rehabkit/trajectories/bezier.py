@@ -114,15 +114,21 @@ class PiecewiseProfile:
         return self.segments[-1].tf
 
     def evaluate(self, t: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
+        """Value and derivatives at ``t``: the last segment started (held at its end until the next), zero rates
+        outside the segments. One pass over the samples whatever the number of segments."""
         tt = np.asarray(t, dtype=float)
-        pos = np.full(tt.shape, self.segments[0].start)
-        vel = np.zeros(tt.shape)
-        acc = np.zeros(tt.shape)
-        for seg in self.segments:
-            p, v, a = seg.evaluate(tt)
-            after = tt >= seg.t0
-            pos = np.where(after, p, pos)
-            inside = after & (tt <= seg.tf)
-            vel = np.where(inside, v, vel)
-            acc = np.where(inside, a, acc)
+        segs = self.segments
+        starts = np.array([s.t0 for s in segs])
+        k = np.searchsorted(starts, tt, side="right") - 1  # the segment each sample is in or after; -1 before all
+        kk = np.maximum(k, 0)
+        t0 = starts[kk]
+        dur = np.array([s.duration for s in segs])[kk]
+        first = np.array([s.start for s in segs])[kk]
+        span = np.array([s.end - s.start for s in segs])[kk]
+        rho = np.clip((tt - t0) / dur, 0.0, 1.0)
+        phi, dphi, ddphi = bezier_profile(rho)
+        inside = (k >= 0) & (tt <= t0 + dur)
+        pos = np.where(k >= 0, first + span * phi, segs[0].start)
+        vel = np.where(inside, span * dphi / dur, 0.0)
+        acc = np.where(inside, span * ddphi / dur**2, 0.0)
         return pos, vel, acc

@@ -1,0 +1,1 @@
+"""The rehabkit console: ``rehabkit serve`` (FastAPI + an offline front end)."""

@@ -1,0 +1,338 @@
+"""What the console computes: the same library calls and the same validation as the command line.
+
+Request models (pydantic) bound every input; a value beyond a bound is refused
+with a 422 naming the field; a job that would be too long for the console
+(:data:`LIMITS`) is refused with a 413 before anything runs. Results are
+JSON-able dicts in human units with unit-suffixed keys, downsampled for plots.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+
+from rehabkit.app.jobs import Job
+from rehabkit.errors import InvalidParameterError, LimitExceededError
+
+__all__ = [
+    "LIMITS",
+    "TooLongError",
+    "TherapyRequest",
+    "GeometryRequest",
+    "SingularityRequest",
+    "ForwardKinematicsRequest",
+    "BipedRequest",
+    "validate_therapy",
+    "run_therapy",
+    "singularity",
+    "forward_kinematics",
+    "run_biped",
+]
+
+#: The console's limits on one job (the library itself allows more).
+LIMITS = {"session_s": 600.0, "biped_cycles": 10.0, "biped_duration_s": 60.0, "grid": 201, "plot_points": 1500,
+          "frames": 150}  # fmt: skip
+
+
+class TooLongError(LimitExceededError):
+    """A job longer than the console accepts (HTTP 413)."""
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class TherapyRequest(_Model):
+    """The thesis console's inputs (spec ankle §11.3): mode, movement, angles, duration, repetitions, speed."""
+
+    geometry: Literal["prototype", "table-4.1"] = "prototype"
+    mode: Literal[1, 2] = 1
+    movement: Literal["flexion-extension", "abduction-adduction", "inversion-eversion"] = "flexion-extension"
+    positive_deg: float = Field(30.0, ge=0.0, le=90.0)
+    negative_deg: float = Field(20.0, ge=0.0, le=90.0)
+    repetitions: int = Field(3, ge=1, le=500)
+    rate_rep_per_min: float = Field(5.0, gt=0.0, le=60.0)
+    pause_s: float = Field(0.0, ge=0.0, le=600.0)
+    duration_s: float | None = Field(None, gt=0.0, le=3600.0)
+    plant: Literal["model", "mujoco"] = "model"
+    ignore_motor_limits: bool = False
+    allow_beyond_range: bool = False
+    inject_fault: str | None = Field(None, max_length=40, pattern=r"^[a-z-]+@[0-9.]+$")
+
+    def programme(self):
+        from rehabkit.trajectories.therapy import Movement, TherapyProgramme
+
+        return TherapyProgramme(
+            mode=self.mode,
+            movements=(Movement(self.movement, math.radians(self.positive_deg), math.radians(self.negative_deg)),),
+            repetitions=self.repetitions,
+            rate=self.rate_rep_per_min,
+            pause=self.pause_s,
+            duration=self.duration_s,
+            name="console",
+        )
+
+
+class GeometryRequest(_Model):
+    """An ankle geometry in millimetres (thesis Table 4.1 notation)."""
+
+    b_mm: float = Field(gt=0.0, le=2000.0)
+    c_mm: float = Field(gt=0.0, le=2000.0)
+    d1_mm: float = Field(gt=0.0, le=2000.0)
+    d2_mm: float = Field(gt=0.0, le=2000.0)
+    e12_mm: float = Field(gt=0.0, le=2000.0)
+    e13_mm: float = Field(gt=0.0, le=2000.0)
+    e23_mm: float = Field(gt=0.0, le=2000.0)
+
+    def geometry(self):
+        from rehabkit.mechanisms.ankle.geometry import AnkleGeometry
+
+        return AnkleGeometry(b=self.b_mm * 1e-3, c=self.c_mm * 1e-3, d1=self.d1_mm * 1e-3, d2=self.d2_mm * 1e-3,
+                             e12=self.e12_mm * 1e-3, e13=self.e13_mm * 1e-3, e23=self.e23_mm * 1e-3,
+                             name="edited")  # fmt: skip
+
+    @classmethod
+    def of(cls, name: str) -> GeometryRequest:
+        from rehabkit.mechanisms.ankle.geometry import load_geometry
+
+        g = load_geometry(name)
+        return cls(**{f"{k}_mm": getattr(g, k) * 1e3 for k in ("b", "c", "d1", "d2", "e12", "e13", "e23")})
+
+
+class SingularityRequest(_Model):
+    geometry: GeometryRequest
+    mode: Literal[1, 2] = 1
+    grid: int = Field(81, ge=11, le=1000)
+
+
+class ForwardKinematicsRequest(_Model):
+    geometry: GeometryRequest
+    mode: Literal[1, 2] = 1
+    q1_mm: float = Field(ge=-1000.0, le=1000.0)
+    q2_mm: float = Field(ge=-1000.0, le=1000.0)
+
+
+class BipedRequest(_Model):
+    experiment: Literal["position", "gait"] = "gait"
+    law: Literal["4.3", "2.79"] = "4.3"
+    cycles: float = Field(1.0, gt=0.0, le=50.0)
+    duration_s: float = Field(8.0, gt=0.0, le=600.0)
+    set_points_deg: list[float] = Field(default_factory=lambda: [90.0, 0.0, 20.0, -15.0, -90.0, -25.0])
+    kp: list[float] | None = None
+    kv: list[float] | None = None
+    height_m: float | None = Field(None, gt=0.0, le=3.0)
+    mass_kg: float | None = Field(None, gt=0.0, le=500.0)
+    sex: Literal["male", "female"] = "male"
+    plant: Literal["model", "mujoco"] = "model"
+
+    @field_validator("set_points_deg", "kp", "kv")
+    @classmethod
+    def _six(cls, v):
+        if v is not None and len(v) != 6:
+            raise ValueError(f"six values are needed (right hip, knee, ankle, left hip, knee, ankle), got {len(v)}")
+        if v is not None and not all(math.isfinite(x) for x in v):
+            raise ValueError("values must be finite")
+        return v
+
+
+def _downsample(n: int, limit: int) -> np.ndarray:
+    return np.unique(np.linspace(0, n - 1, min(n, limit)).astype(int))
+
+
+def _listed(a: np.ndarray, digits: int = 6) -> list:
+    """Rounded nested lists for JSON; a missing sample (NaN: an encoder that dropped out) becomes null."""
+    a = np.round(np.asarray(a, dtype=float), digits)
+    if np.all(np.isfinite(a)):
+        return a.tolist()
+    return np.where(np.isfinite(a), a, None).tolist()
+
+
+# --- ankle therapy -------------------------------------------------------------------------------
+
+
+def _therapy_setup(req: TherapyRequest):
+    from rehabkit.mechanisms.ankle.geometry import load_geometry
+    from rehabkit.mechanisms.ankle.session import validate_session
+
+    g = load_geometry(req.geometry)
+    prog = req.programme()
+    ref = prog.reference()
+    length = float(ref.time[-1] + 1e-3)
+    if length > LIMITS["session_s"]:
+        raise TooLongError(
+            f"the session lasts {length:.0f} s, more than the console's limit of {LIMITS['session_s']:.0f} s; "
+            "use the command line (rehabkit ankle therapy) for longer runs"
+        )
+    report = validate_session(g, prog.mode, ref, prog, ignore_motor_limits=req.ignore_motor_limits,
+                              allow_beyond_range=req.allow_beyond_range)  # fmt: skip
+    return g, prog, ref, report
+
+
+def validate_therapy(req: TherapyRequest) -> dict:
+    """The CLI's validation (range of motion, reachability, travel, motor): ``{"ok", "error", "sizing"}``."""
+    try:
+        _, prog, ref, report = _therapy_setup(req)
+    except (InvalidParameterError, LimitExceededError) as exc:
+        return {"ok": False, "error": str(exc), "sizing": None}
+    return {"ok": True, "error": None, "sizing": report.as_dict(), "session_s": float(ref.time[-1] + 1e-3),
+            "programme_toml": prog.to_toml()}  # fmt: skip
+
+
+def run_therapy(req: TherapyRequest, job: Job) -> dict:
+    from rehabkit.mechanisms.ankle.kinematics import platform_points
+    from rehabkit.mechanisms.ankle.session import run_session
+    from rehabkit.sim.record import atomic_write_text, write_csv
+    from rehabkit.sim.safety import parse_fault
+
+    job.report(0.05, "validating the programme")
+    g, prog, ref, report = _therapy_setup(req)
+    faults = (parse_fault(req.inject_fault),) if req.inject_fault else ()
+    job.report(0.15, f"closed loop on the {req.plant} plant")
+    session = run_session(g, prog.mode, ref, programme=prog, faults=faults, ignore_motor_limits=req.ignore_motor_limits,
+                          allow_beyond_range=req.allow_beyond_range, plant=req.plant)  # fmt: skip
+    r = session.result
+    job.report(0.7, "writing the time series")
+    deg = np.degrees
+    cols = {"time_s": r.time}
+    for j in (0, 1):
+        cols[f"q{j + 1}_ref_mm"] = r.reference[:, j] * 1e3
+        cols[f"q{j + 1}_encoder_mm"] = r.measured[:, j] * 1e3
+        cols[f"u{j + 1}_V"] = r.voltage[:, j]
+        cols[f"load{j + 1}_N"] = r.loads[:, j]
+    for k, name in enumerate(("psi_x", "psi_y", "psi_z")):
+        cols[f"{name}_ref_deg"] = deg(r.reference[:, 6 + k])
+        cols[f"{name}_deg"] = deg(r.platform_angles[:, k])
+    write_csv(job.file("timeseries.csv"), cols)
+    atomic_write_text(job.file("programme.toml"), prog.to_toml())
+    job.report(0.85, "preparing the plots and the 3D view")
+    idx = _downsample(r.time.size, LIMITS["plot_points"])
+    series = {
+        "time_s": _listed(r.time[idx], 4),
+        "q_ref_mm": _listed(r.reference[idx, :2] * 1e3, 4),
+        "q_encoder_mm": _listed(r.measured[idx] * 1e3, 4),
+        "psi_ref_deg": _listed(deg(r.reference[idx, 6:9]), 4),
+        "psi_deg": _listed(deg(r.platform_angles[idx]), 4),
+        "voltage_V": _listed(r.voltage[idx], 3),
+        "load_N": _listed(r.loads[idx], 3),
+    }
+    fidx = _downsample(r.time.size, LIMITS["frames"])
+    pts = platform_points(g, r.platform_angles[fidx])  # (f, 2, 3): B1, B2
+    guides = np.stack([g.guide_points(q) for q in r.state[fidx, :2]])  # (f, 2, 3): A1, A2
+    from rehabkit.core.rotations import rotation_from_angles
+    from rehabkit.mechanisms.ankle.kinematics import ROTATION_ORDER
+
+    half_x, length = abs(g.home_points[0, 0]) * 1.15, g.home_points[0, 2] * 1.15
+    corners = np.array([[-half_x, 0, 0], [half_x, 0, 0], [half_x, 0, length], [-half_x, 0, length]])
+    plates = np.einsum("fij,kj->fki", rotation_from_angles(r.platform_angles[fidx], ROTATION_ORDER), corners)
+    frames = {"time_s": _listed(r.time[fidx], 3), "B_m": _listed(pts), "A_m": _listed(guides),
+              "plate_m": _listed(plates), "post_m": [[0.0, -g.c - 0.02, 0.0], [0.0, 0.0, 0.0]]}  # fmt: skip
+    job.report(0.95, "done")
+    return {"metrics": session.summary(), "series": series, "frames": frames}
+
+
+# --- ankle design ----------------------------------------------------------------------------------
+
+
+def singularity(req: SingularityRequest) -> dict:
+    from rehabkit.mechanisms.ankle.singularity import singularity_map
+
+    if req.grid > LIMITS["grid"]:
+        raise TooLongError(f"grid {req.grid} x {req.grid} is beyond the console's {LIMITS['grid']} points per axis")
+    smap = singularity_map(req.geometry.geometry(), req.mode, req.grid)
+
+    def grid(a):
+        return [[None if not np.isfinite(v) else round(float(v), 9) for v in row] for row in a]
+
+    return {
+        "summary": smap.summary(),
+        "axis_names": list(smap.axis_names),
+        "angles_1_deg": _listed(np.degrees(smap.angles_1), 4),
+        "angles_2_deg": _listed(np.degrees(smap.angles_2), 4),
+        "det_A_normalized": grid(smap.normalized_det_a),
+        "det_B": grid(smap.det_b),
+    }
+
+
+def forward_kinematics(req: ForwardKinematicsRequest) -> dict:
+    from rehabkit.mechanisms.ankle.fk_polynomial import solve_forward_displacement
+
+    res = solve_forward_displacement(req.geometry.geometry(), req.mode, np.array([req.q1_mm, req.q2_mm]) * 1e-3)
+    working = res.working_mode()
+    return {
+        "solutions": len(res.solutions),
+        "assembly_modes": [
+            {"B1_mm": _listed(a.points[0] * 1e3, 4), "B2_mm": _listed(a.points[1] * 1e3, 4),
+             "angles_deg": _listed(np.degrees(a.angles), 4), "working": a is working}
+            for a in res.assembly_modes
+        ],
+    }  # fmt: skip
+
+
+# --- biped ---------------------------------------------------------------------------------------------
+
+
+def _biped_model(req: BipedRequest):
+    from rehabkit.mechanisms.biped.model import load_biped
+
+    if (req.height_m is None) != (req.mass_kg is None):
+        raise InvalidParameterError("a person needs both a height and a mass")
+    if req.height_m is not None:
+        from rehabkit.mechanisms.biped.anthropometry import model_from_person
+
+        return model_from_person(req.height_m, req.mass_kg, req.sex)
+    return load_biped()
+
+
+def run_biped(req: BipedRequest, job: Job) -> dict:
+    from rehabkit.mechanisms.biped.kinematics import joint_positions
+    from rehabkit.mechanisms.biped.simulation import BipedGains, gait_experiment, position_experiment
+    from rehabkit.sim.record import write_csv
+
+    if req.experiment == "gait" and req.cycles > LIMITS["biped_cycles"]:
+        raise TooLongError(f"{req.cycles:g} gait cycles are more than the console's {LIMITS['biped_cycles']:g}")
+    if req.experiment == "position" and req.duration_s > LIMITS["biped_duration_s"]:
+        raise TooLongError(f"{req.duration_s:g} s is longer than the console's {LIMITS['biped_duration_s']:g} s")
+    job.report(0.05, "building the model")
+    model = _biped_model(req)
+    defaults = BipedGains()
+    gains = BipedGains(kp=tuple(req.kp) if req.kp else defaults.kp, kv=tuple(req.kv) if req.kv else defaults.kv,
+                       law=req.law)  # fmt: skip
+    job.report(0.15, f"closed loop on the {req.plant} plant")
+    if req.experiment == "position":
+        run = position_experiment(model, tuple(req.set_points_deg), req.duration_s, gains=gains, plant=req.plant)
+    else:
+        run = gait_experiment(model, req.cycles, gains=gains, plant=req.plant)
+    job.report(0.75, "writing the time series")
+    deg = np.degrees
+    names = ("right_hip", "right_knee", "right_ankle", "left_hip", "left_knee", "left_ankle")
+    cols = {"time_s": run.time}
+    for k, n in enumerate(names):
+        cols[f"{n}_ref_deg"] = deg(run.reference[:, k])
+        cols[f"{n}_deg"] = deg(run.q[:, k])
+        cols[f"{n}_torque_Nm"] = run.torque[:, k]
+    write_csv(job.file("timeseries.csv"), cols)
+    idx = _downsample(run.time.size, LIMITS["plot_points"])
+    fidx = _downsample(run.time.size, LIMITS["frames"])
+    joints = joint_positions(model, run.q[fidx])[..., 1:]  # (f, leg, 4 points, (forward, up))
+    desired = joint_positions(model, run.reference[fidx, :6])[..., 1:]
+    job.report(0.95, "done")
+    return {
+        "metrics": run.metrics,
+        "model": model.name,
+        "series": {
+            "time_s": _listed(run.time[idx], 4),
+            "q_deg": _listed(deg(run.q[idx]), 4),
+            "q_ref_deg": _listed(deg(run.reference[idx, :6]), 4),
+            "error_deg": _listed(deg(run.error[idx]), 4),
+            "torque_Nm": _listed(run.torque[idx], 4),
+            "joints": list(names),
+        },  # fmt: skip
+        "frames": {
+            "time_s": _listed(run.time[fidx], 3),
+            "legs_m": _listed(joints, 5),
+            "desired_m": _listed(desired, 5),
+        },  # fmt: skip
+    }

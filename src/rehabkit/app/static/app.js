@@ -1,0 +1,96 @@
+// rehabkit console: shared helpers (no framework, no CDN)
+"use strict";
+
+const rk = {};
+
+rk.nav = function (active) {
+  const pages = [["/", "Home"], ["/therapy", "Ankle therapy"], ["/design", "Ankle design"], ["/biped", "Biped"],
+                 ["/shoulder", "Shoulder"]];
+  const header = document.createElement("header");
+  header.innerHTML = '<span class="brand">rehabkit</span>' + pages.map(([href, label]) =>
+    `<a href="${href}" class="${href === active ? "active" : ""}">${label}</a>`).join("");
+  document.body.prepend(header);
+};
+
+rk.post = async function (url, body) {
+  const res = await fetch(url, { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) });
+  const data = await res.json().catch(() => ({ detail: res.statusText }));
+  if (!res.ok) { throw new Error(data.detail || res.statusText); }
+  return data;
+};
+
+rk.get = async function (url) {
+  const res = await fetch(url);
+  const data = await res.json();
+  if (!res.ok) { throw new Error(data.detail || res.statusText); }
+  return data;
+};
+
+// poll a job until it is done; onProgress(progress 0..1, message)
+rk.waitJob = async function (job, onProgress) {
+  for (;;) {
+    const s = await rk.get(`/api/jobs/${job.id}`);
+    onProgress(s.progress, s.message);
+    if (s.status === "done") { return s; }
+    if (s.status === "failed") { throw new Error(s.error || "the job failed"); }
+    await new Promise((r) => setTimeout(r, 250));
+  }
+};
+
+rk.progress = function (root) {
+  const bar = root.querySelector(".progress"), fill = bar.firstElementChild, label = root.querySelector(".progress-label");
+  return {
+    show() { bar.style.display = "block"; fill.style.width = "0"; label.textContent = ""; },
+    set(p, msg) { fill.style.width = `${Math.round(100 * p)}%`; label.textContent = `${Math.round(100 * p)} % ${msg}`; },
+  };
+};
+
+rk.message = function (el, text, ok) {
+  el.textContent = text;
+  el.className = "msg " + (ok ? "ok" : "bad");
+  el.classList.remove("hidden");
+};
+
+rk.formData = function (form) {
+  const out = {};
+  for (const el of form.elements) {
+    if (!el.name) { continue; }
+    if (el.type === "checkbox") { out[el.name] = el.checked; }
+    else if (el.value === "") { continue; }
+    else if (el.type === "number") { out[el.name] = Number(el.value); }
+    else { out[el.name] = el.value; }
+  }
+  return out;
+};
+
+rk.metricsTable = function (el, metrics) {
+  const rows = Object.entries(metrics).filter(([, v]) => typeof v !== "object" || v === null).map(([k, v]) =>
+    `<tr><td>${k}</td><td>${typeof v === "number" ? Number(v.toPrecision(5)) : String(v)}</td></tr>`);
+  el.innerHTML = `<table class="metrics">${rows.join("")}</table>`;
+};
+
+rk.column = (rows, j) => rows.map((r) => r[j]);
+
+rk.lines = function (el, title, x, series, ytitle) {
+  Plotly.newPlot(el, series.map((s) => ({ x, y: s.y, name: s.name, mode: "lines", line: s.line || {} })), {
+    title: { text: title, font: { size: 14 } }, margin: { t: 40, l: 55, r: 10, b: 40 },
+    xaxis: { title: { text: "time (s)" } }, yaxis: { title: { text: ytitle } }, legend: { orientation: "h", y: -0.2 },
+  }, { responsive: true, displaylogo: false });
+};
+
+// a frame-by-frame animation driven by a slider and a play button under the plot
+rk.animate = function (el, count, draw, times, label_of) {
+  const ctl = document.createElement("div");
+  ctl.innerHTML = `<button class="secondary" type="button">Play</button> <input type="range" min="0" max="${count - 1}" value="0" style="width:60%"> <span></span>`;
+  el.after(ctl);
+  const [btn, slider, label] = [ctl.querySelector("button"), ctl.querySelector("input"), ctl.querySelector("span")];
+  let timer = null;
+  const show = (k) => { draw(k); slider.value = k; label.textContent = label_of ? label_of(k) : `t = ${times[k].toFixed(2)} s`; };
+  slider.oninput = () => show(Number(slider.value));
+  btn.onclick = () => {
+    if (timer) { clearInterval(timer); timer = null; btn.textContent = "Play"; return; }
+    btn.textContent = "Pause";
+    timer = setInterval(() => { const k = (Number(slider.value) + 1) % count; show(k); }, 80);
+  };
+  show(0);
+};

@@ -1,0 +1,142 @@
+"""``rehabkit shoulder``: analysis and synthesis of the spherical geared shoulder prosthesis.
+
+Angles on the command line are in degrees; ``--json`` keys carry their unit.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
+import typer
+
+from rehabkit.cli.common import console, emit, table
+from rehabkit.errors import InvalidParameterError
+
+app = typer.Typer(help="The spherical geared shoulder prosthesis.", no_args_is_help=True)
+
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object with unit-suffixed keys.")]
+OutOpt = Annotated[Path | None, typer.Option("--out", help="Write the 3D pictures (PNG, interactive HTML) here.")]
+SolutionOpt = Annotated[
+    str, typer.Option(help="thesis-kinematic-N (N = 1..3) or thesis-static-N (N = 1..4): a geometry of the thesis.")
+]
+
+
+def _thesis_geometry(name: str):
+    from rehabkit.mechanisms.shoulder.geometry import ShoulderGeometry, thesis_static_solutions
+
+    kind, _, number = name.rpartition("-")
+    try:
+        n = int(number)
+    except ValueError:
+        n = -1
+    if kind == "thesis-kinematic" and 1 <= n <= 3:
+        return ShoulderGeometry.thesis_kinematic(n), None
+    if kind == "thesis-static" and 1 <= n <= 4:
+        return ShoulderGeometry.thesis_static(n), thesis_static_solutions()[n - 1]
+    raise InvalidParameterError(f"--solution must be thesis-kinematic-1..3 or thesis-static-1..4, got {name!r}")
+
+
+@app.command()
+def synthesize(
+    kind: Annotated[str, typer.Option(help="kinematic (precision points) or static (gear ratios for the load).")] = (
+        "kinematic"
+    ),
+    seed: Annotated[int, typer.Option(help="Seed of the random starts (the same seed, the same solutions).")] = 0,
+    starts: Annotated[int | None, typer.Option(help="Random starts (default 64 kinematic, 4 static).", min=1)] = None,
+    formulation: Annotated[str, typer.Option(help="Static synthesis: corrected or thesis (as printed).")] = "corrected",
+    right_angle_links: Annotated[
+        bool, typer.Option("--right-angle-links", help="Static, thesis formulation: 90-deg links (its solution 4).")
+    ] = False,
+    out: OutOpt = None,
+    as_json: JsonOpt = False,
+) -> None:
+    """Synthesise the mechanism by displacement matrices (kinematic) or virtual work (static); the first solution."""
+    from rehabkit.mechanisms.shoulder.scene import mechanism_scene
+
+    if kind == "kinematic":
+        from rehabkit.mechanisms.shoulder.synthesis import synthesize_kinematic
+
+        result = synthesize_kinematic(seed=seed, n_starts=starts)
+    elif kind == "static":
+        from rehabkit.mechanisms.shoulder.static_synthesis import synthesize_static
+
+        result = synthesize_static(seed=seed, n_starts=starts, formulation=formulation,
+                                   right_angle_links=right_angle_links)  # fmt: skip
+    else:
+        raise InvalidParameterError(f"--kind must be kinematic or static, got {kind!r}")
+    sol = result.solutions[0]
+    payload = sol.as_dict()
+    payload.update({"kind": kind, "seed": seed, "solutions_found": len(result.solutions),
+                    "starts": int(result.n_starts)})  # fmt: skip
+    if out is not None:
+        from rehabkit.viz.shoulder import mechanism_html, plot_mechanism_png
+
+        scene = mechanism_scene(sol)
+        title = f"Shoulder mechanism, {kind} synthesis (seed {seed}), FO = {sol.objective:.2e}"
+        payload["files"] = {"png": str(plot_mechanism_png(scene, Path(out) / "mechanism.png", title)),
+                            "html": str(mechanism_html(scene, Path(out) / "mechanism.html", title))}  # fmt: skip
+    emit(payload, as_json, lambda p: _render_solution(p))
+
+
+def _render_solution(p: dict) -> None:
+    rows = [[k, ", ".join(f"{x:.4f}" for x in v) if isinstance(v, list) else v] for k, v in p.items()
+            if k != "files" and not isinstance(v, dict)]  # fmt: skip
+    table(f"Shoulder {p['kind']} synthesis: {p['solutions_found']} solutions from {p['starts']} starts",
+          ["quantity", "value"], rows)  # fmt: skip
+    if "files" in p:
+        console.print(f"3D pictures: {p['files']['png']}, {p['files']['html']}")
+
+
+@app.command()
+def analyze(
+    phi: Annotated[float, typer.Option(help="Joint angle phi about a0, deg.")] = 0.0,
+    eta: Annotated[float, typer.Option(help="Joint angle eta about b, deg.")] = 0.0,
+    mu: Annotated[float, typer.Option(help="Joint angle mu about d, deg.")] = 0.0,
+    solution: SolutionOpt = "thesis-static-1",
+    mass_kg: Annotated[float, typer.Option(help="Load at the arm's end, kg.")] = 15.0,
+    lever_m: Annotated[float, typer.Option(help="Distance of the load from the centre, m.")] = 0.8,
+    as_json: JsonOpt = False,
+) -> None:
+    """Positions, arm angles, influence coefficients and holding torques at joint angles (thesis Ch. 2 and 4)."""
+    from rehabkit.mechanisms.shoulder.analysis import analyze as run
+    from rehabkit.mechanisms.shoulder.gears import GearRatios
+    from rehabkit.mechanisms.shoulder.statics import LoadCase
+
+    for name, value in (("phi", phi), ("eta", eta), ("mu", mu)):
+        if not math.isfinite(value):
+            raise InvalidParameterError(f"--{name} must be finite, got {value}")
+    g, thesis = _thesis_geometry(solution)
+    ratios = GearRatios(*thesis.ratios) if thesis is not None else GearRatios()
+    res = run(g, *np.radians([phi, eta, mu]), ratios=ratios, load=LoadCase(mass=mass_kg, lever=lever_m))
+    payload = res.as_dict()
+    payload["solution"] = solution
+    emit(payload, as_json, lambda p: table(f"Shoulder at phi={phi:g}, eta={eta:g}, mu={mu:g} deg ({solution})",
+                                           ["quantity", "value"], [[k, str(v)] for k, v in p.items()]))  # fmt: skip
+
+
+@app.command()
+def gears(
+    solution: SolutionOpt = "thesis-static-1",
+    as_json: JsonOpt = False,
+) -> None:
+    """Bevel-gear cone angles from the ratios and the link arcs (FOG1/FOG2, thesis §4.4), against the printed ones."""
+    from rehabkit.mechanisms.shoulder.gears import GearRatios, gear_cones
+
+    g, thesis = _thesis_geometry(solution)
+    if thesis is None:
+        raise InvalidParameterError("the kinematic solutions have no gear ratios; use --solution thesis-static-N")
+    cones = gear_cones(float(thesis.rho[0]), float(thesis.rho[1]), GearRatios(*thesis.ratios))
+    names = ("rho_D2", "rho_G", "rho_H", "rho_J", "rho_K", "rho_L")
+    ours, printed = np.degrees(cones.as_array()), np.degrees(np.asarray(thesis.cones))
+    payload = {
+        "solution": solution,
+        "ratios": list(map(float, thesis.ratios)),
+        "arcs_deg": np.degrees(thesis.rho).tolist(),
+        "cones_deg": dict(zip(names, ours.tolist())),
+        "printed_cones_deg": dict(zip(names, printed.tolist())),
+    }
+    emit(payload, as_json, lambda p: table(f"Gear cones, {solution}", ["cone", "rehabkit (deg)", "thesis (deg)"],
+                                           [[n, o, t] for n, o, t in zip(names, ours, printed)]))  # fmt: skip

@@ -1,0 +1,160 @@
+"""The console's JSON API (FastAPI TestClient): validation, jobs, limits, files."""
+
+import threading
+import time
+
+import pytest
+
+pytest.importorskip("fastapi")
+pytest.importorskip("httpx")
+
+from fastapi.testclient import TestClient  # noqa: E402
+
+from rehabkit.app.server import create_app  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def client(tmp_path_factory):
+    with TestClient(create_app(tmp_path_factory.mktemp("console"), workers=2, max_active=3)) as c:
+        yield c
+
+
+def wait(client, job, timeout=120.0):
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        s = client.get(f"/api/jobs/{job['id']}").json()
+        if s["status"] in ("done", "failed"):
+            return s
+        time.sleep(0.1)
+    raise AssertionError(f"job {job['id']} did not finish")
+
+
+def test_pages_and_assets_are_served_offline(client):
+    for page in ("/", "/therapy", "/design", "/biped", "/shoulder"):
+        r = client.get(page)
+        assert r.status_code == 200 and "<html" in r.text
+        assert "http://" not in r.text and "https://" not in r.text  # no CDN, nothing fetched from outside
+    js = client.get("/static/plotly.min.js")
+    assert js.status_code == 200 and len(js.content) > 1_000_000
+    assert client.get("/static/app.js").status_code == 200
+
+
+def test_validation_is_the_command_lines(client):
+    ok = client.post("/api/ankle/validate", json={"positive_deg": 30, "negative_deg": 20}).json()
+    assert ok["ok"] and ok["sizing"]["ok"] and "[[movement]]" in ok["programme_toml"]
+    bad = client.post("/api/ankle/validate", json={"positive_deg": 60}).json()
+    assert not bad["ok"] and "range of motion" in bad["error"] and "45.8" in bad["error"]
+    fast = client.post("/api/ankle/validate", json={"rate_rep_per_min": 30}).json()
+    assert not fast["ok"] and "beyond the motor" in fast["error"]
+    locked = client.post("/api/ankle/validate", json={"mode": 2, "movement": "abduction-adduction"}).json()
+    assert not locked["ok"] and "mode 2" in locked["error"]
+
+
+def test_bad_and_oversized_requests_get_clear_4xx(client):
+    r = client.post("/api/ankle/therapy", json={"positive_deg": 600})
+    assert r.status_code == 422 and "positive_deg" in r.json()["detail"] and "600" in r.json()["detail"]
+    r = client.post("/api/ankle/therapy", json={"unknown_field": 1})
+    assert r.status_code == 422 and "unknown_field" in r.json()["detail"]
+    r = client.post("/api/ankle/therapy", json={"repetitions": 100})
+    assert r.status_code == 413 and "600 s" in r.json()["detail"]
+    r = client.post("/api/ankle/therapy", json={"positive_deg": 60})
+    assert r.status_code == 400 and "range of motion" in r.json()["detail"]
+    r = client.post("/api/biped/simulate", json={"cycles": 20})
+    assert r.status_code == 413
+    r = client.post("/api/biped/simulate", json={"height_m": 1.2, "mass_kg": 60})
+    assert r.status_code == 400 and "height" in r.json()["detail"]
+    r = client.post("/api/biped/simulate", json={"kp": [1, 2]})
+    assert r.status_code == 422 and "six values" in r.json()["detail"]
+    g = client.get("/api/ankle/geometry/prototype").json()
+    r = client.post("/api/ankle/singularity", json={"geometry": g, "grid": 900})
+    assert r.status_code == 413
+    assert client.get("/api/jobs/nope").status_code == 404
+
+
+def test_therapy_job_results_and_downloads(client):
+    job = client.post("/api/ankle/therapy", json={"repetitions": 1}).json()
+    assert job["status"] in ("queued", "running", "done")
+    done = wait(client, job)
+    assert done["status"] == "done" and done["progress"] == 1.0
+    m = done["result"]["metrics"]
+    assert m["max_actuator_error_mm"] < 1.0 and not m["stopped"]
+    series, frames = done["result"]["series"], done["result"]["frames"]
+    assert len(series["time_s"]) <= 1500 and len(series["q_ref_mm"][0]) == 2
+    assert len(frames["time_s"]) <= 150 and len(frames["B_m"][0]) == 2
+    csv = client.get(done["files"]["timeseries.csv"])
+    assert csv.status_code == 200 and csv.text.startswith("time_s,")
+    toml = client.get(done["files"]["programme.toml"]).text
+    assert "repetitions = 1" in toml
+    # nothing outside the job's own files
+    for name in ("..%2F..%2Fetc%2Fpasswd", "%2e%2e%2F%2e%2e%2Fetc%2Fpasswd", "secret.txt", "%2e%2e", "..%5Cx"):
+        assert client.get(f"/api/jobs/{job['id']}/files/{name}").status_code == 404
+
+
+def test_fault_injection_from_the_console(client):
+    job = client.post("/api/ankle/therapy", json={"repetitions": 1, "inject_fault": "encoder-dropout@2"}).json()
+    done = wait(client, job)
+    assert done["result"]["metrics"]["stop_reason"] == "sensor-missing"
+    assert None in [row[0] for row in done["result"]["series"]["q_encoder_mm"]]  # the dropped readings
+
+
+def test_concurrent_jobs_do_not_mix(client):
+    """Three jobs at once (two workers): each gets its own programme's result."""
+    amplitudes = (10.0, 20.0, 30.0)
+    jobs = [client.post("/api/ankle/therapy", json={"repetitions": 1, "positive_deg": a, "negative_deg": 5}).json()
+            for a in amplitudes]  # fmt: skip
+    results = [wait(client, j) for j in jobs]
+    for a, r in zip(amplitudes, results):
+        peak = max(row[0] for row in r["result"]["series"]["psi_ref_deg"])
+        assert peak == pytest.approx(a, abs=1e-3)
+        assert max(row[0] for row in r["result"]["series"]["psi_deg"]) == pytest.approx(a, abs=0.05)
+    assert len({r["id"] for r in results}) == 3
+
+
+def test_a_full_queue_is_refused(client):
+    """max_active = 3: with three jobs queued or running, a fourth request gets 429 and a clear message."""
+    jobs = client.app.state.jobs
+    release = threading.Event()
+    held = [jobs.submit("hold", {}, lambda job: release.wait(30) and {}) for _ in range(3)]
+    try:
+        r = client.post("/api/ankle/therapy", json={"repetitions": 1})
+        assert r.status_code == 429 and "limit is 3" in r.json()["detail"]
+    finally:
+        release.set()
+    for job in held:
+        wait(client, {"id": job.id})
+    assert client.post("/api/ankle/therapy", json={"repetitions": 1}).status_code == 202
+
+
+def test_design_endpoints(client):
+    g = client.get("/api/ankle/geometry/table-4.1").json()
+    fk = client.post("/api/ankle/fk", json={"geometry": g, "mode": 1, "q1_mm": -67.0407, "q2_mm": -67.0407}).json()
+    assert fk["solutions"] == 8 and sum(a["working"] for a in fk["assembly_modes"]) == 1
+    working = next(a for a in fk["assembly_modes"] if a["working"])
+    assert working["B1_mm"] == pytest.approx([-50, 0, 86.6025], abs=2e-3)  # thesis Table 4.3
+    smap = client.post("/api/ankle/singularity", json={"geometry": g, "mode": 2, "grid": 21}).json()
+    assert smap["summary"]["type2_points"] > 0  # mode 2 is singular along psi_z = 0 (D10)
+    g["d1_mm"] = 1.0
+    r = client.post("/api/ankle/fk", json={"geometry": g, "mode": 1, "q1_mm": 0, "q2_mm": 0})
+    assert r.status_code == 400
+
+
+def test_biped_job(client):
+    done = wait(client, client.post("/api/biped/simulate", json={"experiment": "gait", "cycles": 0.25}).json())
+    assert done["status"] == "done"
+    r = done["result"]
+    assert r["metrics"]["max_abs_error_deg"]["right_hip"] < 4.0
+    assert len(r["frames"]["legs_m"][0]) == 2 and len(r["frames"]["legs_m"][0][0]) == 4
+    person = wait(client, client.post("/api/biped/simulate", json={"cycles": 0.25, "height_m": 1.7,
+                                                                   "mass_kg": 65}).json())  # fmt: skip
+    assert "1.7 m" in person["result"]["model"]
+
+
+def test_shoulder_synthesis_job(client):
+    done = wait(client, client.post("/api/shoulder/synthesize", json={"kind": "kinematic", "seed": 1,
+                                                                       "n_starts": 8}).json())  # fmt: skip
+    assert done["status"] == "done"
+    sols = done["result"]["solutions"]
+    assert sols and all(s["objective"] < 1e-10 for s in sols)
+    frames = sols[0]["scene"]["frames"]
+    assert len(frames) == 7 and len(frames[0]["link_arcs"]) == 3
+    assert client.post("/api/shoulder/synthesize", json={"n_starts": 10**6}).status_code == 422
