@@ -49,7 +49,7 @@ from rehabkit.actuators.dc_motor import ScrewActuator
 from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode, check_mode, check_pose
 from rehabkit.mechanisms.ankle.kinematics import platform_points, solve_inverse_kinematics
 from rehabkit.mechanisms.ankle.statics import GRAVITY, PROTOTYPE_MASSES, AnkleMassModel
-from rehabkit.multibody.engine import MujocoModel
+from rehabkit.multibody.engine import MujocoModel, check_timestep, mjcf_header, substeps_per_period
 
 __all__ = ["ankle_mjcf", "build_ankle", "set_ankle_pose", "rod_frames", "TIMESTEP", "SOLIMP"]
 
@@ -105,10 +105,7 @@ def ankle_mjcf(
     """The MJCF text of the ankle robot (see the module docstring). ``lock_psi_y`` defaults to True in mode 2;
     ``solref`` to (2 timestep, 1). ``include_motor=False`` leaves the motor's reflected inertia and damping
     out of the slider joints (the mechanism alone, as the Newton-Euler inverse dynamics sees it)."""
-    if not (math.isfinite(timestep) and 0 < timestep <= 0.01):
-        from rehabkit.errors import InvalidParameterError
-
-        raise InvalidParameterError(f"MuJoCo timestep must be in (0, 10 ms], got {timestep!r} s")
+    timestep = check_timestep(timestep)
     solref = (2.0 * timestep, 1.0) if solref is None else solref
     m = check_mode(geometry, mode)
     lock = (m is OperatingMode.MODE_2) if lock_psi_y is None else bool(lock_psi_y)
@@ -165,16 +162,10 @@ def ankle_mjcf(
       </body>
     </body>""")
     sr, si = _vec(solref), _vec(solimp)
-    return f"""<mujoco model="ankle-2PUS-RR-{geometry.name}-mode{int(m)}{"-locked" if lock else ""}">
-  <compiler angle="radian"/>
-  <option timestep="{timestep:.17g}" integrator="Euler" gravity="{_vec(GRAVITY)}">
-    <flag contact="disable"/>
-  </option>
-  <visual><global offwidth="800" offheight="600"/></visual>
-  <asset>
-    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.95 0.95 0.97" rgb2="0.75 0.8 0.88"
-             width="64" height="64"/>
-  </asset>
+    name = f"ankle-2PUS-RR-{geometry.name}-mode{int(m)}{'-locked' if lock else ''}"
+    return (
+        mjcf_header(name, timestep, "Euler", GRAVITY)
+        + f"""
   <worldbody>
     <light pos="0.3 0.8 0.6" dir="-0.3 -0.8 -0.6" diffuse="0.8 0.8 0.8"/>
     <light pos="-0.4 0.5 0.5" dir="0.4 -0.5 -0.5" diffuse="0.4 0.4 0.4"/>
@@ -196,6 +187,7 @@ def ankle_mjcf(
   </actuator>
 </mujoco>
 """
+    )
 
 
 def build_ankle(geometry: AnkleGeometry, mode=1, **kwargs) -> MujocoModel:
@@ -366,22 +358,9 @@ def mujoco_plant_args(mm: MujocoModel, faults_stall_time: np.ndarray, passive_to
         mm.model_address, mm.data_address, data.qpos, data.qvel, data.ctrl, data.xfrc_applied, data.site_xpos,
         data.qfrc_constraint, data.eq_active, model.eq_data, idx, np.asarray(faults_stall_time, dtype=float),
         np.array(PASSIVE_TORQUE_COEFFICIENTS), 1.0 if passive_torque else 0.0, g.home_points, g.guide_x, g.c,
-        g.rod_lengths, int(m), float(det_scale), _substeps(model, dt),
+        g.rod_lengths, int(m), float(det_scale), substeps_per_period(model, dt),
     )  # fmt: skip
     return mujoco_ankle_plant_step, params, (np.zeros((2, 3)),)
-
-
-def _substeps(model, dt: float) -> int:
-    """MuJoCo steps per control period; the period must be a whole number of them."""
-    n = dt / model.opt.timestep
-    if abs(n - round(n)) > 1e-6 or round(n) < 1:
-        from rehabkit.errors import InvalidParameterError
-
-        raise InvalidParameterError(
-            f"the control period {dt * 1e3:g} ms must be a whole number of MuJoCo steps of "
-            f"{model.opt.timestep * 1e3:g} ms"
-        )
-    return int(round(n))
 
 
 __all__ += ["mujoco_ankle_plant_step", "mujoco_plant_args"]

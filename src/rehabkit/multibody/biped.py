@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from rehabkit.mechanisms.biped.model import BipedModel
-from rehabkit.multibody.engine import MujocoModel, mujoco_library
+from rehabkit.multibody.engine import MujocoModel, check_timestep, mjcf_header, mujoco_library, substeps_per_period
 
 __all__ = ["biped_mjcf", "build_biped", "set_biped_state", "mujoco_biped_plant_step", "mujoco_biped_plant_args"]
 
@@ -38,10 +38,7 @@ def biped_mjcf(model: BipedModel, timestep: float = 5e-4, armature=None, damping
     armature = np.zeros(6) if armature is None else np.asarray(armature, dtype=float)
     damping = np.zeros(6) if damping is None else np.asarray(damping, dtype=float)
     gear = np.ones(6) if gear is None else np.asarray(gear, dtype=float)
-    if not (math.isfinite(timestep) and 0 < timestep <= 0.01):
-        from rehabkit.errors import InvalidParameterError
-
-        raise InvalidParameterError(f"MuJoCo timestep must be in (0, 10 ms], got {timestep!r} s")
+    timestep = check_timestep(timestep)
     legs = []
     for leg_index, ((side, sign), leg) in enumerate(zip(_SIDES, model.legs)):
         segs = leg.segments
@@ -66,16 +63,9 @@ def biped_mjcf(model: BipedModel, timestep: float = 5e-4, armature=None, damping
         for li, (side, _) in enumerate(_SIDES)
         for k, jn in enumerate(_JOINTS)
     )
-    return f"""<mujoco model="biped-{model.name}">
-  <compiler angle="radian"/>
-  <option timestep="{timestep:.17g}" integrator="RK4" gravity="0 0 {-model.gravity:.17g}">
-    <flag contact="disable"/>
-  </option>
-  <visual><global offwidth="800" offheight="600"/></visual>
-  <asset>
-    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.95 0.95 0.97" rgb2="0.75 0.8 0.88"
-             width="64" height="64"/>
-  </asset>
+    return (
+        mjcf_header(f"biped-{model.name}", timestep, "RK4", (0.0, 0.0, -model.gravity))
+        + f"""
   <worldbody>
     <light pos="1 1 1.5" dir="-1 -1 -1.5"/>
     <camera name="side" pos="1.6 0 -0.35" xyaxes="0 1 0 0 0 1"/>
@@ -88,6 +78,7 @@ def biped_mjcf(model: BipedModel, timestep: float = 5e-4, armature=None, damping
   <actuator>{motors}</actuator>
 </mujoco>
 """
+    )
 
 
 def build_biped(model: BipedModel, timestep: float = 5e-4, **motors) -> MujocoModel:
@@ -139,14 +130,7 @@ def mujoco_biped_plant_step(t, dt, x, u, params, work, aux):
 def mujoco_biped_plant_args(mm: MujocoModel, dt: float):
     """``(plant_step, params, work)`` for :func:`rehabkit.sim.loop.run_fixed_rate`; the period must be a whole
     number of MuJoCo steps."""
-    n = dt / mm.model.opt.timestep
-    if abs(n - round(n)) > 1e-6 or round(n) < 1:
-        from rehabkit.errors import InvalidParameterError
-
-        raise InvalidParameterError(
-            f"the control period {dt * 1e3:g} ms must be a whole number of MuJoCo steps of "
-            f"{mm.model.opt.timestep * 1e3:g} ms"
-        )
+    n = substeps_per_period(mm.model, dt)
     d = mm.data
-    params = (mm.model_address, mm.data_address, d.qpos, d.qvel, d.ctrl, mm.info["qpos"], int(round(n)))
+    params = (mm.model_address, mm.data_address, d.qpos, d.qvel, d.ctrl, mm.info["qpos"], n)
     return mujoco_biped_plant_step, params, (np.zeros(1),)

@@ -21,7 +21,7 @@ import os
 from dataclasses import dataclass, field
 from functools import lru_cache
 
-__all__ = ["MujocoModel", "mujoco_library", "load_mujoco"]
+__all__ = ["MujocoModel", "mujoco_library", "load_mujoco", "mjcf_header", "check_timestep", "substeps_per_period"]
 
 
 def load_mujoco():
@@ -79,3 +79,42 @@ class MujocoModel:
 
     def reset(self) -> None:
         load_mujoco().mj_resetData(self.model, self.data)
+
+
+def mjcf_header(name: str, timestep: float, integrator: str, gravity) -> str:
+    """The opening of a rehabkit MJCF model: radians, the step and integrator, gravity, no contacts, a sky."""
+    g = " ".join(f"{float(x):.17g}" for x in gravity)
+    return f"""<mujoco model="{name}">
+  <compiler angle="radian"/>
+  <option timestep="{timestep:.17g}" integrator="{integrator}" gravity="{g}">
+    <flag contact="disable"/>
+  </option>
+  <visual><global offwidth="800" offheight="600"/></visual>
+  <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.95 0.95 0.97" rgb2="0.75 0.8 0.88"
+             width="64" height="64"/>
+  </asset>"""
+
+
+def check_timestep(timestep: float) -> float:
+    """A MuJoCo step in (0, 10 ms]."""
+    import math
+
+    if not (math.isfinite(timestep) and 0 < timestep <= 0.01):
+        from rehabkit.errors import InvalidParameterError
+
+        raise InvalidParameterError(f"MuJoCo timestep must be in (0, 10 ms], got {timestep!r} s")
+    return float(timestep)
+
+
+def substeps_per_period(model, dt: float) -> int:
+    """MuJoCo steps per control period; the period must be a whole number of them."""
+    n = dt / model.opt.timestep
+    if abs(n - round(n)) > 1e-6 or round(n) < 1:
+        from rehabkit.errors import InvalidParameterError
+
+        raise InvalidParameterError(
+            f"the control period {dt * 1e3:g} ms must be a whole number of MuJoCo steps of "
+            f"{model.opt.timestep * 1e3:g} ms"
+        )
+    return int(round(n))

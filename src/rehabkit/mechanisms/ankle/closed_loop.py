@@ -118,6 +118,18 @@ def encoder_sensor(t, x, params, y):
     return status
 
 
+@njit(cache=True, inline="always")
+def _start_observers(z, started, y, ref):
+    """At the first valid reading: each observer at the measured position and the reference rate, no disturbance."""
+    if started[0] == 0.0:
+        for j in range(2):
+            z[j, 0] = y[j]
+            z[j, 1] = ref[2 + j]
+            z[j, 2] = 0.0
+            z[j, 3] = 0.0
+        started[0] = 1.0
+
+
 @njit(cache=True, _nrt=False)
 def backstepping_eso_controller(t, y, ref, params, state, u):
     """Per-actuator backstepping (6.23) with the ESO (6.27); the command is clamped to +-vmax.
@@ -129,13 +141,7 @@ def backstepping_eso_controller(t, y, ref, params, state, u):
     z, started = state
     if math.isnan(y[0]) or math.isnan(y[1]):
         return
-    if started[0] == 0.0:
-        for j in range(2):
-            z[j, 0] = y[j]
-            z[j, 1] = ref[2 + j]
-            z[j, 2] = 0.0
-            z[j, 3] = 0.0
-        started[0] = 1.0
+    _start_observers(z, started, y, ref)
     for j in range(2):
         v = backstepping_voltage(y[j], z[j, 1], z[j, 2], ref[j], ref[2 + j], ref[4 + j], k1, k2, gain)
         u[j] = saturate(v, vmax)
@@ -158,13 +164,7 @@ def locked_backstepping_eso_controller(t, y, ref, params, state, u):
     z, started = state
     if math.isnan(y[0]) or math.isnan(y[1]):
         return
-    if started[0] == 0.0:
-        for j in range(2):
-            z[j, 0] = y[j]
-            z[j, 1] = ref[2 + j]
-            z[j, 2] = 0.0
-            z[j, 3] = 0.0
-        started[0] = 1.0
+    _start_observers(z, started, y, ref)
     for j in range(2):
         u[j] = backstepping_voltage(y[j], z[j, 1], z[j, 2], ref[j], ref[2 + j], ref[4 + j], k1, k2, gain)
     if project != 0.0:
