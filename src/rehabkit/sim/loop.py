@@ -88,8 +88,9 @@ def run_fixed_rate(
 # Not cached: numba's cache keys a function that takes other compiled functions
 # as arguments by their dispatcher objects, and loading such an entry in a
 # later process can fail ("underlying object has vanished"). The components
-# themselves are cached; this driver compiles in about a second per process.
-@njit(cache=False, _nrt=False)
+# themselves are cached; this driver compiles in about a second per process. It releases the GIL, so
+# runs in different threads (the console's jobs) proceed in parallel.
+@njit(cache=False, _nrt=False, nogil=True)
 def _run_kernel(
     n_ticks,
     dt,
