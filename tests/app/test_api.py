@@ -39,6 +39,20 @@ def test_pages_and_assets_are_served_offline(client):
     assert client.get("/static/app.js").status_code == 200
 
 
+def test_validation_messages_are_the_command_lines(client, capsys):
+    """The same programme refused by the console and by ``rehabkit ankle therapy``, with the same message."""
+    from rehabkit.cli.main import main
+
+    for body, args in (({"positive_deg": 60}, ["--positive-deg", "60"]),
+                       ({"rate_rep_per_min": 30}, ["--rate", "30"]),
+                       ({"mode": 2, "movement": "abduction-adduction"}, ["--mode", "2", "--movement",
+                                                                         "abduction-adduction"])):  # fmt: skip
+        api = client.post("/api/ankle/validate", json=body).json()
+        assert main(["ankle", "therapy", *args, "--json"]) == 2
+        cli = capsys.readouterr().err.strip().removeprefix("error: ")
+        assert not api["ok"] and api["error"] == cli
+
+
 def test_validation_is_the_command_lines(client):
     ok = client.post("/api/ankle/validate", json={"positive_deg": 30, "negative_deg": 20}).json()
     assert ok["ok"] and ok["sizing"]["ok"] and "[[movement]]" in ok["programme_toml"]

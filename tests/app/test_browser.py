@@ -74,6 +74,8 @@ def test_therapy_form_validates_runs_and_plots(server, browser):
 
 def test_design_and_biped_pages(server, browser):
     page = browser.new_page()
+    errors = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
     page.goto(f"{server}/design")
     page.wait_for_function("document.getElementById('b_mm').value !== ''", timeout=15000)
     page.fill("#grid", "31")
@@ -87,3 +89,6 @@ def test_design_and_biped_pages(server, browser):
     page.click("#run")
     page.wait_for_selector("#stick .main-svg", timeout=120000)
     page.wait_for_selector("#plot-angles .main-svg", timeout=10000)
+    metrics = page.inner_text("#metrics")
+    assert "gait" in metrics and "max_abs_error_deg right_hip" in metrics
+    assert errors == []

@@ -239,3 +239,16 @@ def test_therapy_on_the_mujoco_plant(capsys):
     assert p["plant"] == "mujoco" and p["max_constraint_violation_m"] == 0.0
     code, _, err = run(capsys, "ankle", "therapy", "--plant", "adams", "--json")
     assert code == 2 and "mujoco" in err
+
+
+@pytest.mark.parametrize("args, words", [
+    (("--duration", "1e9"), ("session length", "7200")),
+    (("--rate", "1e-9"), ("session length", "1e-09 rep/min")),
+    (("--positive-deg", "-30"), ("-30 deg",)),
+    (("--out", "/proc/no/such/folder"), ("--out",)),
+])  # fmt: skip
+def test_absurd_therapy_input_is_refused_at_once(capsys, args, words):
+    code, out, err = run(capsys, "ankle", "therapy", *args, "--json")
+    assert code == 2 and out == "" and err.startswith("error:")
+    for w in words:
+        assert w in err

@@ -59,3 +59,27 @@ def test_biped_bad_input(capsys):
     assert code == 2 and "--mass-kg" in err
     code, _, err = run(capsys, "biped", "simulate", "--experiment", "running", "--json")
     assert code == 2 and "position or gait" in err
+
+
+@pytest.mark.parametrize("args, words", [
+    (("biped", "dynamics", "--qd", "1e308,1e308,0,0,0,0"), ("--qd", "1e+308", "1000")),
+    (("biped", "simulate", "--kp", "1e12,1,1,1,1,1"), ("--kp", "1e+12", "100000")),
+    (("biped", "simulate", "--kv", "-1,1,1,1,1,1"), ("--kv", "-1", "below")),
+    (("biped", "simulate", "--cycles", "1e-9"), ("--cycles", "1e-09")),
+    (("biped", "simulate", "--duration", "nan"), ("--duration", "nan")),
+    (("biped", "simulate", "--set-points", "200,0,0,0,0,0"), ("--set-points", "200", "180")),
+    (("biped", "simulate", "--set-points", "150,0,0,0,0,0"), ("right hip", "150", "140")),
+    (("biped", "simulate", "--out", "/proc/no/such/folder"), ("--out",)),
+    (("biped", "gait", "--at-percent", "100.0001"), ("100.0001",)),
+])  # fmt: skip
+def test_absurd_biped_input_is_refused_before_running(capsys, args, words):
+    code, out, err = run(capsys, *args, "--json")
+    assert code == 2 and out == "" and err.count("\n") == 1 and err.startswith("error:")
+    for w in words:
+        assert w in err
+
+
+def test_a_diverging_simulation_reports_null_not_nan(capsys):
+    """Derivative gains beyond the 1-kHz hold's stability: the supervisor stops it; overflowing metrics are null."""
+    p = run_json(capsys, "biped", "simulate", "--kv", "1e4,1e4,1e4,1e4,1e4,1e4", "--cycles", "0.1")
+    assert p["stopped"] and p["stop_reason"] == "joint-limit" and p["diverged"]

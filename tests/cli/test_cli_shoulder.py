@@ -23,7 +23,8 @@ def test_kinematic_synthesis_json_and_pictures(capsys, tmp_path):
 def test_static_synthesis_reports_ratios(capsys):
     p = run_json(capsys, "shoulder", "synthesize", "--kind", "static", "--seed", "0")
     assert p["objective"] < 1e-10 and len(p["ratios"]) >= 4
-    assert max(abs(t) for row in p["holding_torques_N_m"] for t in row) > 1.0  # the real 15-kg load
+    # the real 15-kg load at 0.8 m: every solution holds the bound, a third of the moment about a0 (docs/shoulder.md)
+    assert max(abs(t) for row in p["holding_torques_N_m"] for t in row) == pytest.approx(37.88, abs=0.01)
 
 
 def test_a_synthesis_that_does_not_converge_exits_1(capsys):
@@ -42,3 +43,19 @@ def test_analyze_and_gears(capsys):
     for name in ("rho_D2", "rho_G", "rho_H", "rho_J", "rho_K"):
         assert g["cones_deg"][name] == pytest.approx(g["printed_cones_deg"][name], abs=1e-4)
     assert main(["shoulder", "gears", "--solution", "thesis-kinematic-9", "--json"]) == 2
+
+
+@pytest.mark.parametrize("args, words", [
+    (("shoulder", "synthesize", "--starts", "1000000000"), ("--starts", "1000000000", "200000")),
+    (("shoulder", "synthesize", "--kind", "static", "--starts", "100000"), ("--starts", "200")),
+    (("shoulder", "synthesize", "--seed", "-5"), ("--seed",)),
+    (("shoulder", "synthesize", "--formulation", "thesis"), ("--kind static",)),
+    (("shoulder", "analyze", "--mass-kg", "1e308"), ("--mass-kg", "1000")),
+    (("shoulder", "analyze", "--lever-m", "-1"), ("--lever-m", "-1")),
+    (("shoulder", "analyze", "--phi", "inf"), ("--phi", "inf")),
+])  # fmt: skip
+def test_absurd_shoulder_input_is_refused(capsys, args, words):
+    code, out, err = run(capsys, *args, "--json")
+    assert code == 2 and out == "" and err.startswith("error:")
+    for w in words:
+        assert w in err

@@ -36,7 +36,7 @@ def test_experiments_on_mujoco_equal_the_equations_model(motor_mode):
     assert b.metrics["plant"] == "mujoco"
     assert np.max(np.abs(a.state - b.state)) < 1e-9
     g = gait_experiment(cycles=0.5, plant="mujoco")
-    assert not g.metrics["stopped"]
+    assert not g.metrics["stopped"] and g.metrics["plant"] == "mujoco"
     assert g.metrics["max_abs_error_deg"]["right_hip"] == pytest.approx(
         gait_experiment(cycles=0.5).metrics["max_abs_error_deg"]["right_hip"], abs=1e-9
     )

@@ -164,10 +164,10 @@ class GearedJoint:
         peak_i = float(np.max(np.abs(signals.current))) if signals.current.size else 0.0
         peak_w = float(np.max(np.abs(signals.motor_speed))) if signals.motor_speed.size else 0.0
         if peak_v > m.voltage_limit:
-            out.append(f"{m.name}: voltage {peak_v:.1f} V beyond its {m.voltage_limit:g} V supply")
+            out.append(f"{m.name}: voltage {peak_v:.4g} V beyond its {m.voltage_limit:g} V supply")
         if peak_i > m.peak_current:
-            out.append(f"{m.name}: current {peak_i:.1f} A beyond its {m.peak_current:g} A peak")
+            out.append(f"{m.name}: current {peak_i:.4g} A beyond its {m.peak_current:g} A peak")
         if peak_w > m.no_load_speed:
-            out.append(f"{m.name}: speed {peak_w * 60 / (2 * math.pi):.0f} RPM beyond its "
+            out.append(f"{m.name}: speed {peak_w * 60 / (2 * math.pi):.4g} RPM beyond its "
                        f"{m.no_load_speed * 60 / (2 * math.pi):.0f} RPM no-load speed")  # fmt: skip
         return out

@@ -410,6 +410,11 @@ def therapy(
         raise ValueError(f"--plant must be 'model' or 'mujoco', got {plant!r}")
     g = geometry.load_geometry(geometry_name)
     faults = tuple(parse_fault(f) for f in (inject_fault or []))
+    if out is not None:
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ValueError(f"--out {str(out)!r} cannot be created: {exc.strerror}") from None
     act = ScrewActuator(transmission=transmission)
     gains = ControllerGains(period=period_ms * 1e-3)
     m, ref, prog = _reference_from_options(g, programme_file, profile, mode, movement, positive_deg, negative_deg,

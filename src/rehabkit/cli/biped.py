@@ -28,7 +28,7 @@ SexOpt = Annotated[str, typer.Option("--sex", help="male or female (de Leva's ta
 JOINTS = ("right_hip", "right_knee", "right_ankle", "left_hip", "left_knee", "left_ankle")
 
 
-def _vector(text: str, name: str) -> np.ndarray:
+def _vector(text: str, name: str, limit: float | None = None, unit: str = "", minimum: float | None = None):
     try:
         values = [float(v) for v in str(text).split(",")]
     except ValueError:
@@ -40,7 +40,16 @@ def _vector(text: str, name: str) -> np.ndarray:
     a = np.array(values)
     if not np.all(np.isfinite(a)):
         raise InvalidParameterError(f"{name} must be finite, got {text!r}")
+    if limit is not None and np.any(np.abs(a) > limit):
+        bad = float(a[np.argmax(np.abs(a))])
+        raise InvalidParameterError(f"{name} value {bad:g} is beyond the limit of +-{limit:g} {unit}".rstrip())
+    if minimum is not None and np.any(a < minimum):
+        raise InvalidParameterError(f"{name} value {float(a.min()):g} is below the limit {minimum:g} {unit}".rstrip())
     return a
+
+
+#: Bounds of the command line's inputs: joint rates (rad/s) and PD gains (N m/rad, N m s/rad).
+MAX_RATE, MAX_KP, MAX_KV = 1000.0, 1e5, 1e4
 
 
 def _model(model: str, height: float | None, mass: float | None, sex: str):
@@ -78,7 +87,7 @@ def dynamics(
     from rehabkit.mechanisms.biped.model import check_joint_angles
 
     m = _model(model, height_m, mass_kg, sex)
-    qv, qdv = _vector(q, "--q"), _vector(qd, "--qd")
+    qv, qdv = _vector(q, "--q"), _vector(qd, "--qd", MAX_RATE, "rad/s")
     if check_limits:
         check_joint_angles(m, qv)
     mass, h, g = dyn.dynamics_terms(m, qv, qdv, variant=variant)
@@ -153,15 +162,28 @@ def simulate(
 
     if experiment not in ("position", "gait"):
         raise InvalidParameterError(f"--experiment must be position or gait, got {experiment!r}")
+    if not (np.isfinite(cycles) and 1.0 / 6000.0 <= cycles <= 50):
+        raise InvalidParameterError(f"--cycles must be in [1/6000, 50] (at least two control periods), got {cycles}")
+    if not (np.isfinite(duration) and 0.002 <= duration <= 600):
+        raise InvalidParameterError(f"--duration must be in [0.002, 600] s, got {duration}")
+    points = _vector(set_points, "--set-points", 180.0, "deg")
     m = _model(model, height_m, mass_kg, sex)
+    from rehabkit.mechanisms.biped.model import check_joint_angles
+
+    check_joint_angles(m, np.radians(points))
     defaults = BipedGains()
     gains = BipedGains(
-        kp=tuple(_vector(kp, "--kp")) if kp else defaults.kp,
-        kv=tuple(_vector(kv, "--kv")) if kv else defaults.kv,
+        kp=tuple(_vector(kp, "--kp", MAX_KP, "N m/rad", minimum=0.0)) if kp else defaults.kp,
+        kv=tuple(_vector(kv, "--kv", MAX_KV, "N m s/rad", minimum=0.0)) if kv else defaults.kv,
         law=law,
     )
+    if out is not None:
+        try:
+            Path(out).mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise InvalidParameterError(f"--out {str(out)!r} cannot be created: {exc.strerror}") from None
     if experiment == "position":
-        run = position_experiment(m, tuple(_vector(set_points, "--set-points")), duration, gains=gains,
+        run = position_experiment(m, tuple(points), duration, gains=gains,
                                   motor_mode=motors, plant=plant)  # fmt: skip
     else:
         run = gait_experiment(m, cycles, gains=gains, motor_mode=motors, plant=plant)

@@ -17,6 +17,21 @@ from rehabkit.errors import InvalidParameterError
 
 app = typer.Typer(help="The spherical geared shoulder prosthesis.", no_args_is_help=True)
 
+#: The most starts one command runs: about 10 s of kinematic synthesis, about a minute of static synthesis.
+MAX_KINEMATIC_STARTS = 200_000
+MAX_STATIC_STARTS = 200
+
+
+def _prepare_out(out: Path | None) -> None:
+    """Make the output folder now, so that an unusable one is refused before a long run."""
+    if out is None:
+        return
+    try:
+        Path(out).mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InvalidParameterError(f"--out {str(out)!r} cannot be created: {exc.strerror}") from None
+
+
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object with unit-suffixed keys.")]
 OutOpt = Annotated[Path | None, typer.Option("--out", help="Write the 3D pictures (PNG, interactive HTML) here.")]
 SolutionOpt = Annotated[
@@ -44,8 +59,13 @@ def synthesize(
     kind: Annotated[str, typer.Option(help="kinematic (precision points) or static (gear ratios for the load).")] = (
         "kinematic"
     ),
-    seed: Annotated[int, typer.Option(help="Seed of the random starts (the same seed, the same solutions).")] = 0,
-    starts: Annotated[int | None, typer.Option(help="Random starts (default 64 kinematic, 4 static).", min=1)] = None,
+    seed: Annotated[
+        int, typer.Option(help="Seed of the random starts (the same seed, the same solutions).", min=0, max=2**32 - 1)
+    ] = 0,
+    starts: Annotated[
+        int | None,
+        typer.Option(help="Random starts (default 64 kinematic, 4 static; at most 200000 / 200).", min=1),
+    ] = None,
     formulation: Annotated[str, typer.Option(help="Static synthesis: corrected or thesis (as printed).")] = "corrected",
     right_angle_links: Annotated[
         bool, typer.Option("--right-angle-links", help="Static, thesis formulation: 90-deg links (its solution 4).")
@@ -56,6 +76,12 @@ def synthesize(
     """Synthesise the mechanism by displacement matrices (kinematic) or virtual work (static); the first solution."""
     from rehabkit.mechanisms.shoulder.scene import mechanism_scene
 
+    limit = {"kinematic": MAX_KINEMATIC_STARTS, "static": MAX_STATIC_STARTS}.get(kind)
+    if limit is not None and starts is not None and starts > limit:
+        raise InvalidParameterError(f"--starts {starts} is beyond the limit of {limit} for a {kind} synthesis")
+    if kind == "kinematic" and (formulation != "corrected" or right_angle_links):
+        raise InvalidParameterError("--formulation and --right-angle-links belong to --kind static")
+    _prepare_out(out)
     if kind == "kinematic":
         from rehabkit.mechanisms.shoulder.synthesis import synthesize_kinematic
 
@@ -106,8 +132,11 @@ def analyze(
     from rehabkit.mechanisms.shoulder.statics import LoadCase
 
     for name, value in (("phi", phi), ("eta", eta), ("mu", mu)):
-        if not math.isfinite(value):
-            raise InvalidParameterError(f"--{name} must be finite, got {value}")
+        if not (math.isfinite(value) and abs(value) <= 360.0):
+            raise InvalidParameterError(f"--{name} must be a finite angle within +-360 deg, got {value}")
+    for name, value, limit, unit in (("mass-kg", mass_kg, 1000.0, "kg"), ("lever-m", lever_m, 10.0, "m")):
+        if not (math.isfinite(value) and 0 < value <= limit):
+            raise InvalidParameterError(f"--{name} must be in (0, {limit:g}] {unit}, got {value}")
     g, thesis = _thesis_geometry(solution)
     ratios = GearRatios(*thesis.ratios) if thesis is not None else GearRatios()
     res = run(g, *np.radians([phi, eta, mu]), ratios=ratios, load=LoadCase(mass=mass_kg, lever=lever_m))

@@ -95,7 +95,7 @@ def _check_percent(p: ArrayLike, name: str = "gait-cycle percentage") -> NDArray
         raise InvalidParameterError(f"{name} must be finite, got {p!r}")
     if a.size and (a.min() < 0.0 or a.max() > 100.0):
         bad = float(a.min()) if a.min() < 0.0 else float(a.max())
-        raise InvalidParameterError(f"{name} must lie in [0, 100] %, got {bad:g} %")
+        raise InvalidParameterError(f"{name} must lie in [0, 100] %, got {bad:.15g} %")
     return a
 
 

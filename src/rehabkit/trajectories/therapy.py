@@ -57,7 +57,8 @@ class Movement:
         for key in ("positive", "negative"):
             v = getattr(self, key)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise InvalidParameterError(f"{self.name} amplitude '{key}' must be a finite angle >= 0, got {v!r}")
+                shown = f"{math.degrees(float(v)):.6g} deg" if isinstance(v, (int, float)) else repr(v)
+                raise InvalidParameterError(f"{self.name} amplitude '{key}' must be a finite angle >= 0, got {shown}")
         if self.positive == 0 and self.negative == 0:
             raise InvalidParameterError(f"{self.name}: both amplitudes are zero")
 
@@ -83,6 +84,10 @@ class AngleReference:
     angles: NDArray
     rates: NDArray
     accels: NDArray
+
+
+#: The longest session a programme may describe (s): two hours, 7.2 million 1-kHz samples.
+MAX_SESSION_S = 7200.0
 
 
 def _reference_from_profiles(profiles: dict[int, PiecewiseProfile], duration: float, dt: float) -> AngleReference:
@@ -151,6 +156,12 @@ class TherapyProgramme:
                     f"duration {self.duration:g} s is shorter than the {needed:g} s the repetitions need "
                     f"({self.repetitions} x {self.period:g} s + pauses + start delay)"
                 )
+        if self.total_duration > MAX_SESSION_S:
+            raise LimitExceededError(
+                f"session length {self.total_duration:.6g} s is beyond the limit of {MAX_SESSION_S:g} s (2 h): "
+                f"{self.repetitions} repetitions at {self.rate:g} rep/min"
+                + (f", duration {self.duration:g} s" if self.duration is not None else "")
+            )
 
     @property
     def period(self) -> float:

@@ -60,11 +60,11 @@ def test_position_control_is_globally_asymptotically_stable_v9(position_run, per
     assert np.all(np.abs(np.degrees(r.error[-1])) < 1e-3)
 
 
-@pytest.mark.parametrize("law, expected", [
-    ("4.3", (3.26, 3.80, 12.08)),  # damping on q': the velocity lag of about (Kv/Kp) q_d'
-    ("2.79", (0.08, 0.21, 0.15)),  # damping on the error
+@pytest.mark.parametrize("law, expected, torques", [
+    ("4.3", (3.26, 3.80, 12.08), (2.93, 1.94, 0.164)),  # damping on q': the velocity lag of about (Kv/Kp) q_d'
+    ("2.79", (0.08, 0.21, 0.15), (2.95, 1.95, 0.168)),  # damping on the error
 ])  # fmt: skip
-def test_gait_tracking_errors_of_both_printed_laws(law, expected):
+def test_gait_tracking_errors_of_both_printed_laws(law, expected, torques):
     """Max |error| over the 2nd cycle (spec §12.1 regression numbers of the continuous loop). The thesis's block
     model reports a max of about 4 deg and a min of about 0.2 deg (V13): law (4.3) has the 4-deg hip/knee level."""
     run = gait_experiment(cycles=2, gains=BipedGains(law=law))
@@ -73,7 +73,8 @@ def test_gait_tracking_errors_of_both_printed_laws(law, expected):
     for joint, value in zip(("right_hip", "right_knee", "right_ankle"), expected):
         assert worst[joint] == pytest.approx(value, rel=0.05, abs=0.01), joint
     peak = run.metrics["peak_torque_Nm"]
-    assert peak["right_hip"] == pytest.approx(2.94, abs=0.05) and peak["right_knee"] == pytest.approx(1.945, abs=0.02)
+    for joint, value in zip(("right_hip", "right_knee", "right_ankle"), torques):  # spec §12.1: 2.93-2.95 etc.
+        assert peak[joint] == pytest.approx(value, rel=0.01), joint
 
 
 def test_gait_legs_are_half_a_cycle_apart():

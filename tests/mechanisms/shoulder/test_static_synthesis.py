@@ -123,3 +123,19 @@ def test_bad_static_input_and_no_convergence():
     with pytest.raises(SynthesisConvergenceError, match=r"static synthesis \(corrected\) did not converge") as info:
         ss.synthesize_static(seed=0, n_starts=1, tolerance=1e-40)
     assert info.value.best_objective > 1e-40
+
+
+def test_the_corrected_synthesis_table_of_the_docs():
+    """docs/shoulder.md: synthesize_static(seed=0, n_starts=6) converges from 4 starts, and every solution holds
+    37.88 N m (a third of the 113.64 N m moment about a0 at e12) at its most loaded gear, the bound."""
+    import numpy as np
+
+    from rehabkit.mechanisms.shoulder.static_synthesis import synthesize_static
+
+    res = synthesize_static(seed=0, n_starts=6)
+    assert len(res.solutions) == 4
+    for s in res.solutions:
+        assert s.objective < 1e-10
+        assert np.max(np.abs(s.holding_torques)) == pytest.approx(37.88, abs=0.01)
+        np.testing.assert_allclose(s.holding_torques[0], 37.88, atol=0.01)  # at e12 every gear carries a third
+        assert np.max(np.abs(s.spur_reductions)) == pytest.approx(3788, rel=1e-3)

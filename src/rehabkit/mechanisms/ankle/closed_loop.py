@@ -373,7 +373,7 @@ def build_closed_loop(
     limits = SupervisorLimits() if limits is None else limits
     t = np.asarray(time, dtype=float)
     dt = gains.period
-    if t.ndim != 1 or t.size < 2 or not np.allclose(np.diff(t), dt, rtol=1e-9, atol=1e-12):
+    if t.ndim != 1 or t.size < 2 or not np.allclose(np.diff(t), dt, rtol=1e-6, atol=1e-12):
         raise InvalidParameterError(f"time must be a grid with the control period {dt} s")
     ref = _references(geometry, m, t, angles, rates, accels)
     n = t.size

@@ -82,7 +82,8 @@ class BipedGains:
         for key in ("kp", "kv"):
             v = np.asarray(getattr(self, key), dtype=float)
             if v.shape != (6,) or not np.all(np.isfinite(v)) or np.any(v < 0):
-                raise InvalidParameterError(f"gain {key} must be six finite values >= 0, got {getattr(self, key)!r}")
+                shown = ", ".join(f"{x:g}" for x in np.ravel(v))
+                raise InvalidParameterError(f"gain {key} must be six finite values >= 0, got ({shown})")
             object.__setattr__(self, key, tuple(float(x) for x in v))
         if not (math.isfinite(self.period) and 0 < self.period <= 0.01):
             raise InvalidParameterError(f"control period must be in (0, 10 ms], got {self.period!r} s")
@@ -228,6 +229,10 @@ class BipedRun:
 
     def motor_signals(self) -> list[MotorSignals]:
         """Per joint: voltage, current, motor torque and speed, electrical and mechanical power (option M1/M2)."""
+        with np.errstate(over="ignore", invalid="ignore"):
+            return self._motor_signals()
+
+    def _motor_signals(self) -> list[MotorSignals]:
         qdd = self.accelerations()
         if self.motor_mode == "actuated":  # the motor's own equation (B.42) with the voltage the controller sent
             out = []
@@ -294,7 +299,7 @@ def simulate(
         raise InvalidParameterError(f"joint-limit margin must be finite and >= 0 deg, got {limit_margin_deg!r}")
     t = np.asarray(time, dtype=float)
     dt = gains.period
-    if t.ndim != 1 or t.size < 2 or not np.allclose(np.diff(t), dt, rtol=1e-9, atol=1e-12):
+    if t.ndim != 1 or t.size < 2 or not np.allclose(np.diff(t), dt, rtol=1e-6, atol=1e-12):
         raise InvalidParameterError(f"time must be a grid with the control period {dt} s")
     ref = np.ascontiguousarray(np.concatenate([np.asarray(a, dtype=float).reshape(t.size, 6)
                                                for a in (q_ref, qd_ref, qdd_ref)], axis=1))  # fmt: skip
@@ -362,8 +367,34 @@ def settling_times(time: NDArray, q: NDArray, target: NDArray, start: NDArray, b
     return out - time[0]
 
 
+def _finite_only(value, found: list):
+    """``value`` with every non-finite number replaced by None (noted in ``found``)."""
+    if isinstance(value, dict):
+        return {k: _finite_only(v, found) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_finite_only(v, found) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        found.append(True)
+        return None
+    return value
+
+
+def _checked(metrics: dict) -> dict:
+    """A run that diverged (the supervisor stopped it) may leave overflowing numbers: they become null, and
+    ``diverged`` says so, rather than NaN in a report."""
+    found: list = []
+    out = _finite_only(metrics, found)
+    out["diverged"] = bool(found)
+    return out
+
+
 def run_metrics(run: BipedRun) -> dict:
     """Per-joint metrics in degrees, seconds, N m, V, A (keys carry their unit)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _checked(_run_metrics(run))
+
+
+def _run_metrics(run: BipedRun) -> dict:
     err = np.degrees(run.error)
     names = [n.replace(" ", "_") for n in JOINT_NAMES]
     out: dict = {
@@ -408,9 +439,13 @@ def position_experiment(
     settle = settling_times(run.time, run.q, target, np.zeros(6))
     names = [n.replace(" ", "_") for n in JOINT_NAMES]
     run.metrics["settling_time_s"] = dict(zip(names, [None if math.isnan(s) else float(s) for s in settle]))
-    overshoot = np.degrees(np.max(np.sign(target - 0.0)[None, :] * (run.q - target), axis=0))
+    with np.errstate(over="ignore", invalid="ignore"):
+        overshoot = np.degrees(np.max(np.sign(target - 0.0)[None, :] * (run.q - target), axis=0))
     run.metrics["overshoot_deg"] = dict(zip(names, np.maximum(overshoot, 0.0).tolist()))
     run.metrics["initial_torque_Nm"] = dict(zip(names, run.torque[0].tolist()))
+    diverged = run.metrics.pop("diverged")
+    run.metrics = _checked(run.metrics)
+    run.metrics["diverged"] = run.metrics["diverged"] or diverged
     return run
 
 
@@ -431,7 +466,11 @@ def gait_experiment(model: BipedModel | None = None, cycles: float = 2.0, **kwar
     run = simulate(model, t, q, qd, qdd, qd0=qd[0], experiment="gait", **kwargs)
     names = [n.replace(" ", "_") for n in JOINT_NAMES]
     last = run.time >= max(0.0, run.time[-1] - 12.0 + 1e-9)
-    err = np.degrees(np.abs(run.error[last]))
-    run.metrics["last_cycle_max_abs_error_deg"] = dict(zip(names, err.max(axis=0).tolist()))
-    run.metrics["last_cycle_rms_error_deg"] = dict(zip(names, np.sqrt(np.mean(err**2, axis=0)).tolist()))
+    with np.errstate(over="ignore", invalid="ignore"):
+        err = np.degrees(np.abs(run.error[last]))
+        run.metrics["last_cycle_max_abs_error_deg"] = dict(zip(names, err.max(axis=0).tolist()))
+        run.metrics["last_cycle_rms_error_deg"] = dict(zip(names, np.sqrt(np.mean(err**2, axis=0)).tolist()))
+    diverged = run.metrics.pop("diverged")
+    run.metrics = _checked(run.metrics)
+    run.metrics["diverged"] = run.metrics["diverged"] or diverged
     return run
