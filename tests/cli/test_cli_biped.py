@@ -83,3 +83,10 @@ def test_a_diverging_simulation_reports_null_not_nan(capsys):
     """Derivative gains beyond the 1-kHz hold's stability: the supervisor stops it; overflowing metrics are null."""
     p = run_json(capsys, "biped", "simulate", "--kv", "1e4,1e4,1e4,1e4,1e4,1e4", "--cycles", "0.1")
     assert p["stopped"] and p["stop_reason"] == "joint-limit" and p["diverged"]
+
+
+def test_the_command_lines_joint_keys_are_the_simulations():
+    from rehabkit.cli.biped import JOINTS
+    from rehabkit.mechanisms.biped.simulation import JOINT_KEYS
+
+    assert JOINTS == JOINT_KEYS

@@ -126,8 +126,8 @@ def create_app(results: str | Path | None = None, workers: int = 2, max_active: 
 
     @app.post("/api/ankle/therapy", status_code=202)
     def therapy(req: services.TherapyRequest):
-        services._therapy_setup(req)  # refuse a bad programme now (400/413), not in the job
-        job = jobs.submit("ankle-therapy", req.model_dump(), lambda j: services.run_therapy(req, j))
+        prepared = services.prepare_therapy(req)  # refuse a bad programme now (400/413), not in the job
+        job = jobs.submit("ankle-therapy", req.model_dump(), lambda j: services.run_therapy(req, j, prepared))
         return job.public()
 
     @app.post("/api/ankle/singularity")
@@ -140,16 +140,8 @@ def create_app(results: str | Path | None = None, workers: int = 2, max_active: 
 
     @app.post("/api/biped/simulate", status_code=202)
     def biped(req: services.BipedRequest):
-        services._biped_model(req)  # a person out of the table's range: 400 now
-        if req.experiment == "gait" and req.cycles > services.LIMITS["biped_cycles"]:
-            raise services.TooLongError(
-                f"{req.cycles:g} gait cycles are more than the console's {services.LIMITS['biped_cycles']:g}"
-            )
-        if req.experiment == "position" and req.duration_s > services.LIMITS["biped_duration_s"]:
-            raise services.TooLongError(
-                f"{req.duration_s:g} s is longer than the console's {services.LIMITS['biped_duration_s']:g} s"
-            )
-        job = jobs.submit("biped", req.model_dump(), lambda j: services.run_biped(req, j))
+        model = services.prepare_biped(req)  # too long (413) or a person out of the table's range (400): now
+        job = jobs.submit("biped", req.model_dump(), lambda j: services.run_biped(req, j, model))
         return job.public()
 
     try:

@@ -26,9 +26,11 @@ __all__ = [
     "ForwardKinematicsRequest",
     "BipedRequest",
     "validate_therapy",
+    "prepare_therapy",
     "run_therapy",
     "singularity",
     "forward_kinematics",
+    "prepare_biped",
     "run_biped",
 ]
 
@@ -153,7 +155,8 @@ def _listed(a: np.ndarray, digits: int = 6) -> list:
 # --- ankle therapy -------------------------------------------------------------------------------
 
 
-def _therapy_setup(req: TherapyRequest):
+def prepare_therapy(req: TherapyRequest):
+    """Geometry, programme, reference and sizing of a request, validated (raises on a bad or too long one)."""
     from rehabkit.mechanisms.ankle.geometry import load_geometry
     from rehabkit.mechanisms.ankle.session import validate_session
 
@@ -174,21 +177,22 @@ def _therapy_setup(req: TherapyRequest):
 def validate_therapy(req: TherapyRequest) -> dict:
     """The CLI's validation (range of motion, reachability, travel, motor): ``{"ok", "error", "sizing"}``."""
     try:
-        _, prog, ref, report = _therapy_setup(req)
+        _, prog, ref, report = prepare_therapy(req)
     except (InvalidParameterError, LimitExceededError) as exc:
         return {"ok": False, "error": str(exc), "sizing": None}
     return {"ok": True, "error": None, "sizing": report.as_dict(), "session_s": float(ref.time[-1] + 1e-3),
             "programme_toml": prog.to_toml()}  # fmt: skip
 
 
-def run_therapy(req: TherapyRequest, job: Job) -> dict:
-    from rehabkit.mechanisms.ankle.kinematics import platform_points
+def run_therapy(req: TherapyRequest, job: Job, prepared=None) -> dict:
+    """The therapy job; ``prepared`` is :func:`prepare_therapy`'s result when the caller validated already."""
+    from rehabkit.mechanisms.ankle.kinematics import platform_outline, platform_points
     from rehabkit.mechanisms.ankle.session import run_session
     from rehabkit.sim.record import atomic_write_text, write_csv
     from rehabkit.sim.safety import parse_fault
 
     job.report(0.05, "validating the programme")
-    g, prog, ref, report = _therapy_setup(req)
+    g, prog, ref, report = prepare_therapy(req) if prepared is None else prepared
     faults = (parse_fault(req.inject_fault),) if req.inject_fault else ()
     job.report(0.15, f"closed loop on the {req.plant} plant")
     session = run_session(g, prog.mode, ref, programme=prog, faults=faults, ignore_motor_limits=req.ignore_motor_limits,
@@ -221,12 +225,7 @@ def run_therapy(req: TherapyRequest, job: Job) -> dict:
     fidx = _downsample(r.time.size, LIMITS["frames"])
     pts = platform_points(g, r.platform_angles[fidx])  # (f, 2, 3): B1, B2
     guides = np.stack([g.guide_points(q) for q in r.state[fidx, :2]])  # (f, 2, 3): A1, A2
-    from rehabkit.core.rotations import rotation_from_angles
-    from rehabkit.mechanisms.ankle.kinematics import ROTATION_ORDER
-
-    half_x, length = abs(g.home_points[0, 0]) * 1.15, g.home_points[0, 2] * 1.15
-    corners = np.array([[-half_x, 0, 0], [half_x, 0, 0], [half_x, 0, length], [-half_x, 0, length]])
-    plates = np.einsum("fij,kj->fki", rotation_from_angles(r.platform_angles[fidx], ROTATION_ORDER), corners)
+    plates = platform_outline(g, r.platform_angles[fidx])
     frames = {"time_s": _listed(r.time[fidx], 3), "B_m": _listed(pts), "A_m": _listed(guides),
               "plate_m": _listed(plates), "post_m": [[0.0, -g.c - 0.02, 0.0], [0.0, 0.0, 0.0]]}  # fmt: skip
     job.report(0.95, "done")
@@ -274,9 +273,14 @@ def forward_kinematics(req: ForwardKinematicsRequest) -> dict:
 # --- biped ---------------------------------------------------------------------------------------------
 
 
-def _biped_model(req: BipedRequest):
+def prepare_biped(req: BipedRequest):
+    """The model of a biped request, after the console's limits (raises on a too long run or a bad person)."""
     from rehabkit.mechanisms.biped.model import load_biped
 
+    if req.experiment == "gait" and req.cycles > LIMITS["biped_cycles"]:
+        raise TooLongError(f"{req.cycles:g} gait cycles are more than the console's {LIMITS['biped_cycles']:g}")
+    if req.experiment == "position" and req.duration_s > LIMITS["biped_duration_s"]:
+        raise TooLongError(f"{req.duration_s:g} s is longer than the console's {LIMITS['biped_duration_s']:g} s")
     if (req.height_m is None) != (req.mass_kg is None):
         raise InvalidParameterError("a person needs both a height and a mass")
     if req.height_m is not None:
@@ -286,17 +290,14 @@ def _biped_model(req: BipedRequest):
     return load_biped()
 
 
-def run_biped(req: BipedRequest, job: Job) -> dict:
+def run_biped(req: BipedRequest, job: Job, model=None) -> dict:
+    """The biped job; ``model`` is :func:`prepare_biped`'s result when the caller validated already."""
     from rehabkit.mechanisms.biped.kinematics import joint_positions
-    from rehabkit.mechanisms.biped.simulation import BipedGains, gait_experiment, position_experiment
+    from rehabkit.mechanisms.biped.simulation import JOINT_KEYS, BipedGains, gait_experiment, position_experiment
     from rehabkit.sim.record import write_csv
 
-    if req.experiment == "gait" and req.cycles > LIMITS["biped_cycles"]:
-        raise TooLongError(f"{req.cycles:g} gait cycles are more than the console's {LIMITS['biped_cycles']:g}")
-    if req.experiment == "position" and req.duration_s > LIMITS["biped_duration_s"]:
-        raise TooLongError(f"{req.duration_s:g} s is longer than the console's {LIMITS['biped_duration_s']:g} s")
     job.report(0.05, "building the model")
-    model = _biped_model(req)
+    model = prepare_biped(req) if model is None else model
     defaults = BipedGains()
     gains = BipedGains(kp=tuple(req.kp) if req.kp else defaults.kp, kv=tuple(req.kv) if req.kv else defaults.kv,
                        law=req.law)  # fmt: skip
@@ -307,7 +308,7 @@ def run_biped(req: BipedRequest, job: Job) -> dict:
         run = gait_experiment(model, req.cycles, gains=gains, plant=req.plant)
     job.report(0.75, "writing the time series")
     deg = np.degrees
-    names = ("right_hip", "right_knee", "right_ankle", "left_hip", "left_knee", "left_ankle")
+    names = JOINT_KEYS
     cols = {"time_s": run.time}
     for k, n in enumerate(names):
         cols[f"{n}_ref_deg"] = deg(run.reference[:, k])

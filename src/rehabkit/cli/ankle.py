@@ -13,7 +13,7 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from rehabkit.cli.common import console, emit, table
+from rehabkit.cli.common import console, emit, prepare_out, table
 from rehabkit.mechanisms.ankle import fk_polynomial, geometry, kinematics, singularity, velocity
 
 app = typer.Typer(help="The 2-PUS+RR parallel ankle rehabilitation robot.", no_args_is_help=True)
@@ -410,11 +410,7 @@ def therapy(
         raise ValueError(f"--plant must be 'model' or 'mujoco', got {plant!r}")
     g = geometry.load_geometry(geometry_name)
     faults = tuple(parse_fault(f) for f in (inject_fault or []))
-    if out is not None:
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise ValueError(f"--out {str(out)!r} cannot be created: {exc.strerror}") from None
+    prepare_out(out)
     act = ScrewActuator(transmission=transmission)
     gains = ControllerGains(period=period_ms * 1e-3)
     m, ref, prog = _reference_from_options(g, programme_file, profile, mode, movement, positive_deg, negative_deg,

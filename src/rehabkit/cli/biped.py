@@ -14,7 +14,7 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from rehabkit.cli.common import console, emit, table
+from rehabkit.cli.common import console, emit, prepare_out, table
 from rehabkit.errors import InvalidParameterError
 
 app = typer.Typer(help="The fixed-hip 6-DOF biped gait simulator.", no_args_is_help=True)
@@ -25,7 +25,7 @@ HeightOpt = Annotated[float | None, typer.Option("--height-m", help="Build the l
 MassOpt = Annotated[float | None, typer.Option("--mass-kg", help="Build the legs from a person: body mass, kg.")]
 SexOpt = Annotated[str, typer.Option("--sex", help="male or female (de Leva's tables).")]
 
-JOINTS = ("right_hip", "right_knee", "right_ankle", "left_hip", "left_knee", "left_ankle")
+JOINTS = ("right_hip", "right_knee", "right_ankle", "left_hip", "left_knee", "left_ankle")  # = simulation.JOINT_KEYS
 
 
 def _vector(text: str, name: str, limit: float | None = None, unit: str = "", minimum: float | None = None):
@@ -177,11 +177,7 @@ def simulate(
         kv=tuple(_vector(kv, "--kv", MAX_KV, "N m s/rad", minimum=0.0)) if kv else defaults.kv,
         law=law,
     )
-    if out is not None:
-        try:
-            Path(out).mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise InvalidParameterError(f"--out {str(out)!r} cannot be created: {exc.strerror}") from None
+    prepare_out(out)
     if experiment == "position":
         run = position_experiment(m, tuple(points), duration, gains=gains,
                                   motor_mode=motors, plant=plant)  # fmt: skip

@@ -12,7 +12,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-__all__ = ["emit", "fail", "console", "finite_json", "table"]
+__all__ = ["emit", "fail", "console", "finite_json", "table", "prepare_out"]
 
 console = Console()
 
@@ -41,6 +41,20 @@ def emit(payload: dict, as_json: bool, render) -> None:
         sys.stdout.write(json.dumps(finite_json(payload)) + "\n")
     else:
         render(payload)
+
+
+def prepare_out(out) -> None:
+    """Make the ``--out`` folder now, so that an unusable one is refused before a long run."""
+    if out is None:
+        return
+    from pathlib import Path
+
+    from rehabkit.errors import InvalidParameterError
+
+    try:
+        Path(out).mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InvalidParameterError(f"--out {str(out)!r} cannot be created: {exc.strerror}") from None
 
 
 def fail(message: str) -> None:

@@ -12,7 +12,7 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from rehabkit.cli.common import console, emit, table
+from rehabkit.cli.common import console, emit, prepare_out, table
 from rehabkit.errors import InvalidParameterError
 
 app = typer.Typer(help="The spherical geared shoulder prosthesis.", no_args_is_help=True)
@@ -20,16 +20,6 @@ app = typer.Typer(help="The spherical geared shoulder prosthesis.", no_args_is_h
 #: The most starts one command runs: about 10 s of kinematic synthesis, about a minute of static synthesis.
 MAX_KINEMATIC_STARTS = 200_000
 MAX_STATIC_STARTS = 200
-
-
-def _prepare_out(out: Path | None) -> None:
-    """Make the output folder now, so that an unusable one is refused before a long run."""
-    if out is None:
-        return
-    try:
-        Path(out).mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InvalidParameterError(f"--out {str(out)!r} cannot be created: {exc.strerror}") from None
 
 
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object with unit-suffixed keys.")]
@@ -81,7 +71,7 @@ def synthesize(
         raise InvalidParameterError(f"--starts {starts} is beyond the limit of {limit} for a {kind} synthesis")
     if kind == "kinematic" and (formulation != "corrected" or right_angle_links):
         raise InvalidParameterError("--formulation and --right-angle-links belong to --kind static")
-    _prepare_out(out)
+    prepare_out(out)
     if kind == "kinematic":
         from rehabkit.mechanisms.shoulder.synthesis import synthesize_kinematic
 

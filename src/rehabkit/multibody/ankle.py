@@ -262,7 +262,7 @@ def set_ankle_pose(mm: MujocoModel, angles, rates=None) -> None:
 from numba import njit  # noqa: E402
 
 from rehabkit.mechanisms.ankle.kinematics import _rotate_mode  # noqa: E402
-from rehabkit.mechanisms.ankle.plant import det_a_of_pose  # noqa: E402
+from rehabkit.mechanisms.ankle.plant import det_a_of_pose, passive_torque_value  # noqa: E402
 from rehabkit.multibody.engine import mujoco_library  # noqa: E402
 
 _MJ_STEP = mujoco_library().mj_step
@@ -290,14 +290,10 @@ def mujoco_ankle_plant_step(t, dt, x, u, params, work, aux):
         if t >= stall_time[j] and not eq_active[idx[_I_SEIZE + j]]:  # a seized actuator: lock the slider
             eq_data[idx[_I_SEIZE + j], 0] = qpos[idx[_I_SLIDER_QPOS + j]]
             eq_active[idx[_I_SEIZE + j]] = True
-    psi_x = qpos[idx[_I_SECOND]] if mode == 1 else 0.0
-    deg = psi_x * 180.0 / math.pi
-    mp_value = 0.0
-    for coef in mp_coeffs:
-        mp_value = mp_value * deg + coef
-    xfrc[idx[_I_BODY], 3] = passive * mp_value  # about X, as in the statics (4.79)
     worst = 0.0
     for _ in range(substeps):
+        psi_x = qpos[idx[_I_SECOND]] if mode == 1 else 0.0  # M_P follows psi_x from step to step
+        xfrc[idx[_I_BODY], 3] = passive * passive_torque_value(mp_coeffs, psi_x)  # about X, as in (4.79)
         _MJ_STEP(mp, dp)
         for i in range(2):  # the closure error at the start of each MuJoCo step
             s_b, s_r = idx[_I_SITES + i], idx[_I_SITES + 2 + i]
@@ -306,12 +302,6 @@ def mujoco_ankle_plant_step(t, dt, x, u, params, work, aux):
                 dd = site_xpos[s_b, k] - site_xpos[s_r, k]
                 e += dd * dd
             worst = max(worst, math.sqrt(e))
-        if mode == 1 and substeps > 1:  # M_P follows psi_x within the period
-            deg = qpos[idx[_I_SECOND]] * 180.0 / math.pi
-            mp_value = 0.0
-            for coef in mp_coeffs:
-                mp_value = mp_value * deg + coef
-            xfrc[idx[_I_BODY], 3] = passive * mp_value
     aux[11] = worst
     finite = True
     for j in range(2):

@@ -36,16 +36,13 @@ def _mujoco_images(mm, poses, size):
 
 
 def _draw_matplotlib(ax, geometry, mode, pose):
-    from rehabkit.core.rotations import rotation_from_angles
-    from rehabkit.mechanisms.ankle.kinematics import ROTATION_ORDER, platform_points, solve_inverse_kinematics
+    from rehabkit.mechanisms.ankle.kinematics import platform_outline, platform_points, solve_inverse_kinematics
 
     pts = platform_points(geometry, pose)
     q = solve_inverse_kinematics(geometry, mode, pose, allow_beyond_range=True)
     guide = geometry.guide_points(q)
-    rot = rotation_from_angles(np.asarray(pose, dtype=float), ROTATION_ORDER)
-    half_x, length = abs(geometry.home_points[0, 0]) * 1.15, geometry.home_points[0, 2] * 1.15
-    corners = np.array([[-half_x, 0, 0], [half_x, 0, 0], [half_x, 0, length], [-half_x, 0, length], [-half_x, 0, 0]])
-    plate = corners @ rot.T
+    outline = platform_outline(geometry, pose)
+    plate = np.vstack([outline, outline[:1]])  # closed
 
     def xyz(p):  # draw with the post (Y) up
         p = np.atleast_2d(p)

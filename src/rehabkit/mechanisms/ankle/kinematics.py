@@ -41,6 +41,7 @@ from rehabkit.mechanisms.ankle.geometry import (
 __all__ = [
     "ROTATION_ORDER",
     "platform_points",
+    "platform_outline",
     "leg_radicands",
     "solve_inverse_kinematics",
     "inverse_velocity_by_derivative",
@@ -63,6 +64,14 @@ def platform_points(geometry: AnkleGeometry, angles: ArrayLike) -> NDArray:
     """``(..., 2, 3)`` platform points ``B_i = R(psi) B_i(home)``, eq. (4.50)."""
     r = rotation_from_angles(angles, ROTATION_ORDER)
     return np.einsum("...ij,kj->...ki", r, geometry.home_points)
+
+
+def platform_outline(geometry: AnkleGeometry, angles: ArrayLike) -> NDArray:
+    """``(..., 4, 3)`` corners of the foot plate, for drawing: a rectangle in the platform's plane (Y = 0 at
+    home) from O forward past the platform points, 15 % wider and longer than they span, rotated by R(psi)."""
+    half_x, length = abs(geometry.home_points[0, 0]) * 1.15, geometry.home_points[0, 2] * 1.15
+    corners = np.array([[-half_x, 0, 0], [half_x, 0, 0], [half_x, 0, length], [-half_x, 0, length]])
+    return np.einsum("...ij,kj->...ki", rotation_from_angles(angles, ROTATION_ORDER), corners)
 
 
 def _offsets(geometry: AnkleGeometry, points: NDArray) -> tuple[NDArray, NDArray]:

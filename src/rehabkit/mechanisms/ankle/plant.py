@@ -74,6 +74,16 @@ def _moment_columns(pts, q, guide_x, c, rods, mode):
 
 
 @njit(cache=True, inline="always")
+def passive_torque_value(mp_coeffs, psi_x):
+    """M_P(psi_x) (N m) of eq. (4.79)/(6.31): the polynomial ``mp_coeffs`` (highest power first) in degrees."""
+    deg = psi_x * 180.0 / math.pi
+    mp = 0.0
+    for coef in mp_coeffs:
+        mp = mp * deg + coef
+    return mp
+
+
+@njit(cache=True, inline="always")
 def platform_load(pts, psi, q, guide_x, c, rods, mode, mp_coeffs, passive, g5_local, m5, gravity, xi):
     """Carriage loads ``xi`` (2,) for platform points ``pts`` (2, 3) and angles ``psi``; returns det A.
 
@@ -96,11 +106,7 @@ def platform_load(pts, psi, q, guide_x, c, rods, mode, mp_coeffs, passive, g5_lo
     gy = g5_local[0] * pts[0, 1] + g5_local[1] * pts[1, 1] + g5_local[2] * cy
     gz = g5_local[0] * pts[0, 2] + g5_local[1] * pts[1, 2] + g5_local[2] * cz
     w0, w1, w2 = _cross(gx, gy, gz, m5 * gravity[0], m5 * gravity[1], m5 * gravity[2])
-    deg = psi[0] * 180.0 / math.pi
-    mp = 0.0
-    for coef in mp_coeffs:
-        mp = mp * deg + coef
-    r0, r1, r2 = -(passive * mp + w0), -w1, -w2
+    r0, r1, r2 = -(passive * passive_torque_value(mp_coeffs, psi[0]) + w0), -w1, -w2
     # Cramer's rule on [a | b | n] (f1, f2, tau) = r
     det3 = a0 * (b1 * n2 - b2 * n1) - b0 * (a1 * n2 - a2 * n1) + n0 * (a1 * b2 - a2 * b1)
     f1 = (r0 * (b1 * n2 - b2 * n1) - b0 * (r1 * n2 - r2 * n1) + n0 * (r1 * b2 - r2 * b1)) / det3

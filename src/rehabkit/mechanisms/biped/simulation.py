@@ -53,7 +53,11 @@ __all__ = [
     "gait_experiment",
     "POSITION_SET_POINTS_DEG",
     "settling_times",
+    "JOINT_KEYS",
 ]
+
+#: The joints as metric keys: right_hip, right_knee, ... left_ankle.
+JOINT_KEYS = tuple(n.replace(" ", "_") for n in JOINT_NAMES)
 
 #: Experiment 1 set-points (deg): right leg to flexion, left leg to extension (thesis §5.2.1, Table 5.2).
 POSITION_SET_POINTS_DEG = (90.0, 0.0, 20.0, -15.0, -90.0, -25.0)
@@ -384,7 +388,7 @@ def _checked(metrics: dict) -> dict:
     ``diverged`` says so, rather than NaN in a report."""
     found: list = []
     out = _finite_only(metrics, found)
-    out["diverged"] = bool(found)
+    out["diverged"] = bool(found) or bool(metrics.get("diverged", False))
     return out
 
 
@@ -396,7 +400,7 @@ def run_metrics(run: BipedRun) -> dict:
 
 def _run_metrics(run: BipedRun) -> dict:
     err = np.degrees(run.error)
-    names = [n.replace(" ", "_") for n in JOINT_NAMES]
+    names = JOINT_KEYS
     out: dict = {
         "experiment": run.experiment,
         "duration_s": float(run.time[-1] - run.time[0] + (run.time[1] - run.time[0])) if run.time.size > 1 else 0.0,
@@ -437,15 +441,13 @@ def position_experiment(
     zeros = np.zeros((t.size, 6))
     run = simulate(model, t, q_ref, zeros, zeros, q0=np.zeros(6), experiment="position", **kwargs)
     settle = settling_times(run.time, run.q, target, np.zeros(6))
-    names = [n.replace(" ", "_") for n in JOINT_NAMES]
+    names = JOINT_KEYS
     run.metrics["settling_time_s"] = dict(zip(names, [None if math.isnan(s) else float(s) for s in settle]))
     with np.errstate(over="ignore", invalid="ignore"):
         overshoot = np.degrees(np.max(np.sign(target - 0.0)[None, :] * (run.q - target), axis=0))
     run.metrics["overshoot_deg"] = dict(zip(names, np.maximum(overshoot, 0.0).tolist()))
     run.metrics["initial_torque_Nm"] = dict(zip(names, run.torque[0].tolist()))
-    diverged = run.metrics.pop("diverged")
     run.metrics = _checked(run.metrics)
-    run.metrics["diverged"] = run.metrics["diverged"] or diverged
     return run
 
 
@@ -464,13 +466,11 @@ def gait_experiment(model: BipedModel | None = None, cycles: float = 2.0, **kwar
     t = np.arange(0.0, 12.0 * cycles, gains.period)
     q, qd, qdd = gait_reference(t)
     run = simulate(model, t, q, qd, qdd, qd0=qd[0], experiment="gait", **kwargs)
-    names = [n.replace(" ", "_") for n in JOINT_NAMES]
+    names = JOINT_KEYS
     last = run.time >= max(0.0, run.time[-1] - 12.0 + 1e-9)
     with np.errstate(over="ignore", invalid="ignore"):
         err = np.degrees(np.abs(run.error[last]))
         run.metrics["last_cycle_max_abs_error_deg"] = dict(zip(names, err.max(axis=0).tolist()))
         run.metrics["last_cycle_rms_error_deg"] = dict(zip(names, np.sqrt(np.mean(err**2, axis=0)).tolist()))
-    diverged = run.metrics.pop("diverged")
     run.metrics = _checked(run.metrics)
-    run.metrics["diverged"] = run.metrics["diverged"] or diverged
     return run
