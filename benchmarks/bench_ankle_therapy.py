@@ -11,8 +11,9 @@ Baseline: the same closed loop as a user would write it with python-control:
 one discrete-time ``control.nlsys`` (dt = 1 ms) whose update function calls
 the very same compiled components (sensor, controller, supervisor, plant
 step), simulated with ``control.input_output_response`` over the slider
-references. It runs on a shorter session (``--baseline-seconds``) and its rate
-is extrapolated; both produce the same trajectory (checked below).
+references, by default over the same 60-s session (``--baseline-seconds``: a
+shorter one has a larger share of fixed cost); both produce the same trajectory
+(checked below).
 
 Run: ``python benchmarks/bench_ankle_therapy.py`` (one core; medians).
 """
@@ -104,7 +105,7 @@ def median_time(fn, repeats):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=60.0)
-    parser.add_argument("--baseline-seconds", type=float, default=10.0)
+    parser.add_argument("--baseline-seconds", type=float, default=60.0)
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     g = load_geometry("prototype")
