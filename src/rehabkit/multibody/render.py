@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rehabkit.viz.singularity import save_figure
+from rehabkit.io import save_figure
 
 __all__ = ["ankle_frames"]
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rehabkit.viz.singularity import save_figure
+from rehabkit.io import atomic_write_with, save_figure
 
 __all__ = ["plot_biped_run", "animate_biped"]
 
@@ -137,8 +137,8 @@ def animate_biped(run, path: str | Path, fps: int = 10, max_frames: int = 150) -
         return (*lines, *ghosts, title)
 
     anim = FuncAnimation(fig, draw, frames=idx.size, blit=True)
-    tmp = path.with_name(path.name + ".part.gif")
-    anim.save(tmp, writer=PillowWriter(fps=fps))
-    plt.close(fig)
-    tmp.replace(path)
+    try:
+        atomic_write_with(path, lambda tmp: anim.save(tmp, writer=PillowWriter(fps=fps)))
+    finally:
+        plt.close(fig)
     return path

@@ -6,8 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rehabkit.sim.record import atomic_write_text
-from rehabkit.viz.singularity import save_figure
+from rehabkit.io import atomic_write_text, save_figure
 
 __all__ = ["plot_mechanism_png", "mechanism_html"]
 

@@ -2,32 +2,16 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from rehabkit.io import save_figure
 from rehabkit.mechanisms.ankle.singularity import SingularityMap
 
-__all__ = ["plot_singularity_maps", "save_figure"]
+__all__ = ["plot_singularity_maps"]
 
 _GREEK = {"psi_x": r"$\psi_x$", "psi_y": r"$\psi_y$", "psi_z": r"$\psi_z$"}
-
-
-def save_figure(fig, path: str | Path, dpi: int = 130) -> Path:
-    """Write ``fig`` to ``path`` atomically (a partial file never replaces a good one)."""
-    target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix=target.suffix, dir=target.parent)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=dpi, bbox_inches="tight")
-        os.replace(tmp, target)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return target
 
 
 def plot_singularity_maps(maps: list[SingularityMap], path: str | Path) -> Path:

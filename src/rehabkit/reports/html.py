@@ -1,0 +1,67 @@
+"""Small self-contained HTML reports: a summary table, notes and embedded PNG figures."""
+
+from __future__ import annotations
+
+import base64
+import html
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+from rehabkit.io import atomic_write_text
+
+__all__ = ["write_html_report"]
+
+
+def write_html_report(
+    path: str | Path,
+    title: str,
+    summary: Mapping[str, object],
+    figures: Sequence[Path],
+    notes: Sequence[str] = (),
+) -> Path:
+    """Write a self-contained HTML page: ``notes``, a table of ``summary`` and the ``figures`` embedded as PNG.
+
+    Parameters
+    ----------
+    path : str or Path
+        The page to write (atomically).
+    title : str
+        The page's title and heading.
+    summary : mapping
+        Rows of the table, ``name -> value``; floats are shown with 6 significant digits.
+    figures : sequence of Path
+        PNG files, embedded as data URIs (the page needs no other file).
+    notes : sequence of str
+        Paragraphs shown above the table.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    rows = "".join(
+        f"<tr><th>{html.escape(str(k))}</th><td>{html.escape(_fmt(v))}</td></tr>" for k, v in summary.items()
+    )
+    imgs = []
+    for fig in figures:
+        data = base64.b64encode(Path(fig).read_bytes()).decode("ascii")
+        name = Path(fig).stem
+        imgs.append(
+            f'<figure><img alt="{html.escape(name)}" src="data:image/png;base64,{data}">'
+            f"<figcaption>{html.escape(name.replace('_', ' '))}</figcaption></figure>"
+        )
+    note_html = "".join(f"<p>{html.escape(n)}</p>" for n in notes)
+    page = f"""<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>{html.escape(title)}</title>
+<style>body{{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}}
+table{{border-collapse:collapse}}th,td{{border:1px solid #ccc;padding:4px 8px;text-align:left}}
+img{{max-width:100%}}figure{{margin:1.5em 0}}</style></head>
+<body><h1>{html.escape(title)}</h1>{note_html}<table>{rows}</table>{"".join(imgs)}</body></html>
+"""
+    return atomic_write_text(path, page)
+
+
+def _fmt(v: object) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return str(v)
