@@ -30,7 +30,7 @@ from rehabkit.mechanisms.ankle.fk_polynomial import (  # noqa: E402
     REAL_TOLERANCE,
     solve_forward_displacement_batch,
 )
-from rehabkit.mechanisms.ankle.geometry import load_geometry  # noqa: E402
+from rehabkit.mechanisms.ankle.geometry import load_ankle  # noqa: E402
 from rehabkit.mechanisms.ankle.kinematics import (  # noqa: E402
     leg_radicands,
     platform_points,
@@ -93,7 +93,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
 
-    g = load_geometry("prototype")
+    g = load_ankle("prototype")
     poses = sample_poses(g, args.n)
     q = solve_inverse_kinematics(g, 1, poses)
     ell = g.characteristic_length

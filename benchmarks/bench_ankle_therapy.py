@@ -33,7 +33,7 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 from rehabkit.mechanisms.ankle.closed_loop import build_closed_loop, run_closed_loop  # noqa: E402
-from rehabkit.mechanisms.ankle.geometry import load_geometry  # noqa: E402
+from rehabkit.mechanisms.ankle.geometry import load_ankle  # noqa: E402
 from rehabkit.trajectories.therapy import Movement, TherapyProgramme  # noqa: E402
 
 
@@ -108,7 +108,7 @@ def main() -> None:
     parser.add_argument("--baseline-seconds", type=float, default=60.0)
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
-    g = load_geometry("prototype")
+    g = load_ankle("prototype")
     ref = programme(args.seconds).reference()
     run_ours(g, programme(13.0).reference())  # compile / load the numba cache
     t_ours, result = median_time(lambda: run_ours(g, ref), args.repeats)

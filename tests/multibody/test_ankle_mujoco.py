@@ -11,7 +11,7 @@ from numba import njit  # noqa: E402
 
 from rehabkit.mechanisms.ankle.closed_loop import run_closed_loop  # noqa: E402
 from rehabkit.mechanisms.ankle.dynamics import solve_inverse_dynamics  # noqa: E402
-from rehabkit.mechanisms.ankle.geometry import load_geometry  # noqa: E402
+from rehabkit.mechanisms.ankle.geometry import load_ankle  # noqa: E402
 from rehabkit.mechanisms.ankle.kinematics import solve_forward_kinematics  # noqa: E402
 from rehabkit.mechanisms.ankle.session import fastest_feasible_profile, run_session  # noqa: E402
 from rehabkit.mechanisms.ankle.sizing import size_actuators  # noqa: E402
@@ -24,7 +24,7 @@ from rehabkit.trajectories.therapy import Movement, TherapyProgramme, named_prof
 
 @pytest.fixture(scope="module")
 def prototype():
-    return load_geometry("prototype")
+    return load_ankle("prototype")
 
 
 def _full_inertia(model, data):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from rehabkit.errors import InvalidParameterError, LimitExceededError
-from rehabkit.mechanisms.ankle.geometry import load_geometry
+from rehabkit.mechanisms.ankle.geometry import load_ankle
 from rehabkit.mechanisms.ankle.session import validate_session
 from rehabkit.trajectories.therapy import Movement, TherapyProgramme, named_profile
 
@@ -66,7 +66,7 @@ def test_bad_movement():
 
 
 def test_validation_before_running_names_the_limit():
-    g = load_geometry("prototype")
+    g = load_ankle("prototype")
     fast = _prog(rate=20.0)  # the thesis's 20 rep/min at 30/20 deg: too fast for the Pololu 37D
     with pytest.raises(LimitExceededError, match="RPM beyond the motor's 500 RPM free speed"):
         validate_session(g, 1, fast.reference(), fast)
@@ -80,7 +80,7 @@ def test_validation_before_running_names_the_limit():
 
 
 def test_sizing_flags_the_co_simulation_profile_spec_i30():
-    g = load_geometry("prototype")
+    g = load_ankle("prototype")
     mode, ref = named_profile("co-simulation")
     with pytest.raises(LimitExceededError, match="2796 RPM"):
         validate_session(g, mode, ref, allow_beyond_range=True)

@@ -98,9 +98,9 @@ class GeometryRequest(_Model):
 
     @classmethod
     def of(cls, name: str) -> GeometryRequest:
-        from rehabkit.mechanisms.ankle.geometry import load_geometry
+        from rehabkit.mechanisms.ankle.geometry import load_ankle
 
-        g = load_geometry(name)
+        g = load_ankle(name)
         return cls(**{f"{k}_mm": getattr(g, k) * 1e3 for k in ("b", "c", "d1", "d2", "e12", "e13", "e23")})
 
 
@@ -157,10 +157,10 @@ def _listed(a: np.ndarray, digits: int = 6) -> list:
 
 def prepare_therapy(req: TherapyRequest):
     """Geometry, programme, reference and sizing of a request, validated (raises on a bad or too long one)."""
-    from rehabkit.mechanisms.ankle.geometry import load_geometry
+    from rehabkit.mechanisms.ankle.geometry import load_ankle
     from rehabkit.mechanisms.ankle.session import validate_session
 
-    g = load_geometry(req.geometry)
+    g = load_ankle(req.geometry)
     prog = req.programme()
     ref = prog.reference()
     length = float(ref.time[-1] + 1e-3)

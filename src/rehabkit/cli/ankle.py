@@ -42,7 +42,7 @@ AccZ = _angle_opt("accel-z", "Second derivative of psi_z, deg/s^2")
 
 
 def _setup(geometry_name: str, mode: int):
-    g = geometry.load_geometry(geometry_name)
+    g = geometry.load_ankle(geometry_name)
     return g, geometry.check_mode(g, mode)
 
 
@@ -353,7 +353,7 @@ def sizing(
     """Speed, force, torque and voltage a trajectory needs, against the Pololu 37D 19:1 (thesis §5.3)."""
     from rehabkit.mechanisms.ankle.sizing import size_actuators
 
-    g = geometry.load_geometry(geometry_name)
+    g = geometry.load_ankle(geometry_name)
     m, ref, _ = _reference_from_options(g, programme_file, profile, mode, movement, positive_deg, negative_deg,
                                         repetitions, rate, pause, duration)  # fmt: skip
     report = size_actuators(g, geometry.check_mode(g, m), ref)
@@ -408,7 +408,7 @@ def therapy(
 
     if plant not in ("model", "mujoco"):
         raise ValueError(f"--plant must be 'model' or 'mujoco', got {plant!r}")
-    g = geometry.load_geometry(geometry_name)
+    g = geometry.load_ankle(geometry_name)
     faults = tuple(parse_fault(f) for f in (inject_fault or []))
     prepare_out(out)
     act = ScrewActuator(transmission=transmission)

@@ -28,14 +28,14 @@ def demo(
     if plant not in ("mujoco", "model"):
         raise ValueError(f"--plant must be mujoco or model, got {plant!r}")
     from rehabkit.mechanisms.ankle.fk_polynomial import solve_forward_displacement
-    from rehabkit.mechanisms.ankle.geometry import load_geometry
+    from rehabkit.mechanisms.ankle.geometry import load_ankle
     from rehabkit.mechanisms.ankle.kinematics import solve_inverse_kinematics
     from rehabkit.mechanisms.ankle.session import fastest_feasible_profile, run_session, save_session
     from rehabkit.mechanisms.ankle.singularity import singularity_map
     from rehabkit.trajectories.therapy import named_profile
     from rehabkit.viz.singularity import plot_singularity_maps
 
-    g = load_geometry("prototype")
+    g = load_ankle("prototype")
     console.rule("[bold]rehabkit demo: the 2-PUS+RR ankle rehabilitation robot (prototype geometry)")
     home = g.home_points * 1e3
     q_home = solve_inverse_kinematics(g, 1, np.zeros(3))

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import expm
 
 from rehabkit.errors import InvalidParameterError
@@ -59,11 +59,22 @@ def discretize_eso(zeta: float, omega_n: float, input_gain: float, period: float
     return e[:4, :4].copy(), e[:4, 4:].copy()
 
 
-@njit(cache=True, inline="always")
-def eso_step(z, ad, bd, x1, u):
-    """Advance the observer state ``z`` (4,) in place over one period with ``x1`` and ``u`` held."""
-    n0 = ad[0, 0] * z[0] + ad[0, 1] * z[1] + ad[0, 2] * z[2] + ad[0, 3] * z[3] + bd[0, 0] * x1 + bd[0, 1] * u
-    n1 = ad[1, 0] * z[0] + ad[1, 1] * z[1] + ad[1, 2] * z[2] + ad[1, 3] * z[3] + bd[1, 0] * x1 + bd[1, 1] * u
-    n2 = ad[2, 0] * z[0] + ad[2, 1] * z[1] + ad[2, 2] * z[2] + ad[2, 3] * z[3] + bd[2, 0] * x1 + bd[2, 1] * u
-    n3 = ad[3, 0] * z[0] + ad[3, 1] * z[1] + ad[3, 2] * z[2] + ad[3, 3] * z[3] + bd[3, 0] * x1 + bd[3, 1] * u
-    z[0], z[1], z[2], z[3] = n0, n1, n2, n3
+def eso_step(z: ArrayLike, ad: NDArray, bd: NDArray, x1: float, u: float) -> NDArray:
+    """One period of the discretised observer: ``z[k+1] = Ad z[k] + Bd [x1, u]`` (readable form).
+
+    Parameters
+    ----------
+    z : array_like, shape (4,)
+        ``(y1, y2, eta1, eta2)`` at the start of the period.
+    ad, bd : ndarray
+        :func:`discretize_eso`'s matrices.
+    x1, u : float
+        The measured position and the command, held over the period.
+
+    Returns
+    -------
+    ndarray, shape (4,)
+        The state at the end of the period. The loop runs the compiled, in-place twin
+        :func:`rehabkit.control._kernels.eso_step`.
+    """
+    return ad @ np.asarray(z, dtype=float) + bd @ np.array([x1, u], dtype=float)

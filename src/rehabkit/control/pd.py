@@ -16,9 +16,11 @@ from __future__ import annotations
 import enum
 
 import numpy as np
-from numba import njit
+from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["PDLaw", "TABLE_4_4", "pd_gravity_torque_into"]
+from rehabkit.errors import InvalidParameterError
+
+__all__ = ["PDLaw", "TABLE_4_4", "pd_gravity_torque"]
 
 
 class PDLaw(enum.IntEnum):
@@ -36,8 +38,6 @@ class PDLaw(enum.IntEnum):
         key = str(value).strip().lower()
         if key in names:
             return names[key]
-        from rehabkit.errors import InvalidParameterError
-
         raise InvalidParameterError(f"PD law must be one of {sorted(names)}, got {value!r}")
 
 
@@ -48,12 +48,41 @@ TABLE_4_4 = {
 }
 
 
-@njit(cache=True, inline="always")
-def pd_gravity_torque_into(q, qd, q_ref, qd_ref, kp, kv, law, gravity, tau):
-    """``tau[i] = Kp_i (q_d - q)_i + Kv_i (qd_d_i - qd_i or -qd_i) + g_i(q)`` (2.79) or (4.3).
+def pd_gravity_torque(
+    q: ArrayLike,
+    qd: ArrayLike,
+    q_ref: ArrayLike,
+    qd_ref: ArrayLike,
+    kp: ArrayLike,
+    kv: ArrayLike,
+    law: PDLaw | int,
+    gravity: ArrayLike,
+) -> NDArray:
+    """Joint torques of the PD + gravity law (2.79) or (4.3) (readable form).
 
-    ``gravity`` is g(q) evaluated by the caller (the model's gravity vector); ``law`` a :class:`PDLaw` value.
+    Parameters
+    ----------
+    q, qd : array_like
+        Joint angles (rad) and rates (rad/s).
+    q_ref, qd_ref : array_like
+        Their references.
+    kp, kv : array_like
+        Per-joint gains (N m/rad, N m s/rad), e.g. :data:`TABLE_4_4`.
+    law : PDLaw
+        ``ERROR_DAMPING`` (2.79) damps ``q_d' - q'``, ``VELOCITY_DAMPING`` (4.3) damps ``-q'``.
+    gravity : array_like
+        ``g(q)``, the model's gravity vector at ``q`` (N m).
+
+    Returns
+    -------
+    ndarray
+        ``tau`` (N m). The loop runs the compiled twin :func:`rehabkit.control._kernels.pd_gravity_torque_into`.
+
+    Examples
+    --------
+    >>> pd_gravity_torque([0.1], [0.0], [0.2], [1.0], [90.0], [12.0], PDLaw.ERROR_DAMPING, [0.5]).round(6).tolist()
+    [21.5]
     """
-    for i in range(q.shape[0]):
-        damping = (qd_ref[i] - qd[i]) if law == 0 else -qd[i]
-        tau[i] = kp[i] * (q_ref[i] - q[i]) + kv[i] * damping + gravity[i]
+    q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
+    damping = (np.asarray(qd_ref, dtype=float) - qd) if PDLaw(law) is PDLaw.ERROR_DAMPING else -qd
+    return np.asarray(kp) * (np.asarray(q_ref, dtype=float) - q) + np.asarray(kv) * damping + np.asarray(gravity)

@@ -42,16 +42,43 @@ over a 60-s session.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
+from numpy.typing import NDArray
 
 from rehabkit.actuators.dc_motor import ScrewActuator
-from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode, check_mode, check_pose
-from rehabkit.mechanisms.ankle.kinematics import platform_points, solve_inverse_kinematics
-from rehabkit.mechanisms.ankle.statics import GRAVITY, PROTOTYPE_MASSES, AnkleMassModel
-from rehabkit.multibody.engine import MujocoModel, check_timestep, mjcf_header, substeps_per_period
+from rehabkit.core.lazy import lazy_import
+from rehabkit.errors import InvalidParameterError
+from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, KinematicParams, OperatingMode, check_mode, check_pose
+from rehabkit.mechanisms.ankle.kinematics import platform_points, slider_motion, solve_inverse_kinematics
+from rehabkit.mechanisms.ankle.plant import PlantBuild, PlantStart, analytic_start
+from rehabkit.mechanisms.ankle.statics import GRAVITY, PASSIVE_TORQUE_COEFFICIENTS, PROTOTYPE_MASSES, AnkleMassModel
+from rehabkit.multibody.engine import (
+    MujocoModel,
+    check_timestep,
+    load_mujoco,
+    mj_step_address,
+    mjcf_header,
+    substeps_per_period,
+)
+from rehabkit.sim.loop import Component
 
-__all__ = ["ankle_mjcf", "build_ankle", "set_ankle_pose", "rod_frames", "TIMESTEP", "SOLIMP"]
+_kernels = lazy_import("rehabkit.multibody._ankle_kernels")
+
+__all__ = [
+    "ankle_mjcf",
+    "build_ankle",
+    "set_ankle_pose",
+    "rod_frames",
+    "TIMESTEP",
+    "SOLIMP",
+    "MujocoAnkleIndex",
+    "MujocoAnkleParams",
+    "MujocoAnkleWork",
+    "mujoco_plant_component",
+    "MujocoPlant",
+]
 
 #: MuJoCo's step (s): four per 1-ms control period (see the module docstring).
 TIMESTEP = 2.5e-4
@@ -110,8 +137,6 @@ def ankle_mjcf(
     m = check_mode(geometry, mode)
     lock = (m is OperatingMode.MODE_2) if lock_psi_y is None else bool(lock_psi_y)
     if lock and m is not OperatingMode.MODE_2:
-        from rehabkit.errors import InvalidParameterError
-
         raise InvalidParameterError("the psi_y lock belongs to mode 2 (the built robot's inversion/eversion mode)")
     act = ScrewActuator() if actuator is None else actuator
     p = act.p
@@ -192,7 +217,7 @@ def ankle_mjcf(
 
 def build_ankle(geometry: AnkleGeometry, mode=1, **kwargs) -> MujocoModel:
     """Compile :func:`ankle_mjcf` and record the joint, site and body indices the adapters need."""
-    import mujoco
+    mujoco = load_mujoco()
 
     xml = ankle_mjcf(geometry, mode, **kwargs)
     mm = MujocoModel.from_xml(xml)
@@ -218,7 +243,7 @@ def build_ankle(geometry: AnkleGeometry, mode=1, **kwargs) -> MujocoModel:
 
 def set_ankle_pose(mm: MujocoModel, angles, rates=None) -> None:
     """Put the model at platform angles (rad) with the sliders and rods assembled exactly (and the rates)."""
-    import mujoco
+    mujoco = load_mujoco()
 
     info = mm.info
     g, m = info["geometry"], info["mode"]
@@ -244,8 +269,6 @@ def set_ankle_pose(mm: MujocoModel, angles, rates=None) -> None:
         data.qpos[qa[f"u{i + 1}a"]] = t1
         data.qpos[qa[f"u{i + 1}b"]] = t2
     if rates is not None:
-        from rehabkit.mechanisms.ankle.kinematics import slider_motion
-
         r = np.asarray(rates, dtype=float)
         sm = slider_motion(g, m, a[None, :], r[None, :], np.zeros((1, 3)))[0]
         dq = info["dof"]
@@ -257,100 +280,94 @@ def set_ankle_pose(mm: MujocoModel, angles, rates=None) -> None:
     mujoco.mj_forward(mm.model, data)
 
 
-# --- the plant adapter: MuJoCo stepped from inside the compiled loop --------------------------------
-
-from numba import njit  # noqa: E402
-
-from rehabkit.mechanisms.ankle.kinematics import _rotate_mode  # noqa: E402
-from rehabkit.mechanisms.ankle.plant import det_a_of_pose, passive_torque_value  # noqa: E402
-from rehabkit.multibody.engine import mujoco_library  # noqa: E402
-
-_MJ_STEP = mujoco_library().mj_step
-
-# index layout of the adapter's ``idx`` array
-_I_SLIDER_QPOS, _I_SLIDER_DOF, _I_PSI_Y, _I_SECOND, _I_BODY, _I_SITES, _I_SEIZE = 0, 2, 4, 5, 6, 7, 11
+# --- the plant: MuJoCo stepped from inside the compiled loop ----------------------------------------
 
 
-@njit(cache=False)
-def mujoco_ankle_plant_step(t, dt, x, u, params, work, aux):
-    """One control period of the MuJoCo plant: voltages to the motors, M_P on the platform, ``mj_step``.
+class MujocoAnkleIndex(NamedTuple):
+    """Where the plant finds its joints, bodies, sites and equalities in MuJoCo's arrays."""
 
-    ``params``: (model address, data address, qpos, qvel, ctrl, xfrc_applied, site_xpos, qfrc_constraint,
-    eq_active, eq_data, idx, stall_time (2,), mp_coeffs, passive, home, guide_x, c, rods, mode, det_scale);
-    the arrays are views of the bindings' own ``mjData``/``mjModel`` buffers. ``work``: (pts (2, 3),).
-    Writes ``x`` = (q1, q2, q1', q2') after the step and ``aux`` 0-6 and 11 (see
-    :mod:`rehabkit.mechanisms.ankle.plant`); the loads are the constraint forces on the sliders during the
-    step, the closure error that at its start.
-    """
-    (mp, dp, qpos, qvel, ctrl, xfrc, site_xpos, qfrc_c, eq_active, eq_data, idx, stall_time, mp_coeffs, passive,
-     home, guide_x, c, rods, mode, det_scale, substeps) = params  # fmt: skip
-    pts = work[0]
-    for j in range(2):
-        ctrl[j] = u[j]
-        if t >= stall_time[j] and not eq_active[idx[_I_SEIZE + j]]:  # a seized actuator: lock the slider
-            eq_data[idx[_I_SEIZE + j], 0] = qpos[idx[_I_SLIDER_QPOS + j]]
-            eq_active[idx[_I_SEIZE + j]] = True
-    worst = 0.0
-    for _ in range(substeps):
-        psi_x = qpos[idx[_I_SECOND]] if mode == 1 else 0.0  # M_P follows psi_x from step to step
-        xfrc[idx[_I_BODY], 3] = passive * passive_torque_value(mp_coeffs, psi_x)  # about X, as in (4.79)
-        _MJ_STEP(mp, dp)
-        for i in range(2):  # the closure error at the start of each MuJoCo step
-            s_b, s_r = idx[_I_SITES + i], idx[_I_SITES + 2 + i]
-            e = 0.0
-            for k in range(3):
-                dd = site_xpos[s_b, k] - site_xpos[s_r, k]
-                e += dd * dd
-            worst = max(worst, math.sqrt(e))
-    aux[11] = worst
-    finite = True
-    for j in range(2):
-        x[j] = qpos[idx[_I_SLIDER_QPOS + j]]
-        x[2 + j] = qvel[idx[_I_SLIDER_DOF + j]]
-        aux[3 + j] = -qfrc_c[idx[_I_SLIDER_DOF + j]]
-        if not (math.isfinite(x[j]) and math.isfinite(x[2 + j])):
-            finite = False
-    a = qpos[idx[_I_PSI_Y]] if idx[_I_PSI_Y] >= 0 else 0.0
-    b = qpos[idx[_I_SECOND]]
-    aux[0] = b if mode == 1 else 0.0
-    aux[1] = a
-    aux[2] = b if mode == 2 else 0.0
-    k1 = 0 if mode == 1 else 1
-    ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
-    if mode == 1:  # _rotate_mode takes (psi_x, psi_y) in mode 1 and (psi_y, psi_z) in mode 2
-        ca, sa, cb, sb = cb, sb, ca, sa
-    for i in range(2):
-        p0, p1, p2, _, _, _, _, _, _ = _rotate_mode(k1, ca, sa, cb, sb, home[i, 0], home[i, 1], home[i, 2])
-        pts[i, 0], pts[i, 1], pts[i, 2] = p0, p1, p2
-    aux[5] = det_a_of_pose(pts, x[:2], guide_x, c, rods, mode) / det_scale
-    aux[6] = 0.0 if finite else 1.0
+    slider_qpos: NDArray  # (2,) qpos addresses of the sliders
+    slider_dof: NDArray  # (2,) their dof addresses
+    psi_y: int  # qpos address of psi_y, -1 when it is locked
+    second: int  # qpos address of the mode's second hinge (psi_x or psi_z)
+    platform_body: int
+    sites: NDArray  # (4,) B1, B2, rod_end1, rod_end2
+    seize: NDArray  # (2,) the equality constraints that seize each slider
 
 
-def mujoco_plant_args(mm: MujocoModel, faults_stall_time: np.ndarray, passive_torque: bool, det_scale: float,
-                      dt: float = 1e-3):  # fmt: skip
-    """``(plant_step, params, work)`` of :func:`mujoco_ankle_plant_step` for the loop."""
-    from rehabkit.mechanisms.ankle.statics import PASSIVE_TORQUE_COEFFICIENTS
+class MujocoAnkleParams(NamedTuple):
+    """The MuJoCo plant: addresses and views of the bindings' ``mjModel``/``mjData``, and the mechanism."""
 
+    step: int  # address of mj_step (engine.mj_step_address)
+    model: int  # address of the mjModel
+    data: int  # address of the mjData
+    qpos: NDArray
+    qvel: NDArray
+    ctrl: NDArray
+    xfrc_applied: NDArray
+    site_xpos: NDArray
+    qfrc_constraint: NDArray
+    eq_active: NDArray
+    eq_data: NDArray
+    index: MujocoAnkleIndex
+    stall_time: NDArray  # (2,)
+    mp_coeffs: NDArray  # M_P polynomial (4.79)
+    passive: float
+    kin: KinematicParams
+    det_scale: float
+    substeps: int  # MuJoCo steps per control period
+
+
+class MujocoAnkleWork(NamedTuple):
+    pts: NDArray  # (2, 3) platform points of the current pose
+
+
+def mujoco_plant_component(mm: MujocoModel, stall_time: NDArray, passive_torque: bool, det_scale: float,
+                           dt: float = 1e-3) -> Component:  # fmt: skip
+    """Parameters and work of the MuJoCo plant for the compiled loop (:func:`mujoco_ankle_plant_step`)."""
     info, data, model = mm.info, mm.data, mm.model
     g, m = info["geometry"], info["mode"]
     qa, dof = info["qpos"], info["dof"]
     second = "psi_x" if m is OperatingMode.MODE_1 else "psi_z"
-    idx = np.zeros(13, dtype=np.int64)
-    idx[_I_SLIDER_QPOS : _I_SLIDER_QPOS + 2] = [qa["slider1"], qa["slider2"]]
-    idx[_I_SLIDER_DOF : _I_SLIDER_DOF + 2] = [dof["slider1"], dof["slider2"]]
-    idx[_I_PSI_Y] = qa.get("psi_y", -1)
-    idx[_I_SECOND] = qa[second]
-    idx[_I_BODY] = info["platform_body"]
     s = info["sites"]
-    idx[_I_SITES : _I_SITES + 4] = [s["B1"], s["B2"], s["rod_end1"], s["rod_end2"]]
-    idx[_I_SEIZE : _I_SEIZE + 2] = info["seize_eq"]
-    params = (
-        mm.model_address, mm.data_address, data.qpos, data.qvel, data.ctrl, data.xfrc_applied, data.site_xpos,
-        data.qfrc_constraint, data.eq_active, model.eq_data, idx, np.asarray(faults_stall_time, dtype=float),
-        np.array(PASSIVE_TORQUE_COEFFICIENTS), 1.0 if passive_torque else 0.0, g.home_points, g.guide_x, g.c,
-        g.rod_lengths, int(m), float(det_scale), substeps_per_period(model, dt),
+    index = MujocoAnkleIndex(
+        slider_qpos=np.array([qa["slider1"], qa["slider2"]], dtype=np.int64),
+        slider_dof=np.array([dof["slider1"], dof["slider2"]], dtype=np.int64),
+        psi_y=int(qa.get("psi_y", -1)),
+        second=int(qa[second]),
+        platform_body=int(info["platform_body"]),
+        sites=np.array([s["B1"], s["B2"], s["rod_end1"], s["rod_end2"]], dtype=np.int64),
+        seize=np.array(info["seize_eq"], dtype=np.int64),
+    )
+    params = MujocoAnkleParams(
+        step=mj_step_address(), model=mm.model_address, data=mm.data_address, qpos=data.qpos, qvel=data.qvel,
+        ctrl=data.ctrl, xfrc_applied=data.xfrc_applied, site_xpos=data.site_xpos,
+        qfrc_constraint=data.qfrc_constraint, eq_active=data.eq_active, eq_data=model.eq_data, index=index,
+        stall_time=np.asarray(stall_time, dtype=float), mp_coeffs=np.array(PASSIVE_TORQUE_COEFFICIENTS),
+        passive=1.0 if passive_torque else 0.0, kin=g.kinematic_params(m), det_scale=float(det_scale),
+        substeps=substeps_per_period(model, dt),
     )  # fmt: skip
-    return mujoco_ankle_plant_step, params, (np.zeros((2, 3)),)
+    return Component(params, MujocoAnkleWork(np.zeros((2, 3))))
 
 
-__all__ += ["mujoco_ankle_plant_step", "mujoco_plant_args"]
+class MujocoPlant:
+    """The MuJoCo multibody model of the ankle robot as a closed loop's plant (hand it to
+    :func:`rehabkit.mechanisms.ankle.closed_loop.run_closed_loop`).
+
+    The model is built from the run's geometry, mode, masses and actuator, assembled exactly at the
+    reference's first pose and at rest; the loop starts from the analytic plant's signals there.
+    """
+
+    name = "mujoco"
+
+    def build(self, start: PlantStart) -> PlantBuild:
+        """Compile the MJCF model for ``start`` and bind it to the loop kernel of the mode."""
+        _, x0, aux0 = analytic_start(start)  # the same start as the analytic plant
+        mm = build_ankle(start.geometry, start.mode, masses=start.masses, actuator=start.actuator)
+        set_ankle_pose(mm, start.first_pose)
+        component = mujoco_plant_component(mm, start.stall_time, start.passive_torque, start.det_scale, start.dt)
+        if start.mode is OperatingMode.MODE_2:
+            kernel = _kernels.advance_mujoco_mode_2_locked
+        else:
+            kernel = _kernels.advance_mujoco_mode_1
+        return PlantBuild(self.name, kernel, component, x0, aux0, keepalive=(mm,))

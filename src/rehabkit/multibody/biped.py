@@ -15,15 +15,28 @@ gear 1; MuJoCo integrates with RK4 at the control period divided by
 
 from __future__ import annotations
 
-import math
+from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numpy.typing import NDArray
 
+from rehabkit.core.lazy import lazy_import
 from rehabkit.mechanisms.biped.model import BipedModel
-from rehabkit.multibody.engine import MujocoModel, check_timestep, mjcf_header, mujoco_library, substeps_per_period
+from rehabkit.mechanisms.biped.simulation import BipedPlantBuild, BipedPlantStart
+from rehabkit.multibody.engine import (
+    MujocoModel,
+    check_timestep,
+    load_mujoco,
+    mj_step_address,
+    mjcf_header,
+    substeps_per_period,
+)
+from rehabkit.sim.loop import Component, NoWork
 
-__all__ = ["biped_mjcf", "build_biped", "set_biped_state", "mujoco_biped_plant_step", "mujoco_biped_plant_args"]
+_kernels = lazy_import("rehabkit.multibody._biped_kernels")
+
+__all__ = ["biped_mjcf", "build_biped", "set_biped_state", "MujocoBipedParams", "mujoco_biped_component",
+           "MujocoBipedPlant"]
 
 _JOINTS = ("hip", "knee", "ankle")
 _SIDES = (("right", 1.0), ("left", -1.0))
@@ -84,7 +97,7 @@ def biped_mjcf(model: BipedModel, timestep: float = 5e-4, armature=None, damping
 def build_biped(model: BipedModel, timestep: float = 5e-4, **motors) -> MujocoModel:
     """Compile :func:`biped_mjcf` (``motors``: its armature, damping, gear); ``info["qpos"]`` maps our joint
     order to MuJoCo's qpos addresses."""
-    import mujoco
+    mujoco = load_mujoco()
 
     mm = MujocoModel.from_xml(biped_mjcf(model, timestep, **motors))
     adr = []
@@ -98,7 +111,7 @@ def build_biped(model: BipedModel, timestep: float = 5e-4, **motors) -> MujocoMo
 
 def set_biped_state(mm: MujocoModel, q, qd=None) -> None:
     """Joint angles (and rates) in our order [right hip, knee, ankle, left ...], then ``mj_forward``."""
-    import mujoco
+    mujoco = load_mujoco()
 
     mujoco.mj_resetData(mm.model, mm.data)
     mm.data.qpos[mm.info["qpos"]] = np.asarray(q, dtype=float)
@@ -107,30 +120,37 @@ def set_biped_state(mm: MujocoModel, q, qd=None) -> None:
     mujoco.mj_forward(mm.model, mm.data)
 
 
-_MJ_STEP = mujoco_library().mj_step
+class MujocoBipedParams(NamedTuple):
+    """The MuJoCo plant of the biped: addresses and views of the bindings' ``mjModel``/``mjData``."""
+
+    step: int  # address of mj_step
+    model: int
+    data: int
+    qpos: NDArray
+    qvel: NDArray
+    ctrl: NDArray
+    qadr: NDArray  # (6,) qpos (= dof) addresses of our joints
+    substeps: int  # MuJoCo steps per control period
 
 
-@njit(cache=False)
-def mujoco_biped_plant_step(t, dt, x, u, params, work, aux):
-    """One control period on MuJoCo: joint torques ``u`` held for ``substeps`` RK4 steps; ``x`` = (q, q')."""
-    mp, dp, qpos, qvel, ctrl, qadr, substeps = params
-    for i in range(6):
-        ctrl[i] = u[i]
-    for _ in range(substeps):
-        _MJ_STEP(mp, dp)
-    ok = True
-    for i in range(6):
-        x[i] = qpos[qadr[i]]
-        x[6 + i] = qvel[qadr[i]]
-        if not (math.isfinite(x[i]) and math.isfinite(x[6 + i])):
-            ok = False
-    aux[0] = 0.0 if ok else 3.0
-
-
-def mujoco_biped_plant_args(mm: MujocoModel, dt: float):
-    """``(plant_step, params, work)`` for :func:`rehabkit.sim.loop.run_fixed_rate`; the period must be a whole
-    number of MuJoCo steps."""
+def mujoco_biped_component(mm: MujocoModel, dt: float) -> Component:
+    """Parameters and work of :func:`mujoco_biped_plant_step`; the period must be a whole number of MuJoCo steps."""
     n = substeps_per_period(mm.model, dt)
     d = mm.data
-    params = (mm.model_address, mm.data_address, d.qpos, d.qvel, d.ctrl, mm.info["qpos"], n)
-    return mujoco_biped_plant_step, params, (np.zeros(1),)
+    params = MujocoBipedParams(mj_step_address(), mm.model_address, mm.data_address, d.qpos, d.qvel, d.ctrl,
+                               np.asarray(mm.info["qpos"], dtype=np.int64), n)  # fmt: skip
+    return Component(params, NoWork())
+
+
+class MujocoBipedPlant:
+    """The biped's legs on MuJoCo as the plant of :func:`rehabkit.mechanisms.biped.simulation.simulate`: RK4 at
+    the control period divided by the substeps, the motors' reflected inertia and damping as armature and damping."""
+
+    name = "mujoco"
+
+    def build(self, start: BipedPlantStart) -> BipedPlantBuild:
+        mm = build_biped(start.model, start.dt / start.substeps, armature=start.extra_inertia,
+                         damping=start.extra_damping, gear=start.input_gain)  # fmt: skip
+        set_biped_state(mm, start.x0[:6], start.x0[6:])
+        return BipedPlantBuild(self.name, _kernels.advance_mujoco_biped, mujoco_biped_component(mm, start.dt),
+                               keepalive=(mm,))  # fmt: skip

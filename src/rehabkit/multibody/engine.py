@@ -2,12 +2,13 @@
 
 MuJoCo's Python bindings step a model with ``mujoco.mj_step(model, data)``;
 that costs a Python call per tick. The compiled closed loops of rehabkit
-(:func:`rehabkit.sim.loop.run_fixed_rate`) instead call the C function
-``mj_step`` of the very library the bindings load, through ``ctypes``, with
-the addresses of the bindings' own ``mjModel`` and ``mjData``, and read and
-write the state through NumPy views of the bindings' arrays (``data.qpos``,
-``data.ctrl``, ...). The simulation is the same (a test steps one model both
-ways and compares bit for bit); only the Python call per tick is gone.
+(:mod:`rehabkit.sim.loop`) instead call the C function ``mj_step`` of the very
+library the bindings load, through its address (:func:`mj_step_address`, bound
+when a plant is built, never at import), with the addresses of the bindings'
+own ``mjModel`` and ``mjData``, and read and write the state through NumPy
+views of the bindings' arrays (``data.qpos``, ``data.ctrl``, ...). The
+simulation is the same (a test steps one model both ways and compares bit for
+bit); only the Python call per tick is gone.
 
 A :class:`MujocoModel` keeps the model and its data alive for as long as
 compiled code holds their addresses.
@@ -17,11 +18,22 @@ from __future__ import annotations
 
 import ctypes
 import glob
+import math
 import os
 from dataclasses import dataclass, field
 from functools import lru_cache
 
-__all__ = ["MujocoModel", "mujoco_library", "load_mujoco", "mjcf_header", "check_timestep", "substeps_per_period"]
+from rehabkit.errors import InvalidParameterError
+
+__all__ = [
+    "MujocoModel",
+    "mujoco_library",
+    "mj_step_address",
+    "load_mujoco",
+    "mjcf_header",
+    "check_timestep",
+    "substeps_per_period",
+]
 
 
 def load_mujoco():
@@ -30,10 +42,8 @@ def load_mujoco():
     try:
         import mujoco
     except ImportError as exc:  # pragma: no cover - depends on the environment
-        from rehabkit.errors import InvalidParameterError
-
         raise InvalidParameterError(
-            "the multibody plant needs MuJoCo: pip install mujoco (or pip install 'rehabkit[mujoco]')"
+            "the multibody plant needs MuJoCo: pip install mujoco"
         ) from exc
     return mujoco
 
@@ -52,6 +62,11 @@ def mujoco_library() -> ctypes.CDLL:
         fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
         fn.restype = None
     return lib
+
+
+def mj_step_address() -> int:
+    """The address of ``mj_step`` in the ``libmujoco`` the bindings use, for compiled plants."""
+    return int(ctypes.cast(mujoco_library().mj_step, ctypes.c_void_p).value)
 
 
 @dataclass
@@ -98,11 +113,7 @@ def mjcf_header(name: str, timestep: float, integrator: str, gravity) -> str:
 
 def check_timestep(timestep: float) -> float:
     """A MuJoCo step in (0, 10 ms]."""
-    import math
-
     if not (math.isfinite(timestep) and 0 < timestep <= 0.01):
-        from rehabkit.errors import InvalidParameterError
-
         raise InvalidParameterError(f"MuJoCo timestep must be in (0, 10 ms], got {timestep!r} s")
     return float(timestep)
 
@@ -111,8 +122,6 @@ def substeps_per_period(model, dt: float) -> int:
     """MuJoCo steps per control period; the period must be a whole number of them."""
     n = dt / model.opt.timestep
     if abs(n - round(n)) > 1e-6 or round(n) < 1:
-        from rehabkit.errors import InvalidParameterError
-
         raise InvalidParameterError(
             f"the control period {dt * 1e3:g} ms must be a whole number of MuJoCo steps of "
             f"{model.opt.timestep * 1e3:g} ms"

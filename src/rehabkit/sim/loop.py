@@ -1,154 +1,294 @@
-"""A fixed-rate control loop with zero-order hold, compiled, deterministic, every signal recorded.
+"""A fixed-rate control loop with zero-order hold: compiled, deterministic, steppable, every signal recorded.
 
-Each tick k at ``t_k = k dt``:
+A loop is four components and a reference (python-control's ``NonlinearIOSystem`` has names for
+its signals; ours do too). Each tick k at ``t_k = k dt``:
 
-1. the **sensor** reads the plant state ``x`` into the measurement ``y`` and
-   reports a status (0 valid, otherwise a fault code: the reading is missing
-   or absurd);
-2. the **controller** computes the command ``u`` from ``y`` and the
-   reference row ``references[k]``, updating its own state (an observer);
-3. the **supervisor** checks the tick (measurement, command, reference,
-   plant signals) and returns 0 or a stop reason;
+1. the **sensor** reads the plant state ``x`` into the measurement ``y`` and reports a status
+   (0 valid, otherwise a fault code: the reading is missing or absurd);
+2. the **controller** computes the command ``u`` from ``y`` and the reference row ``references[k]``,
+   updating its own work (an observer's state);
+3. the **supervisor** checks the tick and returns a :class:`~rehabkit.sim.safety.StopReason`;
 4. everything is recorded;
-5. the **plant** advances its state over ``[t_k, t_k + dt]`` with ``u`` held
-   (zero-order hold), with whatever integrator it owns, and writes its
-   auxiliary signals (loads, derived quantities) for the next tick.
+5. the **plant** advances ``x`` over ``[t_k, t_k + dt]`` with ``u`` held (zero-order hold), with
+   whatever integrator it owns, and writes its auxiliary signals ``aux`` for the next tick.
 
-When the supervisor stops the run, the command ramps linearly from its value
-at the stop to zero over ``ramp_ticks`` ticks (the controller is bypassed),
-then the loop ends. The recording holds every tick up to the last.
+When the supervisor stops the run, the command ramps linearly from its value at the stop to zero
+over ``ramp_ticks`` ticks (the controller is bypassed), then the run ends.
 
-The components are numba-compiled functions passed as arguments, each with
-its parameters (a tuple or array) and mutable state (arrays). They must not
-allocate: compile them with ``@njit(cache=True, _nrt=False)``. Without the
-runtime, passing arrays and tuples of arrays costs no reference counting
-(atomic increments and decrements that otherwise took two thirds of the
-ankle loop's time); a component that allocates then fails to compile instead
-of slowing down.
+Model and data, as in Pinocchio: the immutable :class:`LoopModel` holds the period, the references
+and each component's named parameters; the mutable :class:`LoopData` holds the signals, each
+component's named work arrays, the counters and the preallocated record. A component is a compiled
+function over its parameters and work (``make_*`` functions in each mechanism build both):
 
 * ``plant_step(t, dt, x, u, params, work, aux)``
-* ``sensor(t, x, params, y) -> int``
-* ``controller(t, y, ref, params, state, u)``
-* ``supervisor(t, y, status, u, ref, aux, params, state) -> int``
+* ``sensor_read(t, x, params, work, y) -> int``
+* ``controller_update(t, y, ref, params, work, u)``
+* ``supervisor_check(t, y, status, u, ref, aux, params, work) -> StopReason``
 
-A reason code is a small positive integer whose meaning the caller defines.
+They must not allocate: compile them with ``@njit(cache=True, _nrt=False)``. The loop itself is
+:func:`rehabkit.sim._loop_kernels.advance`; a mechanism binds it to its components in a cached
+module-level kernel (see that module), and :class:`Loop` runs such a kernel. :meth:`Loop.advance`
+runs a given number of ticks and returns with all state kept, so a real-time driver can pace the
+loop tick by tick and exchange I/O between calls; the records are the same bits however the run is
+cut into calls.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple
+
 import numpy as np
-from numba import njit
+from numpy.typing import NDArray
 
-__all__ = ["run_fixed_rate"]
+from rehabkit.errors import InvalidParameterError
+from rehabkit.sim.record import Record, SignalNames
+from rehabkit.sim.safety import StopReason
+
+__all__ = ["Component", "NoWork", "LoopModel", "LoopData", "Loop", "make_loop", "loop_kernel"]
+
+# slots of LoopData.counters (the same constants as rehabkit.sim._loop_kernels)
+_TICK, _STOP_REASON, _STOP_TICK, _FINISHED = 0, 1, 2, 3
 
 
-def run_fixed_rate(
-    n_ticks,
-    dt,
-    ramp_ticks,
-    plant_step,
-    plant_params,
-    plant_work,
-    x,
-    aux,
-    sensor,
-    sensor_params,
-    y,
-    controller,
-    controller_params,
-    controller_state,
-    u,
-    supervisor,
-    supervisor_params,
-    supervisor_state,
-    references,
-    rec_x,
-    rec_y,
-    rec_u,
-    rec_aux,
-    rec_status,
-):
-    """Run up to ``n_ticks`` ticks; returns ``(ticks_recorded, stop_reason, stop_tick)``.
+class Component(NamedTuple):
+    """A loop component's named parameters (read-only in the loop) and work (its mutable arrays)."""
 
-    ``x``, ``aux``, ``y``, ``u`` are the initial plant state, plant signals,
-    measurement and command, updated in place. ``rec_*`` are preallocated
-    ``(n_ticks, dim)`` arrays (``rec_status`` ``(n_ticks,)``) filled tick by
-    tick. ``stop_reason`` is 0 when the run completed.
+    params: Any
+    work: Any
+
+
+class NoWork(NamedTuple):
+    """The parameters or work of a component that has none."""
+
+
+class LoopModel(NamedTuple):
+    """What a run is given: period (s), stop ramp (ticks), references ``(n_ticks, r)``, each component's params."""
+
+    dt: float
+    ramp_ticks: int
+    references: NDArray
+    plant: Any
+    sensor: Any
+    controller: Any
+    supervisor: Any
+
+
+class LoopData(NamedTuple):
+    """What a run changes: signals, each component's work, counters, and the record (``n_ticks`` rows).
+
+    ``counters`` = (next tick, stop reason, stop tick or -1, finished flag); ``u_stop`` holds the
+    command at a stop, from which the ramp starts.
     """
-    for name, rec in (("rec_x", rec_x), ("rec_y", rec_y), ("rec_u", rec_u), ("rec_aux", rec_aux),
-                      ("rec_status", rec_status), ("references", references)):  # fmt: skip
-        if rec.shape[0] < n_ticks:
-            raise ValueError(f"{name} has {rec.shape[0]} rows, fewer than the {n_ticks} ticks")
-    return _run_kernel(n_ticks, dt, ramp_ticks, plant_step, plant_params, plant_work, x, aux, sensor,
-                       sensor_params, y, controller, controller_params, controller_state, u, supervisor,
-                       supervisor_params, supervisor_state, references, rec_x, rec_y, rec_u, rec_aux,
-                       rec_status, np.zeros(u.shape[0]))  # fmt: skip
+
+    x: NDArray
+    aux: NDArray
+    y: NDArray
+    u: NDArray
+    u_stop: NDArray
+    counters: NDArray
+    plant: Any
+    sensor: Any
+    controller: Any
+    supervisor: Any
+    rec_x: NDArray
+    rec_y: NDArray
+    rec_u: NDArray
+    rec_aux: NDArray
+    rec_status: NDArray
 
 
-# Not cached: numba's cache keys a function that takes other compiled functions
-# as arguments by their dispatcher objects, and loading such an entry in a
-# later process can fail ("underlying object has vanished"). The components
-# themselves are cached; this driver compiles in about a second per process. It releases the GIL, so
-# runs in different threads (the console's jobs) proceed in parallel.
-@njit(cache=False, _nrt=False, nogil=True)
-def _run_kernel(
-    n_ticks,
-    dt,
-    ramp_ticks,
-    plant_step,
-    plant_params,
-    plant_work,
-    x,
-    aux,
-    sensor,
-    sensor_params,
-    y,
-    controller,
-    controller_params,
-    controller_state,
-    u,
-    supervisor,
-    supervisor_params,
-    supervisor_state,
-    references,
-    rec_x,
-    rec_y,
-    rec_u,
-    rec_aux,
-    rec_status,
-    u_stop,
-):
-    """The compiled loop of :func:`run_fixed_rate`; ``u_stop`` is scratch of the command's size."""
-    stop_reason = 0
-    stop_tick = -1
-    for k in range(n_ticks):
-        t = k * dt
-        status = sensor(t, x, sensor_params, y)
-        if stop_reason == 0:
-            controller(t, y, references[k], controller_params, controller_state, u)
-            reason = supervisor(t, y, status, u, references[k], aux, supervisor_params, supervisor_state)
-            if reason != 0:
-                stop_reason = reason
-                stop_tick = k
-                for i in range(u.shape[0]):
-                    u_stop[i] = u[i]
-        if stop_reason != 0:
-            elapsed = k - stop_tick
-            scale = 1.0 - elapsed / ramp_ticks if ramp_ticks > 0 else 0.0
-            if scale < 0.0:
-                scale = 0.0
-            for i in range(u.shape[0]):
-                u[i] = u_stop[i] * scale
-        for i in range(x.shape[0]):
-            rec_x[k, i] = x[i]
-        for i in range(y.shape[0]):
-            rec_y[k, i] = y[i]
-        for i in range(u.shape[0]):
-            rec_u[k, i] = u[i]
-        for i in range(aux.shape[0]):
-            rec_aux[k, i] = aux[i]
-        rec_status[k] = status
-        if stop_reason != 0 and k - stop_tick >= ramp_ticks:
-            return k + 1, stop_reason, stop_tick
-        plant_step(t, dt, x, u, plant_params, plant_work, aux)
-    return n_ticks, stop_reason, stop_tick
+LoopKernel = Callable[[LoopModel, LoopData, int], int]
+
+
+@dataclass
+class Loop:
+    """A closed loop ready to run: a compiled kernel with its model and data.
+
+    Examples
+    --------
+    Run a session in one call, or tick by tick (the records are identical)::
+
+        loop = build_closed_loop(...)       # e.g. rehabkit.mechanisms.ankle.closed_loop
+        while not loop.finished:
+            loop.advance(1)                 # exchange I/O with a device between calls
+        record = loop.record()
+    """
+
+    kernel: LoopKernel
+    model: LoopModel
+    data: LoopData
+    names: SignalNames
+    time: NDArray
+    keepalive: tuple = field(default=(), repr=False)  # objects whose memory the kernel reads (MuJoCo's model)
+    meta: dict = field(default_factory=dict)  # what the builder wants to remember about the run (plant, actuator)
+
+    @property
+    def n_ticks(self) -> int:
+        """The length of the reference: the most ticks the run can have."""
+        return int(self.model.references.shape[0])
+
+    @property
+    def tick(self) -> int:
+        """How many ticks have run (and are recorded)."""
+        return int(self.data.counters[_TICK])
+
+    @property
+    def finished(self) -> bool:
+        """True once the run has ended: all its ticks ran, or a stop's ramp completed."""
+        return bool(self.data.counters[_FINISHED])
+
+    @property
+    def stop_reason(self) -> StopReason:
+        """Why the supervisor stopped the run (``StopReason.NONE`` while it did not)."""
+        return StopReason(int(self.data.counters[_STOP_REASON]))
+
+    @property
+    def stop_tick(self) -> int | None:
+        """The tick at which the supervisor stopped the run, or None."""
+        k = int(self.data.counters[_STOP_TICK])
+        return k if k >= 0 else None
+
+    def advance(self, ticks: int) -> int:
+        """Run up to ``ticks`` more ticks (fewer if the run ends); returns how many ran.
+
+        Raises
+        ------
+        InvalidParameterError
+            If ``ticks`` is not a non-negative integer.
+        """
+        if isinstance(ticks, bool) or not isinstance(ticks, (int, np.integer)) or ticks < 0:
+            raise InvalidParameterError(f"ticks to advance must be an integer >= 0, got {ticks!r}")
+        return int(self.kernel(self.model, self.data, int(ticks)))
+
+    def run(self) -> Record:
+        """Run to the end and return the record."""
+        self.advance(self.n_ticks - self.tick)
+        return self.record()
+
+    def record(self) -> Record:
+        """The ticks recorded so far, as named columns (views of the loop's arrays, not copies)."""
+        n = self.tick
+        d = self.data
+        return Record(
+            time=self.time[:n],
+            state=d.rec_x[:n],
+            measured=d.rec_y[:n],
+            command=d.rec_u[:n],
+            aux=d.rec_aux[:n],
+            reference=self.model.references[:n],
+            status=d.rec_status[:n],
+            names=self.names,
+            stop_reason=self.stop_reason,
+            stop_tick=self.stop_tick,
+            dt=float(self.model.dt),
+        )
+
+
+def make_loop(
+    kernel: LoopKernel,
+    references: NDArray,
+    dt: float,
+    *,
+    plant: Component,
+    sensor: Component,
+    controller: Component,
+    supervisor: Component,
+    x0: NDArray,
+    aux0: NDArray,
+    names: SignalNames,
+    ramp_ticks: int = 1,
+    time: NDArray | None = None,
+    keepalive: tuple = (),
+    meta: dict | None = None,
+) -> Loop:
+    """Allocate a loop's data (signals, counters, record of ``len(references)`` ticks) and bind it to ``kernel``.
+
+    Parameters
+    ----------
+    kernel : callable
+        A compiled ``kernel(model, data, ticks) -> ticks_run`` that calls
+        :func:`rehabkit.sim._loop_kernels.advance` with its four components.
+    references : ndarray, shape (n_ticks, r)
+        One reference row per tick (C-contiguous float64).
+    dt : float
+        The control period, s.
+    plant, sensor, controller, supervisor : Component
+        Each component's parameters and work.
+    x0, aux0 : ndarray
+        The plant's initial state and auxiliary signals (copied).
+    names : SignalNames
+        Names of the state, measurement, command, auxiliary and reference columns; their lengths
+        fix the signal sizes.
+    ramp_ticks : int
+        Ticks over which a stop ramps the command to zero.
+    time : ndarray, optional
+        The time of each tick (s) as the caller's reference has it; ``k dt`` by default.
+    keepalive : tuple
+        Objects that must outlive the loop (memory the kernel reads through addresses).
+    meta : dict, optional
+        Anything the builder wants to keep with the run (the plant's name, the actuator).
+
+    Returns
+    -------
+    Loop
+
+    Raises
+    ------
+    InvalidParameterError
+        If a signal's size disagrees with its names, or the references are not a 2-D array of finite rows.
+    """
+    ref = np.ascontiguousarray(references, dtype=float)
+    if ref.ndim != 2 or ref.shape[0] < 1:
+        raise InvalidParameterError(f"references must be a (ticks, signals) array, got shape {ref.shape}")
+    if ref.shape[1] != len(names.reference):
+        raise InvalidParameterError(f"references have {ref.shape[1]} columns, the names {len(names.reference)}")
+    x = np.array(x0, dtype=float)
+    aux = np.array(aux0, dtype=float)
+    for what, value, expected in (("state", x, names.state), ("aux", aux, names.aux)):
+        if value.shape != (len(expected),):
+            raise InvalidParameterError(f"{what} has shape {value.shape}, its names {len(expected)}")
+    n = ref.shape[0]
+    ny, nu = len(names.measured), len(names.command)
+    model = LoopModel(float(dt), int(ramp_ticks), ref, plant.params, sensor.params, controller.params,
+                      supervisor.params)  # fmt: skip
+    data = LoopData(
+        x=x,
+        aux=aux,
+        y=np.zeros(ny),
+        u=np.zeros(nu),
+        u_stop=np.zeros(nu),
+        counters=np.array([0, 0, -1, 0], dtype=np.int64),
+        plant=plant.work,
+        sensor=sensor.work,
+        controller=controller.work,
+        supervisor=supervisor.work,
+        rec_x=np.zeros((n, x.size)),
+        rec_y=np.zeros((n, ny)),
+        rec_u=np.zeros((n, nu)),
+        rec_aux=np.zeros((n, aux.size)),
+        rec_status=np.zeros(n, dtype=np.int64),
+    )
+    t = np.arange(n) * float(dt) if time is None else np.asarray(time, dtype=float)
+    if t.shape != (n,):
+        raise InvalidParameterError(f"time has shape {t.shape}, the references {n} rows")
+    return Loop(kernel=kernel, model=model, data=data, names=names, time=t, keepalive=tuple(keepalive),
+                meta=dict(meta or {}))  # fmt: skip
+
+
+def loop_kernel(plant_step, sensor_read, controller_update, supervisor_check) -> LoopKernel:
+    """A loop kernel for components of one's own, compiled in this process (not cached).
+
+    The mechanisms of rehabkit define their kernels at module level so that numba caches them;
+    this is for experiments and tests, where a second or so of compilation per process is fine.
+    """
+    from numba import njit
+
+    from rehabkit.sim._loop_kernels import advance
+
+    @njit(_nrt=False, nogil=True)
+    def kernel(model, data, ticks):  # pragma: no cover - compiled
+        return advance(plant_step, sensor_read, controller_update, supervisor_check, model, data, ticks)
+
+    return kernel

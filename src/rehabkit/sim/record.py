@@ -1,64 +1,96 @@
-"""Writing recorded runs: CSV time series (atomically) and small HTML reports."""
+"""A run's record: every signal of every tick, as columns looked up by name."""
 
 from __future__ import annotations
 
-import base64
-import html
-import os
-import tempfile
-from pathlib import Path
+from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
-__all__ = ["write_csv", "write_html_report", "atomic_write_text"]
+from rehabkit.errors import InvalidParameterError
+from rehabkit.sim.safety import StopReason
 
+__all__ = ["SignalNames", "Record"]
 
-def atomic_write_text(path: str | Path, text: str) -> Path:
-    """Write ``text`` to ``path`` through a temporary file, so a partial file never replaces a good one."""
-    target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-        os.replace(tmp, target)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return target
+_GROUPS = ("state", "measured", "command", "aux", "reference")
 
 
-def write_csv(path: str | Path, columns: dict[str, np.ndarray]) -> Path:
-    """Columns of equal length to a CSV file with a header row (column names carry their units)."""
-    names = list(columns)
-    data = np.column_stack([np.asarray(columns[n], dtype=float) for n in names])
-    lines = [",".join(names)]
-    lines += [",".join(f"{v:.9g}" for v in row) for row in data]
-    return atomic_write_text(path, "\n".join(lines) + "\n")
+@dataclass(frozen=True)
+class SignalNames:
+    """The column names of a loop's signals: plant state, measurement, command, auxiliary, reference.
+
+    Names are unique across the five groups (``q1`` is the true slider position, ``q1_encoder`` its
+    reading, ``q1_ref`` its reference); SI units unless the name says otherwise.
+    """
+
+    state: tuple[str, ...]
+    measured: tuple[str, ...]
+    command: tuple[str, ...]
+    aux: tuple[str, ...]
+    reference: tuple[str, ...]
+
+    def __post_init__(self) -> None:
+        seen: set[str] = set()
+        for group in _GROUPS:
+            for name in getattr(self, group):
+                if name in seen:
+                    raise InvalidParameterError(f"signal name {name!r} appears twice")
+                seen.add(name)
+
+    def locate(self, name: str) -> tuple[str, int]:
+        """``(group, column)`` of the signal ``name``."""
+        for group in _GROUPS:
+            names = getattr(self, group)
+            if name in names:
+                return group, names.index(name)
+        raise KeyError(f"no signal named {name!r}; the signals are {', '.join(self.all())}")
+
+    def all(self) -> tuple[str, ...]:
+        """Every name, group by group."""
+        return tuple(n for group in _GROUPS for n in getattr(self, group))
 
 
-def write_html_report(path: str | Path, title: str, summary: dict, figures: list[Path], notes: list[str] = ()) -> Path:
-    """A self-contained HTML page: a table of ``summary`` and the figures embedded as PNG data."""
-    rows = "".join(
-        f"<tr><th>{html.escape(str(k))}</th><td>{html.escape(_fmt(v))}</td></tr>" for k, v in summary.items()
-    )
-    imgs = []
-    for fig in figures:
-        data = base64.b64encode(Path(fig).read_bytes()).decode("ascii")
-        imgs.append(f'<figure><img alt="{html.escape(Path(fig).stem)}" src="data:image/png;base64,{data}">'
-                    f"<figcaption>{html.escape(Path(fig).stem.replace('_', ' '))}</figcaption></figure>")  # fmt: skip
-    note_html = "".join(f"<p>{html.escape(n)}</p>" for n in notes)
-    page = f"""<!doctype html>
-<html lang="en"><head><meta charset="utf-8"><title>{html.escape(title)}</title>
-<style>body{{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}}
-table{{border-collapse:collapse}}th,td{{border:1px solid #ccc;padding:4px 8px;text-align:left}}
-img{{max-width:100%}}figure{{margin:1.5em 0}}</style></head>
-<body><h1>{html.escape(title)}</h1>{note_html}<table>{rows}</table>{"".join(imgs)}</body></html>
-"""
-    return atomic_write_text(path, page)
+@dataclass(frozen=True)
+class Record:
+    """The recorded ticks of a run (SI): one row per tick, columns by name.
 
+    ``record["q1"]`` is a column, ``record.columns("psi_x", "psi_y")`` an ``(n, 2)`` array. The five
+    arrays ``state``, ``measured``, ``command``, ``aux`` and ``reference`` hold the columns in the
+    order of :class:`SignalNames`; ``status`` is the sensor's status per tick.
+    """
 
-def _fmt(v) -> str:
-    if isinstance(v, float):
-        return f"{v:.6g}"
-    return str(v)
+    time: NDArray
+    state: NDArray
+    measured: NDArray
+    command: NDArray
+    aux: NDArray
+    reference: NDArray
+    status: NDArray
+    names: SignalNames
+    stop_reason: StopReason
+    stop_tick: int | None
+    dt: float
+
+    def __len__(self) -> int:
+        return int(self.time.shape[0])
+
+    def __getitem__(self, name: str) -> NDArray:
+        group, column = self.names.locate(name)
+        return getattr(self, group)[:, column]
+
+    def columns(self, *names: str) -> NDArray:
+        """The named columns side by side, ``(n, len(names))``."""
+        return np.column_stack([self[n] for n in names]) if names else np.zeros((len(self), 0))
+
+    @property
+    def stop_time(self) -> float | None:
+        """The time of the tick at which the supervisor stopped the run (s), or None."""
+        return None if self.stop_tick is None else float(self.time[self.stop_tick])
+
+    def as_columns(self) -> dict[str, NDArray]:
+        """Every signal by name (``time`` first), for writing a table."""
+        out = {"time": self.time}
+        for name in self.names.all():
+            out[name] = self[name]
+        out["sensor_status"] = self.status
+        return out

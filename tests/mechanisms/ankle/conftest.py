@@ -1,17 +1,17 @@
 import numpy as np
 import pytest
 
-from rehabkit.mechanisms.ankle.geometry import load_geometry
+from rehabkit.mechanisms.ankle.geometry import load_ankle
 
 
 @pytest.fixture(scope="session")
 def table41():
-    return load_geometry("table-4.1")
+    return load_ankle("table-4.1")
 
 
 @pytest.fixture(scope="session")
 def prototype():
-    return load_geometry("prototype")
+    return load_ankle("prototype")
 
 
 def deg(*values):

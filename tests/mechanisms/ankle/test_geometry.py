@@ -12,7 +12,7 @@ from rehabkit.mechanisms.ankle.geometry import (
     RangeOfMotion,
     check_mode,
     check_pose,
-    load_geometry,
+    load_ankle,
 )
 from rehabkit.mechanisms.ankle.kinematics import solve_inverse_kinematics
 
@@ -50,7 +50,7 @@ def test_toml_round_trip(tmp_path, prototype):
     for key in ("b", "c", "d1", "d2", "e12", "e13", "e23"):
         assert getattr(again, key) == pytest.approx(getattr(prototype, key), rel=1e-15)
     np.testing.assert_allclose(again.range_of_motion.upper, prototype.range_of_motion.upper)
-    assert load_geometry(str(path)).name == "prototype"
+    assert load_ankle(str(path)).name == "prototype"
 
 
 def test_toml_in_metres_and_with_range_of_motion(tmp_path):
@@ -107,7 +107,7 @@ def test_infinite_and_non_positive_lengths_are_refused():
 
 def test_unknown_geometry_name():
     with pytest.raises(InvalidParameterError, match="table-4.1"):
-        load_geometry("table-9")
+        load_ankle("table-9")
 
 
 def test_range_of_motion_defaults_and_table_2_1():

@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 from rehabkit.errors import LimitExceededError, UnreachablePoseError
 from rehabkit.mechanisms.ankle.fk_polynomial import solve_forward_displacement
-from rehabkit.mechanisms.ankle.geometry import load_geometry
+from rehabkit.mechanisms.ankle.geometry import load_ankle
 from rehabkit.mechanisms.ankle.kinematics import (
     actuation_jacobian,
     inverse_acceleration_by_derivative,
@@ -131,8 +131,8 @@ def test_derivative_route_matches_finite_differences(prototype):
 
 # -- round trips over the whole range of motion (hypothesis) ----------------
 
-PROTO = load_geometry("prototype")
-T41 = load_geometry("table-4.1")
+PROTO = load_ankle("prototype")
+T41 = load_ankle("table-4.1")
 
 
 def _active_angles(mode, a, b):

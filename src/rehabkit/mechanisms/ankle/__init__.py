@@ -11,7 +11,7 @@ from rehabkit.mechanisms.ankle.geometry import (
     AnkleGeometry,
     OperatingMode,
     RangeOfMotion,
-    load_geometry,
+    load_ankle,
 )
 from rehabkit.mechanisms.ankle.kinematics import (
     solve_forward_kinematics,
@@ -23,7 +23,7 @@ __all__ = [
     "AnkleGeometry",
     "OperatingMode",
     "RangeOfMotion",
-    "load_geometry",
+    "load_ankle",
     "solve_forward_kinematics",
     "solve_inverse_kinematics",
 ]

@@ -15,7 +15,7 @@ import tomllib
 from dataclasses import dataclass, field, fields, replace
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -26,8 +26,9 @@ __all__ = [
     "OperatingMode",
     "RangeOfMotion",
     "AnkleGeometry",
+    "KinematicParams",
     "BUILTIN_GEOMETRIES",
-    "load_geometry",
+    "load_ankle",
     "check_mode",
     "check_pose",
     "check_locked_pose",
@@ -238,6 +239,12 @@ class AnkleGeometry:
         out[..., :, 2] = qq
         return out
 
+    def kinematic_params(self, mode: OperatingMode | int) -> KinematicParams:
+        """The geometry as the compiled kernels take it, for operating ``mode``."""
+        m = OperatingMode.parse(mode)
+        k1, k2 = m.active_axes
+        return KinematicParams(self.home_points, self.guide_x, self.c, self.rod_lengths, k1, k2, int(m))
+
     def with_range_of_motion(self, rom: RangeOfMotion) -> AnkleGeometry:
         return replace(self, range_of_motion=rom)
 
@@ -301,6 +308,22 @@ class AnkleGeometry:
         return "\n".join(lines) + "\n"
 
 
+class KinematicParams(NamedTuple):
+    """The ankle geometry in the form the compiled kernels take (:meth:`AnkleGeometry.kinematic_params`).
+
+    ``k1, k2`` are the indices in ``(psi_x, psi_y, psi_z)`` of the mode's two angles and ``mode`` is 1 or 2
+    (the second RR axis).
+    """
+
+    home_points: NDArray  # (2, 3) B1, B2 at home (m)
+    guide_x: NDArray  # (2,) X of the guides (m)
+    c: float  # depth of the guides below O (m)
+    rod_lengths: NDArray  # (2,) d1, d2 (m)
+    k1: int
+    k2: int
+    mode: int
+
+
 def _builtin(name: str) -> AnkleGeometry:
     text = resources.files("rehabkit.data.ankle").joinpath(f"{name}.toml").read_text(encoding="utf-8")
     return AnkleGeometry.from_mapping(tomllib.loads(text), source=name)
@@ -310,7 +333,7 @@ def _builtin(name: str) -> AnkleGeometry:
 BUILTIN_GEOMETRIES: dict[str, AnkleGeometry] = {n: _builtin(n) for n in ("table-4.1", "prototype")}
 
 
-def load_geometry(spec: str | Path | AnkleGeometry) -> AnkleGeometry:
+def load_ankle(spec: str | Path | AnkleGeometry) -> AnkleGeometry:
     """A built-in geometry by name (``table-4.1``, ``prototype``) or one loaded from a TOML file."""
     if isinstance(spec, AnkleGeometry):
         return spec

@@ -1,169 +1,165 @@
-"""The ankle robot as a plant for closed-loop simulation (compiled).
+"""The ankle robot as a plant for closed-loop simulation: parameters, work and the analytic model.
 
-State ``x = (q1, q2, q1', q2')``. Each actuator follows the screw-driven DC
-model (6.8), ``q'' = -(alpha/J_eq) q' - (p/J_eq) xi + (beta/J_eq) u``; with the
-voltage and the load xi held over a control period the model is linear and is
-integrated exactly. The load xi_i on each carriage comes from the mechanism:
-at the start of every period the platform pose is found from the true slider
-positions (compiled Newton forward kinematics, seeded by the previous pose),
-and the platform's moment balance about O,
+State ``x = (q1, q2, q1', q2')``. Each actuator follows the screw-driven DC model (6.8),
+``q'' = -(alpha/J_eq) q' - (p/J_eq) xi + (beta/J_eq) u``; with the voltage and the load xi held
+over a control period the model is linear and is integrated exactly. The load xi_i on each
+carriage comes from the mechanism: at the start of every period the platform pose is found from
+the true slider positions (compiled Newton forward kinematics, seeded by the previous pose), and
+the platform's moment balance about O,
 
     [B1 x u1 | B2 x u2 | n] (f1, f2, tau_c) = -(M_P(psi_x) x_hat + G5 x W5),
 
-gives the rod forces f_i and xi_i = f_i u_iz. This is the stacked
-Newton-Euler statics of :mod:`rehabkit.mechanisms.ankle.statics` with
-massless rods (5 g each, 1.5 % of the platform) and without the platform's
-inertial moment (at most 0.07 N m on the co-simulation profile against
-M_P up to 59 N m); a test holds the two together. F_P passes through O and
-loads no actuator.
+gives the rod forces f_i and xi_i = f_i u_iz. This is the stacked Newton-Euler statics of
+:mod:`rehabkit.mechanisms.ankle.statics` with massless rods (5 g each, 1.5 % of the platform) and
+without the platform's inertial moment (at most 0.07 N m on the co-simulation profile against M_P
+up to 59 N m); a test holds the two together. F_P passes through O and loads no actuator.
 
-``aux`` layout written by :func:`plant_step`: 0-2 true platform angles, 3-4
-loads xi (N), 5 det A / (e13 e23 c) of the true pose, 6 forward-kinematics
-failure flag (1.0 when the sliders cannot be assembled); 11 the loop-closure
-error of a multibody plant (m; 0 here, where the loops close exactly).
+Mode 2 as built (psi_y locked, thesis §5.4) is a one-DOF plant driven by both actuators; its
+equations are in :mod:`rehabkit.mechanisms.ankle._loop_kernels`.
+
+The plant writes the auxiliary signals of :class:`~rehabkit.mechanisms.ankle.signals.Aux`: the
+true pose, the loads, det A and the forward-kinematics flag. The compiled steps are in
+:mod:`rehabkit.mechanisms.ankle._loop_kernels`; this module holds their named parameters and work
+(Pinocchio's model and data), the ``make_*`` functions, and :class:`ModelPlant`, the factory a
+closed loop is handed (the MuJoCo plant, :class:`rehabkit.multibody.ankle.MujocoPlant`, is the other).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numpy.typing import ArrayLike, NDArray
 
-from rehabkit.mechanisms.ankle.kinematics import _newton_kernel, locked_slider_motion
+from rehabkit.actuators.dc_motor import ScrewActuator
+from rehabkit.core.lazy import lazy_import
+from rehabkit.core.rotations import rotation_from_angles
+from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, KinematicParams, OperatingMode, check_mode
+from rehabkit.mechanisms.ankle.kinematics import ROTATION_ORDER, platform_points, solve_inverse_kinematics
+from rehabkit.mechanisms.ankle.signals import AUX_SIZE, Aux
+from rehabkit.mechanisms.ankle.statics import (
+    GRAVITY,
+    PASSIVE_TORQUE_COEFFICIENTS,
+    AnkleMassModel,
+    passive_ankle_torque,
+)
+from rehabkit.sim.loop import Component
+
+# compiled on first use (building a loop), so that importing this module needs no numba
+_kernels = lazy_import("rehabkit.mechanisms.ankle._loop_kernels")
+_kin_kernels = lazy_import("rehabkit.mechanisms.ankle._kinematics_kernels")
 
 __all__ = [
-    "AUX_SIZE",
-    "platform_load",
-    "det_a_of_pose",
-    "plant_step",
-    "actuator_zoh_step",
+    "PlatformLoad",
+    "PlantParams",
+    "PlantWork",
+    "LockedPlantParams",
+    "LockedPlantWork",
+    "PlantStart",
+    "PlantBuild",
+    "ModelPlant",
+    "make_plant",
+    "make_locked_plant",
+    "analytic_start",
+    "platform_load_params",
+    "carriage_loads",
     "zoh_coefficients",
-    "track_pose",
-    "pose_history",
     "cog_coordinates",
-    "locked_plant_start",
-    "locked_plant_step",
+    "pose_history",
+    "locked_transmission_scale",
 ]
 
-AUX_SIZE = 12  # 0-6 written by the plant, 7-10 by the supervisor (estimated angles, det A), 11 loop-closure error (m)
+
+class PlatformLoad(NamedTuple):
+    """What loads the platform besides the rods: the passive ankle torque and the platform's weight (SI)."""
+
+    mp_coeffs: NDArray  # M_P(psi_x) polynomial, eq. (4.79), highest power first, in degrees -> N m
+    passive: float  # 1.0 to apply M_P, 0.0 not to
+    g5_local: NDArray  # (3,) the platform's centre of gravity in the basis of cog_coordinates
+    m5: float  # platform mass (kg)
+    gravity: NDArray  # (3,) m/s^2
 
 
-@njit(cache=True)
-def _cross(a0, a1, a2, b0, b1, b2):
-    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+class PlantParams(NamedTuple):
+    """The analytic plant of mode 1 (and unlocked mode 2)."""
+
+    kin: KinematicParams
+    load: PlatformLoad
+    zoh: NDArray  # (2, 3) zoh_coefficients per actuator for its alpha/J_eq and the period
+    gain_u: NDArray  # (2,) beta/J_eq (m/s^2 per V)
+    gain_xi: NDArray  # (2,) p/J_eq (m/s^2 per N)
+    stall_time: NDArray  # (2,) when each actuator seizes (s; inf: never)
+    det_scale: float  # e13 e23 c (m^3): det A is reported relative to it
 
 
-@njit(cache=True, inline="always")
-def _moment_columns(pts, q, guide_x, c, rods, mode):
-    """``B1 x u1``, ``B2 x u2`` (the moment rows of A), the unit second RR axis s, and u1z, u2z."""
-    u00 = (pts[0, 0] - guide_x[0]) / rods[0]
-    u01 = (pts[0, 1] + c) / rods[0]
-    u02 = (pts[0, 2] - q[0]) / rods[0]
-    u10 = (pts[1, 0] - guide_x[1]) / rods[1]
-    u11 = (pts[1, 1] + c) / rods[1]
-    u12 = (pts[1, 2] - q[1]) / rods[1]
-    if mode == 1:
-        s0, s1, s2 = pts[1, 0] - pts[0, 0], pts[1, 1] - pts[0, 1], pts[1, 2] - pts[0, 2]
-    else:
-        s0, s1, s2 = pts[1, 0] + pts[0, 0], pts[1, 1] + pts[0, 1], pts[1, 2] + pts[0, 2]
-    ns = math.sqrt(s0 * s0 + s1 * s1 + s2 * s2)
-    a0, a1, a2 = _cross(pts[0, 0], pts[0, 1], pts[0, 2], u00, u01, u02)
-    b0, b1, b2 = _cross(pts[1, 0], pts[1, 1], pts[1, 2], u10, u11, u12)
-    return a0, a1, a2, b0, b1, b2, s0 / ns, s1 / ns, s2 / ns, u02, u12
+class PlantWork(NamedTuple):
+    """The analytic plant's mutable arrays."""
+
+    history: NDArray  # (3, 3) pose_history of the forward kinematics along the run
+    pts: NDArray  # (2, 3) platform points of the current pose
+    psi: NDArray  # (3,) the current pose
+    xi: NDArray  # (2,) carriage loads held over the next period (N)
 
 
-@njit(cache=True, inline="always")
-def passive_torque_value(mp_coeffs, psi_x):
-    """M_P(psi_x) (N m) of eq. (4.79)/(6.31): the polynomial ``mp_coeffs`` (highest power first) in degrees."""
-    deg = psi_x * 180.0 / math.pi
-    mp = 0.0
-    for coef in mp_coeffs:
-        mp = mp * deg + coef
-    return mp
+class LockedPlantParams(NamedTuple):
+    """The one-DOF plant of mode 2 with psi_y locked."""
+
+    kin: KinematicParams
+    cog: NDArray  # (3,) platform centre of gravity in the home platform frame (m)
+    m5: float
+    gravity: NDArray
+    gain_u: NDArray
+    gain_xi: NDArray
+    rate: NDArray  # (2,) alpha/J_eq (1/s)
+    stall_time: NDArray
+    trans_scale: float  # |dq/dpsi_z| at home (m/rad): the transmission is reported relative to it
 
 
-@njit(cache=True, inline="always")
-def platform_load(pts, psi, q, guide_x, c, rods, mode, mp_coeffs, passive, g5_local, m5, gravity, xi):
-    """Carriage loads ``xi`` (2,) for platform points ``pts`` (2, 3) and angles ``psi``; returns det A.
+class LockedPlantWork(NamedTuple):
+    motion: NDArray  # (theta, theta') = (psi_z, psi_z')
+    d: NDArray  # (6, 3) scratch of locked_slider_motion
+    qs: NDArray  # (6,) sliders and their derivatives with respect to psi_z
+    xi: NDArray  # (2,) carriage loads (N)
 
-    ``mode`` is 1 or 2 (the second RR axis), ``mp_coeffs`` the M_P polynomial
-    (degrees, highest power first), ``passive`` 1.0 to apply it, ``g5_local``
-    the platform's centre of gravity in the basis (b1, b2, b1 x b2) of the home
-    points (:func:`cog_coordinates`). No allocation; the 3x3 balance is solved by
-    Cramer's rule. ``det A`` is the determinant of the moment block
-    ``[B1 x u1; B2 x u2; s x c j]`` of (4.44), in m^3.
+
+class PlantStart(NamedTuple):
+    """What a closed loop tells its plant factory: the mechanism, the run's period, faults and first pose."""
+
+    geometry: AnkleGeometry
+    mode: OperatingMode
+    masses: AnkleMassModel
+    actuator: ScrewActuator
+    dt: float
+    first_pose: NDArray  # (3,) platform angles of the reference's first row (rad)
+    stall_time: NDArray  # (2,)
+    passive_torque: bool
+    det_scale: float  # the singularity measure's unit (see PlantParams.det_scale, LockedPlantParams.trans_scale)
+    first_sliders: NDArray  # (2,) slider positions of the reference's first row (m)
+
+
+@dataclass
+class PlantBuild:
+    """A plant ready for the loop: its component, the loop kernel for it and the mode, the initial signals."""
+
+    name: str
+    kernel: object
+    component: Component
+    x0: NDArray
+    aux0: NDArray
+    keepalive: tuple = ()
+
+
+def zoh_coefficients(rate: float, dt: float) -> NDArray:
+    """``(e, f, g)`` such that ``q'' = -rate q' + drive`` held over ``dt`` gives ``q+ = q + f v + g drive`` and
+    ``v+ = e v + f drive`` exactly.
+
+    Examples
+    --------
+    >>> zoh_coefficients(0.0, 1e-3).tolist()
+    [1.0, 0.001, 5e-07]
     """
-    a0, a1, a2, b0, b1, b2, s0, s1, s2, u02, u12 = _moment_columns(pts, q, guide_x, c, rods, mode)
-    n0, n1, n2 = _cross(0.0, 1.0, 0.0, s0, s1, s2)
-    nn = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
-    n0, n1, n2 = n0 / nn, n1 / nn, n2 / nn
-    # load moment about O: passive torque along X and the platform's weight at G5 = R g5, where
-    # g5 = g5_local[0] b1 + g5_local[1] b2 + g5_local[2] (b1 x b2) in the home points' basis, so
-    # that R g5 follows from the rotated points without trigonometry
-    cx, cy, cz = _cross(pts[0, 0], pts[0, 1], pts[0, 2], pts[1, 0], pts[1, 1], pts[1, 2])
-    gx = g5_local[0] * pts[0, 0] + g5_local[1] * pts[1, 0] + g5_local[2] * cx
-    gy = g5_local[0] * pts[0, 1] + g5_local[1] * pts[1, 1] + g5_local[2] * cy
-    gz = g5_local[0] * pts[0, 2] + g5_local[1] * pts[1, 2] + g5_local[2] * cz
-    w0, w1, w2 = _cross(gx, gy, gz, m5 * gravity[0], m5 * gravity[1], m5 * gravity[2])
-    r0, r1, r2 = -(passive * passive_torque_value(mp_coeffs, psi[0]) + w0), -w1, -w2
-    # Cramer's rule on [a | b | n] (f1, f2, tau) = r
-    det3 = a0 * (b1 * n2 - b2 * n1) - b0 * (a1 * n2 - a2 * n1) + n0 * (a1 * b2 - a2 * b1)
-    f1 = (r0 * (b1 * n2 - b2 * n1) - b0 * (r1 * n2 - r2 * n1) + n0 * (r1 * b2 - r2 * b1)) / det3
-    f2 = (a0 * (r1 * n2 - r2 * n1) - r0 * (a1 * n2 - a2 * n1) + n0 * (a1 * r2 - a2 * r1)) / det3
-    xi[0] = f1 * u02
-    xi[1] = f2 * u12
-    c0, c1, c2 = _cross(s0, s1, s2, 0.0, c, 0.0)
-    return a0 * (b1 * c2 - b2 * c1) - a1 * (b0 * c2 - b2 * c0) + a2 * (b0 * c1 - b1 * c0)
-
-
-def cog_coordinates(home_points: np.ndarray, cog: np.ndarray) -> np.ndarray:
-    """Coordinates of ``cog`` in the basis (b1, b2, b1 x b2) of the home points, for :func:`platform_load`."""
-    b1, b2 = home_points
-    basis = np.column_stack([b1, b2, np.cross(b1, b2)])
-    return np.linalg.solve(basis, cog)
-
-
-def pose_history(start) -> np.ndarray:
-    """History array for :func:`track_pose` starting at the pose ``start`` (3,)."""
-    h = np.full((3, 3), np.nan)
-    h[1] = start
-    return h
-
-
-@njit(cache=True, inline="always")
-def track_pose(home, guide_x, c, rods, k1, k2, q, history, psi, pts):
-    """Forward kinematics along a trajectory: Newton from the linear extrapolation of the last two poses.
-
-    ``history`` (3, 3) holds the previous and the last pose (NaN in row 0 before the
-    second call), updated, and scratch in row 2 (:func:`pose_history`). Returns
-    Newton's iteration count, -1 on failure.
-    """
-    guess = history[2]
-    for i in range(3):
-        last = history[1, i]
-        guess[i] = last if math.isnan(history[0, i]) else 2.0 * last - history[0, i]
-    it, res = _newton_kernel(home, guide_x, c, rods, k1, k2, q, guess, 1e-12, 50, psi, pts)
-    if it < 0 and not math.isnan(history[0, 0]):  # the extrapolation overshot: start from the last pose
-        it, res = _newton_kernel(home, guide_x, c, rods, k1, k2, q, history[1], 1e-12, 50, psi, pts)
-    if it >= 0:
-        for i in range(3):
-            history[0, i] = history[1, i]
-            history[1, i] = psi[i]
-    return it
-
-
-@njit(cache=True, inline="always")
-def det_a_of_pose(pts, q, guide_x, c, rods, mode):
-    """det A (m^3) of (4.44) at platform points ``pts`` and sliders ``q``: the determinant of its moment block."""
-    a0, a1, a2, b0, b1, b2, s0, s1, s2, _, _ = _moment_columns(pts, q, guide_x, c, rods, mode)
-    c0, c1, c2 = _cross(s0, s1, s2, 0.0, c, 0.0)
-    return a0 * (b1 * c2 - b2 * c1) - a1 * (b0 * c2 - b2 * c0) + a2 * (b0 * c1 - b1 * c0)
-
-
-def zoh_coefficients(rate: float, dt: float) -> np.ndarray:
-    """``(e, f, g)`` such that ``q'' = -rate q' + drive`` held over ``dt`` gives
-    ``q+ = q + f v + g drive`` and ``v+ = e v + f drive`` exactly."""
     if rate * dt < 1e-9:
         return np.array([1.0, dt, 0.5 * dt * dt])
     e = math.exp(-rate * dt)
@@ -171,156 +167,129 @@ def zoh_coefficients(rate: float, dt: float) -> np.ndarray:
     return np.array([e, f, (dt - f) / rate])
 
 
-@njit(cache=True, inline="always")
-def actuator_zoh_step(q, v, coeffs, drive):
-    """One exact zero-order-hold step of ``q'' = -rate q' + drive`` with :func:`zoh_coefficients`."""
-    e, f, g = coeffs[0], coeffs[1], coeffs[2]
-    return q + f * v + g * drive, e * v + f * drive
+def cog_coordinates(home_points: NDArray, cog: NDArray) -> NDArray:
+    """Coordinates of ``cog`` in the basis (b1, b2, b1 x b2) of the home points, for the compiled load balance."""
+    b1, b2 = home_points
+    basis = np.column_stack([b1, b2, np.cross(b1, b2)])
+    return np.linalg.solve(basis, cog)
 
 
-@njit(cache=True, inline="always")
-def plant_output(x, params, work, aux):
-    """Platform pose and carriage loads of the state ``x``: fills ``aux[0:7]`` and the held load in ``work``."""
-    home, guide_x, c, rods, k1, k2, mode, mp_coeffs, passive, g5, m5, gravity = params[:12]
-    det_scale = params[16]
-    history, pts, psi, xi = work
-    q = x[:2]
-    if track_pose(home, guide_x, c, rods, k1, k2, q, history, psi, pts) < 0:
-        aux[6] = 1.0
-        xi[0] = 0.0
-        xi[1] = 0.0
-    else:
-        aux[6] = 0.0
-        for i in range(3):
-            aux[i] = psi[i]
-        det = platform_load(pts, psi, q, guide_x, c, rods, mode, mp_coeffs, passive, g5, m5, gravity, xi)
-        aux[5] = det / det_scale
-    aux[3] = xi[0]
-    aux[4] = xi[1]
+def pose_history(start: ArrayLike) -> NDArray:
+    """History array for tracking the pose along a run, starting at the pose ``start`` (3,)."""
+    h = np.full((3, 3), np.nan)
+    h[1] = start
+    return h
 
 
-@njit(cache=True, _nrt=False)
-def plant_step(t, dt, x, u, params, work, aux):
-    """Advance the two actuators over ``dt`` with the voltages ``u`` and the loads held, then update the outputs.
+def platform_load_params(geometry: AnkleGeometry, masses: AnkleMassModel, passive_torque: bool = True) -> PlatformLoad:
+    """The platform's loads for the compiled balance: M_P, the platform's weight (eq. (4.79), Table 6.2)."""
+    return PlatformLoad(
+        mp_coeffs=np.array(PASSIVE_TORQUE_COEFFICIENTS),
+        passive=1.0 if passive_torque else 0.0,
+        g5_local=cog_coordinates(geometry.home_points, masses.platform_cog),
+        m5=masses.platform_mass,
+        gravity=GRAVITY.copy(),
+    )
 
-    ``params``: (home (2,3), guide_x (2,), c, rods (2,), k1, k2, mode, mp_coeffs (5,), passive,
-    g5 (3,) (:func:`cog_coordinates`), m5, gravity (3,), zoh (2, 3) (:func:`zoh_coefficients` per actuator for
-    its alpha/J_eq and the period), gain_u (2,), gain_xi (2,), stall_time (2,), det_scale).
-    ``work``: (history (3, 3) of :func:`pose_history`, pts (2, 3), psi (3,), xi (2,)), with ``xi`` the
-    loads of the current state (call :func:`plant_output` once before the first step).
+
+def carriage_loads(
+    geometry: AnkleGeometry, mode, angles: ArrayLike, masses: AnkleMassModel, passive_torque: bool = True
+) -> tuple[NDArray, float]:
+    """The carriage loads xi (2,) (N) and det A (m^3) at platform ``angles``: the readable form of the plant's balance.
+
+    Builds ``A = [B1 x u1 | B2 x u2 | n]`` and solves ``A (f1, f2, tau_c) = -(M_P x_hat + G5 x W5)`` with
+    :func:`numpy.linalg.solve`; ``xi_i = f_i u_iz``. The compiled plant solves the same balance by
+    Cramer's rule (:func:`rehabkit.mechanisms.ankle._loop_kernels.platform_load`); a test holds the two
+    together.
     """
-    zoh, gain_u, gain_xi, stall_time = params[12:16]
-    xi = work[3]
-    for j in range(2):
-        if t >= stall_time[j]:  # a seized actuator: the carriage stays where it is
-            x[2 + j] = 0.0
-            continue
-        drive = gain_u[j] * u[j] - gain_xi[j] * xi[j]
-        x[j], x[2 + j] = actuator_zoh_step(x[j], x[2 + j], zoh[j], drive)
-    plant_output(x, params, work, aux)
+    m = check_mode(geometry, mode)
+    psi = np.asarray(angles, dtype=float)
+    pts = platform_points(geometry, psi)
+    q = solve_inverse_kinematics(geometry, m, psi, allow_beyond_range=True)
+    rods = geometry.guide_points(q)
+    u = (pts - rods) / geometry.rod_lengths[:, None]  # unit rod directions A_i -> B_i
+    s = pts[1] - pts[0] if m is OperatingMode.MODE_1 else pts[1] + pts[0]
+    s = s / np.linalg.norm(s)
+    n = np.cross([0.0, 1.0, 0.0], s)
+    n /= np.linalg.norm(n)
+    a = np.column_stack([np.cross(pts[0], u[0]), np.cross(pts[1], u[1]), n])
+    cog = rotation_from_angles(psi, ROTATION_ORDER) @ masses.platform_cog
+    weight = np.cross(cog, masses.platform_mass * GRAVITY)
+    passive = passive_ankle_torque(psi[0]) if passive_torque else 0.0
+    f1, f2, _ = np.linalg.solve(a, -(np.array([passive, 0.0, 0.0]) + weight))
+    det_a = np.linalg.det(np.stack([np.cross(pts[0], u[0]), np.cross(pts[1], u[1]), np.cross(s, [0.0, geometry.c, 0.0])]))
+    return np.array([f1 * u[0, 2], f2 * u[1, 2]]), float(det_a)
 
 
-# --- mode 2 as built: psi_y locked, one degree of freedom driven by two actuators -----------------
-#
-# With the locking piece (thesis §5.4) the platform turns about Z only (R = R_z(theta), theta = psi_z)
-# and the sliders follow q_i = f_i(theta) (:func:`locked_slider_motion`). Each actuator obeys (6.8),
-# m_i q_i'' + c_i q_i' + xi_i = F_i with m_i = J_eq/p, c_i = alpha/p, F_i = beta u_i / p (in the
-# plant's gains: m_i = 1/gain_xi, c_i = rate/gain_xi, F_i = gain_u u_i/gain_xi). The rods and platform
-# are massless here as in mode 1, so the carriages' power goes into the load: sum xi_i q_i' = -M_z theta',
-# i.e. sum s_i xi_i = -M_z with s_i = f_i'. Multiplying each actuator's equation by s_i and summing
-# eliminates the (statically indeterminate) loads:
-#
-#     (sum m_i s_i^2) theta'' = sum s_i F_i + M_z - (sum m_i s_i k_i) theta'^2 - (sum c_i s_i^2) theta',
-#
-# k_i = f_i''. Over a period the configuration-dependent terms are held (as the loads are in mode 1)
-# and the linear damping is integrated exactly. The loads then follow from each actuator's equation.
-# M_z is the moment of the platform's weight about Z (the passive torque M_P(psi_x) acts about X,
-# with psi_x = 0 here, and does no work).
+def locked_transmission_scale(geometry: AnkleGeometry) -> float:
+    """|dq/dpsi_z| (m/rad) at the home pose of mode 2 with psi_y locked: the unit of its transmission ratio."""
+    qs = np.zeros(6)
+    _kin_kernels.locked_slider_motion(geometry.kinematic_params(OperatingMode.MODE_2), 0.0, np.zeros((6, 3)), qs)
+    return float(math.hypot(qs[2], qs[3]))
 
 
-@njit(cache=True, inline="always")
-def _locked_load_moment(theta, cog, m5, gravity):
-    """M_z of the platform's weight at psi_z = ``theta``: (R_z cog) x (m5 g), Z component."""
-    ct, st = math.cos(theta), math.sin(theta)
-    gx = ct * cog[0] - st * cog[1]
-    gy = st * cog[0] + ct * cog[1]
-    return m5 * (gx * gravity[1] - gy * gravity[0])
+def make_plant(start: PlantStart) -> Component:
+    """The analytic plant of mode 1 at ``start``: parameters and work, the loads of the first pose computed."""
+    act, dt = start.actuator, start.dt
+    params = PlantParams(
+        kin=start.geometry.kinematic_params(start.mode),
+        load=platform_load_params(start.geometry, start.masses, start.passive_torque),
+        zoh=np.stack([zoh_coefficients(act.alpha / act.j_eq, dt)] * 2),
+        gain_u=np.full(2, act.input_gain),
+        gain_xi=np.full(2, act.p / act.j_eq),
+        stall_time=np.asarray(start.stall_time, dtype=float),
+        det_scale=float(start.det_scale),
+    )
+    work = PlantWork(pose_history(start.first_pose), np.zeros((2, 3)), np.zeros(3), np.zeros(2))
+    return Component(params, work)
 
 
-@njit(cache=True, inline="always")
-def locked_plant_output(x, params, work, aux):
-    """Sliders, platform angle and transmission of the locked state; ``x`` and ``aux[0:3], aux[5:7]``."""
-    home, guide_x, c, rods = params[0], params[1], params[2], params[3]
-    trans_scale = params[11]
-    state, d, qs, xi = work
-    if not locked_slider_motion(home, guide_x, c, rods, state[0], d, qs):
-        aux[6] = 1.0
-        return
-    aux[6] = 0.0
-    x[0] = qs[0]
-    x[1] = qs[1]
-    x[2] = qs[2] * state[1]
-    x[3] = qs[3] * state[1]
-    aux[0] = 0.0
-    aux[1] = 0.0
-    aux[2] = state[0]
-    aux[3] = xi[0]
-    aux[4] = xi[1]
-    aux[5] = math.sqrt(qs[2] * qs[2] + qs[3] * qs[3]) / trans_scale
+def make_locked_plant(start: PlantStart) -> Component:
+    """The one-DOF plant of mode 2 with psi_y locked, at rest at ``start.first_pose``."""
+    act = start.actuator
+    params = LockedPlantParams(
+        kin=start.geometry.kinematic_params(OperatingMode.MODE_2),
+        cog=start.masses.platform_cog,
+        m5=start.masses.platform_mass,
+        gravity=GRAVITY.copy(),
+        gain_u=np.full(2, act.input_gain),
+        gain_xi=np.full(2, act.p / act.j_eq),
+        rate=np.full(2, act.alpha / act.j_eq),
+        stall_time=np.asarray(start.stall_time, dtype=float),
+        trans_scale=float(start.det_scale),
+    )
+    work = LockedPlantWork(np.array([start.first_pose[2], 0.0]), np.zeros((6, 3)), np.zeros(6), np.zeros(2))
+    return Component(params, work)
 
 
-@njit(cache=True, _nrt=False)
-def locked_plant_start(x, params, work, aux):
-    """Before the first step: the outputs, and the least-squares static split of the load (a plant at rest)."""
-    cog, m5, gravity = params[4], params[5], params[6]
-    state, _, qs, xi = work
-    locked_plant_output(x, params, work, aux)
-    mz = _locked_load_moment(state[0], cog, m5, gravity)
-    ss = qs[2] * qs[2] + qs[3] * qs[3]
-    for j in range(2):
-        xi[j] = -mz * qs[2 + j] / ss
-    aux[3] = xi[0]
-    aux[4] = xi[1]
+def analytic_start(start: PlantStart) -> tuple[Component, NDArray, NDArray]:
+    """The analytic plant for ``start`` with its state and auxiliary signals at the first pose, at rest.
 
-
-@njit(cache=True, _nrt=False)
-def locked_plant_step(t, dt, x, u, params, work, aux):
-    """One period of the locked mode-2 plant (see the block comment above) with the voltages ``u`` held.
-
-    ``params``: (home, guide_x, c, rods, cog (3,) in the home platform frame, m5, gravity (3,),
-    gain_u (2,), gain_xi (2,), rate (2,) = alpha/J_eq, stall_time (2,), trans_scale).
-    ``work``: ((theta, theta'), d (6, 3), sliders (6,) of :func:`locked_slider_motion`, xi (2,)).
-    ``aux[3:5]`` are the loads over the period just simulated (at its start); ``aux[5]`` is the
-    transmission |dq/dpsi_z| relative to home. A seized actuator stops the whole platform.
+    The sliders start at the reference's first row; the plant's outputs (pose, loads, det A) are
+    computed here. Every plant starts from these signals (the MuJoCo plant too).
     """
-    cog, m5, gravity, gain_u, gain_xi, rate, stall_time = params[4:11]
-    state, _, qs, xi = work
-    th, om = state[0], state[1]
-    if t >= stall_time[0] or t >= stall_time[1]:
-        state[1] = 0.0
+    x = np.zeros(4)
+    x[:2] = start.first_sliders
+    aux = np.zeros(AUX_SIZE)
+    if start.mode is OperatingMode.MODE_2:
+        component = make_locked_plant(start)
+        _kernels.locked_plant_start(x, component.params, component.work, aux)
     else:
-        meff = 0.0
-        ceff = 0.0
-        force = 0.0
-        curv = 0.0
-        for j in range(2):
-            s, k, m = qs[2 + j], qs[4 + j], 1.0 / gain_xi[j]
-            meff += m * s * s
-            ceff += rate[j] * m * s * s
-            force += s * gain_u[j] * u[j] * m
-            curv += m * s * k
-        lam = ceff / meff
-        drive = (force + _locked_load_moment(th, cog, m5, gravity) - curv * om * om) / meff
-        acc = drive - lam * om
-        for j in range(2):
-            qdd = qs[2 + j] * acc + qs[4 + j] * om * om
-            xi[j] = (gain_u[j] * u[j] - qdd - rate[j] * qs[2 + j] * om) / gain_xi[j]
-        if lam * dt < 1e-9:
-            e, f, g = 1.0, dt, 0.5 * dt * dt
-        else:
-            e = math.exp(-lam * dt)
-            f = (1.0 - e) / lam
-            g = (dt - f) / lam
-        state[0] = th + f * om + g * drive
-        state[1] = e * om + f * drive
-    locked_plant_output(x, params, work, aux)
+        component = make_plant(start)
+        _kernels.plant_output(x, component.params, component.work, aux)
+    return component, x, aux
+
+
+class ModelPlant:
+    """rehabkit's analytic plant (this module): the factory a closed loop is handed by default."""
+
+    name = "model"
+
+    def build(self, start: PlantStart) -> PlantBuild:
+        """The analytic plant and the loop kernel of its mode, starting at ``start``."""
+        component, x0, aux0 = analytic_start(start)
+        kernel = _kernels.advance_mode_2_locked if start.mode is OperatingMode.MODE_2 else _kernels.advance_mode_1
+        return PlantBuild(self.name, kernel, component, x0, aux0)
+
+
+assert len(Aux) == AUX_SIZE

@@ -29,23 +29,38 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, NamedTuple, Protocol
 
 import numpy as np
-from numba import njit
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from rehabkit.actuators.catalog import CROUZET_82_830_502, CROUZET_82_850_002, MOTENERGY_ME1003
 from rehabkit.actuators.gearbox import GearedJoint, MotorSignals
-from rehabkit.control.pd import TABLE_4_4, PDLaw, pd_gravity_torque_into
+from rehabkit.control.pd import TABLE_4_4, PDLaw
+from rehabkit.core.lazy import lazy_import
 from rehabkit.errors import InvalidParameterError
-from rehabkit.mechanisms.biped import _generated as gen
 from rehabkit.mechanisms.biped.model import JOINT_NAMES, BipedModel, check_joint_angles, load_biped
-from rehabkit.sim.loop import run_fixed_rate
+from rehabkit.sim.loop import Component, NoWork, make_loop
+from rehabkit.sim.record import Record, SignalNames
 from rehabkit.sim.safety import StopReason
+from rehabkit.trajectories.gait import gait_reference
+
+_kernels = lazy_import("rehabkit.mechanisms.biped._loop_kernels")
 
 __all__ = [
     "BipedGains",
+    "JointReference",
+    "BipedPlant",
+    "BipedPlantStart",
+    "BipedPlantBuild",
+    "ModelPlant",
+    "BipedPlantParams",
+    "BipedPlantWork",
+    "DynamicsWork",
+    "PDParams",
+    "PDWork",
+    "JointLimitParams",
+    "BIPED_SIGNALS",
     "default_motors",
     "BipedRun",
     "simulate",
@@ -93,121 +108,165 @@ class BipedGains:
             raise InvalidParameterError(f"control period must be in (0, 10 ms], got {self.period!r} s")
 
 
-# --- compiled components ---------------------------------------------------------------------
+# --- component types -------------------------------------------------------------------------
 
 
-@njit(cache=True, _nrt=False)
-def _acceleration(x, tau, theta, extra_inertia, extra_damping, work, xdot):
-    """``xdot = (q', q'')`` of the plant at ``x = (q, q')`` under joint torques ``tau``; returns 0 or a code."""
-    M, h, g = work[0], work[1], work[2]
-    q, qd = x[:6], x[6:]
-    status = gen.dynamics_terms_into(q, qd, theta, M, h, g)
-    if status != 0:
-        return status
-    qdd = xdot[6:]
-    for i in range(6):
-        M[i, i] += extra_inertia[i]
-        qdd[i] = tau[i] - h[i] - g[i] - extra_damping[i] * qd[i]
-        xdot[i] = qd[i]
-    if not (gen.solve_leg_spd(M, 0, qdd, qdd) and gen.solve_leg_spd(M, 3, qdd, qdd)):
-        return 2
-    return 0
+class DynamicsWork(NamedTuple):
+    """Scratch of the equations model: M(q) (6, 6), C(q, q') q' (6,), g(q) (6,)."""
+
+    M: NDArray
+    h: NDArray
+    g: NDArray
 
 
-@njit(cache=True, _nrt=False)
-def biped_plant_step(t, dt, x, u, params, work, aux):
-    """RK4 over ``dt`` in ``substeps`` steps with the command ``u`` held; ``aux[0]`` = 0 or a failure code.
+class BipedPlantParams(NamedTuple):
+    """The equations plant ``(M(q) + D_J) q'' + C q' + g + D_B q' = input_gain * u``, RK4 per period."""
 
-    ``params``: (theta (2, 9), extra_inertia (6,), extra_damping (6,), input_gain (6,) (N m per unit of
-    ``u``), substeps). ``work``: (M (6, 6), h (6,), g (6,), tau (6,), stages (4, 12), scratch (12,)).
-    """
-    theta, extra_inertia, extra_damping, input_gain, substeps = params
-    tau, k, xs = work[3], work[4], work[5]
-    for i in range(6):
-        tau[i] = input_gain[i] * u[i]
-    h = dt / substeps
-    for _ in range(substeps):
-        for stage in range(4):
-            if stage == 0:
-                for i in range(12):
-                    xs[i] = x[i]
-            else:
-                c = 0.5 * h if stage < 3 else h
-                for i in range(12):
-                    xs[i] = x[i] + c * k[stage - 1, i]
-            status = _acceleration(xs, tau, theta, extra_inertia, extra_damping, work, k[stage])
-            if status != 0:
-                aux[0] = float(status)
-                return
-        for i in range(12):
-            x[i] += h / 6.0 * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
-    aux[0] = 0.0
+    theta: NDArray  # (2, 9) lumped parameters per leg
+    extra_inertia: NDArray  # (6,) the motors' reflected inertia r^2 J_m (actuated), else 0
+    extra_damping: NDArray  # (6,) their reflected damping r^2 B, else 0
+    input_gain: NDArray  # (6,) N m per unit of command (1 for torques, r K_a / R_a per volt)
+    substeps: int  # RK4 steps per control period
 
 
-@njit(cache=True, _nrt=False)
-def joint_sensor(t, x, params, y):
-    """Joint angles and rates as they are (the thesis's simulator measures them exactly)."""
-    for i in range(12):
-        y[i] = x[i]
-    return 0
+class BipedPlantWork(NamedTuple):
+    dyn: DynamicsWork
+    tau: NDArray  # (6,) joint torques of the held command
+    stages: NDArray  # (4, 12) RK4 stages
+    scratch: NDArray  # (12,)
 
 
-@njit(cache=True, _nrt=False)
-def biped_pd_controller(t, y, ref, params, state, u):
-    """PD + gravity compensation; ``u = tau * out_gain`` clamped to ``+-u_limit`` (torques, or volts for M2).
+class PDParams(NamedTuple):
+    """PD + gravity compensation per joint (Table 4.4) and the command it sends."""
 
-    ``ref`` = (q_d (6), q_d' (6), q_d'' (6)); ``params``: (kp, kv, law, theta, out_gain (6,), u_limit (6,)).
-    ``state``: (g (6,), tau (6,)) work.
-    """
-    kp, kv, law, theta, out_gain, u_limit = params
-    g, tau = state
-    q, qd = y[:6], y[6:]
-    gen.gravity_vector_into(q, theta, g)
-    pd_gravity_torque_into(q, qd, ref[:6], ref[6:12], kp, kv, law, g, tau)
-    for i in range(6):
-        v = tau[i] * out_gain[i]
-        if v > u_limit[i]:
-            v = u_limit[i]
-        elif v < -u_limit[i]:
-            v = -u_limit[i]
-        u[i] = v
+    kp: NDArray
+    kv: NDArray
+    law: int  # PDLaw
+    theta: NDArray  # lumped parameters, for g(q)
+    out_gain: NDArray  # command per N m (1 for torques, 1 / torque_per_volt for volts)
+    u_limit: NDArray  # the command's limit per joint (inf for torques, the motor's supply voltage)
 
 
-@njit(cache=True, _nrt=False)
-def biped_supervisor(t, y, status, u, ref, aux, params, state):
-    """Stop when the plant failed or the state is not finite (8), or a joint left its limits by the margin (7)."""
-    lower, upper = params
-    if aux[0] != 0.0:
-        return 8
-    for i in range(12):
-        if not math.isfinite(y[i]):
-            return 8
-    for i in range(6):
-        if y[i] < lower[i] or y[i] > upper[i]:
-            return 7
-    return 0
+class PDWork(NamedTuple):
+    g: NDArray
+    tau: NDArray
+
+
+class JointLimitParams(NamedTuple):
+    lower: NDArray  # (6,) rad, the anatomical limits widened by the margin
+    upper: NDArray
+
+
+class BipedPlantStart(NamedTuple):
+    """What :func:`simulate` tells its plant factory."""
+
+    model: BipedModel
+    dt: float
+    x0: NDArray  # (12,) (q, q') at the start
+    substeps: int
+    extra_inertia: NDArray
+    extra_damping: NDArray
+    input_gain: NDArray
+
+
+@dataclass
+class BipedPlantBuild:
+    """A plant ready for the biped's loop: its name, loop kernel, component and what must stay alive."""
+
+    name: str
+    kernel: object
+    component: Component
+    keepalive: tuple = ()
+
+
+class BipedPlant(Protocol):
+    """What :func:`simulate` is handed as its plant (:class:`ModelPlant`, or
+    :class:`rehabkit.multibody.biped.MujocoBipedPlant`)."""
+
+    name: str
+
+    def build(self, start: BipedPlantStart) -> BipedPlantBuild: ...
+
+
+class ModelPlant:
+    """The equations model (M, C, g of :mod:`rehabkit.mechanisms.biped.dynamics`), RK4 in the loop."""
+
+    name = "model"
+
+    def build(self, start: BipedPlantStart) -> BipedPlantBuild:
+        params = BipedPlantParams(np.ascontiguousarray(start.model.lumped_parameters), start.extra_inertia,
+                                  start.extra_damping, start.input_gain, int(start.substeps))  # fmt: skip
+        work = BipedPlantWork(_dynamics_work(), np.zeros(6), np.zeros((4, 12)), np.zeros(12))
+        return BipedPlantBuild(self.name, _kernels.advance_biped, Component(params, work))
+
+
+def _dynamics_work() -> DynamicsWork:
+    return DynamicsWork(np.zeros((6, 6)), np.zeros(6), np.zeros(6))
+
+
+#: The column names of the biped loop's record: joint angles (rad) and rates, their readings, the commands,
+#: the plant's status, and the references.
+BIPED_SIGNALS = SignalNames(
+    state=JOINT_KEYS + tuple(f"{j}_rate" for j in JOINT_KEYS),
+    measured=tuple(f"{j}_measured" for j in JOINT_KEYS) + tuple(f"{j}_rate_measured" for j in JOINT_KEYS),
+    command=tuple(f"{j}_command" for j in JOINT_KEYS),
+    aux=("plant_status",),
+    reference=tuple(f"{j}_ref" for j in JOINT_KEYS) + tuple(f"{j}_rate_ref" for j in JOINT_KEYS)
+    + tuple(f"{j}_accel_ref" for j in JOINT_KEYS),
+)
 
 
 # --- running ----------------------------------------------------------------------------------
 
 
+class JointReference(NamedTuple):
+    """Joint references sampled at the control period: time (n,) and q_d, q_d', q_d'' (n, 6), SI."""
+
+    time: NDArray
+    q: NDArray
+    qd: NDArray
+    qdd: NDArray
+
+
 @dataclass
 class BipedRun:
-    """A recorded run (SI) and its metrics (human units, unit-suffixed keys)."""
+    """A recorded run (SI; columns by name in :attr:`record`) and its metrics (human units, unit-suffixed keys)."""
 
     model: BipedModel
-    time: NDArray
-    reference: NDArray  # (n, 18): q_d, q_d', q_d''
-    state: NDArray  # (n, 12): q, q'
-    command: NDArray  # (n, 6): joint torque (N m) or motor voltage (V) with actuated motors
+    record: Record
     torque: NDArray  # (n, 6): the controller's joint torque (N m)
     motors: tuple[GearedJoint, ...]
     motor_mode: str
-    stop_reason: StopReason
-    stop_time: float | None
     experiment: str = "custom"
     plant: str = "model"
     metrics: dict = field(default_factory=dict)
+
+    @property
+    def time(self) -> NDArray:
+        return self.record.time
+
+    @property
+    def reference(self) -> NDArray:
+        """(n, 18): q_d, q_d', q_d''."""
+        return self.record.reference
+
+    @property
+    def state(self) -> NDArray:
+        """(n, 12): q, q'."""
+        return self.record.state
+
+    @property
+    def command(self) -> NDArray:
+        """(n, 6): joint torque (N m), or motor voltage (V) with actuated motors."""
+        return self.record.command
+
+    @property
+    def stop_reason(self) -> StopReason:
+        return self.record.stop_reason
+
+    @property
+    def stop_time(self) -> float | None:
+        return self.record.stop_time
 
     @property
     def q(self) -> NDArray:
@@ -227,8 +286,8 @@ class BipedRun:
         m = self.model
         extra_j, extra_b, gain = _motor_terms(self.motors, self.motor_mode)
         out = np.zeros((self.time.size, 12))
-        work = (np.zeros((6, 6)), np.zeros(6), np.zeros(6))
-        _accelerations_batch(self.state, self.command * gain, m.lumped_parameters, extra_j, extra_b, work, out)
+        _kernels.accelerations_batch(self.state, self.command * gain, m.lumped_parameters, extra_j, extra_b,
+                                     _dynamics_work(), out)  # fmt: skip
         return out[:, 6:]
 
     def motor_signals(self) -> list[MotorSignals]:
@@ -252,12 +311,6 @@ class BipedRun:
         return [gj.signals(self.qd[:, j], qdd[:, j], self.torque[:, j]) for j, gj in enumerate(self.motors)]
 
 
-@njit(cache=True)
-def _accelerations_batch(states, tau, theta, extra_j, extra_b, work, out):
-    for k in range(states.shape[0]):
-        _acceleration(states[k], tau[k], theta, extra_j, extra_b, work, out[k])
-
-
 def _motor_terms(motors, motor_mode):
     if motor_mode == "actuated":
         return (np.array([m.reflected_inertia for m in motors]), np.array([m.reflected_damping for m in motors]),
@@ -267,32 +320,57 @@ def _motor_terms(motors, motor_mode):
 
 def simulate(
     model: BipedModel,
-    time: NDArray,
-    q_ref: NDArray,
-    qd_ref: NDArray,
-    qdd_ref: NDArray,
-    q0: NDArray | None = None,
-    qd0: NDArray | None = None,
+    reference: JointReference,
+    *,
+    q0: ArrayLike | None = None,
+    qd0: ArrayLike | None = None,
     gains: BipedGains | None = None,
     motors: tuple[GearedJoint, ...] | None = None,
     motor_mode: Literal["post", "actuated"] = "post",
     limit_margin_deg: float = 5.0,
     substeps: int = 2,
     experiment: str = "custom",
-    plant: Literal["model", "mujoco"] = "model",
+    plant: BipedPlant | None = None,
 ) -> BipedRun:
-    """Run the closed loop over the references ``(q_d, q_d', q_d'')(time)`` (n, 6), ``time`` at the control period.
+    """Run the closed loop over the joint ``reference`` (sampled at the control period).
 
-    ``motor_mode``: ``"post"`` simulates the equations model and computes the motor signals from the
-    motion (option M1); ``"actuated"`` puts the motors in the loop (option M2, voltage-limited).
-    The run starts at ``q0``, ``qd0`` (default: the reference's first sample, at rest).
-    ``plant``: ``"model"`` (the equations model, RK4 here) or ``"mujoco"`` (the multibody model of
-    :mod:`rehabkit.multibody.biped`, RK4 at the same step: the plant is MuJoCo's, not our equations).
+    Parameters
+    ----------
+    model : BipedModel
+    reference : JointReference
+        Time and ``(q_d, q_d', q_d'')``, each (n, 6), rad.
+    q0, qd0 : array_like, optional
+        The start (default: the reference's first sample, at rest).
+    gains : BipedGains, optional
+        PD gains, law and period (default Table 4.4, law (4.3), 1 ms).
+    motors : tuple of GearedJoint, optional
+        One geared motor per joint (default :func:`default_motors`).
+    motor_mode : {"post", "actuated"}
+        ``"post"`` simulates the equations model and computes the motor signals from the motion
+        (option M1); ``"actuated"`` puts the motors in the loop (option M2, voltage-limited).
+    limit_margin_deg : float
+        How far beyond its anatomical limit a joint may go before the supervisor stops the run.
+    substeps : int
+        RK4 steps per control period.
+    experiment : str
+        A label kept with the run.
+    plant : BipedPlant, optional
+        :class:`ModelPlant` (the equations model, default) or
+        :class:`rehabkit.multibody.biped.MujocoBipedPlant` (MuJoCo's RK4 at the same step).
+
+    Returns
+    -------
+    BipedRun
+
+    Raises
+    ------
+    InvalidParameterError
+        On a bad option, a time grid not at the control period, or non-finite references;
+        ``LimitExceededError`` for references beyond the joint limits.
     """
-    if plant not in ("model", "mujoco"):
-        raise InvalidParameterError(f"plant must be 'model' or 'mujoco', got {plant!r}")
     gains = BipedGains() if gains is None else gains
     motors = default_motors() if motors is None else tuple(motors)
+    plant = ModelPlant() if plant is None else plant
     if len(motors) != 6:
         raise InvalidParameterError(f"six geared motors are needed (one per joint), got {len(motors)}")
     if motor_mode not in ("post", "actuated"):
@@ -301,12 +379,12 @@ def simulate(
         raise InvalidParameterError(f"substeps must be an integer in [1, 100], got {substeps!r}")
     if not (math.isfinite(limit_margin_deg) and limit_margin_deg >= 0):
         raise InvalidParameterError(f"joint-limit margin must be finite and >= 0 deg, got {limit_margin_deg!r}")
-    t = np.asarray(time, dtype=float)
+    t = np.asarray(reference.time, dtype=float)
     dt = gains.period
     if t.ndim != 1 or t.size < 2 or not np.allclose(np.diff(t), dt, rtol=1e-6, atol=1e-12):
         raise InvalidParameterError(f"time must be a grid with the control period {dt} s")
     ref = np.ascontiguousarray(np.concatenate([np.asarray(a, dtype=float).reshape(t.size, 6)
-                                               for a in (q_ref, qd_ref, qdd_ref)], axis=1))  # fmt: skip
+                                               for a in (reference.q, reference.qd, reference.qdd)], axis=1))  # fmt: skip
     if not np.all(np.isfinite(ref)):
         raise InvalidParameterError("the references must be finite")
     check_joint_angles(model, ref[:, :6])
@@ -314,7 +392,6 @@ def simulate(
     x[:6] = ref[0, :6] if q0 is None else check_joint_angles(model, q0)
     if qd0 is not None:
         x[6:] = np.asarray(qd0, dtype=float)
-    n = t.size
     theta = np.ascontiguousarray(model.lumped_parameters)
     extra_j, extra_b, gain = _motor_terms(motors, motor_mode)
     if motor_mode == "actuated":
@@ -322,33 +399,20 @@ def simulate(
     else:
         out_gain, u_limit = np.ones(6), np.full(6, np.inf)
     margin = math.radians(limit_margin_deg)
-    step_fn = biped_plant_step
-    plant_params = (theta, extra_j, extra_b, gain, int(substeps))
-    plant_work = (np.zeros((6, 6)), np.zeros(6), np.zeros(6), np.zeros(6), np.zeros((4, 12)), np.zeros(12))
-    multibody = None
-    if plant == "mujoco":
-        from rehabkit.multibody.biped import build_biped, mujoco_biped_plant_args, set_biped_state
-
-        multibody = build_biped(model, dt / substeps, armature=extra_j, damping=extra_b, gear=gain)
-        set_biped_state(multibody, x[:6], x[6:])
-        step_fn, plant_params, plant_work = mujoco_biped_plant_args(multibody, dt)
-    ctrl_params = (np.array(gains.kp), np.array(gains.kv), int(gains.law), theta, out_gain, u_limit)
-    sup_params = (model.limits.lower - margin, model.limits.upper + margin)
-    rec_x, rec_y, rec_u = np.zeros((n, 12)), np.zeros((n, 12)), np.zeros((n, 6))
-    rec_aux, rec_status = np.zeros((n, 1)), np.zeros(n, dtype=np.int64)
-    count, reason, stop_tick = run_fixed_rate(
-        n, dt, 1, step_fn, plant_params, plant_work, x, np.zeros(1), joint_sensor, (0.0,), np.zeros(12),
-        biped_pd_controller, ctrl_params, (np.zeros(6), np.zeros(6)), np.zeros(6), biped_supervisor, sup_params,
-        (np.zeros(1),), ref, rec_x, rec_y, rec_u, rec_aux, rec_status,
-    )  # fmt: skip
-    command = rec_u[:count]
+    built = plant.build(BipedPlantStart(model, dt, x.copy(), int(substeps), extra_j, extra_b, gain))
+    controller = Component(PDParams(np.array(gains.kp), np.array(gains.kv), int(gains.law), theta, out_gain, u_limit),
+                           PDWork(np.zeros(6), np.zeros(6)))  # fmt: skip
+    supervisor = Component(JointLimitParams(model.limits.lower - margin, model.limits.upper + margin), NoWork())
+    loop = make_loop(built.kernel, ref, dt, plant=built.component, sensor=Component(NoWork(), NoWork()),
+                     controller=controller, supervisor=supervisor, x0=x, aux0=np.zeros(1), names=BIPED_SIGNALS,
+                     ramp_ticks=1, time=t, keepalive=built.keepalive)  # fmt: skip
+    record = loop.run()
+    command = record.command
     run = BipedRun(
-        model=model, time=t[:count], reference=ref[:count], state=rec_x[:count], command=command,
-        torque=command * gain if motor_mode == "actuated" else command.copy(), motors=motors, motor_mode=motor_mode,
-        stop_reason=StopReason(int(reason)), stop_time=float(t[stop_tick]) if stop_tick >= 0 else None,
-        experiment=experiment, plant=plant,
+        model=model, record=record, torque=command * gain if motor_mode == "actuated" else command.copy(),
+        motors=motors, motor_mode=motor_mode, experiment=experiment, plant=built.name,
     )  # fmt: skip
-    del multibody  # the run is over: MuJoCo's model and data may go
+    del loop, built  # the run is over: MuJoCo's model and data may go
     run.metrics = run_metrics(run)
     return run
 
@@ -439,7 +503,7 @@ def position_experiment(
     t = np.arange(0.0, duration, gains.period)
     q_ref = np.broadcast_to(target, (t.size, 6))
     zeros = np.zeros((t.size, 6))
-    run = simulate(model, t, q_ref, zeros, zeros, q0=np.zeros(6), experiment="position", **kwargs)
+    run = simulate(model, JointReference(t, q_ref, zeros, zeros), q0=np.zeros(6), experiment="position", **kwargs)
     settle = settling_times(run.time, run.q, target, np.zeros(6))
     names = JOINT_KEYS
     run.metrics["settling_time_s"] = dict(zip(names, [None if math.isnan(s) else float(s) for s in settle]))
@@ -457,15 +521,13 @@ def gait_experiment(model: BipedModel | None = None, cycles: float = 2.0, **kwar
 
     ``max_abs_error_deg`` covers the whole run; ``last_cycle_max_abs_error_deg`` the last full cycle.
     """
-    from rehabkit.trajectories.gait import gait_reference
-
     model = load_biped() if model is None else model
     gains = kwargs.get("gains") or BipedGains()
     if not (math.isfinite(cycles) and 0 < cycles <= 50):
         raise InvalidParameterError(f"number of gait cycles must be in (0, 50], got {cycles!r}")
     t = np.arange(0.0, 12.0 * cycles, gains.period)
     q, qd, qdd = gait_reference(t)
-    run = simulate(model, t, q, qd, qdd, qd0=qd[0], experiment="gait", **kwargs)
+    run = simulate(model, JointReference(t, q, qd, qdd), qd0=qd[0], experiment="gait", **kwargs)
     names = JOINT_KEYS
     last = run.time >= max(0.0, run.time[-1] - 12.0 + 1e-9)
     with np.errstate(over="ignore", invalid="ignore"):

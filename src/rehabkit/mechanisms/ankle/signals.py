@@ -1,0 +1,73 @@
+"""The named signals of the ankle robot's closed loop: what each column of its record means.
+
+The loop (:mod:`rehabkit.sim.loop`) moves five vectors per tick; their layouts are:
+
+* state ``x`` = (q1, q2, q1', q2'): the true slider positions (m) and rates (m/s);
+* measurement ``y`` = (q1, q2) as the encoders read them (m; NaN when a reading is missing);
+* command ``u`` = (u1, u2): the motor voltages (V);
+* auxiliary ``aux``: :class:`Aux`, written by the plant (true pose, loads, det A, the multibody
+  plant's loop-closure error) and by the supervisor (the pose estimated from the encoders);
+* reference row = (q1*, q2*, q1*', q2*', q1*'', q2*'', psi_x*, psi_y*, psi_z*): the slider
+  references and the platform angles they come from (:class:`Ref`).
+"""
+
+from __future__ import annotations
+
+import enum
+
+from rehabkit.sim.record import SignalNames
+
+__all__ = ["Aux", "Ref", "Estimate", "AUX_SIZE", "ANKLE_SIGNALS"]
+
+
+class Aux(enum.IntEnum):
+    """Columns of the ankle loop's auxiliary signals (SI)."""
+
+    PSI_X = 0  # true platform angles (rad), from the plant
+    PSI_Y = 1
+    PSI_Z = 2
+    LOAD_1 = 3  # carriage loads xi_i (N) held over the period
+    LOAD_2 = 4
+    DET_A = 5  # det A / (e13 e23 c) of the true pose; mode 2 locked: |dq/dpsi_z| relative to home
+    FK_FAILED = 6  # 1.0 when the true sliders cannot be assembled
+    PSI_X_ESTIMATED = 7  # the pose the supervisor estimates from the encoder readings (rad)
+    PSI_Y_ESTIMATED = 8
+    PSI_Z_ESTIMATED = 9
+    DET_A_ESTIMATED = 10  # the supervisor's singularity measure at the estimated pose
+    LOOP_CLOSURE_ERROR = 11  # a multibody plant's largest loop-closure error (m); 0 for the model
+
+
+class Ref(enum.IntEnum):
+    """Columns of a reference row."""
+
+    Q1 = 0
+    Q2 = 1
+    Q1_DOT = 2
+    Q2_DOT = 3
+    Q1_DDOT = 4
+    Q2_DDOT = 5
+    PSI_X = 6
+    PSI_Y = 7
+    PSI_Z = 8
+
+
+class Estimate(enum.IntEnum):
+    """Mode 2 with psi_y locked: the one-DOF estimate the encoder sensor shares with controller and supervisor."""
+
+    PREVIOUS = 0  # psi_z two readings ago (NaN before the second reading), rad
+    LAST = 1  # psi_z at the last reading, rad
+    TRANSMISSION = 2  # |dq/dpsi_z| there, m/rad
+    SLOPE_1 = 3  # dq1/dpsi_z, m/rad
+    SLOPE_2 = 4  # dq2/dpsi_z, m/rad
+
+
+AUX_SIZE = len(Aux)
+
+#: The column names of the ankle loop's record.
+ANKLE_SIGNALS = SignalNames(
+    state=("q1", "q2", "q1_dot", "q2_dot"),
+    measured=("q1_encoder", "q2_encoder"),
+    command=("u1", "u2"),
+    aux=tuple(a.name.lower() for a in Aux),
+    reference=tuple(f"{r.name.lower()}_ref" for r in Ref),
+)

@@ -1,0 +1,95 @@
+"""Compiled MuJoCo plant of the ankle robot and its loop kernels (the parameters: :mod:`rehabkit.multibody.ankle`)."""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from rehabkit.mechanisms.ankle._kinematics_kernels import rotate_mode
+from rehabkit.mechanisms.ankle._loop_kernels import (
+    ankle_supervisor,
+    backstepping_eso_controller,
+    det_a_of_pose,
+    encoder_sensor,
+    locked_backstepping_eso_controller,
+    locked_encoder_sensor,
+    locked_supervisor,
+    passive_torque_value,
+)
+from rehabkit.mechanisms.ankle.signals import Aux
+from rehabkit.multibody._engine_kernels import call_mj_step
+from rehabkit.sim._loop_kernels import advance
+
+__all__ = ["mujoco_ankle_plant_step", "advance_mujoco_mode_1", "advance_mujoco_mode_2_locked"]
+
+
+@njit(cache=True, _nrt=False)
+def mujoco_ankle_plant_step(t, dt, x, u, params, work, aux):
+    """One control period of the MuJoCo plant: voltages to the motors, M_P on the platform, ``mj_step``.
+
+    ``params`` is a :class:`~rehabkit.multibody.ankle.MujocoAnkleParams` whose arrays are views of the
+    bindings' own ``mjData``/``mjModel`` buffers. Writes ``x`` = (q1, q2, q1', q2') after the step and
+    the plant's ``aux`` (:class:`~rehabkit.mechanisms.ankle.signals.Aux`); the loads are the constraint
+    forces on the sliders during the step, the closure error the largest at the start of a MuJoCo step.
+    """
+    p = params
+    ix = p.index
+    qpos, qvel = p.qpos, p.qvel
+    kin = p.kin
+    mode = kin.mode
+    pts = work.pts
+    for j in range(2):
+        p.ctrl[j] = u[j]
+        if t >= p.stall_time[j] and not p.eq_active[ix.seize[j]]:  # a seized actuator: lock the slider
+            p.eq_data[ix.seize[j], 0] = qpos[ix.slider_qpos[j]]
+            p.eq_active[ix.seize[j]] = True
+    worst = 0.0
+    for _ in range(p.substeps):
+        psi_x = qpos[ix.second] if mode == 1 else 0.0  # M_P follows psi_x from step to step
+        p.xfrc_applied[ix.platform_body, 3] = p.passive * passive_torque_value(p.mp_coeffs, psi_x)  # about X (4.79)
+        call_mj_step(p.step, p.model, p.data)
+        for i in range(2):  # the closure error at the start of each MuJoCo step
+            s_b, s_r = ix.sites[i], ix.sites[2 + i]
+            e = 0.0
+            for k in range(3):
+                dd = p.site_xpos[s_b, k] - p.site_xpos[s_r, k]
+                e += dd * dd
+            worst = max(worst, math.sqrt(e))
+    aux[Aux.LOOP_CLOSURE_ERROR] = worst
+    finite = True
+    for j in range(2):
+        x[j] = qpos[ix.slider_qpos[j]]
+        x[2 + j] = qvel[ix.slider_dof[j]]
+        aux[Aux.LOAD_1 + j] = -p.qfrc_constraint[ix.slider_dof[j]]
+        if not (math.isfinite(x[j]) and math.isfinite(x[2 + j])):
+            finite = False
+    a = qpos[ix.psi_y] if ix.psi_y >= 0 else 0.0
+    b = qpos[ix.second]
+    aux[Aux.PSI_X] = b if mode == 1 else 0.0
+    aux[Aux.PSI_Y] = a
+    aux[Aux.PSI_Z] = b if mode == 2 else 0.0
+    k1 = 0 if mode == 1 else 1
+    ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
+    if mode == 1:  # rotate_mode takes (psi_x, psi_y) in mode 1 and (psi_y, psi_z) in mode 2
+        ca, sa, cb, sb = cb, sb, ca, sa
+    home = kin.home_points
+    for i in range(2):
+        p0, p1, p2, _, _, _, _, _, _ = rotate_mode(k1, ca, sa, cb, sb, home[i, 0], home[i, 1], home[i, 2])
+        pts[i, 0], pts[i, 1], pts[i, 2] = p0, p1, p2
+    aux[Aux.DET_A] = det_a_of_pose(pts, x[:2], kin) / p.det_scale
+    aux[Aux.FK_FAILED] = 0.0 if finite else 1.0
+
+
+@njit(cache=True, _nrt=False, nogil=True)
+def advance_mujoco_mode_1(model, data, ticks):
+    """The mode-1 loop on the MuJoCo plant."""
+    return advance(mujoco_ankle_plant_step, encoder_sensor, backstepping_eso_controller, ankle_supervisor, model,
+                   data, ticks)  # fmt: skip
+
+
+@njit(cache=True, _nrt=False, nogil=True)
+def advance_mujoco_mode_2_locked(model, data, ticks):
+    """The loop of mode 2 as built (psi_y locked) on the MuJoCo plant."""
+    return advance(mujoco_ankle_plant_step, locked_encoder_sensor, locked_backstepping_eso_controller,
+                   locked_supervisor, model, data, ticks)  # fmt: skip
