@@ -29,7 +29,7 @@ def test_observer_recovers_velocity_and_the_lumped_disturbance():
         if k > 2000:  # after the observer's transient (poles at -40 rad/s)
             errs_v.append(z[1] - x2)
             errs_phi.append(z[2] - (x1dd - g * u))
-        eso_step(z, ad, bd, x1, u)
+        z = eso_step(z, ad, bd, x1, u)
     assert np.max(np.abs(errs_v)) < 0.02 * amp * w
     assert np.max(np.abs(errs_phi)) < 0.05 * amp * w * w + 0.05 * g * 3.0
 
@@ -55,3 +55,28 @@ def test_bad_observer_settings():
         eso_gains(1.0, -1.0)
     with pytest.raises(InvalidParameterError, match="period"):
         discretize_eso(1.0, 40.0, 0.1, 0.0)
+
+
+def test_compiled_control_laws_equal_their_readable_forms():
+    """The hand-expanded kernels the loop runs (rehabkit.control._kernels) against the NumPy forms."""
+    from rehabkit.control import _kernels
+    from rehabkit.control.pd import PDLaw, pd_gravity_torque
+
+    rng = np.random.default_rng(11)
+    ad, bd = discretize_eso(1.0, 40.0, 0.1257, 1e-3)
+    for _ in range(20):
+        z = rng.normal(size=4)
+        x1, u = rng.normal(), rng.normal()
+        in_place = z.copy()
+        _kernels.eso_step(in_place, ad, bd, x1, u)
+        np.testing.assert_allclose(in_place, eso_step(z, ad, bd, x1, u), rtol=1e-13, atol=1e-13)
+        args = rng.normal(size=6)
+        assert _kernels.backstepping_voltage(*args, 600.0, 580.0, 0.126) == pytest.approx(
+            float(backstepping_voltage(*args, 600.0, 580.0, 0.126)), rel=1e-13)  # fmt: skip
+        v = rng.normal(scale=20.0)
+        assert _kernels.saturate(v, 12.0) == float(saturate(v, 12.0))
+        q, qd, qr, qdr, kp, kv, g = (rng.normal(size=6) for _ in range(7))
+        for law in PDLaw:
+            tau = np.zeros(6)
+            _kernels.pd_gravity_torque_into(q, qd, qr, qdr, kp, kv, int(law), g, tau)
+            np.testing.assert_allclose(tau, pd_gravity_torque(q, qd, qr, qdr, kp, kv, law, g), rtol=1e-13, atol=1e-13)

@@ -9,7 +9,7 @@ mujoco = pytest.importorskip("mujoco")
 
 from numba import njit  # noqa: E402
 
-from rehabkit.mechanisms.ankle.closed_loop import run_closed_loop  # noqa: E402
+from rehabkit.mechanisms.ankle.closed_loop import ClosedLoopOptions, run_closed_loop  # noqa: E402
 from rehabkit.mechanisms.ankle.dynamics import solve_inverse_dynamics  # noqa: E402
 from rehabkit.mechanisms.ankle.geometry import load_ankle  # noqa: E402
 from rehabkit.mechanisms.ankle.kinematics import solve_forward_kinematics  # noqa: E402
@@ -17,9 +17,13 @@ from rehabkit.mechanisms.ankle.session import fastest_feasible_profile, run_sess
 from rehabkit.mechanisms.ankle.sizing import size_actuators  # noqa: E402
 from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES, AnkleLoads, passive_ankle_torque  # noqa: E402
 from rehabkit.multibody import ankle as mj_ankle  # noqa: E402
+from rehabkit.multibody._engine_kernels import call_mj_step  # noqa: E402
+from rehabkit.multibody.engine import mj_step_address  # noqa: E402
 from rehabkit.sim.safety import Fault, FaultKind, StopReason  # noqa: E402
 from rehabkit.trajectories.bezier import PiecewiseProfile  # noqa: E402
-from rehabkit.trajectories.therapy import Movement, TherapyProgramme, named_profile  # noqa: E402
+from rehabkit.trajectories.therapy import AngleReference, Movement, TherapyProgramme, named_profile  # noqa: E402
+
+MUJOCO = mj_ankle.MujocoPlant()
 
 
 @pytest.fixture(scope="module")
@@ -37,9 +41,9 @@ def _full_inertia(model, data):
 
 
 @njit(cache=False)
-def _step_compiled(mp, dp, n):
+def _step_compiled(step, mp, dp, n):
     for _ in range(n):
-        mj_ankle._MJ_STEP(mp, dp)
+        call_mj_step(step, mp, dp)
 
 
 def test_mj_step_from_compiled_code_is_the_bindings_step(prototype):
@@ -49,7 +53,7 @@ def test_mj_step_from_compiled_code_is_the_bindings_step(prototype):
         mm.data.ctrl[:] = (3.0, -2.0)
     for _ in range(300):
         mujoco.mj_step(a.model, a.data)
-    _step_compiled(b.model_address, b.data_address, 300)
+    _step_compiled(mj_step_address(), b.model_address, b.data_address, 300)
     assert np.array_equal(a.data.qpos, b.data.qpos) and np.array_equal(a.data.qvel, b.data.qvel)
 
 
@@ -134,7 +138,7 @@ def test_a_60_s_session_on_mujoco_keeps_the_loops_closed_and_meets_the_bounds(pr
     """Must show: the loop-closure error stays below 1e-6 m over a 60-s session (the worst value is
     reported), and the therapy tracks within the thesis's hardware bounds on the multibody plant."""
     ref = _programme(mode, 61.0).reference()
-    r = run_closed_loop(prototype, mode, ref.time, ref.angles, ref.rates, ref.accels, plant="mujoco")
+    r = run_closed_loop(prototype, mode, ref, plant=MUJOCO)
     m = r.metrics
     assert not m["stopped"] and r.time.size == 61000
     assert m["plant"] == "mujoco" and m["max_constraint_violation_m"] == np.max(r.constraint_violation)
@@ -145,8 +149,8 @@ def test_a_60_s_session_on_mujoco_keeps_the_loops_closed_and_meets_the_bounds(pr
 def test_the_model_and_mujoco_plants_agree_on_the_flexion_session(prototype):
     """Our plant neglects the rods' and platform's inertia; MuJoCo has them: the loads and tracking agree."""
     ref = _programme(1, 13.0).reference()
-    a = run_closed_loop(prototype, 1, ref.time, ref.angles, ref.rates, ref.accels)
-    b = run_closed_loop(prototype, 1, ref.time, ref.angles, ref.rates, ref.accels, plant="mujoco")
+    a = run_closed_loop(prototype, 1, ref)
+    b = run_closed_loop(prototype, 1, ref, plant=MUJOCO)
     assert np.max(np.abs(a.platform_angles - b.platform_angles)) < math.radians(0.01)
     assert np.max(np.abs(a.loads - b.loads)) < 0.05 * np.max(np.abs(a.loads))
     assert "max_constraint_violation_m" not in a.metrics
@@ -160,9 +164,9 @@ def test_co_simulation_profile_on_mujoco(prototype):
     too_fast = named_profile("co-simulation", 1e-3, scale * 0.97)[1]
     assert not size_actuators(prototype, mode, too_fast).ok  # the scale is the smallest that works (to 3 %)
     thesis = run_session(prototype, mode, named_profile("co-simulation")[1], allow_beyond_range=True,
-                         ignore_motor_limits=True, plant="mujoco")  # fmt: skip
+                         ignore_motor_limits=True, plant=MUJOCO)  # fmt: skip
     assert thesis.result.metrics["stopped"]
-    s = run_session(prototype, mode, ref, allow_beyond_range=True, plant="mujoco")
+    s = run_session(prototype, mode, ref, allow_beyond_range=True, plant=MUJOCO)
     m = s.result.metrics
     assert not m["stopped"] and m["max_actuator_error_mm"] < 1.0 and m["max_platform_error_deg"] < 0.5
     assert m["max_constraint_violation_m"] < 1e-6
@@ -170,8 +174,7 @@ def test_co_simulation_profile_on_mujoco(prototype):
 
 def test_a_seized_actuator_on_mujoco_stops_the_run(prototype):
     ref = _programme(1, 13.0).reference()
-    r = run_closed_loop(prototype, 1, ref.time, ref.angles, ref.rates, ref.accels, plant="mujoco",
-                        faults=(Fault(FaultKind.ACTUATOR_STALL, 2.0),))  # fmt: skip
+    r = run_closed_loop(prototype, 1, ref, ClosedLoopOptions(faults=(Fault(FaultKind.ACTUATOR_STALL, 2.0),)), MUJOCO)
     assert r.stop_reason in (StopReason.TRACKING_ERROR, StopReason.VOLTAGE_SATURATED)
     assert r.stop_time >= 2.0 and np.all(np.isfinite(r.state))
     k = int(2.1 / 1e-3)
@@ -190,8 +193,8 @@ def test_frames_of_the_multibody_scene(prototype, tmp_path, monkeypatch, broken)
 
         monkeypatch.setattr(render, "_mujoco_images", no_context)
     ref = _programme(1, 13.0).reference()
-    r = run_closed_loop(prototype, 1, ref.time[:3000], ref.angles[:3000], ref.rates[:3000], ref.accels[:3000],
-                        plant="mujoco")  # fmt: skip
+    short = AngleReference(ref.time[:3000], ref.angles[:3000], ref.rates[:3000], ref.accels[:3000])
+    r = run_closed_loop(prototype, 1, short, plant=MUJOCO)
     path, renderer = render.ankle_frames(r, prototype, 1, tmp_path / "frames.png", count=3)
     assert path.read_bytes()[:4] == b"\x89PNG"
     assert ("matplotlib" in renderer) == broken

@@ -9,7 +9,7 @@ from rehabkit.mechanisms.biped.anthropometry import model_from_person  # noqa: E
 from rehabkit.mechanisms.biped.dynamics import dynamics_terms  # noqa: E402
 from rehabkit.mechanisms.biped.model import load_biped  # noqa: E402
 from rehabkit.mechanisms.biped.simulation import gait_experiment, position_experiment  # noqa: E402
-from rehabkit.multibody.biped import build_biped, set_biped_state  # noqa: E402
+from rehabkit.multibody.biped import MujocoBipedPlant, build_biped, set_biped_state  # noqa: E402
 
 from .test_ankle_mujoco import _full_inertia  # noqa: E402
 
@@ -32,10 +32,10 @@ def test_mass_matrix_and_bias_forces_match_mujoco(model):
 def test_experiments_on_mujoco_equal_the_equations_model(motor_mode):
     """Same RK4 step, same controller: MuJoCo's plant and ours give the same motion to rounding."""
     a = position_experiment(duration=2.0, motor_mode=motor_mode)
-    b = position_experiment(duration=2.0, motor_mode=motor_mode, plant="mujoco")
+    b = position_experiment(duration=2.0, motor_mode=motor_mode, plant=MujocoBipedPlant())
     assert b.metrics["plant"] == "mujoco"
     assert np.max(np.abs(a.state - b.state)) < 1e-9
-    g = gait_experiment(cycles=0.5, plant="mujoco")
+    g = gait_experiment(cycles=0.5, plant=MujocoBipedPlant())
     assert not g.metrics["stopped"] and g.metrics["plant"] == "mujoco"
     assert g.metrics["max_abs_error_deg"]["right_hip"] == pytest.approx(
         gait_experiment(cycles=0.5).metrics["max_abs_error_deg"]["right_hip"], abs=1e-9

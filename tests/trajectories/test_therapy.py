@@ -7,7 +7,7 @@ import pytest
 
 from rehabkit.errors import InvalidParameterError, LimitExceededError
 from rehabkit.mechanisms.ankle.geometry import load_ankle
-from rehabkit.mechanisms.ankle.session import validate_session
+from rehabkit.mechanisms.ankle.session import check_programme, validate_session
 from rehabkit.trajectories.therapy import Movement, TherapyProgramme, named_profile
 
 d = math.radians
@@ -43,8 +43,7 @@ def test_combined_movements_share_the_timing():
 @pytest.mark.parametrize(
     "kwargs, error, message",
     [
-        (dict(movements=(Movement("inversion-eversion", d(10)),)), InvalidParameterError, "mode 1 cannot perform"),
-        (dict(mode=2, movements=(Movement("abduction-adduction", d(10)),)), InvalidParameterError, "singularity"),
+        (dict(mode=3), InvalidParameterError, "operating mode must be 1 or 2"),
         (dict(repetitions=0), InvalidParameterError, "repetitions"),
         (dict(repetitions=2.5), InvalidParameterError, "repetitions"),
         (dict(rate=-3.0), InvalidParameterError, "rate"),
@@ -58,6 +57,31 @@ def test_bad_programmes(kwargs, error, message):
         _prog(**kwargs)
 
 
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(movements=(Movement("inversion-eversion", d(10)),)), "mode 1 cannot perform"),
+        (dict(mode=2, movements=(Movement("abduction-adduction", d(10)),)), "singularity"),
+    ],
+)
+def test_the_robot_refuses_movements_its_mode_cannot_perform(kwargs, message):
+    """A programme knows the anatomy; the robot checks which movements each of its modes can perform."""
+    prog = _prog(**kwargs)  # a valid programme in itself
+    with pytest.raises(InvalidParameterError, match=message):
+        check_programme(load_ankle("prototype"), prog)
+
+
+def test_saved_programmes_keep_the_users_numbers(tmp_path):
+    """30 deg is saved as 30.0, not 29.999999999999996, and reads back to the same radians; names with quotes
+    and newlines stay valid TOML."""
+    p = _prog(movements=(Movement("flexion-extension", d(30), d(20.7)),), name='left "ankle"\nweek 2')
+    text = p.to_toml()
+    assert "positive_deg = 30.0" in text and "negative_deg = 20.7" in text
+    path = tmp_path / "p.toml"
+    path.write_text(text)
+    assert TherapyProgramme.from_toml(path) == p
+
+
 def test_bad_movement():
     with pytest.raises(InvalidParameterError, match="movement must be one of"):
         Movement("pirouette", 0.1)
@@ -69,13 +93,13 @@ def test_validation_before_running_names_the_limit():
     g = load_ankle("prototype")
     fast = _prog(rate=20.0)  # the thesis's 20 rep/min at 30/20 deg: too fast for the Pololu 37D
     with pytest.raises(LimitExceededError, match="RPM beyond the motor's 500 RPM free speed"):
-        validate_session(g, 1, fast.reference(), fast)
-    validate_session(g, 1, fast.reference(), fast, ignore_motor_limits=True)  # waived explicitly
+        validate_session(g, 1, fast.reference(), programme=fast)
+    validate_session(g, 1, fast.reference(), programme=fast, ignore_motor_limits=True)  # waived explicitly
     wide = _prog(movements=(Movement("flexion-extension", d(50)),))
     with pytest.raises(LimitExceededError, match="flexion amplitude 50 deg is beyond the range of motion"):
-        validate_session(g, 1, wide.reference(), wide)
+        validate_session(g, 1, wide.reference(), programme=wide)
     ok = _prog()
-    report = validate_session(g, 1, ok.reference(), ok)
+    report = validate_session(g, 1, ok.reference(), programme=ok)
     assert report.ok
 
 

@@ -169,7 +169,7 @@ def prepare_therapy(req: TherapyRequest):
             f"the session lasts {length:.0f} s, more than the console's limit of {LIMITS['session_s']:.0f} s; "
             "use the command line (rehabkit ankle therapy) for longer runs"
         )
-    report = validate_session(g, prog.mode, ref, prog, ignore_motor_limits=req.ignore_motor_limits,
+    report = validate_session(g, prog.mode, ref, programme=prog, ignore_motor_limits=req.ignore_motor_limits,
                               allow_beyond_range=req.allow_beyond_range)  # fmt: skip
     return g, prog, ref, report
 
@@ -186,30 +186,25 @@ def validate_therapy(req: TherapyRequest) -> dict:
 
 def run_therapy(req: TherapyRequest, job: Job, prepared=None) -> dict:
     """The therapy job; ``prepared`` is :func:`prepare_therapy`'s result when the caller validated already."""
+    from rehabkit.io import atomic_write_text, write_csv
+    from rehabkit.mechanisms.ankle.closed_loop import ClosedLoopOptions
     from rehabkit.mechanisms.ankle.kinematics import platform_outline, platform_points
     from rehabkit.mechanisms.ankle.session import run_session
-    from rehabkit.sim.record import atomic_write_text, write_csv
+    from rehabkit.multibody.plants import ankle_plant
+    from rehabkit.reports.ankle_session import session_columns
     from rehabkit.sim.safety import parse_fault
 
     job.report(0.05, "validating the programme")
     g, prog, ref, report = prepare_therapy(req) if prepared is None else prepared
     faults = (parse_fault(req.inject_fault),) if req.inject_fault else ()
     job.report(0.15, f"closed loop on the {req.plant} plant")
-    session = run_session(g, prog.mode, ref, programme=prog, faults=faults, ignore_motor_limits=req.ignore_motor_limits,
-                          allow_beyond_range=req.allow_beyond_range, plant=req.plant)  # fmt: skip
+    session = run_session(g, prog.mode, ref, programme=prog, options=ClosedLoopOptions(faults=faults),
+                          ignore_motor_limits=req.ignore_motor_limits, allow_beyond_range=req.allow_beyond_range,
+                          plant=ankle_plant(req.plant))  # fmt: skip
     r = session.result
     job.report(0.7, "writing the time series")
     deg = np.degrees
-    cols = {"time_s": r.time}
-    for j in (0, 1):
-        cols[f"q{j + 1}_ref_mm"] = r.reference[:, j] * 1e3
-        cols[f"q{j + 1}_encoder_mm"] = r.measured[:, j] * 1e3
-        cols[f"u{j + 1}_V"] = r.voltage[:, j]
-        cols[f"load{j + 1}_N"] = r.loads[:, j]
-    for k, name in enumerate(("psi_x", "psi_y", "psi_z")):
-        cols[f"{name}_ref_deg"] = deg(r.reference[:, 6 + k])
-        cols[f"{name}_deg"] = deg(r.platform_angles[:, k])
-    write_csv(job.file("timeseries.csv"), cols)
+    write_csv(job.file("timeseries.csv"), session_columns(session))
     atomic_write_text(job.file("programme.toml"), prog.to_toml())
     job.report(0.85, "preparing the plots and the 3D view")
     idx = _downsample(r.time.size, LIMITS["plot_points"])
@@ -292,9 +287,11 @@ def prepare_biped(req: BipedRequest):
 
 def run_biped(req: BipedRequest, job: Job, model=None) -> dict:
     """The biped job; ``model`` is :func:`prepare_biped`'s result when the caller validated already."""
+    from rehabkit.io import write_csv
     from rehabkit.mechanisms.biped.kinematics import joint_positions
     from rehabkit.mechanisms.biped.simulation import JOINT_KEYS, BipedGains, gait_experiment, position_experiment
-    from rehabkit.sim.record import write_csv
+    from rehabkit.multibody.plants import biped_plant
+    from rehabkit.reports.biped_run import biped_columns
 
     job.report(0.05, "building the model")
     model = prepare_biped(req) if model is None else model
@@ -302,19 +299,15 @@ def run_biped(req: BipedRequest, job: Job, model=None) -> dict:
     gains = BipedGains(kp=tuple(req.kp) if req.kp else defaults.kp, kv=tuple(req.kv) if req.kv else defaults.kv,
                        law=req.law)  # fmt: skip
     job.report(0.15, f"closed loop on the {req.plant} plant")
+    plant = biped_plant(req.plant)
     if req.experiment == "position":
-        run = position_experiment(model, tuple(req.set_points_deg), req.duration_s, gains=gains, plant=req.plant)
+        run = position_experiment(model, tuple(req.set_points_deg), req.duration_s, gains=gains, plant=plant)
     else:
-        run = gait_experiment(model, req.cycles, gains=gains, plant=req.plant)
+        run = gait_experiment(model, req.cycles, gains=gains, plant=plant)
     job.report(0.75, "writing the time series")
     deg = np.degrees
     names = JOINT_KEYS
-    cols = {"time_s": run.time}
-    for k, n in enumerate(names):
-        cols[f"{n}_ref_deg"] = deg(run.reference[:, k])
-        cols[f"{n}_deg"] = deg(run.q[:, k])
-        cols[f"{n}_torque_Nm"] = run.torque[:, k]
-    write_csv(job.file("timeseries.csv"), cols)
+    write_csv(job.file("timeseries.csv"), biped_columns(run))
     idx = _downsample(run.time.size, LIMITS["plot_points"])
     fidx = _downsample(run.time.size, LIMITS["frames"])
     joints = joint_positions(model, run.q[fidx])[..., 1:]  # (f, leg, 4 points, (forward, up))

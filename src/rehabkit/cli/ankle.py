@@ -14,9 +14,13 @@ import numpy as np
 import typer
 
 from rehabkit.cli.common import console, emit, prepare_out, table
-from rehabkit.mechanisms.ankle import fk_polynomial, geometry, kinematics, singularity, velocity
+from rehabkit.mechanisms.ankle import geometry, kinematics
 
-app = typer.Typer(help="The 2-PUS+RR parallel ankle rehabilitation robot.", no_args_is_help=True)
+# Each command imports the rest of what it needs (the polynomial FK, screw theory, the compiled
+# closed loop, MuJoCo) in its body, so that a command starts without the others' dependencies.
+
+app = typer.Typer(help="The 2-PUS+RR parallel ankle rehabilitation robot.", no_args_is_help=True,
+                  add_completion=False)  # fmt: skip
 
 GeometryOpt = Annotated[str, typer.Option("--geometry", "-g", help="table-4.1, prototype, or a geometry TOML file.")]
 ModeOpt = Annotated[int, typer.Option("--mode", "-m", help="Operating mode: 1 (psi_x, psi_y) or 2 (psi_y, psi_z).")]
@@ -83,6 +87,8 @@ def fk(
     as_json: JsonOpt = False,
 ) -> None:
     """Forward displacement: all 8 solutions of the degree-8 polynomial and the real assembly modes."""
+    from rehabkit.mechanisms.ankle import fk_polynomial
+
     g, m = _setup(geometry_name, mode)
     res = fk_polynomial.solve_forward_displacement(g, m, np.array([q1, q2]) * 1e-3, variant=variant)
     names = ("X1_mm", "X2_mm", "Y1_mm", "Z1_mm", "Z2_mm")
@@ -140,6 +146,8 @@ def velocity_cmd(
     as_json: JsonOpt = False,
 ) -> None:
     """Inverse velocity by screw theory, Q' = B^-1 A V_O (4.53), checked against (4.54)-(4.55)."""
+    from rehabkit.mechanisms.ankle import velocity
+
     g, m = _setup(geometry_name, mode)
     a, ad = _rad(psi_x, psi_y, psi_z), _rad(rate_x, rate_y, rate_z)
     qd = velocity.inverse_velocity(g, m, a, ad, allow_beyond_range)
@@ -180,6 +188,8 @@ def acceleration(
     as_json: JsonOpt = False,
 ) -> None:
     """Inverse acceleration by screw theory, Q'' = B^-1 (A A_O - C_a) (4.59), checked against (4.60)."""
+    from rehabkit.mechanisms.ankle import velocity
+
     g, m = _setup(geometry_name, mode)
     a, ad, add = _rad(psi_x, psi_y, psi_z), _rad(rate_x, rate_y, rate_z), _rad(accel_x, accel_y, accel_z)
     qdd = velocity.inverse_acceleration(g, m, a, ad, add, allow_beyond_range)
@@ -212,6 +222,8 @@ def singularity_cmd(
     as_json: JsonOpt = False,
 ) -> None:
     """det A and det B over the range of motion, singular points by type (thesis §4.5)."""
+    from rehabkit.mechanisms.ankle import singularity
+
     g, m = _setup(geometry_name, mode)
     smap = singularity.singularity_map(g, m, grid)
     payload = smap.summary()
@@ -402,8 +414,10 @@ def therapy(
 ) -> None:
     """Run a therapy programme in closed loop (backstepping + ESO, encoders, supervisor) and report it."""
     from rehabkit.actuators.dc_motor import ScrewActuator
-    from rehabkit.mechanisms.ankle.closed_loop import ControllerGains
-    from rehabkit.mechanisms.ankle.session import run_session, save_session
+    from rehabkit.mechanisms.ankle.closed_loop import ClosedLoopOptions, ControllerGains
+    from rehabkit.mechanisms.ankle.session import run_session
+    from rehabkit.multibody.plants import ankle_plant
+    from rehabkit.reports.ankle_session import save_session
     from rehabkit.sim.safety import parse_fault
 
     if plant not in ("model", "mujoco"):
@@ -415,9 +429,10 @@ def therapy(
     gains = ControllerGains(period=period_ms * 1e-3)
     m, ref, prog = _reference_from_options(g, programme_file, profile, mode, movement, positive_deg, negative_deg,
                                            repetitions, rate, pause, duration, gains.period)  # fmt: skip
-    session = run_session(g, geometry.check_mode(g, m), ref, programme=prog, actuator=act, gains=gains,
-                          faults=faults, ignore_motor_limits=ignore_motor_limits,
-                          allow_beyond_range=allow_beyond_range, plant=plant)  # fmt: skip
+    options = ClosedLoopOptions(actuator=act, gains=gains, faults=faults)
+    session = run_session(g, geometry.check_mode(g, m), ref, programme=prog, options=options,
+                          ignore_motor_limits=ignore_motor_limits, allow_beyond_range=allow_beyond_range,
+                          plant=ankle_plant(plant))  # fmt: skip
     payload = session.summary()
     if out is not None:
         payload["files"] = save_session(session, out)

@@ -17,7 +17,7 @@ import typer
 from rehabkit.cli.common import console, emit, prepare_out, table
 from rehabkit.errors import InvalidParameterError
 
-app = typer.Typer(help="The fixed-hip 6-DOF biped gait simulator.", no_args_is_help=True)
+app = typer.Typer(help="The fixed-hip 6-DOF biped gait simulator.", no_args_is_help=True, add_completion=False)
 
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object with unit-suffixed keys.")]
 ModelOpt = Annotated[str, typer.Option("--model", help="p-a (Table 4.2 with the P-A lengths) or a model TOML file.")]
@@ -158,7 +158,10 @@ def simulate(
     as_json: JsonOpt = False,
 ) -> None:
     """Closed-loop PD + gravity compensation on the equations model: metrics, and with --out CSV, plots, GIF."""
+    from rehabkit.mechanisms.biped.model import check_joint_angles
     from rehabkit.mechanisms.biped.simulation import BipedGains, gait_experiment, position_experiment
+    from rehabkit.multibody.plants import biped_plant, check_plant_name
+    from rehabkit.reports.biped_run import save_biped_run
 
     if experiment not in ("position", "gait"):
         raise InvalidParameterError(f"--experiment must be position or gait, got {experiment!r}")
@@ -167,9 +170,8 @@ def simulate(
     if not (np.isfinite(duration) and 0.002 <= duration <= 600):
         raise InvalidParameterError(f"--duration must be in [0.002, 600] s, got {duration}")
     points = _vector(set_points, "--set-points", 180.0, "deg")
+    check_plant_name(plant)
     m = _model(model, height_m, mass_kg, sex)
-    from rehabkit.mechanisms.biped.model import check_joint_angles
-
     check_joint_angles(m, np.radians(points))
     defaults = BipedGains()
     gains = BipedGains(
@@ -179,10 +181,9 @@ def simulate(
     )
     prepare_out(out)
     if experiment == "position":
-        run = position_experiment(m, tuple(points), duration, gains=gains,
-                                  motor_mode=motors, plant=plant)  # fmt: skip
+        run = position_experiment(m, tuple(points), duration, gains=gains, motor_mode=motors, plant=biped_plant(plant))
     else:
-        run = gait_experiment(m, cycles, gains=gains, motor_mode=motors, plant=plant)
+        run = gait_experiment(m, cycles, gains=gains, motor_mode=motors, plant=biped_plant(plant))
     payload = dict(run.metrics)
     if plant == "mujoco":  # the legs are open chains: MuJoCo closes no loop, so nothing can be violated
         payload["max_constraint_violation_m"] = 0.0
@@ -191,31 +192,6 @@ def simulate(
     if out is not None:
         payload["files"] = save_biped_run(run, out, animation)
     emit(payload, as_json, lambda p: _render(run, p))
-
-
-def save_biped_run(run, out: Path, animation: bool = True) -> dict[str, str]:
-    """Time series (CSV), plots (PNG) and the stick-figure animation (GIF) of a run into ``out``."""
-    from rehabkit.sim.record import write_csv
-    from rehabkit.viz.biped import animate_biped, plot_biped_run
-
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    cols = {"time_s": run.time}
-    deg = np.degrees
-    signals = run.motor_signals()
-    for k, name in enumerate(JOINTS):
-        cols[f"{name}_ref_deg"] = deg(run.reference[:, k])
-        cols[f"{name}_deg"] = deg(run.q[:, k])
-        cols[f"{name}_rate_deg_s"] = deg(run.qd[:, k])
-        cols[f"{name}_torque_Nm"] = run.torque[:, k]
-        cols[f"{name}_motor_V"] = signals[k].voltage
-        cols[f"{name}_motor_A"] = signals[k].current
-    files = {"csv": str(write_csv(out / "timeseries.csv", cols))}
-    for p in plot_biped_run(run, out):
-        files[p.stem] = str(p)
-    if animation:
-        files["animation"] = str(animate_biped(run, out / f"{run.experiment}.gif"))
-    return files
 
 
 def _render(run, p: dict) -> None:

@@ -14,7 +14,9 @@ from rich.table import Table
 
 __all__ = ["emit", "fail", "console", "finite_json", "table", "prepare_out"]
 
-console = Console()
+#: Tables go to stdout; piped into a file or another program they keep their full width (rich would
+#: otherwise cut them at 80 columns).
+console = Console(width=None if sys.stdout.isatty() else 200)
 
 
 def finite_json(value: Any) -> Any:

@@ -30,7 +30,9 @@ def demo(
     from rehabkit.mechanisms.ankle.fk_polynomial import solve_forward_displacement
     from rehabkit.mechanisms.ankle.geometry import load_ankle
     from rehabkit.mechanisms.ankle.kinematics import solve_inverse_kinematics
-    from rehabkit.mechanisms.ankle.session import fastest_feasible_profile, run_session, save_session
+    from rehabkit.mechanisms.ankle.session import fastest_feasible_profile, run_session
+    from rehabkit.multibody.plants import ankle_plant
+    from rehabkit.reports.ankle_session import save_session
     from rehabkit.mechanisms.ankle.singularity import singularity_map
     from rehabkit.trajectories.therapy import named_profile
     from rehabkit.viz.singularity import plot_singularity_maps
@@ -80,7 +82,8 @@ def demo(
         for name, ref in runs:
             progress.update(task, advance=1, description=f"{name}: closed loop on the {plant} plant")
             # the thesis profiles reach 46 deg (prototype §5.4), past the 45.8 deg design range
-            sessions[name] = run_session(g, 1, ref, ignore_motor_limits=True, allow_beyond_range=True, plant=plant)
+            sessions[name] = run_session(g, 1, ref, ignore_motor_limits=True, allow_beyond_range=True,
+                                         plant=ankle_plant(plant))  # fmt: skip
             progress.update(task, advance=1, description=f"{name}: plots and report")
             save_session(sessions[name], out / name, title=f"Ankle robot, {name} profile (thesis spec §10.5)",
                          extra_notes=notes.get(name, ()))  # fmt: skip

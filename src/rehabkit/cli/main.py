@@ -1,31 +1,93 @@
-"""Entry point of the ``rehabkit`` command."""
+"""Entry point of the ``rehabkit`` command.
+
+The command groups are imported only when invoked: ``rehabkit --help`` imports typer and nothing of
+the science stack, and ``rehabkit ankle ik`` imports the ankle's kinematics and not the biped, the
+shoulder, MuJoCo or the compiled loop. A compiled kernel that is not yet in numba's cache says so
+on stderr the first time it compiles (the very first run after installing).
+"""
 
 from __future__ import annotations
 
+import importlib
+import importlib.abc
+import importlib.util
 import sys
 
+import click
 import typer
+from typer.core import TyperGroup, TyperOption
 from typer.exceptions import Abort, Exit, TyperException
 
 from rehabkit import __version__
-from rehabkit.cli.ankle import app as ankle_app
-from rehabkit.cli.biped import app as biped_app
-from rehabkit.cli.demo import demo
-from rehabkit.cli.serve import serve
-from rehabkit.cli.shoulder import app as shoulder_app
 from rehabkit.errors import ConvergenceError, RehabkitError
 
+__all__ = ["app", "main", "COMMANDS"]
+
+#: name -> (module, attribute, one-line help): sub-command groups (a typer.Typer) and single commands.
+COMMANDS: dict[str, tuple[str, str, str]] = {
+    "ankle": ("rehabkit.cli.ankle", "app", "The 2-PUS+RR parallel ankle rehabilitation robot."),
+    "biped": ("rehabkit.cli.biped", "app", "The fixed-hip 6-DOF biped gait simulator."),
+    "shoulder": ("rehabkit.cli.shoulder", "app", "The spherical geared shoulder prosthesis."),
+    "demo": ("rehabkit.cli.demo", "demo", "The prototype ankle robot from kinematics to closed-loop sessions."),
+    "serve": ("rehabkit.cli.serve", "serve", "Start the rehabkit console (the browser application)."),
+}
+
+
+_display_type_rich = TyperOption.display_type_rich
+
+
+def _display_type_of_flags(self: TyperOption, ctx: click.Context) -> str | None:
+    """Typer prints ``<bool>`` beside a flag in ``--help``; a flag takes no value, so it shows none."""
+    return None if self.is_flag else _display_type_rich(self, ctx)
+
+
+TyperOption.display_type_rich = _display_type_of_flags
+
+
+class LazyGroup(TyperGroup):
+    """A command group that imports each sub-command's module when it is invoked, not to list it."""
+
+    _listing = False
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return list(COMMANDS) + [n for n in super().list_commands(ctx) if n not in COMMANDS]
+
+    def format_help(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        self._listing = True
+        try:
+            super().format_help(ctx, formatter)
+        finally:
+            self._listing = False
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        if cmd_name not in COMMANDS:
+            return super().get_command(ctx, cmd_name)
+        module, attribute, short_help = COMMANDS[cmd_name]
+        if self._listing:  # the help page needs the one-line help only
+            return click.Command(cmd_name, help=short_help, short_help=short_help)
+        target = getattr(importlib.import_module(module), attribute)
+        if isinstance(target, typer.Typer):
+            command = typer.main.get_command(target)
+        else:
+            holder = typer.Typer()
+            holder.command(cmd_name)(target)
+            command = typer.main.get_command(holder)
+        command.name = cmd_name
+        return command
+
+
 app = typer.Typer(
+    cls=LazyGroup,
     help="rehabkit: analyse, synthesise, control and simulate rehabilitation robots.",
     no_args_is_help=True,
     pretty_exceptions_enable=False,
     add_completion=False,
 )
-app.add_typer(ankle_app, name="ankle")
-app.add_typer(biped_app, name="biped")
-app.add_typer(shoulder_app, name="shoulder")
-app.command()(demo)
-app.command()(serve)
+
+
+@app.callback()
+def _root() -> None:
+    """rehabkit: analyse, synthesise, control and simulate rehabilitation robots."""
 
 
 @app.command()
@@ -34,8 +96,67 @@ def version() -> None:
     typer.echo(__version__)
 
 
+class _FirstCompileNotice:
+    """Says once on stderr that numba is compiling (the first run after install fills its cache)."""
+
+    def __init__(self) -> None:
+        self.said = False
+
+    def install(self) -> None:
+        if "numba" in sys.modules:
+            self._register()
+            return
+        finder = _ImportHook(self._register)
+        sys.meta_path.insert(0, finder)
+
+    def _register(self) -> None:
+        from numba.core import event
+
+        notice = self
+
+        class Listener(event.Listener):
+            def on_start(self, ev: event.Event) -> None:
+                if not notice.said:
+                    notice.said = True
+                    sys.stderr.write("compiling kernels, first run only (a minute or two) ...\n")
+                    sys.stderr.flush()
+
+            def on_end(self, ev: event.Event) -> None:
+                pass
+
+        event.register("numba:compile", Listener())
+
+
+class _ImportHook:
+    """A meta-path finder that calls ``callback`` right after numba is first imported (and then removes itself)."""
+
+    def __init__(self, callback) -> None:
+        self.callback = callback
+
+    def find_spec(self, name, path=None, target=None):
+        if name != "numba":
+            return None
+        sys.meta_path.remove(self)
+        spec = importlib.util.find_spec(name)
+        if spec is None or spec.loader is None:
+            return spec
+        loader, callback = spec.loader, self.callback
+
+        class Loader(importlib.abc.Loader):
+            def create_module(self, spec):
+                return loader.create_module(spec)
+
+            def exec_module(self, module):
+                loader.exec_module(module)
+                callback()
+
+        spec.loader = Loader()
+        return spec
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; every error becomes one line on stderr and exit status 2."""
+    _FirstCompileNotice().install()
     try:
         rv = app(args=argv, standalone_mode=False)
     except Exit as exc:

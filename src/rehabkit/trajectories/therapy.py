@@ -1,4 +1,4 @@
-"""Therapy programmes for the ankle robot: movements, amplitudes, repetitions, rate, pauses.
+"""Therapy programmes of ankle rehabilitation: movements, amplitudes, repetitions, rate, pauses.
 
 A repetition of a movement goes ``0 -> +A -> -B -> 0`` (or ``0 -> +A -> 0``
 when it has one direction) in equal rest-to-rest segments of the degree-10
@@ -10,10 +10,16 @@ number of repetitions and their speed).
 
 Angles are radians here; programme files (TOML) use degrees with ``_deg``
 keys. The requirement of the thesis is 20-30 repetitions per minute (Table 3.1).
+
+A programme knows the ankle's anatomy (which angle each movement moves and the names of its
+directions), not the robot: which movements an operating mode of a robot can perform, and whether
+a programme fits a robot's range of motion, the mechanism checks
+(:func:`rehabkit.mechanisms.ankle.session.check_programme`).
 """
 
 from __future__ import annotations
 
+import json
 import math
 import tomllib
 from dataclasses import dataclass, field
@@ -24,10 +30,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rehabkit.errors import InvalidParameterError, LimitExceededError
-from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode
 from rehabkit.trajectories.bezier import PiecewiseProfile, RestToRest
 
-__all__ = ["MOVEMENTS", "Movement", "TherapyProgramme", "AngleReference", "named_profile", "PROFILES"]
+__all__ = ["MOVEMENTS", "Movement", "TherapyProgramme", "AngleReference", "named_profile", "PROFILES", "parse_mode"]
 
 #: movement name -> (angle index, name of the + direction, name of the - direction)
 MOVEMENTS: dict[str, tuple[int, str, str]] = {
@@ -36,11 +41,15 @@ MOVEMENTS: dict[str, tuple[int, str, str]] = {
     "inversion-eversion": (2, "eversion", "inversion"),
 }
 
-#: movements each operating mode can perform (thesis §3.3, Fig. 3.5)
-MODE_MOVEMENTS = {
-    OperatingMode.MODE_1: ("flexion-extension", "abduction-adduction"),
-    OperatingMode.MODE_2: ("inversion-eversion", "abduction-adduction"),
-}
+
+
+def parse_mode(value: Any) -> int:
+    """A device's operating mode number, 1 or 2, from 1, 2, "1", "2", "mode-1" or an ``IntEnum`` member."""
+    text = str(int(value)) if isinstance(value, int) and not isinstance(value, bool) else str(value)
+    text = text.strip().lower().removeprefix("mode").strip("-_ ")
+    if text not in ("1", "2"):
+        raise InvalidParameterError(f"operating mode must be 1 or 2, got {value!r}")
+    return int(text)
 
 
 @dataclass(frozen=True)
@@ -108,7 +117,7 @@ class TherapyProgramme:
     every repetition; the robot rests at home for the remainder).
     """
 
-    mode: OperatingMode
+    mode: int
     movements: tuple[Movement, ...]
     repetitions: int
     rate: float
@@ -120,22 +129,13 @@ class TherapyProgramme:
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "mode", OperatingMode.parse(self.mode))
+        object.__setattr__(self, "mode", parse_mode(self.mode))
         movements = tuple(self.movements)
         if not movements:
             raise InvalidParameterError("a programme needs at least one movement")
         names = [m.name for m in movements]
         if len(set(names)) != len(names):
             raise InvalidParameterError(f"movement listed twice: {names}")
-        allowed = MODE_MOVEMENTS[self.mode]
-        for m in movements:
-            if m.name not in allowed:
-                raise InvalidParameterError(f"mode {int(self.mode)} cannot perform {m.name}; it allows {list(allowed)}")
-            if self.mode is OperatingMode.MODE_2 and m.name == "abduction-adduction" and not self.allow_mode2_abduction:
-                raise InvalidParameterError(
-                    "abduction/adduction in mode 2 crosses the type-2 singularity at psi_z = 0 (docs/deviations.md "
-                    "D10); the prototype locks psi_y in mode 2. Set allow_mode2_abduction to override"
-                )
         object.__setattr__(self, "movements", movements)
         if not (isinstance(self.repetitions, int) and not isinstance(self.repetitions, bool) and self.repetitions >= 1):
             raise InvalidParameterError(f"repetitions must be a whole number >= 1, got {self.repetitions!r}")
@@ -193,21 +193,6 @@ class TherapyProgramme:
     def reference(self, dt: float = 1e-3) -> AngleReference:
         return _reference_from_profiles(self.profiles(), self.total_duration, dt)
 
-    def check_range_of_motion(self, geometry: AnkleGeometry, allow_beyond_range: bool = False) -> None:
-        """Every amplitude within the geometry's range of motion (per anatomical direction)."""
-        if allow_beyond_range:
-            return
-        rom = geometry.range_of_motion
-        for mv in self.movements:
-            _, plus, minus = MOVEMENTS[mv.name]
-            for value, direction in ((mv.positive, plus), (mv.negative, minus)):
-                limit = getattr(rom, direction)
-                if value > limit + 1e-12:
-                    raise LimitExceededError(
-                        f"{direction} amplitude {math.degrees(value):.4g} deg is beyond the range of motion "
-                        f"(limit {math.degrees(limit):.4g} deg)"
-                    )
-
     # -- I/O -------------------------------------------------------------
 
     @classmethod
@@ -232,7 +217,7 @@ class TherapyProgramme:
                     )
                 )
             return cls(
-                mode=OperatingMode.parse(data["mode"]),
+                mode=parse_mode(data["mode"]),
                 movements=tuple(movements),
                 repetitions=data["repetitions"],
                 rate=float(data["rate_rep_per_min"]),
@@ -261,7 +246,12 @@ class TherapyProgramme:
         return cls.from_mapping(data, source=str(p))
 
     def to_toml(self) -> str:
-        lines = [f'name = "{self.name}"', f"mode = {int(self.mode)}", f"repetitions = {self.repetitions}",
+        """The programme as a TOML file that :meth:`from_toml` reads back to the same programme.
+
+        Angles are written as the shortest decimal number of degrees that converts back to the same
+        radians, so a programme given in whole degrees is saved in whole degrees.
+        """
+        lines = [f"name = {_toml_string(self.name)}", f"mode = {int(self.mode)}", f"repetitions = {self.repetitions}",
                  f"rate_rep_per_min = {self.rate!r}", f"pause_s = {self.pause!r}",
                  f"start_delay_s = {self.start_delay!r}"]  # fmt: skip
         if self.duration is not None:
@@ -269,30 +259,51 @@ class TherapyProgramme:
         if self.allow_mode2_abduction:
             lines.append("allow_mode2_abduction = true")
         for mv in self.movements:
-            lines += ["", "[[movement]]", f'name = "{mv.name}"', f"positive_deg = {math.degrees(mv.positive)!r}",
-                      f"negative_deg = {math.degrees(mv.negative)!r}"]  # fmt: skip
+            lines += ["", "[[movement]]", f"name = {_toml_string(mv.name)}",
+                      f"positive_deg = {degrees_text(mv.positive)}", f"negative_deg = {degrees_text(mv.negative)}"]  # fmt: skip
         return "\n".join(lines) + "\n"
 
 
-def _co_simulation(s: float = 1.0) -> tuple[OperatingMode, dict[int, PiecewiseProfile], float]:
+def degrees_text(radians: float) -> str:
+    """The shortest decimal number of degrees whose conversion to radians gives ``radians`` exactly.
+
+    Examples
+    --------
+    >>> degrees_text(math.radians(30.0)), repr(math.degrees(math.radians(30.0)))
+    ('30.0', '29.999999999999996')
+    """
+    exact = math.degrees(radians)
+    for digits in range(1, 18):
+        text = f"{exact:.{digits}g}"
+        if math.radians(float(text)) == radians:
+            return repr(float(text))
+    return repr(exact)
+
+
+def _toml_string(text: str) -> str:
+    """A TOML basic string: JSON's escapes (quotes, backslashes, control characters as \\uXXXX) are TOML's."""
+    return json.dumps(str(text), ensure_ascii=False)
+
+
+def _co_simulation(s: float = 1.0) -> tuple[int, dict[int, PiecewiseProfile], float]:
     """Spec §10.5 (thesis §6.5): psi_x 0 -> 46 -> -30 deg over [0, 1, 2] s; psi_y 0 -> 15 deg over [0, 2] s."""
     d = math.radians
     flexion = PiecewiseProfile.through([0.0, d(46), d(-30)], [0.0, 1.0 * s, 2.0 * s])
     abduction = PiecewiseProfile.through([0.0, d(15)], [0.0, 2.0 * s])
-    return OperatingMode.MODE_1, {0: flexion, 1: abduction}, 2.0 * s + 0.5
+    return 1, {0: flexion, 1: abduction}, 2.0 * s + 0.5
 
 
-def _flexion_test(s: float = 1.0) -> tuple[OperatingMode, dict[int, PiecewiseProfile], float]:
+def _flexion_test(s: float = 1.0) -> tuple[int, dict[int, PiecewiseProfile], float]:
     """Spec §10.5 (thesis §6.6): psi_x 0 -> 30 deg on [1.25, 4.25] s, then back to 0 on [4.25, 7.25] s."""
     times = [1.25, 1.25 + 3.0 * s, 1.25 + 6.0 * s]
-    return OperatingMode.MODE_1, {0: PiecewiseProfile.through([0.0, math.radians(30), 0.0], times)}, times[-1] + 0.75
+    return 1, {0: PiecewiseProfile.through([0.0, math.radians(30), 0.0], times)}, times[-1] + 0.75
 
 
 PROFILES = {"co-simulation": _co_simulation, "flexion-test": _flexion_test}
 
 
-def named_profile(name: str, dt: float = 1e-3, time_scale: float = 1.0) -> tuple[OperatingMode, AngleReference]:
-    """One of the thesis's reference motions: ``co-simulation`` or ``flexion-test``.
+def named_profile(name: str, dt: float = 1e-3, time_scale: float = 1.0) -> tuple[int, AngleReference]:
+    """One of the ankle thesis's reference motions, ``co-simulation`` or ``flexion-test``, and its mode (1).
 
     ``time_scale`` > 1 plays the motion that many times slower (the same angles; rates divided by it,
     accelerations by its square).

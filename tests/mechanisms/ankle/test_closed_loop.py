@@ -1,15 +1,21 @@
 """Closed-loop simulation of the ankle robot: the thesis's hardware bounds, faults, plant loads."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from rehabkit.actuators.dc_motor import ScrewActuator
-from rehabkit.mechanisms.ankle.closed_loop import SupervisorLimits, run_closed_loop
-from rehabkit.mechanisms.ankle.kinematics import solve_inverse_kinematics
-from rehabkit.mechanisms.ankle.plant import cog_coordinates, platform_load
-from rehabkit.mechanisms.ankle.statics import PASSIVE_TORQUE_COEFFICIENTS, PROTOTYPE_MASSES, solve_joint_forces
+from rehabkit.mechanisms.ankle import _loop_kernels
+from rehabkit.mechanisms.ankle._kinematics_kernels import locked_slider_motion
+from rehabkit.mechanisms.ankle.closed_loop import ClosedLoopOptions, SupervisorLimits, run_closed_loop
+from rehabkit.mechanisms.ankle.kinematics import platform_points, solve_inverse_kinematics
+from rehabkit.mechanisms.ankle.plant import carriage_loads, platform_load_params
+from rehabkit.mechanisms.ankle.signals import Aux
+from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES, solve_joint_forces
 from rehabkit.sim.safety import Fault, FaultKind, StopReason
 from rehabkit.trajectories.bezier import PiecewiseProfile
+from rehabkit.trajectories.therapy import AngleReference
 
 from .conftest import deg
 
@@ -22,12 +28,12 @@ def _flexion_test(duration=8.0):
     p, v, a = PiecewiseProfile.through(list(np.radians([0.0, 30.0, 0.0])), [1.25, 4.25, 7.25]).evaluate(t)
     angles, rates, accels = (np.zeros((t.size, 3)) for _ in range(3))
     angles[:, 0], rates[:, 0], accels[:, 0] = p, v, a
-    return t, angles, rates, accels
+    return AngleReference(t, angles, rates, accels)
 
 
 @pytest.fixture(scope="module")
 def flexion_run(prototype):
-    return run_closed_loop(prototype, 1, *_flexion_test())
+    return run_closed_loop(prototype, 1, _flexion_test())
 
 
 def test_physical_flexion_test_meets_the_thesis_hardware_bounds(flexion_run):
@@ -57,18 +63,18 @@ def test_plant_loads_agree_with_the_stacked_newton_euler_statics(prototype):
     """The plant's compiled balance (massless rods) against the full 24-equation solver."""
     masses = PROTOTYPE_MASSES.__class__(**{**PROTOTYPE_MASSES.__dict__, "rod_mass": 0.0, "rod_transverse_inertia": 0.0,
                                            "carriage_mass": 0.0})  # fmt: skip
-    g5 = cog_coordinates(prototype.home_points, masses.platform_cog)
+    load = platform_load_params(prototype, masses)
     for psi in (deg(20, 10, 0), deg(-25, -15, 0), deg(40, 30, 0)):
         full = solve_joint_forces(prototype, 1, psi, masses)
-        from rehabkit.mechanisms.ankle.kinematics import platform_points
-
         pts = platform_points(prototype, psi)
         q = solve_inverse_kinematics(prototype, 1, psi)
         xi = np.zeros(2)
-        platform_load(pts, psi, q, prototype.guide_x, prototype.c, prototype.rod_lengths, 1,
-                      np.array(PASSIVE_TORQUE_COEFFICIENTS), 1.0, g5, masses.platform_mass,
-                      np.array([0.0, -9.81, 0.0]), xi)  # fmt: skip
+        det_a = _loop_kernels.platform_load(prototype.kinematic_params(1), load, pts, psi, q, xi)
         np.testing.assert_allclose(xi, full.actuator_forces, rtol=1e-9, atol=1e-9)
+        # the readable NumPy form of the same balance gives the same loads and det A
+        readable, readable_det = carriage_loads(prototype, 1, psi, masses)
+        np.testing.assert_allclose(xi, readable, rtol=1e-12, atol=1e-12)
+        assert det_a == pytest.approx(readable_det, rel=1e-12)
 
 
 def _inversion_eversion(duration=8.0, amplitude_deg=15.0):
@@ -78,7 +84,7 @@ def _inversion_eversion(duration=8.0, amplitude_deg=15.0):
     p, v, a = PiecewiseProfile.through(knots, [1.0, 3.0, 5.0, 7.0]).evaluate(t)
     angles, rates, accels = (np.zeros((t.size, 3)) for _ in range(3))
     angles[:, 2], rates[:, 2], accels[:, 2] = p, v, a
-    return t, angles, rates, accels
+    return AngleReference(t, angles, rates, accels)
 
 
 @pytest.mark.parametrize("mode", [1, 2])
@@ -94,7 +100,7 @@ def _inversion_eversion(duration=8.0, amplitude_deg=15.0):
 def test_each_injected_fault_stops_the_run_with_its_reason(prototype, fault, reason, mode):
     limits = SupervisorLimits()
     profile = _flexion_test() if mode == 1 else _inversion_eversion()
-    r = run_closed_loop(prototype, mode, *profile, faults=(fault,), limits=limits)
+    r = run_closed_loop(prototype, mode, profile, ClosedLoopOptions(faults=(fault,), limits=limits))
     reason = reason[mode - 1]
     assert r.stop_reason is reason
     assert r.metrics["stopped"] and r.metrics["stop_reason"] == reason.label
@@ -114,9 +120,10 @@ def test_each_injected_fault_stops_the_run_with_its_reason(prototype, fault, rea
 
 def test_the_thesis_literal_p_is_worse_than_the_physical_one(prototype):
     """Spec §10.6: with p = 0.008 the model overstates the screw's advantage; both still track the slow test."""
-    t, a, v, acc = _flexion_test(6.0)
-    phys = run_closed_loop(prototype, 1, t, a, v, acc).metrics
-    literal = run_closed_loop(prototype, 1, t, a, v, acc, actuator=ScrewActuator(transmission="thesis")).metrics
+    ref = _flexion_test(6.0)
+    phys = run_closed_loop(prototype, 1, ref).metrics
+    thesis_p = ClosedLoopOptions(actuator=ScrewActuator(transmission="thesis"))
+    literal = run_closed_loop(prototype, 1, ref, thesis_p).metrics
     assert phys["max_actuator_error_mm"] < 1.0 and literal["max_actuator_error_mm"] < 1.0
     assert literal["max_speed_mm_s"] == pytest.approx(phys["max_speed_mm_s"], rel=0.1)
 
@@ -124,9 +131,9 @@ def test_the_thesis_literal_p_is_worse_than_the_physical_one(prototype):
 def test_bad_time_grid_is_refused(prototype):
     from rehabkit.errors import InvalidParameterError
 
-    t, a, v, acc = _flexion_test(1.0)
+    ref = _flexion_test(1.0)
     with pytest.raises(InvalidParameterError, match="control period"):
-        run_closed_loop(prototype, 1, t * 2, a, v, acc)
+        run_closed_loop(prototype, 1, dataclasses.replace(ref, time=ref.time * 2))
 
 
 def test_supervisor_stops_on_persistent_saturation(prototype):
@@ -135,7 +142,7 @@ def test_supervisor_stops_on_persistent_saturation(prototype):
 
     mode, ref = named_profile("co-simulation")
     limits = SupervisorLimits(tracking_error=0.5, saturation_time=0.05)
-    r = run_closed_loop(prototype, mode, ref.time, ref.angles, ref.rates, ref.accels, limits=limits)
+    r = run_closed_loop(prototype, mode, ref, ClosedLoopOptions(limits=limits))
     assert r.stop_reason is StopReason.VOLTAGE_SATURATED
     stop = int(round(r.stop_time / DT))
     assert np.all(np.abs(r.voltage[stop - 49 : stop + 1]).max(axis=1) >= 12.0 * (1 - 1e-9))
@@ -143,16 +150,16 @@ def test_supervisor_stops_on_persistent_saturation(prototype):
 
 def test_supervisor_stops_near_a_singularity(prototype):
     """|det A| / (e13 e23 c) is 0.495 at the mode-1 home: a limit above it stops the run at once."""
-    r = run_closed_loop(prototype, 1, *_flexion_test(2.0), limits=SupervisorLimits(det_a=0.6))
+    r = run_closed_loop(prototype, 1, _flexion_test(2.0), ClosedLoopOptions(limits=SupervisorLimits(det_a=0.6)))
     assert r.stop_reason is StopReason.NEAR_SINGULARITY and r.stop_time == 0.0
-    assert r.aux[0, 10] == pytest.approx(0.495, abs=1e-3)
+    assert r.record["det_a_estimated"][0] == pytest.approx(0.495, abs=1e-3)
 
 
 @pytest.fixture(scope="module")
 def locked_runs(prototype):
     profile = _inversion_eversion()
-    return (run_closed_loop(prototype, 2, *profile),
-            run_closed_loop(prototype, 2, *profile, coordinate_locked=False))  # fmt: skip
+    return (run_closed_loop(prototype, 2, profile),
+            run_closed_loop(prototype, 2, profile, ClosedLoopOptions(coordinate_locked=False)))  # fmt: skip
 
 
 def test_mode_2_as_built_tracks_inversion_eversion_within_the_hardware_bounds(locked_runs, prototype):
@@ -167,7 +174,7 @@ def test_mode_2_as_built_tracks_inversion_eversion_within_the_hardware_bounds(lo
                                atol=1e-12)  # fmt: skip
     assert r.platform_angles[:, 2].max() == pytest.approx(np.radians(15.0), abs=np.radians(0.1))
     # the home pose is singular for the 2-DOF design (D10); the locked transmission is not
-    assert r.aux[0, 5] == pytest.approx(1.0) and r.aux[:, 10].min() > 0.9
+    assert r.aux[0, Aux.DET_A] == pytest.approx(1.0) and r.record["det_a_estimated"].min() > 0.9
 
 
 def test_projecting_the_commands_stops_the_actuators_fighting_deviation_d21(locked_runs):
@@ -181,17 +188,14 @@ def test_projecting_the_commands_stops_the_actuators_fighting_deviation_d21(lock
 def test_locked_plant_loads_balance_the_weight_moment(prototype):
     """Massless rods and platform: the carriages' loads satisfy sum_i (dq_i/dpsi_z) xi_i = -M_z (the
     power balance), here with the platform's centre of gravity moved off the Z axis."""
-    from rehabkit.mechanisms.ankle.kinematics import locked_slider_motion
-
     cog = np.array([0.02, 0.03, 0.05])
     masses = PROTOTYPE_MASSES.__class__(**{**PROTOTYPE_MASSES.__dict__, "platform_cog": cog})
-    r = run_closed_loop(prototype, 2, *_inversion_eversion(4.0), masses=masses)
+    r = run_closed_loop(prototype, 2, _inversion_eversion(4.0), ClosedLoopOptions(masses=masses))
     assert not r.metrics["stopped"]
     qs, d = np.zeros(6), np.zeros((6, 3))
     for k in (1500, 2100, 3300):
         theta = r.platform_angles[k - 1, 2]  # the loads at tick k act over the period from tick k - 1
-        locked_slider_motion(prototype.home_points, prototype.guide_x, prototype.c, prototype.rod_lengths, theta,
-                             d, qs)  # fmt: skip
+        locked_slider_motion(prototype.kinematic_params(2), theta, d, qs)
         g5_x = np.cos(theta) * cog[0] - np.sin(theta) * cog[1]  # R_z(theta) cog; the weight is along -Y
         mz = masses.platform_mass * g5_x * -9.81
         assert qs[2:4] @ r.loads[k] == pytest.approx(-mz, rel=1e-9)
@@ -211,7 +215,7 @@ def test_mode_2_sessions_refuse_abduction_adduction(prototype):
         allow_mode2_abduction=True,
     )
     with pytest.raises(InvalidParameterError, match="psi_y is locked in mode 2"):
-        validate_session(prototype, 2, prog.reference(), prog)
+        validate_session(prototype, 2, prog.reference(), programme=prog)
     prog = TherapyProgramme(mode=2, movements=(Movement("inversion-eversion", 0.2, 0.2),), repetitions=1, rate=5.0)
-    report = validate_session(prototype, 2, prog.reference(), prog)  # sized as built, through the singular home
+    report = validate_session(prototype, 2, prog.reference(), programme=prog)  # sized as built, through the singular home
     assert report.ok

@@ -9,6 +9,7 @@ from rehabkit.errors import InvalidParameterError, LimitExceededError
 from rehabkit.mechanisms.biped.dynamics import mass_matrix
 from rehabkit.mechanisms.biped.model import load_biped
 from rehabkit.mechanisms.biped.simulation import (
+    JointReference,
     BipedGains,
     gait_experiment,
     position_experiment,
@@ -89,8 +90,8 @@ def test_rk4_substeps_converge():
     target = np.radians([40.0, -30.0, 10.0, -10.0, -60.0, 15.0])
     ref = np.broadcast_to(target, (t.size, 6))
     z = np.zeros((t.size, 6))
-    a = simulate(model, t, ref, z, z, q0=np.zeros(6), substeps=2)
-    b = simulate(model, t, ref, z, z, q0=np.zeros(6), substeps=8)
+    a = simulate(model, JointReference(t, ref, z, z), q0=np.zeros(6), substeps=2)
+    b = simulate(model, JointReference(t, ref, z, z), q0=np.zeros(6), substeps=8)
     assert np.max(np.abs(a.q - b.q)) < 1e-7
 
 

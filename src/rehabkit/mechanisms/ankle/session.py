@@ -1,36 +1,84 @@
-"""A therapy session end to end: validate the programme, run the closed loop, save what it recorded.
+"""A therapy session: check the programme against the robot, validate the reference, run the closed loop.
 
-Validation happens before anything runs (thesis §11.3, spec §11.3): the
-amplitudes against the range of motion, the reference against the workspace
-(every pose reachable), the carriage travel, and the motor's speed, torque and
-voltage (:mod:`rehabkit.mechanisms.ankle.sizing`). A violation raises
-:class:`rehabkit.errors.LimitExceededError` naming the limit; the motor checks
-can be waived explicitly (``ignore_motor_limits``), the travel cannot.
+Validation happens before anything runs (thesis §11.3): the movements against the operating mode,
+the amplitudes against the range of motion, the reference against the workspace (every pose
+reachable), the carriage travel, and the motor's speed, torque and voltage
+(:mod:`rehabkit.mechanisms.ankle.sizing`). A violation raises
+:class:`rehabkit.errors.LimitExceededError` (or ``InvalidParameterError``) naming the limit; the
+motor checks can be waived explicitly (``ignore_motor_limits``), the travel cannot.
+
+Nothing here writes files: :mod:`rehabkit.reports.ankle_session` saves a session's record, plots
+and report.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
-
-import numpy as np
 
 from rehabkit.actuators.dc_motor import ScrewActuator
-from rehabkit.errors import LimitExceededError
-from rehabkit.mechanisms.ankle.closed_loop import ClosedLoopResult, ControllerGains, SupervisorLimits, run_closed_loop
+from rehabkit.errors import InvalidParameterError, LimitExceededError
+from rehabkit.mechanisms.ankle.closed_loop import AnklePlant, ClosedLoopOptions, ClosedLoopResult, run_closed_loop
 from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode, check_locked_pose, check_mode, check_pose
 from rehabkit.mechanisms.ankle.sizing import SizingReport, size_actuators
-from rehabkit.sim.record import write_csv, write_html_report
-from rehabkit.sim.safety import Fault
-from rehabkit.trajectories.therapy import AngleReference, TherapyProgramme
+from rehabkit.trajectories.therapy import MOVEMENTS, AngleReference, TherapyProgramme, named_profile
 
-__all__ = ["Session", "validate_session", "run_session", "save_session"]
+__all__ = [
+    "MODE_MOVEMENTS",
+    "Session",
+    "check_programme",
+    "validate_session",
+    "run_session",
+    "fastest_feasible_profile",
+]
+
+#: The movements each operating mode of the robot can perform (thesis §3.3, Fig. 3.5).
+MODE_MOVEMENTS = {
+    OperatingMode.MODE_1: ("flexion-extension", "abduction-adduction"),
+    OperatingMode.MODE_2: ("inversion-eversion", "abduction-adduction"),
+}
+
+
+def check_programme(geometry: AnkleGeometry, programme: TherapyProgramme, allow_beyond_range: bool = False) -> None:
+    """Can this robot perform ``programme``: its movements in the programme's mode, within the range of motion?
+
+    Raises
+    ------
+    InvalidParameterError
+        A movement the mode cannot perform, or abduction/adduction in mode 2 (which crosses its
+        type-2 singularity at psi_z = 0) unless the programme allows it.
+    LimitExceededError
+        An amplitude beyond the geometry's range of motion (unless ``allow_beyond_range``).
+    """
+    mode = check_mode(geometry, programme.mode)
+    allowed = MODE_MOVEMENTS[mode]
+    for mv in programme.movements:
+        if mv.name not in allowed:
+            raise InvalidParameterError(f"mode {int(mode)} cannot perform {mv.name}; it allows {list(allowed)}")
+        if mode is OperatingMode.MODE_2 and mv.name == "abduction-adduction" and not programme.allow_mode2_abduction:
+            raise InvalidParameterError(
+                "abduction/adduction in mode 2 crosses the type-2 singularity at psi_z = 0 (docs/deviations.md "
+                "D10); the prototype locks psi_y in mode 2. Set allow_mode2_abduction to override"
+            )
+    if allow_beyond_range:
+        return
+    rom = geometry.range_of_motion
+    for mv in programme.movements:
+        _, plus, minus = MOVEMENTS[mv.name]
+        for value, direction in ((mv.positive, plus), (mv.negative, minus)):
+            limit = getattr(rom, direction)
+            if value > limit + 1e-12:
+                raise LimitExceededError(
+                    f"{direction} amplitude {math.degrees(value):.4g} deg is beyond the range of motion "
+                    f"(limit {math.degrees(limit):.4g} deg)"
+                )
 
 
 @dataclass
 class Session:
-    mode: object
+    """A validated and simulated session: the reference, the sizing verdict and the closed-loop result."""
+
+    mode: OperatingMode
     reference: AngleReference
     sizing: SizingReport
     result: ClosedLoopResult | None = None
@@ -46,8 +94,9 @@ class Session:
 
 def validate_session(
     geometry: AnkleGeometry,
-    mode,
+    mode: OperatingMode | int,
     reference: AngleReference,
+    *,
     programme: TherapyProgramme | None = None,
     actuator: ScrewActuator | None = None,
     ignore_motor_limits: bool = False,
@@ -58,7 +107,7 @@ def validate_session(
     if m is OperatingMode.MODE_2:  # sessions run the robot as built: psi_y locked (thesis §5.4, D21)
         check_locked_pose(m, reference.angles)
     if programme is not None:
-        programme.check_range_of_motion(geometry, allow_beyond_range)
+        check_programme(geometry, programme, allow_beyond_range)
     check_pose(geometry, m, reference.angles, allow_beyond_range)  # the reference itself
     report = size_actuators(geometry, m, reference, actuator)
     travel = [v for v in report.violations if "travel" in v]
@@ -74,78 +123,23 @@ def validate_session(
 
 def run_session(
     geometry: AnkleGeometry,
-    mode,
+    mode: OperatingMode | int,
     reference: AngleReference,
+    *,
     programme: TherapyProgramme | None = None,
-    actuator: ScrewActuator | None = None,
-    gains: ControllerGains | None = None,
-    limits: SupervisorLimits | None = None,
-    faults: tuple[Fault, ...] = (),
+    options: ClosedLoopOptions | None = None,
     ignore_motor_limits: bool = False,
     allow_beyond_range: bool = False,
-    plant: str = "model",
+    plant: AnklePlant | None = None,
 ) -> Session:
-    """Validate, then simulate the closed loop over ``reference`` on ``plant`` ("model" or "mujoco")."""
-    report = validate_session(geometry, mode, reference, programme, actuator, ignore_motor_limits, allow_beyond_range)
-    result = run_closed_loop(
-        geometry, mode, reference.time, reference.angles, reference.rates, reference.accels,
-        actuator=actuator, gains=gains, limits=limits, faults=faults, plant=plant,
-    )  # fmt: skip
-    return Session(mode=mode, reference=reference, sizing=report, result=result, programme=programme,
-                   geometry=geometry)  # fmt: skip
-
-
-def save_session(session: Session, out_dir: str | Path, title: str = "Ankle therapy session",
-                 extra_notes: tuple[str, ...] = ()) -> dict[str, str]:  # fmt: skip
-    """Time series (CSV), plots (PNG), the programme (TOML) and an HTML report into ``out_dir``."""
-    from rehabkit.viz.therapy import plot_closed_loop
-
-    out = Path(out_dir)
-    r = session.result
-    files = {}
-    deg = np.degrees
-    cols = {"time_s": r.time}
-    for j in (0, 1):
-        cols[f"q{j + 1}_ref_mm"] = r.reference[:, j] * 1e3
-        cols[f"q{j + 1}_encoder_mm"] = r.measured[:, j] * 1e3
-        cols[f"q{j + 1}_true_mm"] = r.state[:, j] * 1e3
-        cols[f"q{j + 1}_dot_mm_s"] = r.state[:, 2 + j] * 1e3
-        cols[f"u{j + 1}_V"] = r.voltage[:, j]
-        cols[f"load{j + 1}_N"] = r.loads[:, j]
-    for k, name in enumerate(("psi_x", "psi_y", "psi_z")):
-        cols[f"{name}_ref_deg"] = deg(r.reference[:, 6 + k])
-        cols[f"{name}_true_deg"] = deg(r.platform_angles[:, k])
-        cols[f"{name}_fk_deg"] = deg(r.estimated_angles[:, k])
-    cols["sensor_status"] = r.status
-    if r.plant == "mujoco":
-        cols["loop_closure_error_m"] = r.constraint_violation
-    files["csv"] = str(write_csv(out / "timeseries.csv", cols))
-    figs = plot_closed_loop(r, out)
-    for f in figs:
-        files[f.stem] = str(f)
-    renderer = None
-    if r.plant == "mujoco":
-        from rehabkit.multibody.render import ankle_frames
-
-        frames, renderer = ankle_frames(r, session.geometry, session.mode, out / "multibody_frames.png")
-        figs.append(frames)
-        files["multibody_frames"] = str(frames)
-    if session.programme is not None:
-        from rehabkit.sim.record import atomic_write_text
-
-        files["programme"] = str(atomic_write_text(out / "programme.toml", session.programme.to_toml()))
-    notes = []
-    if not session.sizing.ok:
-        notes.append("Beyond the motor: " + "; ".join(session.sizing.violations))
-    if r.stop_reason.value:
-        notes.append(f"The supervisor stopped the run at {r.stop_time:.3f} s: {r.stop_reason.label}.")
-    if r.plant == "mujoco":
-        notes.append(f"Plant: the MuJoCo multibody model (frames drawn by {renderer}); largest loop-closure error "
-                     f"{r.metrics['max_constraint_violation_m']:.2e} m.")  # fmt: skip
-    notes.extend(extra_notes)
-    summary = {k: v for k, v in session.summary().items() if not isinstance(v, list)}
-    files["report"] = str(write_html_report(out / "report.html", title, summary, figs, notes))
-    return files
+    """Validate (:func:`validate_session`), then simulate the closed loop over ``reference`` on ``plant``
+    (the analytic model by default)."""
+    opts = ClosedLoopOptions() if options is None else options
+    report = validate_session(geometry, mode, reference, programme=programme, actuator=opts.actuator,
+                              ignore_motor_limits=ignore_motor_limits, allow_beyond_range=allow_beyond_range)  # fmt: skip
+    result = run_closed_loop(geometry, mode, reference, opts, plant)
+    return Session(mode=check_mode(geometry, mode), reference=reference, sizing=report, result=result,
+                   programme=programme, geometry=geometry)  # fmt: skip
 
 
 def fastest_feasible_profile(
@@ -162,8 +156,6 @@ def fastest_feasible_profile(
     torque, voltage): the same angles, played ``time_scale`` times slower. Raises
     :class:`~rehabkit.errors.LimitExceededError` if even ``max_scale`` is too fast.
     """
-    from rehabkit.trajectories.therapy import named_profile
-
     def sized(scale):
         mode, ref = named_profile(name, dt, scale)
         return mode, ref, size_actuators(geometry, mode, ref, actuator)

@@ -1,0 +1,37 @@
+"""Plants by name, for the edges (command line, console): ``"model"`` (rehabkit's equations) or ``"mujoco"``.
+
+The mechanisms take a plant object (a factory of the loop's plant component); this maps the names
+users type to those objects. Building a MuJoCo plant imports MuJoCo; naming one does not.
+"""
+
+from __future__ import annotations
+
+from rehabkit.errors import InvalidParameterError
+from rehabkit.mechanisms.ankle.closed_loop import AnklePlant
+from rehabkit.mechanisms.ankle.plant import ModelPlant as AnkleModelPlant
+from rehabkit.mechanisms.biped.simulation import BipedPlant
+from rehabkit.mechanisms.biped.simulation import ModelPlant as BipedModelPlant
+from rehabkit.multibody.ankle import MujocoPlant
+from rehabkit.multibody.biped import MujocoBipedPlant
+
+__all__ = ["PLANT_NAMES", "ankle_plant", "biped_plant", "check_plant_name"]
+
+#: The plants a user can name.
+PLANT_NAMES = ("model", "mujoco")
+
+
+def check_plant_name(name: str) -> str:
+    """``name`` if it is one of :data:`PLANT_NAMES`, else one clear error."""
+    if name not in PLANT_NAMES:
+        raise InvalidParameterError(f"plant must be 'model' or 'mujoco', got {name!r}")
+    return name
+
+
+def ankle_plant(name: str) -> AnklePlant:
+    """The ankle robot's plant called ``name``: its analytic model or the MuJoCo multibody model."""
+    return AnkleModelPlant() if check_plant_name(name) == "model" else MujocoPlant()
+
+
+def biped_plant(name: str) -> BipedPlant:
+    """The biped's plant called ``name``: the equations model or the MuJoCo model of the legs."""
+    return BipedModelPlant() if check_plant_name(name) == "model" else MujocoBipedPlant()

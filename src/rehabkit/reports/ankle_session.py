@@ -1,0 +1,90 @@
+"""Saving an ankle therapy session: its time series (CSV), plots (PNG), programme (TOML) and an HTML report."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from rehabkit.io import atomic_write_text, write_csv
+from rehabkit.mechanisms.ankle.session import Session
+from rehabkit.mechanisms.ankle.signals import Ref
+from rehabkit.reports.html import write_html_report
+from rehabkit.viz.therapy import plot_closed_loop
+
+__all__ = ["save_session", "session_columns"]
+
+
+def session_columns(session: Session) -> dict[str, np.ndarray]:
+    """The session's record as CSV columns in human units (mm, deg, V, N; the names carry them)."""
+    r = session.result
+    deg = np.degrees
+    cols = {"time_s": r.time}
+    for j in (0, 1):
+        cols[f"q{j + 1}_ref_mm"] = r.reference[:, Ref.Q1 + j] * 1e3
+        cols[f"q{j + 1}_encoder_mm"] = r.measured[:, j] * 1e3
+        cols[f"q{j + 1}_true_mm"] = r.state[:, j] * 1e3
+        cols[f"q{j + 1}_dot_mm_s"] = r.state[:, 2 + j] * 1e3
+        cols[f"u{j + 1}_V"] = r.voltage[:, j]
+        cols[f"load{j + 1}_N"] = r.loads[:, j]
+    for k, name in enumerate(("psi_x", "psi_y", "psi_z")):
+        cols[f"{name}_ref_deg"] = deg(r.reference[:, Ref.PSI_X + k])
+        cols[f"{name}_true_deg"] = deg(r.platform_angles[:, k])
+        cols[f"{name}_fk_deg"] = deg(r.estimated_angles[:, k])
+    cols["sensor_status"] = r.status
+    if r.plant == "mujoco":
+        cols["loop_closure_error_m"] = r.constraint_violation
+    return cols
+
+
+def save_session(
+    session: Session,
+    out_dir: str | Path,
+    title: str = "Ankle therapy session",
+    extra_notes: tuple[str, ...] = (),
+) -> dict[str, str]:
+    """Time series (CSV), plots (PNG), the programme (TOML) and an HTML report into ``out_dir``.
+
+    Parameters
+    ----------
+    session : Session
+        A session run by :func:`rehabkit.mechanisms.ankle.session.run_session`.
+    out_dir : str or Path
+        The folder (created if needed). Every file is written atomically.
+    title : str
+        The report's title.
+    extra_notes : tuple of str
+        Paragraphs added to the report.
+
+    Returns
+    -------
+    dict
+        ``{"csv": path, <plot name>: path, ..., "report": path}``.
+    """
+    out = Path(out_dir)
+    r = session.result
+    files = {"csv": str(write_csv(out / "timeseries.csv", session_columns(session)))}
+    figs = plot_closed_loop(r, out)
+    for f in figs:
+        files[f.stem] = str(f)
+    renderer = None
+    if r.plant == "mujoco":
+        from rehabkit.multibody.render import ankle_frames  # MuJoCo's renderer, only for a multibody run
+
+        frames, renderer = ankle_frames(r, session.geometry, session.mode, out / "multibody_frames.png")
+        figs.append(frames)
+        files["multibody_frames"] = str(frames)
+    if session.programme is not None:
+        files["programme"] = str(atomic_write_text(out / "programme.toml", session.programme.to_toml()))
+    notes = []
+    if not session.sizing.ok:
+        notes.append("Beyond the motor: " + "; ".join(session.sizing.violations))
+    if r.stop_reason.value:
+        notes.append(f"The supervisor stopped the run at {r.stop_time:.3f} s: {r.stop_reason.label}.")
+    if r.plant == "mujoco":
+        notes.append(f"Plant: the MuJoCo multibody model (frames drawn by {renderer}); largest loop-closure error "
+                     f"{r.metrics['max_constraint_violation_m']:.2e} m.")  # fmt: skip
+    notes.extend(extra_notes)
+    summary = {k: v for k, v in session.summary().items() if not isinstance(v, list)}
+    files["report"] = str(write_html_report(out / "report.html", title, summary, figs, notes))
+    return files
