@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from rehabkit.core import polynomials as pl
+from rehabkit.core import _polynomial_kernels as pl
 
 RNG = np.random.default_rng(3)
 

@@ -184,7 +184,7 @@ def test_a_seized_actuator_on_mujoco_stops_the_run(prototype):
 @pytest.mark.parametrize("broken", [False, True])
 def test_frames_of_the_multibody_scene(prototype, tmp_path, monkeypatch, broken):
     """MuJoCo's offscreen renderer, or, without an OpenGL context, a matplotlib drawing of the same bodies."""
-    from rehabkit.multibody import render
+    from rehabkit.viz import multibody as render
 
     if broken:
 

@@ -1,5 +1,7 @@
-"""Mathematics with no mechanism in it: screws, rotations, polynomials."""
+"""Mathematics with no mechanism in it: screws, rotations, and the compiled helpers every kernel shares.
 
-from rehabkit.core import polynomials, rotations, screws
-
-__all__ = ["polynomials", "rotations", "screws"]
+Modules: :mod:`.screws` (Plücker coordinates, Klein form, Lie product), :mod:`.rotations` (elementary
+rotations, angle-rate maps), :mod:`.lazy` (modules imported on first use), and the compiled
+``_kernels`` (cross and dot products, finiteness) and ``_polynomial_kernels`` (polynomial arithmetic for
+dialytic elimination). Importing the package imports none of them.
+"""

@@ -69,7 +69,7 @@ def save_session(
         files[f.stem] = str(f)
     renderer = None
     if r.plant == "mujoco":
-        from rehabkit.multibody.render import ankle_frames  # MuJoCo's renderer, only for a multibody run
+        from rehabkit.viz.multibody import ankle_frames  # MuJoCo's renderer, only for a multibody run
 
         frames, renderer = ankle_frames(r, session.geometry, session.mode, out / "multibody_frames.png")
         figs.append(frames)

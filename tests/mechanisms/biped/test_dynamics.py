@@ -10,7 +10,8 @@ from numba import njit
 from scipy.integrate import solve_ivp
 
 from rehabkit.errors import InvalidParameterError
-from rehabkit.mechanisms.biped import _generated
+from rehabkit.mechanisms.biped import _dynamics_kernels as _generated
+from rehabkit.mechanisms.biped import _lumped_parameters
 from rehabkit.mechanisms.biped.dynamics import (
     coriolis_matrix,
     coriolis_vector,
@@ -403,21 +404,34 @@ def test_generated_code_evaluates_the_symbolic_derivation():
     # the symbolic Christoffel C satisfies Mdot = C + C^T identically
     mdot = sum((leg.mass_matrix.diff(qi) * vi for qi, vi in zip(leg.q, leg.qd)), sp.zeros(3, 3))
     assert (mdot - leg.coriolis_matrix - leg.coriolis_matrix.T).applyfunc(sp.simplify) == sp.zeros(3, 3)
-    assert [str(d) for d in lump_parameters().definitions] == list(_generated.LUMPED_PARAMETER_EXPRESSIONS)
+    assert [str(d) for d in lump_parameters().definitions] == list(_lumped_parameters.LUMPED_PARAMETER_EXPRESSIONS)
 
 
-def test_derive_regenerates_the_checked_in_file(tmp_path):
+def test_derive_regenerates_the_checked_in_files(tmp_path):
     sp = pytest.importorskip("sympy")
     from rehabkit.mechanisms.biped import derive
 
-    out = tmp_path / "_generated.py"
-    assert derive.main(["--output", str(out)]) == 0
-    assert derive.main(["--check", "--output", str(out)]) == 0
+    assert derive.main(["--output-dir", str(tmp_path)]) == 0
+    assert derive.main(["--check", "--output-dir", str(tmp_path)]) == 0
+    out = tmp_path / "_dynamics_kernels.py"
     out.write_text(out.read_text() + "# edited\n")
-    assert derive.main(["--check", "--output", str(out)]) == 1
+    assert derive.main(["--check", "--output-dir", str(tmp_path)]) == 1
     if sp.__version__ != _generated.SYMPY_VERSION:
-        pytest.skip(f"_generated.py was written with sympy {_generated.SYMPY_VERSION}, this is {sp.__version__}")
-    assert derive.generate_source() == derive.GENERATED_PATH.read_text(encoding="utf-8")
+        pytest.skip(f"the kernels were written with sympy {_generated.SYMPY_VERSION}, this is {sp.__version__}")
+    for name, text in derive.generate_sources().items():
+        assert text == (derive.HERE / name).read_text(encoding="utf-8"), name
+
+
+def test_derive_without_sympy_says_which_extra_to_install(tmp_path):
+    """One line on stderr and exit 2, not a traceback, when sympy is missing (simulated by a stub that fails)."""
+    import subprocess
+    import sys
+
+    (tmp_path / "sympy.py").write_text("raise ImportError('No module named sympy')\n")
+    done = subprocess.run([sys.executable, "-m", "rehabkit.mechanisms.biped.derive", "--check"], capture_output=True,
+                          text=True, env={**__import__("os").environ, "PYTHONPATH": str(tmp_path)})  # fmt: skip
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == ["error: the symbolic derivation needs sympy: pip install 'rehabkit[symbolic]'"]
 
 
 # -- Pinocchio as the oracle -------------------------------------------------------------------------------------------

@@ -1,9 +1,13 @@
-"""The 2-PUS+RR parallel ankle rehabilitation robot (ankle thesis, spec ``ankle.md``).
+"""The 2-PUS+RR parallel ankle rehabilitation robot (ankle thesis; docs/ankle-kinematics.md, docs/therapy.md).
 
-Modules: :mod:`.geometry` (parameters, modes, range of motion),
-:mod:`.kinematics` (inverse kinematics, derivative route, real-time forward
-kinematics), :mod:`.fk_polynomial` (all forward solutions by Sylvester
-elimination), :mod:`.velocity` (screw theory), :mod:`.singularity`.
+Modules: :mod:`.geometry` (parameters, operating modes, range of motion, :func:`load_ankle`),
+:mod:`.kinematics` (inverse kinematics, the derivative route, real-time forward kinematics),
+:mod:`.fk_polynomial` (every forward solution by Sylvester elimination), :mod:`.velocity` (screw
+theory), :mod:`.singularity`, :mod:`.statics`, :mod:`.dynamics`, :mod:`.sizing` (actuators against
+the datasheet), :mod:`.plant`, :mod:`.closed_loop` and :mod:`.signals` (the closed loop's
+components and its record's columns), :mod:`.session` (a therapy session: checks, run).
+Compiled kernels are in the private ``_*_kernels`` modules. Importing the package loads no
+compiler and does no work.
 """
 
 from rehabkit.mechanisms.ankle.geometry import (
@@ -13,10 +17,7 @@ from rehabkit.mechanisms.ankle.geometry import (
     RangeOfMotion,
     load_ankle,
 )
-from rehabkit.mechanisms.ankle.kinematics import (
-    solve_forward_kinematics,
-    solve_inverse_kinematics,
-)
+from rehabkit.mechanisms.ankle.kinematics import solve_forward_kinematics, solve_inverse_kinematics
 
 __all__ = [
     "BUILTIN_GEOMETRIES",

@@ -38,7 +38,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from rehabkit.core.polynomials import (
+from rehabkit.core._polynomial_kernels import (
     complex_divide,
     poly2_mul_into,
     poly_mul_into,
@@ -676,7 +676,7 @@ def fk_polynomial(
     that (4.26) prints instead of "P8 P14", to show that it gives wrong roots (D1).
     ``eliminant="dialytic"`` expands det M2 (4.27); ``"reduced"`` computes the
     same polynomial by reducing (4.22) modulo (4.23)
-    (:func:`rehabkit.core.polynomials.resultant_with_quadratic_into`). The
+    (:func:`rehabkit.core._polynomial_kernels.resultant_with_quadratic_into`). The
     polynomial is defined up to a constant factor.
     """
     m = check_mode(geometry, mode)

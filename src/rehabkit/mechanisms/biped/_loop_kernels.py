@@ -12,7 +12,7 @@ import math
 from numba import njit
 
 from rehabkit.control._kernels import pd_gravity_torque_into
-from rehabkit.mechanisms.biped import _generated as gen
+from rehabkit.mechanisms.biped import _dynamics_kernels as gen
 from rehabkit.sim._loop_kernels import advance
 from rehabkit.sim.safety import StopReason
 

@@ -7,7 +7,7 @@ is a common fixed base, so (eq. 3.101)
 
 Each leg's M, C and g come from the symbolic derivation of :mod:`.derive`
 (kinematics of §3.2, energies (3.43)/(3.42), Lagrange's equations (2.15)),
-compiled into :mod:`._generated`. ``C`` is the Christoffel-symbol
+compiled into :mod:`._dynamics_kernels`. ``C`` is the Christoffel-symbol
 factorisation, so ``Mdot - 2C`` is skew-symmetric (Property 3, P7, eq. 2.53).
 
 Conventions: SI; ``q``, ``qd``, ``qdd``, ``tau`` have shape (..., 6), ordered
@@ -36,8 +36,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rehabkit.errors import InvalidParameterError, SingularConfigurationError
-from rehabkit.mechanisms.biped import _generated as _gen
-from rehabkit.mechanisms.biped import printed as _printed
+from rehabkit.mechanisms.biped import _dynamics_kernels as _gen
+from rehabkit.mechanisms.biped import _printed_kernels as _printed
 from rehabkit.mechanisms.biped.model import BipedModel, as_joint_array
 
 __all__ = [

@@ -39,7 +39,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rehabkit.errors import InvalidParameterError, LimitExceededError
-from rehabkit.mechanisms.biped import _generated
+from rehabkit.mechanisms.biped import _lumped_parameters
 
 __all__ = [
     "SEGMENT_NAMES",
@@ -294,7 +294,7 @@ class BipedModel:
             raise InvalidParameterError(f"pelvis mass must be >= 0, got {pelvis:.6g} kg")
         object.__setattr__(self, "pelvis_mass", pelvis)
         raw = np.array([leg.raw_parameters(gravity) for leg in self.legs])
-        theta = np.array([_generated.lumped_parameters(*row) for row in raw])
+        theta = np.array([_lumped_parameters.lumped_parameters(*row) for row in raw])
         raw.flags.writeable = False
         theta.flags.writeable = False
         object.__setattr__(self, "_raw", raw)
@@ -314,7 +314,7 @@ class BipedModel:
 
     @property
     def lumped_parameters(self) -> NDArray:
-        """(2, 9) lumped parameters ``theta_k`` per leg (``_generated.LUMPED_PARAMETER_EXPRESSIONS``, read-only)."""
+        """(2, 9) lumped parameters ``theta_k`` per leg (``_lumped_parameters.LUMPED_PARAMETER_EXPRESSIONS``, read-only)."""
         return self._theta  # type: ignore[attr-defined]
 
     @property

@@ -2,8 +2,8 @@
 
 Regenerate with ``python -m rehabkit.mechanisms.biped.derive``. Conventions (see ``dynamics.py``): q and qd
 are (6,) arrays ordered [right hip, knee, ankle, left hip, knee, ankle] (rad, rad/s); ``theta`` is the
-(2, 9) array of lumped parameters of the right and left leg (``lumped_parameters``); ``leg`` is 0 (right)
-or 1 (left) and writes rows/columns ``3 leg .. 3 leg + 2``. Kernels named ``*_into`` do not allocate
+(2, 9) array of lumped parameters of the right and left leg (``_lumped_parameters.py``); ``leg`` is 0
+(right) or 1 (left) and writes rows/columns ``3 leg .. 3 leg + 2``. Kernels named ``*_into`` do not allocate
 (``_nrt=False``) and can be called from other compiled code such as a plant step of ``rehabkit.sim.loop``.
 """
 
@@ -14,35 +14,6 @@ import numpy as np
 from numba import njit
 
 SYMPY_VERSION = "1.14.0"
-RAW_PARAMETER_NAMES = ('l1', 'l2', 'lc1', 'lc2', 'lc3', 'm1', 'm2', 'm3', 'I1', 'I2', 'I3', 'g')
-N_LUMPED = 9
-#: theta_k as functions of the raw parameters (thesis Table 3.3 symbols).
-LUMPED_PARAMETER_EXPRESSIONS = (
-    "I1 + I2 + I3 + l1**2*m2 + l1**2*m3 + l2**2*m3 + lc1**2*m1 + lc2**2*m2 + lc3**2*m3",
-    "l1*(l2*m3 + lc2*m2)",
-    "l1*lc3*m3",
-    "l2*lc3*m3",
-    "I2 + I3 + l2**2*m3 + lc2**2*m2 + lc3**2*m3",
-    "I3 + lc3**2*m3",
-    "g*(l1*m2 + l1*m3 + lc1*m1)",
-    "g*(l2*m3 + lc2*m2)",
-    "g*lc3*m3",
-)
-
-
-def lumped_parameters(l1, l2, lc1, lc2, lc3, m1, m2, m3, I1, I2, I3, g):
-    """The lumped parameters theta_0 .. theta_{n-1} of one leg from its raw parameters (SI)."""
-    return np.array([
-        I1 + I2 + I3 + l1**2*m2 + l1**2*m3 + l2**2*m3 + lc1**2*m1 + lc2**2*m2 + lc3**2*m3,
-        l1*(l2*m3 + lc2*m2),
-        l1*lc3*m3,
-        l2*lc3*m3,
-        I2 + I3 + l2**2*m3 + lc2**2*m2 + lc3**2*m3,
-        I3 + lc3**2*m3,
-        g*(l1*m2 + l1*m3 + lc1*m1),
-        g*(l2*m3 + lc2*m2),
-        g*lc3*m3,
-    ])
 
 
 @njit(cache=True, _nrt=False)
