@@ -194,3 +194,28 @@ def test_psi_y_lock_holds_the_mode_2_home_and_splits_the_load_least_squares(prot
         solve_joint_forces(prototype, 2, deg(0, 5, 3), lock_psi_y=True)
     with pytest.raises(InvalidParameterError, match="mode 2"):
         solve_joint_forces(prototype, 1, deg(5, 0, 0), lock_psi_y=True)
+
+
+@pytest.mark.parametrize("mode, lock", [(1, False), (2, True)])
+def test_structured_and_stacked_solutions_agree(prototype, mode, lock):
+    """The link-by-link elimination (default) and the 24 stacked equations solved by SVD, with masses, the
+    inertial terms of a motion and, in mode 2 as built, the psi_y lock's couple."""
+    from rehabkit.mechanisms.ankle.dynamics import link_motion
+
+    rng = np.random.default_rng(5)
+    psi, rates, accels = (np.zeros((300, 3)) for _ in range(3))
+    axes = (0, 1) if mode == 1 else (2,)
+    for k in axes:
+        psi[:, k] = rng.uniform(-0.35, 0.35, 300)
+        rates[:, k] = rng.uniform(-2.0, 2.0, 300)
+        accels[:, k] = rng.uniform(-20.0, 20.0, 300)
+    motion = link_motion(prototype, mode, psi, rates, accels)
+    kw = dict(masses=PROTOTYPE_MASSES, motion=motion, lock_psi_y=lock, allow_beyond_range=True)
+    a = solve_joint_forces(prototype, mode, psi, method="stacked", **kw)
+    b = solve_joint_forces(prototype, mode, psi, **kw)
+    scale = np.max(np.abs(a.forces))
+    np.testing.assert_allclose(b.forces, a.forces, atol=1e-12 * scale)
+    np.testing.assert_allclose(b.couple, a.couple, atol=1e-12 * scale)
+    if lock:
+        np.testing.assert_allclose(b.lock_couple, a.lock_couple, atol=1e-12 * scale)
+    assert np.max(b.residual) < 1e-12 * scale

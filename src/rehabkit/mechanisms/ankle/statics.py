@@ -30,9 +30,10 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rehabkit.core.rotations import rotation_from_angles, skew
 from rehabkit.errors import InvalidParameterError, SingularConfigurationError
 from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode, check_locked_pose, check_mode, check_pose
-from rehabkit.mechanisms.ankle.kinematics import ROTATION_ORDER
+from rehabkit.mechanisms.ankle.kinematics import ROTATION_ORDER, platform_points, solve_inverse_kinematics
 from rehabkit.mechanisms.ankle.velocity import second_rr_axis
 
 __all__ = [
@@ -195,12 +196,87 @@ class JointForces:
         return self.forces[..., self.NAMES.index(name), :]
 
 
-def _skew(v: NDArray) -> NDArray:
-    out = np.zeros(v.shape[:-1] + (3, 3))
-    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
-    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
-    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
-    return out
+def _singular(ratio: NDArray, hint: str) -> SingularConfigurationError:
+    return SingularConfigurationError(
+        "the joint-force system has rank below 22 at this pose (a rod perpendicular to its guide or a "
+        f"type-2 singularity): smallest kept singular value ratio {float(np.min(ratio)):.3g}, limit 1e-9{hint}"
+    )
+
+
+def _solve_stacked(mat: NDArray, rhs: NDArray, col: dict, lock_psi_y: bool, hint: str) -> NDArray:
+    """The 24 stacked equations by least squares on their SVD (the two rods' spin rows are 0 = 0)."""
+    u_sv, sv, vt = np.linalg.svd(mat, full_matrices=False)
+    if np.any(sv[..., 21] < 1e-9 * sv[..., 0]):
+        raise _singular(sv[..., 21] / sv[..., 0], hint)
+    coef = np.einsum("...jk,...j->...k", u_sv[..., :22], rhs) / sv[..., :22]
+    sol = np.einsum("...ki,...k->...i", vt[..., :22, :], coef)
+    if lock_psi_y:  # the internal load: the null direction, scaled to least actuator forces
+        null = vt[..., 22, :]
+        act_cols = [col["0F1"] + 2, col["0F2"] + 2]
+        na = null[..., act_cols]
+        t = -np.sum(sol[..., act_cols] * na, axis=-1) / np.sum(na * na, axis=-1)
+        sol = sol + t[..., None] * null
+    return sol
+
+
+def _solve_structured(
+    pts: NDArray,
+    guide: NDArray,
+    u: NDArray,
+    rods: NDArray,
+    n: NDArray,
+    mat: NDArray,
+    rhs: NDArray,
+    masses: AnkleMassModel,
+    lock_psi_y: bool,
+    hint: str,
+) -> NDArray:
+    """The stacked equations eliminated link by link (see :func:`solve_joint_forces`); the same unknowns' order.
+
+    Rod i: ``F_U = F_S + c`` with ``c = m (a_G - g)`` (its force balance); its moments about G give
+    ``(A - B) x F_S = M - (A - G) x c``, so ``F_S = f u + P`` with ``P = u x R / d`` across the rod and
+    the axial force f free. The platform's moments about O then read
+    ``f1 (B1 x u1) + f2 (B2 x u2) + tau n [+ lambda y] = m_O - B1 x P1 - B2 x P2``.
+    """
+    # the right-hand sides as the stacked system holds them: carriage (rows 0-5), rods (6-17), platform (18-23)
+    carriage = [rhs[..., 3 * i : 3 * i + 3] for i in range(2)]  # m_c (a_c - g)
+    c = [rhs[..., 6 + 6 * i : 9 + 6 * i] for i in range(2)]  # m_r (a_G - g)
+    rod_moment = [rhs[..., 9 + 6 * i : 12 + 6 * i] for i in range(2)]
+    across = []
+    for i in range(2):
+        cog = guide[..., i, :] + masses.rod_cog_fraction * (pts[..., i, :] - guide[..., i, :])
+        r = rod_moment[i] - np.cross(guide[..., i, :] - cog, c[i])
+        across.append(np.cross(u[..., i, :], r) / rods[i])
+    k = np.stack([np.cross(pts[..., 0, :], u[..., 0, :]), np.cross(pts[..., 1, :], u[..., 1, :]), n], axis=-1)
+    if lock_psi_y:
+        k = np.concatenate([k, np.broadcast_to([[0.0], [1.0], [0.0]], k.shape[:-1] + (1,))], axis=-1)
+    r_o = rhs[..., 21:24] - np.cross(pts[..., 0, :], across[0]) - np.cross(pts[..., 1, :], across[1])
+    unit = k / np.linalg.norm(k, axis=-2, keepdims=True)
+    sv = np.linalg.svd(unit, compute_uv=False)
+    if np.any(sv[..., 2] < 1e-9 * sv[..., 0]):
+        raise _singular(sv[..., 2] / sv[..., 0], hint)
+    uz = u[..., :, 2]
+    # the actuator forces are f_i u_iz + (what does not depend on f_i)
+    fixed = np.stack([across[i][..., 2] + c[i][..., 2] + carriage[i][..., 2] for i in range(2)], axis=-1)
+    if lock_psi_y:  # a line of solutions: the least-norm one, moved along the null direction to least actuator forces
+        x = np.einsum("...ji,...j->...i", k, np.linalg.solve(k @ np.swapaxes(k, -1, -2), r_o[..., None])[..., 0])
+        null = np.stack([(-1.0) ** j * np.linalg.det(np.delete(k, j, axis=-1)) for j in range(4)], axis=-1)
+        na = null[..., :2] * uz
+        t = -np.sum((x[..., :2] * uz + fixed) * na, axis=-1) / np.sum(na * na, axis=-1)
+        x = x + t[..., None] * null
+    else:
+        x = np.linalg.solve(k, r_o[..., None])[..., 0]
+    f_s = [x[..., i, None] * u[..., i, :] + across[i] for i in range(2)]
+    f_u = [f_s[i] + c[i] for i in range(2)]
+    ground = [f_u[i] + carriage[i] for i in range(2)]
+    post = rhs[..., 18:21] - f_s[0] - f_s[1]
+    sol = np.zeros(mat.shape[:-1][:-1] + (mat.shape[-1],))
+    for j, part in enumerate((ground[0], ground[1], f_u[0], f_u[1], f_s[0], f_s[1], post)):
+        sol[..., 3 * j : 3 * j + 3] = part
+    sol[..., 21] = x[..., 2]
+    if lock_psi_y:
+        sol[..., 22] = x[..., 3]
+    return sol
 
 
 def _rod_inertia_world(u: NDArray, transverse: float) -> NDArray:
@@ -217,6 +293,7 @@ def solve_joint_forces(
     motion=None,
     allow_beyond_range: bool = False,
     lock_psi_y: bool = False,
+    method: Literal["structured", "stacked"] = "structured",
 ) -> JointForces:
     """All joint reaction forces at platform angles ``(..., 3)`` (rad).
 
@@ -234,16 +311,24 @@ def solve_joint_forces(
     are proportional to their own errors, which are ``dq_i/dpsi_z`` times the
     platform's). The lock also removes the mode-2 singularity at psi_z = 0.
 
+    ``method``: the 24 stacked equations of §4.6 are assembled either way (the ``residual`` is that
+    of the stacked system). ``"stacked"`` solves them as printed, by least squares on their SVD;
+    ``"structured"`` (the default, about twenty times faster on long trajectories) eliminates them
+    in the order the mechanism allows: each rod's force balance gives its universal-joint force
+    from its spherical-joint force, its moment balance the part of that force across the rod, and
+    the platform's moment balance about O the rods' axial forces and the RR couple (a 3x3 system,
+    plus the lock's couple when locked). Both give the same forces to rounding (a test holds them
+    together).
+
     Raises
     ------
     SingularConfigurationError
         The stacked system has rank below 22 (a rod perpendicular to its guide,
         or a type-2 singular pose, where no finite forces balance the load).
     """
-    from rehabkit.core.rotations import rotation_from_angles
-    from rehabkit.mechanisms.ankle.kinematics import platform_points, solve_inverse_kinematics
-
     loads = AnkleLoads() if loads is None else loads
+    if method not in ("structured", "stacked"):
+        raise InvalidParameterError(f"method must be 'structured' or 'stacked', got {method!r}")
     m = check_mode(geometry, mode)
     if lock_psi_y:
         check_locked_pose(m, angles)
@@ -276,8 +361,8 @@ def solve_joint_forces(
         cog = guide[..., i, :] + masses.rod_cog_fraction * (pts[..., i, :] - guide[..., i, :])
         mat[..., r0 : r0 + 3, col[f_u] : col[f_u] + 3] = eye
         mat[..., r0 : r0 + 3, col[f_s] : col[f_s] + 3] = -eye
-        mat[..., r0 + 3 : r0 + 6, col[f_u] : col[f_u] + 3] = _skew(guide[..., i, :] - cog)
-        mat[..., r0 + 3 : r0 + 6, col[f_s] : col[f_s] + 3] = -_skew(pts[..., i, :] - cog)
+        mat[..., r0 + 3 : r0 + 6, col[f_u] : col[f_u] + 3] = skew(guide[..., i, :] - cog)
+        mat[..., r0 + 3 : r0 + 6, col[f_s] : col[f_s] + 3] = -skew(pts[..., i, :] - cog)
         acc = np.zeros(shape + (3,)) if kin is None else kin.rod_cog_acceleration[..., i, :]
         rhs[..., r0 : r0 + 3] = masses.rod_mass * (acc - g)
         if kin is not None and masses.rod_transverse_inertia > 0:
@@ -289,8 +374,8 @@ def solve_joint_forces(
     mat[..., 18:21, col["3F5"] : col["3F5"] + 3] = eye
     mat[..., 18:21, col["4F5"] : col["4F5"] + 3] = eye
     mat[..., 18:21, col["0F5"] : col["0F5"] + 3] = eye
-    mat[..., 21:24, col["3F5"] : col["3F5"] + 3] = _skew(pts[..., 0, :])
-    mat[..., 21:24, col["4F5"] : col["4F5"] + 3] = _skew(pts[..., 1, :])
+    mat[..., 21:24, col["3F5"] : col["3F5"] + 3] = skew(pts[..., 0, :])
+    mat[..., 21:24, col["4F5"] : col["4F5"] + 3] = skew(pts[..., 1, :])
     s = second_rr_axis(pts, m)
     n = np.cross(np.broadcast_to([0.0, 1.0, 0.0], s.shape), s)
     n /= np.linalg.norm(n, axis=-1, keepdims=True)
@@ -316,27 +401,15 @@ def solve_joint_forces(
         dyn = np.einsum("...ij,...j->...i", i_o, al) + np.cross(w, np.einsum("...ij,...j->...i", i_o, w))
     rhs[..., 21:24] = dyn - moment
 
-    u_sv, sv, vt = np.linalg.svd(mat, full_matrices=False)
-    if np.any(sv[..., 21] < 1e-9 * sv[..., 0]):
-        hint = (
-            ""
-            if lock_psi_y or m is not OperatingMode.MODE_2
-            else "; the built robot locks psi_y in mode 2 (lock_psi_y, --lock-psi-y)"
-        )
-        raise SingularConfigurationError(
-            "the joint-force system has rank below 22 at this pose (a rod perpendicular to its guide or a "
-            f"type-2 singularity): smallest kept singular value ratio {float(np.min(sv[..., 21] / sv[..., 0])):.3g}, "
-            f"limit 1e-9{hint}"
-        )
-    # least squares over the 22 kept directions (the two rods' spin rows are 0 = 0)
-    coef = np.einsum("...jk,...j->...k", u_sv[..., :22], rhs) / sv[..., :22]
-    sol = np.einsum("...ki,...k->...i", vt[..., :22, :], coef)
-    if lock_psi_y:  # the internal load: the null direction, scaled to least actuator forces
-        null = vt[..., 22, :]
-        act_cols = [col["0F1"] + 2, col["0F2"] + 2]
-        na = null[..., act_cols]
-        t = -np.sum(sol[..., act_cols] * na, axis=-1) / np.sum(na * na, axis=-1)
-        sol = sol + t[..., None] * null
+    hint = (
+        ""
+        if lock_psi_y or m is not OperatingMode.MODE_2
+        else "; the built robot locks psi_y in mode 2 (lock_psi_y, --lock-psi-y)"
+    )
+    if method == "stacked":
+        sol = _solve_stacked(mat, rhs, col, lock_psi_y, hint)
+    else:
+        sol = _solve_structured(pts, guide, u, geometry.rod_lengths, n, mat, rhs, masses, lock_psi_y, hint)
     residual = np.max(np.abs(np.einsum("...ij,...j->...i", mat, sol) - rhs), axis=-1)
     forces = sol[..., :21].reshape(shape + (7, 3))
     rod_forces = np.stack(
