@@ -27,12 +27,19 @@ refinement moves every solution to the true input (deviation D8).
 
 The compiled kernels work in lengths divided by the mean rod length, so that
 the polynomial's coefficients are of order one.
+
+Which real solution is the robot's (the working assembly mode) is decided by
+:func:`decide_working_mode` from the branch invariants of each solution
+(:func:`assembly_branch`: the sign of each rod's cosine to its guide and the
+sign of det A), the aspects adjoining home (:func:`home_aspects`), the range of
+motion and, for mode 2 as built, the psi_y lock. In mode 2 without the lock two
+poses of the working branch share almost every q, and the decision says so.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit
@@ -54,6 +61,11 @@ __all__ = [
     "FKPolynomial",
     "FKSolutions",
     "AssemblyMode",
+    "AssemblyBranch",
+    "WorkingDecision",
+    "assembly_branch",
+    "home_aspects",
+    "decide_working_mode",
     "fk_polynomial",
     "solve_forward_displacement",
     "solve_forward_displacement_batch",
@@ -720,6 +732,56 @@ def angles_from_platform_points(points: ArrayLike, mode) -> NDArray:
     return out
 
 
+#: A solution lies on the type-2 singular surface when |det A| is below this
+#: fraction of ``e13 e23 c`` (the scale of :mod:`.singularity`). The mode-2
+#: home of the symmetric design is singular analytically and evaluates to
+#: 1e-17 of the scale; in mode 2 of the prototype the fraction grows by 4e-3
+#: per degree away from the singular curve, so this band is 4e-9 rad wide.
+DET_A_ZERO_TOLERANCE = 1e-9
+
+#: Two working candidates whose angles differ by less than this (rad, in every
+#: angle) are one pose: the two branches meet on the type-2 singular curve, and
+#: the elimination leaves a double root there split by about 1e-8 rad. 1e-5 rad
+#: (2 arc seconds) is a sixth of the rotation one encoder count (1/150 mm) gives
+#: at the prototype's stiffest lever (0.11 m/rad). The same margin is allowed
+#: at the edges of the range of motion.
+SAME_POSE_TOLERANCE = 1e-5
+
+#: With psi_y locked (mode 2 as built), a candidate keeps the lock when
+#: |psi_y| is below this (rad): 100 times the forward solver's error at the
+#: singular home (1e-8 rad). The pose across the singular curve from a locked
+#: pose differs from it along the uncontrolled direction psi_y' : psi_z' =
+#: a c : K (spec §6.3); if it passed the lock too it would lie within
+#: sqrt(1 + (K / a c)^2) x 1e-6 rad of the locked pose (3.4e-6 rad for the
+#: prototype, 1.9e-6 for Table 4.1), below SAME_POSE_TOLERANCE: the same pose.
+LOCKED_PSI_Y_TOLERANCE = 1e-6
+
+
+@dataclass(frozen=True)
+class AssemblyBranch:
+    """The discrete invariants of one real solution: what changes only through a singularity.
+
+    Attributes
+    ----------
+    leg_signs : tuple of int
+        ``sign(u_iz)`` for legs 1 and 2, with ``u_iz = (Z_i - q_i) / d_i`` the
+        cosine of rod i to its guide: +1 when carriage i is behind its
+        platform point (the minus branch of (4.48), deviation D2, the way the
+        robot is built), -1 in front. It changes only where a rod is
+        perpendicular to its guide, a type-1 singularity (``det B = 0``).
+    det_a_sign : int
+        Sign of ``det A`` of the input-output equation (4.44) at this solution
+        (its aspect: the side of the type-2 singular surface ``det A = 0``),
+        0 when ``|det A| <= DET_A_ZERO_TOLERANCE e13 e23 c``.
+    det_a : float
+        ``det A`` (m^3).
+    """
+
+    leg_signs: tuple[int, int]
+    det_a_sign: int
+    det_a: float
+
+
 @dataclass(frozen=True)
 class AssemblyMode:
     """One real solution of the forward displacement problem (SI)."""
@@ -727,11 +789,47 @@ class AssemblyMode:
     points: NDArray  # (2, 3): B1, B2
     angles: NDArray  # (3,): psi_x, psi_y, psi_z
     residual: float  # max |closure residual| in m^2
+    branch: AssemblyBranch | None = None  # its invariants (None if built without a geometry)
 
     @property
     def is_working_mode(self) -> bool:
-        """The assembly mode of interest (Table 4.3 #1 / 4.5 #3 family): |angles| < 90 deg."""
+        """On the working sheet of the central joint (Table 4.3 #1 / 4.5 #3 family): |angles| < 90 deg.
+
+        The RR joint at O is built as a universal joint (Table 5.1 lists three),
+        whose cross cannot bend a right angle, so the built robot keeps both of
+        its angles within (-90, 90) deg. This is one condition of :func:`decide_working_mode`,
+        which decides the working label.
+        """
         return bool(np.all(np.abs(self.angles) < math.pi / 2))
+
+
+@dataclass(frozen=True)
+class WorkingDecision:
+    """Which real solution is the working one, and whether the actuator positions decide it.
+
+    Attributes
+    ----------
+    working : AssemblyMode or None
+        The working assembly mode; None when no solution is in the working
+        branch or when two distinct ones are (``ambiguous``).
+    candidates : tuple of AssemblyMode
+        The distinct poses of the working branch that remained when the
+        decision was made (one per pose; solutions within
+        :data:`SAME_POSE_TOLERANCE` of each other are one pose).
+    ambiguous : bool
+        True when two or more distinct candidates remain: the robot may be in
+        either for these actuator positions.
+    reason : str
+        How it was decided: ``"unique"`` (one pose in the working branch),
+        ``"range of motion"`` (only one candidate within the geometry's range),
+        ``"psi_y lock"`` (only one keeps psi_y = 0), ``"reference"`` (nearest
+        the given previous pose), ``"ambiguous"`` or ``"none"`` (no candidate).
+    """
+
+    working: AssemblyMode | None
+    candidates: tuple[AssemblyMode, ...]
+    ambiguous: bool
+    reason: str
 
 
 @dataclass(frozen=True)
@@ -740,7 +838,9 @@ class FKSolutions:
 
     ``solutions`` is ``(n, 5)`` complex: ``X1, X2, Y1, Z1, Z2`` in metres, in
     the order of the polynomial's roots (n = 8 unless the leading coefficient
-    vanishes). ``assembly_modes`` lists the real ones.
+    vanishes). ``assembly_modes`` lists the real ones. ``geometry`` is the
+    robot they were solved for (its range of motion and home aspect enter
+    :func:`decide_working_mode`).
     """
 
     q: NDArray
@@ -748,14 +848,31 @@ class FKSolutions:
     solutions: NDArray
     residuals: NDArray
     assembly_modes: tuple[AssemblyMode, ...]
+    geometry: AnkleGeometry | None = field(default=None, repr=False, compare=False)
 
-    def working_mode(self, reference: ArrayLike | None = None) -> AssemblyMode | None:
-        """The working assembly mode nearest ``reference`` angles (home by default), or None."""
-        candidates = [a for a in self.assembly_modes if a.is_working_mode]
-        if not candidates:
-            return None
-        ref = np.zeros(3) if reference is None else np.asarray(reference, dtype=float)
-        return min(candidates, key=lambda a: float(np.linalg.norm(a.angles - ref)))
+    def working_mode(self, reference: ArrayLike | None = None, *, lock_psi_y: bool = False) -> AssemblyMode | None:
+        """The working assembly mode, or None when there is none or the positions do not decide it.
+
+        Parameters
+        ----------
+        reference : array_like, optional
+            A previous pose ``(psi_x, psi_y, psi_z)`` (rad). When given, the
+            working-branch candidate nearest it is returned (continuity, as
+            the real-time solver uses it).
+        lock_psi_y : bool
+            Mode 2 as built, psi_y locked (thesis §5.4).
+
+        Returns
+        -------
+        AssemblyMode or None
+            ``decide_working_mode(self, reference, lock_psi_y).working``; see
+            :func:`decide_working_mode` for the criterion.
+        """
+        return decide_working_mode(self, reference, lock_psi_y=lock_psi_y).working
+
+    def working_decision(self, reference: ArrayLike | None = None, *, lock_psi_y: bool = False) -> WorkingDecision:
+        """The full :class:`WorkingDecision` (candidates, ambiguity, reason); see :func:`decide_working_mode`."""
+        return decide_working_mode(self, reference, lock_psi_y=lock_psi_y)
 
 
 def _points_from_solution(sol: NDArray, sigma: float) -> NDArray:
@@ -763,16 +880,209 @@ def _points_from_solution(sol: NDArray, sigma: float) -> NDArray:
     return np.array([[x1, y, z1], [x2, sigma * y, z2]])
 
 
+def _det_a_scale(geometry: AnkleGeometry) -> float:
+    return geometry.e13 * geometry.e23 * geometry.c
+
+
+def _det_a(geometry: AnkleGeometry, mode: OperatingMode, points: NDArray, q: NDArray) -> float:
+    """``det A`` of (4.44) from the platform points and slider positions (m^3).
+
+    A's rows are ``[(B_i x u_i)^T, u_i^T]`` for the rods (i = 1, 2),
+    ``[(s x c j)^T, s^T]`` for $mod and ``[0, I]`` for the three rows that fix
+    O, so ``det A`` is the determinant of the 3x3 block of moment rows. The
+    rods are the solution's own, ``u_i = (B_i - A_i) / d_i``, whichever branch
+    its legs are in.
+    """
+    rods = points - geometry.guide_points(q)
+    u = rods / geometry.rod_lengths[:, None]
+    s = points[1] - points[0] if mode is OperatingMode.MODE_1 else points[0] + points[1]
+    s = s / np.linalg.norm(s)
+    block = np.array([np.cross(points[0], u[0]), np.cross(points[1], u[1]), geometry.c * np.cross(s, [0.0, 1.0, 0.0])])
+    return float(np.linalg.det(block))
+
+
+def _sign(value: float, zero: float) -> int:
+    return 0 if abs(value) <= zero else (1 if value > 0 else -1)
+
+
+def assembly_branch(geometry: AnkleGeometry, mode, q: ArrayLike, points: ArrayLike) -> AssemblyBranch:
+    """The branch invariants of one configuration: leg signs and the aspect (sign of det A).
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+    mode : OperatingMode or int
+    q : array_like
+        Slider positions ``(q1, q2)`` (m).
+    points : array_like
+        ``(2, 3)`` platform points B1, B2 (m) of a solution of the closure
+        equations (4.4)-(4.8) / (4.29)-(4.33) for ``q``.
+
+    Returns
+    -------
+    AssemblyBranch
+        ``sign(Z_i - q_i)`` per leg (type-1 invariant) and the sign of
+        ``det A`` of (4.44) (type-2 invariant).
+    """
+    m = OperatingMode.parse(mode)
+    qq = np.asarray(q, dtype=float).reshape(2)
+    pts = np.asarray(points, dtype=float).reshape(2, 3)
+    det = _det_a(geometry, m, pts, qq)
+    legs = tuple(1 if dz > 0 else -1 for dz in pts[:, 2] - qq)
+    return AssemblyBranch(leg_signs=legs, det_a_sign=_sign(det, DET_A_ZERO_TOLERANCE * _det_a_scale(geometry)),
+                          det_a=det)  # fmt: skip
+
+
+def home_aspects(geometry: AnkleGeometry, mode) -> tuple[int, ...]:
+    """The signs of ``det A`` of the aspects that adjoin the home pose.
+
+    ``(sign det A(home),)`` when home is not type-2 singular (mode 1); both
+    ``(-1, 1)`` when it is (mode 2 of a symmetric design, det A = 0 at home,
+    deviation D10): the singular curve passes through home, and the robot
+    leaves home into either side without crossing it.
+    """
+    m = check_mode(geometry, mode)
+    home = geometry.home_points
+    radicand = geometry.rod_lengths**2 - (home[:, 0] - geometry.guide_x) ** 2 - geometry.c**2
+    q_home = home[:, 2] - np.sqrt(radicand)
+    sign = _sign(_det_a(geometry, m, home, q_home), DET_A_ZERO_TOLERANCE * _det_a_scale(geometry))
+    return (-1, 1) if sign == 0 else (sign,)
+
+
+def _in_working_branch(a: AssemblyMode, aspects: tuple[int, ...]) -> bool:
+    if not a.is_working_mode:
+        return False
+    if a.branch is None:  # built without a geometry: the sheet is all that can be checked
+        return True
+    return a.branch.leg_signs == (1, 1) and (a.branch.det_a_sign == 0 or a.branch.det_a_sign in aspects)
+
+
+def _same_pose(a: AssemblyMode, b: AssemblyMode) -> bool:
+    return float(np.max(np.abs(a.angles - b.angles))) <= SAME_POSE_TOLERANCE
+
+
+def _distinct_poses(modes: list[AssemblyMode], lock_psi_y: bool = False) -> list[AssemblyMode]:
+    """One representative per pose, in the order of first appearance.
+
+    The representative is the member nearest home, or with the psi_y lock the one nearest psi_y = 0.
+    """
+    groups: list[list[AssemblyMode]] = []
+    for a in modes:
+        for grp in groups:
+            if any(_same_pose(a, b) for b in grp):
+                grp.append(a)
+                break
+        else:
+            groups.append([a])
+    if lock_psi_y:
+        return [min(grp, key=lambda a: abs(float(a.angles[1]))) for grp in groups]
+    return [min(grp, key=lambda a: float(np.linalg.norm(a.angles))) for grp in groups]
+
+
+def _within_range(geometry: AnkleGeometry, a: AssemblyMode) -> bool:
+    rom = geometry.range_of_motion
+    return bool(np.all((a.angles >= rom.lower - SAME_POSE_TOLERANCE) & (a.angles <= rom.upper + SAME_POSE_TOLERANCE)))
+
+
+def decide_working_mode(
+    solutions: FKSolutions, reference: ArrayLike | None = None, *, lock_psi_y: bool = False
+) -> WorkingDecision:
+    """Which real solution the built robot is in, from the actuator positions alone where they decide it.
+
+    The working branch is the set of configurations the built robot reaches
+    from home without crossing a singularity. A real solution belongs to it
+    when
+
+    1. both legs are in the built branch, ``Z_i - q_i > 0`` (the minus branch
+       of (4.48), D2): ``sign(u_iz)`` changes only through a type-1
+       singularity;
+    2. both angles of the central universal joint are within (-90, 90) deg
+       (:attr:`AssemblyMode.is_working_mode`);
+    3. its aspect adjoins home: ``sign det A`` equals the home's, or is either
+       sign when ``det A(home) = 0`` (:func:`home_aspects`). In mode 1 det A
+       keeps the home's sign over the whole range of motion, so this removes
+       the solutions across a type-2 singularity. In mode 2 the singular
+       curve passes through home (D10) and both sides are working.
+
+    With ``lock_psi_y`` (mode 2 as built, thesis §5.4) a candidate must also
+    keep ``|psi_y| <= LOCKED_PSI_Y_TOLERANCE``.
+
+    Then, with solutions within :data:`SAME_POSE_TOLERANCE` counted as one pose:
+
+    * one pose left: it is the working one (``"unique"``, or ``"psi_y lock"``
+      when the lock removed the others);
+    * with a ``reference`` (a previous pose): the candidate nearest it
+      (``"reference"``);
+    * several: if exactly one lies within the geometry's range of motion, it
+      (``"range of motion"``); otherwise the positions do not decide it:
+      ``working`` is None, ``ambiguous`` is True and ``candidates`` lists the
+      poses (those within the range, or all if none is).
+
+    In mode 2 without the lock the last case is the rule, not the exception:
+    the actuation map folds along the singular curve, so each q has one pose
+    on either side of it (mirror images along the uncontrolled direction
+    ``psi_y' : psi_z' = a c : K``, spec §6.3) and both lie in the range of
+    motion except near its corners (docs ``ankle-kinematics.md``).
+
+    Parameters
+    ----------
+    solutions : FKSolutions
+        The output of :func:`solve_forward_displacement`.
+    reference : array_like, optional
+        A previous pose ``(psi_x, psi_y, psi_z)`` (rad).
+    lock_psi_y : bool
+        Mode 2 as built, with psi_y locked.
+
+    Returns
+    -------
+    WorkingDecision
+
+    Raises
+    ------
+    InvalidParameterError
+        ``lock_psi_y`` in mode 1.
+    """
+    mode = solutions.mode
+    if lock_psi_y and mode is not OperatingMode.MODE_2:
+        raise InvalidParameterError("the psi_y lock belongs to mode 2 (the built robot's inversion/eversion mode)")
+    geometry = solutions.geometry
+    aspects = home_aspects(geometry, mode) if geometry is not None else (-1, 1)
+    branch = [a for a in solutions.assembly_modes if _in_working_branch(a, aspects)]
+    reason = "unique"
+    if lock_psi_y:
+        kept = [a for a in branch if abs(a.angles[1]) <= LOCKED_PSI_Y_TOLERANCE]
+        if len(_distinct_poses(kept)) < len(_distinct_poses(branch)):
+            reason = "psi_y lock"
+        branch = kept
+    poses = _distinct_poses(branch, lock_psi_y)
+    if not poses:
+        return WorkingDecision(None, (), False, "none")
+    if reference is not None:
+        ref = np.asarray(reference, dtype=float).reshape(3)
+        best = min(branch, key=lambda a: float(np.linalg.norm(a.angles - ref)))
+        return WorkingDecision(best, tuple(poses), False, "reference" if len(poses) > 1 else reason)
+    if len(poses) == 1:
+        return WorkingDecision(poses[0], tuple(poses), False, reason)
+    if geometry is not None:
+        inside = [a for a in poses if _within_range(geometry, a)]
+        if len(inside) == 1:
+            return WorkingDecision(inside[0], tuple(poses), False, "range of motion")
+        if inside:
+            poses = inside
+    return WorkingDecision(None, tuple(poses), True, "ambiguous")
+
+
 def _assemble(geometry, mode, qq, sols, resid, count) -> FKSolutions:
-    """The solutions of one input (SI) with its real assembly modes."""
+    """The solutions of one input (SI) with its real assembly modes and their branches."""
     s, r = sols[:count], resid[:count]
     ell = geometry.characteristic_length
     modes = []
     for k in range(count):
         if np.max(np.abs(s[k].imag)) <= REAL_TOLERANCE * ell:
             pts = _points_from_solution(s[k].real, mode.sigma)
-            modes.append(AssemblyMode(points=pts, angles=angles_from_platform_points(pts, mode), residual=float(r[k])))
-    return FKSolutions(q=qq.copy(), mode=mode, solutions=s, residuals=r, assembly_modes=tuple(modes))
+            modes.append(AssemblyMode(points=pts, angles=angles_from_platform_points(pts, mode), residual=float(r[k]),
+                                      branch=assembly_branch(geometry, mode, qq, pts)))  # fmt: skip
+    return FKSolutions(q=qq.copy(), mode=mode, solutions=s, residuals=r, assembly_modes=tuple(modes), geometry=geometry)
 
 
 def solve_forward_displacement(
