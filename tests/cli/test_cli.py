@@ -39,10 +39,41 @@ def test_fk_reproduces_table_4_3(capsys):
     assert len(working) == 1
     assert working[0]["B1_mm"] == pytest.approx([-50, 0, 86.6025], abs=2e-4)
     assert working[0]["psi_deg"] == pytest.approx([0, 0, 0], abs=1e-4)
+    assert working[0]["branch"]["leg_signs"] == [1, 1] and working[0]["branch"]["det_A_sign"] == 1
+    assert p["working_ambiguous"] is False and p["working_reason"] == "unique"
     thesis = run_json(
         capsys, "ankle", "fk", "-g", "table-4.1", "--q1", "-67.0407", "--q2", "-67.0407", "--variant", "thesis"
     )
     assert len(thesis["assembly_modes"]) == 4
+
+
+def test_fk_mode_2_reports_two_poses_that_share_q(capsys):
+    # the defect report: IK of (psi_y, psi_z) = (-13.548, -3.374) deg, then FK
+    ik = run_json(capsys, "ankle", "ik", "-m", "2", "--psi-y", "-13.548", "--psi-z", "-3.374")
+    q = [f"{ik['q1_mm']!r}", f"{ik['q2_mm']!r}"]
+    p = run_json(capsys, "ankle", "fk", "-m", "2", "--q1", q[0], "--q2", q[1])
+    assert p["working_ambiguous"] is True and p["working_reason"] == "ambiguous"
+    assert not any(a["working"] for a in p["assembly_modes"])  # the mirror pose is no longer flagged
+    either = [a for a in p["assembly_modes"] if a["working_candidate"]]
+    assert len(either) == 2
+    angles = sorted((a["psi_deg"] for a in either), key=lambda v: v[2])
+    assert angles[0] == pytest.approx([0, -13.548, -3.374], abs=1e-9)
+    assert angles[1] == pytest.approx([0, -11.8277, 2.3145], abs=1e-4)
+    assert {a["branch"]["det_A_sign"] for a in either} == {-1, 1}
+    assert all(a["branch"]["leg_signs"] == [1, 1] for a in either)
+    # the robot as built cannot be there; at psi_y = 0 it is decided
+    locked = run_json(capsys, "ankle", "fk", "-m", "2", "--q1", q[0], "--q2", q[1], "--lock-psi-y")
+    assert locked["working_reason"] == "none" and not any(a["working"] for a in locked["assembly_modes"])
+    ik = run_json(capsys, "ankle", "ik", "-m", "2", "--psi-z", "-3.374")
+    locked = run_json(
+        capsys, "ankle", "fk", "-m", "2", "--q1", f"{ik['q1_mm']!r}", "--q2", f"{ik['q2_mm']!r}", "--lock-psi-y"
+    )
+    assert locked["working_ambiguous"] is False and locked["working_reason"] == "psi_y lock"
+    (working,) = [a for a in locked["assembly_modes"] if a["working"]]
+    assert working["psi_deg"] == pytest.approx([0, 0, -3.374], abs=1e-9)
+    # the table says it too
+    code, out, _ = run(capsys, "ankle", "fk", "-m", "2", "--q1", q[0], "--q2", q[1])
+    assert code == 0 and "either" in out and "undecidable from q alone" in " ".join(out.split())
 
 
 def test_velocity_and_acceleration(capsys):
@@ -94,6 +125,7 @@ def test_singularity_with_plot(capsys, tmp_path):
         (["ankle", "ik", "--geometry", "tablet"], "geometry must be one of"),
         (["ankle", "fk", "--q1", "inf"], "slider positions must be finite"),
         (["ankle", "fk", "--q1", "500", "--q2", "-500"], ""),
+        (["ankle", "fk", "--lock-psi-y"], "the psi_y lock belongs to mode 2"),
         (["ankle", "velocity", "--psi-x", "20", "--rate-z", "5"], "mode 1 does not move psi_z"),
         (["ankle", "singularity", "--plot", "map.jpg"], "--plot must name a .png file"),
         (["ankle", "nonsense"], "No such command"),

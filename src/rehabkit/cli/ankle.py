@@ -80,24 +80,43 @@ def fk(
     variant: Annotated[
         str, typer.Option(help="Elimination: x-first (default, robust at q=0) or thesis (as printed).")
     ] = "x-first",
+    lock_psi_y: Annotated[
+        bool,
+        typer.Option("--lock-psi-y", help="Mode 2 as built: psi_y locked (thesis §5.4); the working pose keeps it 0."),
+    ] = False,
     as_json: JsonOpt = False,
 ) -> None:
-    """Forward displacement: all 8 solutions of the degree-8 polynomial and the real assembly modes."""
+    """Forward displacement: all 8 solutions of the degree-8 polynomial and the real assembly modes.
+
+    The working mode is the one in the branch the built robot is in (legs behind their platform points, the
+    central joint within 90 deg, the aspect of home); where two poses of that branch share q (mode 2 without the
+    lock: one on either side of the singular curve) the positions do not decide it, and both are reported.
+    """
     g, m = _setup(geometry_name, mode)
     res = fk_polynomial.solve_forward_displacement(g, m, np.array([q1, q2]) * 1e-3, variant=variant)
     names = ("X1_mm", "X2_mm", "Y1_mm", "Z1_mm", "Z2_mm")
     solutions = [{n: [v.real * 1e3, v.imag * 1e3] for n, v in zip(names, sol)} for sol in res.solutions]
-    working = res.working_mode()
+    decision = res.working_decision(lock_psi_y=lock_psi_y)
+    candidates = decision.candidates if decision.ambiguous else ()
     modes = [
         {
             "B1_mm": (a.points[0] * 1e3).tolist(),
             "B2_mm": (a.points[1] * 1e3).tolist(),
             "psi_deg": np.degrees(a.angles).tolist(),
-            "working": a is working,
+            "working": a is decision.working,
+            "working_candidate": a is decision.working or any(a is c for c in candidates),
+            "branch": {"leg_signs": list(a.branch.leg_signs), "det_A_sign": a.branch.det_a_sign,
+                       "det_A_mm3": a.branch.det_a * 1e9},
         }
         for a in res.assembly_modes
-    ]
-    payload = {"solutions": solutions, "assembly_modes": modes}
+    ]  # fmt: skip
+    payload = {
+        "solutions": solutions,
+        "assembly_modes": modes,
+        "working_ambiguous": decision.ambiguous,
+        "working_reason": decision.reason,
+        "lock_psi_y": lock_psi_y,
+    }
 
     def render(p):
         table(
@@ -105,16 +124,37 @@ def fk(
             ["#", "X1 (mm)", "X2 (mm)", "Y1 (mm)", "Z1 (mm)", "Z2 (mm)"],
             [[i + 1] + [_cplx(s[n]) for n in names] for i, s in enumerate(p["solutions"])],
         )
+
+        def flag(a):
+            return "yes" if a["working"] else ("either" if a["working_candidate"] else "")
+
         table(
             "Real assembly modes",
-            ["#", "B1 (mm)", "B2 (mm)", "psi_x, psi_y, psi_z (deg)", "working"],
+            ["#", "B1 (mm)", "B2 (mm)", "psi_x, psi_y, psi_z (deg)", "legs, sign det A", "working"],
             [
-                [i + 1, _vec(a["B1_mm"]), _vec(a["B2_mm"]), _vec(a["psi_deg"]), "yes" if a["working"] else ""]
+                [i + 1, _vec(a["B1_mm"]), _vec(a["B2_mm"]), _vec(a["psi_deg"]),
+                 _branch(a["branch"]), flag(a)]
                 for i, a in enumerate(p["assembly_modes"])
             ],
-        )
+        )  # fmt: skip
+        if p["working_ambiguous"]:
+            either = [a for a in p["assembly_modes"] if a["working_candidate"]]
+            sides = {a["branch"]["det_A_sign"] for a in either}
+            where = " on opposite sides of the type-2 singular curve (det A = 0)" if sides >= {-1, 1} else ""
+            console.print(
+                f"working: undecidable from q alone: {len(either)} poses of the working branch share these slider "
+                f"positions{where}. Give the previous pose, or lock psi_y (--lock-psi-y) as the built robot does."
+            )
+        elif p["working_reason"] == "none":
+            locked = " with psi_y locked" if p["lock_psi_y"] else ""
+            console.print(f"working: no real solution is in the working branch{locked}.")
 
     emit(payload, as_json, render)
+
+
+def _branch(b) -> str:
+    legs = "".join("+" if s > 0 else "-" for s in b["leg_signs"])
+    return f"{legs}, {'+' if b['det_A_sign'] > 0 else '-' if b['det_A_sign'] < 0 else '0'}"
 
 
 def _cplx(pair) -> str:
