@@ -31,9 +31,9 @@ def demo(
     from rehabkit.mechanisms.ankle.geometry import load_ankle
     from rehabkit.mechanisms.ankle.kinematics import solve_inverse_kinematics
     from rehabkit.mechanisms.ankle.session import fastest_feasible_profile, run_session
+    from rehabkit.mechanisms.ankle.singularity import singularity_map
     from rehabkit.multibody.plants import ankle_plant
     from rehabkit.reports.ankle_session import save_session
-    from rehabkit.mechanisms.ankle.singularity import singularity_map
     from rehabkit.trajectories.therapy import named_profile
     from rehabkit.viz.singularity import plot_singularity_maps
 

@@ -9,8 +9,8 @@ from rehabkit.errors import InvalidParameterError, LimitExceededError
 from rehabkit.mechanisms.biped.dynamics import mass_matrix
 from rehabkit.mechanisms.biped.model import load_biped
 from rehabkit.mechanisms.biped.simulation import (
-    JointReference,
     BipedGains,
+    JointReference,
     gait_experiment,
     position_experiment,
     simulate,

@@ -270,8 +270,16 @@ def make_supervisor(
 ) -> Component:
     """The supervisor of ``options.limits``; with mode 2's ``estimate``, the locked form."""
     lim = options.limits
-    params = SupervisorParams(lim.tracking_error, options.actuator.voltage_limit, lim.saturation_time, lim.det_a,
-                              lim.sensor_jump, options.gains.period, geometry.kinematic_params(mode), det_scale)  # fmt: skip
+    params = SupervisorParams(
+        tracking_error=lim.tracking_error,
+        vmax=options.actuator.voltage_limit,
+        saturation_time=lim.saturation_time,
+        det_limit=lim.det_a,
+        sensor_jump=lim.sensor_jump,
+        dt=options.gains.period,
+        kin=geometry.kinematic_params(mode),
+        det_scale=det_scale,
+    )
     if estimate is not None:
         return Component(params, LockedSupervisorWork(np.zeros(2), np.zeros(1), estimate, np.zeros(1)))
     work = SupervisorWork(np.zeros(2), np.zeros(1), pose_history(first_pose), np.zeros((2, 3)), np.zeros(3),

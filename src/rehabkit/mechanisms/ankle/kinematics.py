@@ -24,12 +24,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rehabkit.core.lazy import lazy_import
 from rehabkit.core.rotations import (
     rotation_ddot_from_angles,
     rotation_dot_from_angles,
     rotation_from_angles,
 )
-from rehabkit.core.lazy import lazy_import
 from rehabkit.errors import ConvergenceError, InvalidParameterError, UnreachablePoseError
 from rehabkit.mechanisms.ankle.geometry import (
     ANGLE_NAMES,

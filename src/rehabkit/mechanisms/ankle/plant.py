@@ -217,7 +217,8 @@ def carriage_loads(
     weight = np.cross(cog, masses.platform_mass * GRAVITY)
     passive = passive_ankle_torque(psi[0]) if passive_torque else 0.0
     f1, f2, _ = np.linalg.solve(a, -(np.array([passive, 0.0, 0.0]) + weight))
-    det_a = np.linalg.det(np.stack([np.cross(pts[0], u[0]), np.cross(pts[1], u[1]), np.cross(s, [0.0, geometry.c, 0.0])]))
+    moment_rows = [np.cross(pts[0], u[0]), np.cross(pts[1], u[1]), np.cross(s, [0.0, geometry.c, 0.0])]
+    det_a = np.linalg.det(np.stack(moment_rows))
     return np.array([f1 * u[0, 2], f2 * u[1, 2]]), float(det_a)
 
 

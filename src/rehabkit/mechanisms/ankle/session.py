@@ -135,8 +135,15 @@ def run_session(
     """Validate (:func:`validate_session`), then simulate the closed loop over ``reference`` on ``plant``
     (the analytic model by default)."""
     opts = ClosedLoopOptions() if options is None else options
-    report = validate_session(geometry, mode, reference, programme=programme, actuator=opts.actuator,
-                              ignore_motor_limits=ignore_motor_limits, allow_beyond_range=allow_beyond_range)  # fmt: skip
+    report = validate_session(
+        geometry,
+        mode,
+        reference,
+        programme=programme,
+        actuator=opts.actuator,
+        ignore_motor_limits=ignore_motor_limits,
+        allow_beyond_range=allow_beyond_range,
+    )
     result = run_closed_loop(geometry, mode, reference, opts, plant)
     return Session(mode=check_mode(geometry, mode), reference=reference, sizing=report, result=result,
                    programme=programme, geometry=geometry)  # fmt: skip
