@@ -359,7 +359,7 @@ def statics(
 
 def _reference_from_options(g, programme_file, profile, mode, movement, positive_deg, negative_deg, repetitions,
                             rate, pause, duration, dt=1e-3):  # fmt: skip
-    from rehabkit.trajectories.therapy import Movement, TherapyProgramme, named_profile
+    from rehabkit.trajectories.therapy import Movement, TherapyProgramme, load_programme, named_profile
 
     chosen = [x for x in (programme_file, profile) if x is not None]
     if len(chosen) > 1:
@@ -368,7 +368,7 @@ def _reference_from_options(g, programme_file, profile, mode, movement, positive
         m, ref = named_profile(profile, dt)
         return m, ref, None
     if programme_file is not None:
-        prog = TherapyProgramme.from_toml(programme_file)
+        prog = load_programme(programme_file)
     else:
         prog = TherapyProgramme(
             mode=mode,
@@ -382,7 +382,13 @@ def _reference_from_options(g, programme_file, profile, mode, movement, positive
     return prog.mode, prog.reference(dt), prog
 
 
-ProgrammeOpt = Annotated[Path | None, typer.Option("--programme", help="Therapy programme TOML file.")]
+ProgrammeOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--programme",
+        help="A programme TOML file, or an example: flexion-extension, inversion-eversion, flexion-and-abduction.",
+    ),
+]
 ProfileOpt = Annotated[str | None, typer.Option("--profile", help="A thesis profile: co-simulation or flexion-test.")]
 MovementOpt = Annotated[str, typer.Option(help="flexion-extension, abduction-adduction or inversion-eversion.")]
 

@@ -23,6 +23,7 @@ import json
 import math
 import tomllib
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -32,7 +33,18 @@ from numpy.typing import NDArray
 from rehabkit.errors import InvalidParameterError, LimitExceededError
 from rehabkit.trajectories.bezier import PiecewiseProfile, RestToRest
 
-__all__ = ["MOVEMENTS", "Movement", "TherapyProgramme", "AngleReference", "named_profile", "PROFILES", "parse_mode"]
+__all__ = [
+    "MOVEMENTS",
+    "Movement",
+    "TherapyProgramme",
+    "AngleReference",
+    "BUILTIN_PROGRAMMES",
+    "load_programme",
+    "named_profile",
+    "PROFILES",
+    "parse_mode",
+    "degrees_text",
+]
 
 #: movement name -> (angle index, name of the + direction, name of the - direction)
 MOVEMENTS: dict[str, tuple[int, str, str]] = {
@@ -262,6 +274,33 @@ class TherapyProgramme:
             lines += ["", "[[movement]]", f"name = {_toml_string(mv.name)}",
                       f"positive_deg = {degrees_text(mv.positive)}", f"negative_deg = {degrees_text(mv.negative)}"]  # fmt: skip
         return "\n".join(lines) + "\n"
+
+
+#: The example programmes shipped with rehabkit (``rehabkit/data/programmes/NAME.toml``).
+BUILTIN_PROGRAMMES = ("flexion-extension", "inversion-eversion", "flexion-and-abduction")
+
+
+def load_programme(spec: str | Path) -> TherapyProgramme:
+    """An example programme by name (:data:`BUILTIN_PROGRAMMES`) or a programme TOML file.
+
+    Raises
+    ------
+    InvalidParameterError
+        Neither a known name nor a readable, valid programme file.
+
+    Examples
+    --------
+    >>> load_programme("flexion-extension").repetitions
+    3
+    """
+    key = str(spec).strip()
+    if key in BUILTIN_PROGRAMMES:
+        text = resources.files("rehabkit.data.programmes").joinpath(f"{key}.toml").read_text(encoding="utf-8")
+        return TherapyProgramme.from_mapping(tomllib.loads(text), source=key)
+    path = Path(key)
+    if path.suffix.lower() == ".toml" or path.exists():
+        return TherapyProgramme.from_toml(path)
+    raise InvalidParameterError(f"programme must be one of {list(BUILTIN_PROGRAMMES)} or a TOML file, got {key!r}")
 
 
 def degrees_text(radians: float) -> str:
