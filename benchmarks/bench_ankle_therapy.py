@@ -33,6 +33,7 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 from rehabkit.mechanisms.ankle.closed_loop import build_closed_loop, run_closed_loop  # noqa: E402
+from rehabkit.multibody.plants import ankle_plant  # noqa: E402
 from rehabkit.mechanisms.ankle.geometry import load_ankle  # noqa: E402
 from rehabkit.trajectories.therapy import Movement, TherapyProgramme  # noqa: E402
 
@@ -50,7 +51,7 @@ def programme(seconds: float) -> TherapyProgramme:
 
 
 def run_ours(g, ref, mode=1, plant="model"):
-    return run_closed_loop(g, mode, ref.time, ref.angles, ref.rates, ref.accels, plant=plant)
+    return run_closed_loop(g, mode, ref, plant=ankle_plant(plant))
 
 
 def programme_mode_2(seconds: float) -> TherapyProgramme:
@@ -68,27 +69,29 @@ def programme_mode_2(seconds: float) -> TherapyProgramme:
 def run_python_control(g, ref):
     import control as ct
 
-    setup = build_closed_loop(g, 1, ref.time, ref.angles, ref.rates, ref.accels)
-    (n, dt, ramp, plant_step, plant_params, plant_work, x0, aux, sensor, sensor_params, y, controller,
-     ctrl_params, ctrl_state, u, supervisor, sup_params, sup_state, references, *_) = setup.args  # fmt: skip
-    z, started = ctrl_state
+    from rehabkit.mechanisms.ankle import _loop_kernels as k
+
+    loop = build_closed_loop(g, 1, ref)
+    model, data = loop.model, loop.data
+    dt, y, u, aux = model.dt, data.y, data.u, data.aux
+    z, started = data.controller.z, data.controller.started
 
     def update(t, state, r, params):
         x = state[:4].copy()
         z[:] = state[4:12].reshape(2, 4)
         started[0] = state[12]
-        status = sensor(t, x, sensor_params, y)
-        controller(t, y, r, ctrl_params, ctrl_state, u)
-        supervisor(t, y, status, u, r, aux, sup_params, sup_state)
-        plant_step(t, dt, x, u, plant_params, plant_work, aux)
+        status = k.encoder_sensor(t, x, model.sensor, data.sensor, y)
+        k.backstepping_eso_controller(t, y, r, model.controller, data.controller, u)
+        k.ankle_supervisor(t, y, status, u, r, aux, model.supervisor, data.supervisor)
+        k.plant_step(t, dt, x, u, model.plant, data.plant, aux)
         return np.concatenate([x, z.ravel(), started, u])
 
     def output(t, state, r, params):
         return state[:4]
 
     system = ct.nlsys(update, output, states=15, inputs=9, outputs=4, dt=dt, name="ankle-closed-loop")
-    x_init = np.concatenate([x0, np.zeros(8), [0.0], np.zeros(2)])
-    resp = ct.input_output_response(system, ref.time, references.T, X0=x_init)
+    x_init = np.concatenate([data.x, np.zeros(8), [0.0], np.zeros(2)])
+    resp = ct.input_output_response(system, ref.time, model.references.T, X0=x_init)
     return resp.outputs.T
 
 

@@ -21,6 +21,7 @@ import statistics  # noqa: E402
 import time  # noqa: E402
 
 from rehabkit.mechanisms.biped import simulation  # noqa: E402
+from rehabkit.sim.loop import Loop  # noqa: E402
 
 
 def main() -> None:
@@ -30,15 +31,15 @@ def main() -> None:
     simulation.gait_experiment(cycles=0.2)  # compile / load the numba cache
 
     loop_times = []
-    original = simulation.run_fixed_rate
+    original = Loop.run
 
-    def timed(*a):
+    def timed(self):
         t0 = time.perf_counter()
-        out = original(*a)
+        out = original(self)
         loop_times.append(time.perf_counter() - t0)
         return out
 
-    simulation.run_fixed_rate = timed
+    Loop.run = timed
     whole = []
     try:
         for _ in range(args.repeats):
@@ -46,7 +47,7 @@ def main() -> None:
             run = simulation.gait_experiment(cycles=1.0)
             whole.append(time.perf_counter() - t0)
     finally:
-        simulation.run_fixed_rate = original
+        Loop.run = original
     t_loop, t_whole = statistics.median(loop_times), statistics.median(whole)
     sim = run.time.size * 1e-3
     print(f"# biped gait, 12 s at 1 kHz (P-A, law 4.3, RK4 x2; medians of {args.repeats})")

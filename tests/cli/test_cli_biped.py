@@ -8,15 +8,16 @@ from .test_cli import run, run_json
 
 def test_dynamics_json(capsys):
     p = run_json(capsys, "biped", "dynamics", "--q", "0.17,-0.52,0.3,0,0,0", "--qd", "0.5,-1,0.8,0,0,0")
-    assert set(p) >= {"M", "C_qd", "g"}
-    M = np.array(p["M"])
+    assert set(p) >= {"M_kg_m2", "C_qd_Nm", "g_Nm"}
+    M = np.array(p["M_kg_m2"])
     assert M.shape == (6, 6) and np.allclose(M, M.T) and np.all(np.linalg.eigvalsh(M) > 0)
     assert np.allclose(M[:3, 3:], 0.0)  # the legs are coupled only through the fixed hip
-    assert len(p["C_qd"]) == 6 and len(p["g"]) == 6
-    assert p["g"][3:] == pytest.approx([0, 0, 0], abs=1e-12) and p["C_qd"][3:] == pytest.approx([0, 0, 0], abs=1e-12)
+    assert len(p["C_qd_Nm"]) == 6 and len(p["g_Nm"]) == 6
+    assert p["g_Nm"][3:] == pytest.approx([0, 0, 0], abs=1e-12)
+    assert p["C_qd_Nm"][3:] == pytest.approx([0, 0, 0], abs=1e-12)
     printed = run_json(capsys, "biped", "dynamics", "--q", "0.17,-0.52,0.3,0,0,0", "--qd", "0.5,-1,0.8,0,0,0",
                        "--variant", "printed")  # fmt: skip
-    assert not np.allclose(printed["C_qd"], p["C_qd"])  # the printed C lacks a term (spec §12.2 item 9)
+    assert not np.allclose(printed["C_qd_Nm"], p["C_qd_Nm"])  # the printed C lacks a term (spec §12.2 item 9)
 
 
 def test_gait_at_percent_reproduces_table_4_7(capsys):
@@ -28,13 +29,22 @@ def test_gait_at_percent_reproduces_table_4_7(capsys):
 def test_simulate_position_and_gait_with_outputs(capsys, tmp_path):
     p = run_json(capsys, "biped", "simulate", "--experiment", "position", "--duration", "4")
     assert p["settling_time_s"]["right_hip"] == pytest.approx(0.39, abs=0.015)
-    assert not p["stopped"]
+    assert not p["stopped"] and p["law"] == "4.3"  # the law as the user names it: its equation number
+    assert run_json(capsys, "biped", "simulate", "--experiment", "position", "--duration", "0.1", "--law", "2.79")[
+        "law"] == "2.79"  # fmt: skip
     out = tmp_path / "gait"
     p = run_json(capsys, "biped", "simulate", "--experiment", "gait", "--cycles", "0.25", "--out", str(out))
     for key in ("csv", "joint_angles", "errors", "torques", "motors", "sagittal_patterns", "animation"):
         assert (out / p["files"][key].split("/")[-1]).exists(), key
     header = (out / "timeseries.csv").read_text().splitlines()[0]
     assert "right_hip_deg" in header and "left_ankle_torque_Nm" in header
+    # files are created with the permissions the umask gives, not the temporary files' 0600
+    import os
+
+    mask = os.umask(0)
+    os.umask(mask)
+    for name in ("timeseries.csv", "joint_angles.png", "gait.gif"):
+        assert (out / name).stat().st_mode & 0o777 == 0o666 & ~mask, name
 
 
 def test_a_persons_legs(capsys):

@@ -48,6 +48,9 @@ def _vector(text: str, name: str, limit: float | None = None, unit: str = "", mi
     return a
 
 
+#: The PD laws by the thesis's equation numbers, as the command line takes them.
+LAW_EQUATIONS = {0: "2.79", 1: "4.3"}
+
 #: Bounds of the command line's inputs: joint rates (rad/s) and PD gains (N m/rad, N m s/rad).
 MAX_RATE, MAX_KP, MAX_KV = 1000.0, 1e5, 1e4
 
@@ -91,16 +94,17 @@ def dynamics(
     if check_limits:
         check_joint_angles(m, qv)
     mass, h, g = dyn.dynamics_terms(m, qv, qdv, variant=variant)
-    payload = {"M": mass.tolist(), "C_qd": h.tolist(), "g": g.tolist(), "variant": variant, "model": m.name}
+    payload = {"M_kg_m2": mass.tolist(), "C_qd_Nm": h.tolist(), "g_Nm": g.tolist(), "variant": variant,
+               "model": m.name}  # fmt: skip
     emit(
         payload,
         as_json,
         lambda p: (
-            table(f"M(q), {m.name} ({variant})", [""] + list(JOINTS), [[JOINTS[i], *p["M"][i]] for i in range(6)]),
+            table(f"M(q) (kg m^2), {m.name} ({variant})", [""] + list(JOINTS), [[JOINTS[i], *p["M_kg_m2"][i]] for i in range(6)]),
             table(
                 "C(q, q')q' and g(q) (N m)",
                 ["joint", "C qd", "g"],
-                [[JOINTS[i], p["C_qd"][i], p["g"][i]] for i in range(6)],
+                [[JOINTS[i], p["C_qd_Nm"][i], p["g_Nm"][i]] for i in range(6)],
             ),  # fmt: skip
         ),
     )
@@ -188,7 +192,7 @@ def simulate(
     if plant == "mujoco":  # the legs are open chains: MuJoCo closes no loop, so nothing can be violated
         payload["max_constraint_violation_m"] = 0.0
     payload["model"] = m.name
-    payload["law"] = gains.law.name.lower()
+    payload["law"] = LAW_EQUATIONS[gains.law]  # the equation number the user chose, "4.3" or "2.79"
     if out is not None:
         payload["files"] = save_biped_run(run, out, animation)
     emit(payload, as_json, lambda p: _render(run, p))
