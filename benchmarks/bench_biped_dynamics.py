@@ -29,7 +29,7 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 from numba import njit  # noqa: E402
 
-from rehabkit.mechanisms.biped import _generated  # noqa: E402
+from rehabkit.mechanisms.biped import _dynamics_kernels as _generated  # noqa: E402
 from rehabkit.mechanisms.biped.dynamics import dynamics_terms, forward_dynamics  # noqa: E402
 from rehabkit.mechanisms.biped.model import load_biped  # noqa: E402
 
