@@ -141,7 +141,7 @@ def _x_first_coefficients(geo, q1, q2, sigma, ws, uni):
 
 
 @njit(cache=True)
-def _elimination(geo, q1, q2, sigma, variant, printed_typo, ws, m2, uni, det_scratch, poly, dialytic, red_scratch):
+def _elimination(geo, case, method, work):
     """The eliminant (4.28) by the dialytic steps (4.16)-(4.27), without allocating.
 
     Workspace: ``ws`` (11, 5, 5) receives, indexed ``[power of v, power of Y1]``
@@ -149,8 +149,12 @@ def _elimination(geo, q1, q2, sigma, variant, printed_typo, ws, m2, uni, det_scr
     ``ws[0..7]`` (8-10 are scratch); ``uni`` (7, 12) P12, P13, P14 in rows 0-2;
     ``m2`` (4, 4, 6) the matrix (4.27); ``poly`` (>= 21) the determinant, whose
     first nine entries are the coefficients of (4.28). Returns lambda with
-    P1 = lambda P4.
+    P1 = lambda P4. ``case`` = (q1, q2, sigma); ``method`` starts with (variant, printed_typo, dialytic);
+    ``work`` is :func:`_make_workspace`'s tuple.
     """
+    q1, q2, sigma = case
+    variant, printed_typo, dialytic = method[0], method[1], method[2]
+    ws, m2, uni, det_scratch, poly, red_scratch = work[0], work[1], work[2], work[3], work[4], work[10]
     ws[:, :, :] = 0.0
     uni[:, :] = 0.0
     if variant == THESIS:
@@ -394,8 +398,13 @@ def _second_unknown_candidates(y, m1, p12, p13, p14):
 
 
 @njit(cache=True)
-def _complete_solution(y, v, u, variant, lam, b, c, k1, k2, q1, q2, q1e, q2e, sigma, p1, p2, p3, p4, p5, p6):
-    """Back-substitute Y1 = y and the second unknown v into ``u = (X1, X2, Y1, Z1, Z2)``."""
+def _complete_solution(y, v, u, sub, polys):
+    """Back-substitute Y1 = y and the second unknown v into ``u = (X1, X2, Y1, Z1, Z2)``.
+
+    ``sub`` = (variant, lambda, b, c, k1, k2, q1, q2, q1e, q2e, sigma), ``polys`` = (P1, ..., P6).
+    """
+    variant, lam, b, c, k1, k2, q1, q2, q1e, q2e, sigma = sub
+    p1, p2, p3, p4, p5, p6 = polys
     # the first unknown (X1, or Z1) from (4.16) - lambda (4.17), linear because P1 = lambda P4
     v2 = _eval2(p2, v, y)
     v3 = _eval2(p3, v, y)
@@ -437,7 +446,7 @@ def _same_solution(a, b):
 
 
 @njit(cache=True)
-def _solve_one(geo, q1, q2, sigma, variant, printed_typo, dialytic, out, resid, refine_steps, work, warm):
+def _solve_one(geo, case, method, out, resid, work, warm):
     """All solutions for one actuator pair (scaled lengths) into ``out``; returns how many.
 
     Each root Y1 is back-substituted with the root of (4.23) that best
@@ -453,16 +462,17 @@ def _solve_one(geo, q1, q2, sigma, variant, printed_typo, dialytic, out, resid, 
 
     Returns the number of solutions, negated if two of them coincide (a root
     lost in a cluster; the batch driver then retries from a cold start).
+    ``case`` = (q1, q2, sigma); ``method`` = (variant, printed_typo, dialytic, refine_steps).
     """
+    q1, q2, sigma = case
+    variant, printed_typo, dialytic, refine_steps = method
     b, c, d1, d2, e13, e23 = geo[0], geo[1], geo[2], geo[3], geo[5], geo[6]
     ws, m2, uni, det_scratch, poly, roots, f, jac, cands, cand_res, red_scratch = work
     q1e, q2e = q1, q2
     if variant == THESIS:  # (4.11)-(4.12) divide by q_i
         q1e = q1 if abs(q1) >= ZERO_Q_OFFSET else ZERO_Q_OFFSET
         q2e = q2 if abs(q2) >= ZERO_Q_OFFSET else ZERO_Q_OFFSET
-    lam = _elimination(
-        geo, q1e, q2e, sigma, variant, printed_typo, ws, m2, uni, det_scratch, poly, dialytic, red_scratch
-    )
+    lam = _elimination(geo, (q1e, q2e, sigma), method, work)
     scale = 0.0
     for k in range(_DEGREE + 1):
         scale = max(scale, abs(poly[k]))
@@ -479,6 +489,8 @@ def _solve_one(geo, q1, q2, sigma, variant, printed_typo, dialytic, out, resid, 
     p12, p13, p14 = uni[0, :1], uni[1, :2], uni[2, :3]
     k1 = b * b + c * c + q1e * q1e + e13 * e13 - d1 * d1
     k2 = b * b + c * c + q2e * q2e + e23 * e23 - d2 * d2
+    sub = (variant, lam, b, c, k1, k2, q1, q2, q1e, q2e, sigma)
+    polys = (p1, p2, p3, p4, p5, p6)
     clean = True
     # The closure equations are real: the solution of a root in the lower half
     # plane is the conjugate of its partner's. Solve the upper half first.
@@ -500,9 +512,7 @@ def _solve_one(geo, q1, q2, sigma, variant, printed_typo, dialytic, out, resid, 
                 resid[r] = resid[partner]
             else:
                 first, second = _second_unknown_candidates(y, m1, p12, p13, p14)
-                _complete_solution(
-                    y, first, out[r], variant, lam, b, c, k1, k2, q1, q2, q1e, q2e, sigma, p1, p2, p3, p4, p5, p6
-                )  # fmt: skip
+                _complete_solution(y, first, out[r], sub, polys)
                 resid[r] = _refine(out[r], geo, q1, q2, sigma, refine_steps, f, jac)
             if resid[r] > ACCEPT_RESIDUAL:
                 clean = False
@@ -518,10 +528,7 @@ def _solve_one(geo, q1, q2, sigma, variant, printed_typo, dialytic, out, resid, 
         first, second = _second_unknown_candidates(y, m1, p12, p13, p14)
         for idx in range(2):
             u = cands[2 * r + idx]
-            _complete_solution(
-                y, first if idx == 0 else second, u, variant, lam, b, c, k1, k2, q1, q2, q1e, q2e, sigma,
-                p1, p2, p3, p4, p5, p6,
-            )  # fmt: skip
+            _complete_solution(y, first if idx == 0 else second, u, sub, polys)
             cand_res[2 * r + idx] = _refine(u, geo, q1, q2, sigma, refine_steps, f, jac)
     taken = np.zeros(2 * n, dtype=np.bool_)
     distinct = True
@@ -553,9 +560,9 @@ WARM_START_RADIUS = 0.05
 
 
 @njit(cache=True)
-def _solve_batch(
-    params, q, sigma, variant, printed_typo, dialytic, refine_steps, out, resid, counts, order, continuation
-):
+def _solve_batch(params, q, sigma, method, continuation, results):
+    """Every input ``q`` (n, 2) into ``results`` = (out, resid, counts, order); ``method`` as in :func:`_solve_one`."""
+    out, resid, counts, order = results
     work = _make_workspace()
     last = -1
     for i in range(order.shape[0]):
@@ -563,17 +570,17 @@ def _solve_batch(
         warm = False
         if continuation and last >= 0 and counts[last] == _DEGREE:
             warm = max(abs(q[k, 0] - q[last, 0]), abs(q[k, 1] - q[last, 1])) < WARM_START_RADIUS
-        q1, q2 = q[k, 0], q[k, 1]
-        args = (params, q1, q2, sigma, variant, printed_typo, dialytic)
-        found = _solve_one(*args, out[k], resid[k], refine_steps, work, warm)
+        case = (q[k, 0], q[k, 1], sigma)
+        found = _solve_one(params, case, method, out[k], resid[k], work, warm)
         if found < 0 and warm:  # a root was lost from the warm start: start cold
-            found = _solve_one(*args, out[k], resid[k], refine_steps, work, False)
+            found = _solve_one(params, case, method, out[k], resid[k], work, False)
         counts[k] = abs(found)
         last = k
 
 
 @njit(cache=True)
-def _eliminant(params, q1, q2, sigma, variant, printed_typo, dialytic):
-    ws, m2, uni, det_scratch, poly, _, _, _, _, _, red = _make_workspace()
-    _elimination(params, q1, q2, sigma, variant, printed_typo, ws, m2, uni, det_scratch, poly, dialytic, red)
-    return poly[: _DEGREE + 1].copy()
+def _eliminant(params, case, method):
+    """The eliminant's coefficients for ``case`` = (q1, q2, sigma), ``method`` = (variant, printed_typo, dialytic)."""
+    work = _make_workspace()
+    _elimination(params, case, method, work)
+    return work[4][: _DEGREE + 1].copy()

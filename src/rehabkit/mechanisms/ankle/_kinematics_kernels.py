@@ -166,12 +166,15 @@ def _rotate_mode2(k1, ca, sa, cb, sb, v0, v1, v2, out):
 
 
 @njit(cache=True, inline="always")
-def _slider_from_point(x, y, z, xd, yd, zd, xdd, ydd, zdd, guide_x, c, rod):
+def _slider_from_point(position, velocity, acceleration, guide_x, c, rod):
     """Slider position, rate and acceleration (minus branch, 4.48) of a platform point moving as given.
 
     ``q = z - sqrt(L^2 - (x - x_A)^2 - (y + c)^2)`` differentiated twice; ``ok`` is False when the
-    point is out of the rod's reach.
+    point is out of the rod's reach. The point's motion is three (x, y, z) tuples.
     """
+    x, y, z = position
+    xd, yd, zd = velocity
+    xdd, ydd, zdd = acceleration
     dx, dy = x - guide_x, y + c
     rad = rod * rod - dx * dx - dy * dy
     if not rad > 0.0:
@@ -206,7 +209,7 @@ def slider_motion_kernel(kin, angles, rates, accels, out):
             xdd = d[1, 0] * add + d[2, 0] * bdd + d[3, 0] * ad * ad + 2 * d[4, 0] * ad * bd + d[5, 0] * bd * bd
             ydd = d[1, 1] * add + d[2, 1] * bdd + d[3, 1] * ad * ad + 2 * d[4, 1] * ad * bd + d[5, 1] * bd * bd
             zdd = d[1, 2] * add + d[2, 2] * bdd + d[3, 2] * ad * ad + 2 * d[4, 2] * ad * bd + d[5, 2] * bd * bd
-            ok, q, qd, qdd = _slider_from_point(x, y, z, xd, yd, zd, xdd, ydd, zdd, guide_x[leg], c, rods[leg])
+            ok, q, qd, qdd = _slider_from_point((x, y, z), (xd, yd, zd), (xdd, ydd, zdd), guide_x[leg], c, rods[leg])
             if not ok:
                 return n
             out[n, leg] = q
@@ -227,8 +230,9 @@ def locked_slider_motion(kin, theta, d, out):
     ct, st = np.cos(theta), np.sin(theta)
     for leg in range(2):
         _rotate_mode2(1, 1.0, 0.0, ct, st, home[leg, 0], home[leg, 1], home[leg, 2], d)
-        ok, q, qd, qdd = _slider_from_point(d[0, 0], d[0, 1], d[0, 2], d[2, 0], d[2, 1], d[2, 2],
-                                            d[5, 0], d[5, 1], d[5, 2], guide_x[leg], c, rods[leg])  # fmt: skip
+        point = (d[0, 0], d[0, 1], d[0, 2])
+        rate, curvature = (d[2, 0], d[2, 1], d[2, 2]), (d[5, 0], d[5, 1], d[5, 2])
+        ok, q, qd, qdd = _slider_from_point(point, rate, curvature, guide_x[leg], c, rods[leg])
         if not ok:
             return False
         out[leg] = q

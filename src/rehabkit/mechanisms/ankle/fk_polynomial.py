@@ -143,7 +143,7 @@ def fk_polynomial(
     if v == THESIS:
         q1 = q1 if abs(q1) >= ZERO_Q_OFFSET else ZERO_Q_OFFSET
         q2 = q2 if abs(q2) >= ZERO_Q_OFFSET else ZERO_Q_OFFSET
-    poly = _eliminant(p, q1, q2, m.sigma, v, printed_typo, _eliminant_method(eliminant))
+    poly = _eliminant(p, (q1, q2, m.sigma), (v, printed_typo, _eliminant_method(eliminant)))
     roots = np.empty(_DEGREE, dtype=np.complex128)
     poly_roots_aberth(poly, roots, 200, 1e-15)
     # back to metres: Y1 = ell * y, so the coefficient of y^k scales by ell^-k
@@ -563,8 +563,8 @@ def _solve_scaled(geometry, mode, q, variant, printed_typo, eliminant, refine_st
     resid = np.zeros((n, _DEGREE))
     counts = np.zeros(n, dtype=np.int64)
     order = _snake_order(q) if continuation else np.arange(n, dtype=np.int64)
-    args = (p, q / ell, mode.sigma, _variant(variant), printed_typo, _eliminant_method(eliminant))
-    _solve_batch(*args, refine_steps, sols, resid, counts, order, continuation)
+    method = (_variant(variant), printed_typo, _eliminant_method(eliminant), refine_steps)
+    _solve_batch(p, q / ell, mode.sigma, method, continuation, (sols, resid, counts, order))
     sols *= ell  # in place: a second array of 640 bytes per input would cost more than the scaling
     resid *= ell**2
     return sols, resid, counts
