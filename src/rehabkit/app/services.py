@@ -48,7 +48,7 @@ class _Model(BaseModel):
 
 
 class TherapyRequest(_Model):
-    """The thesis console's inputs (spec ankle §11.3): mode, movement, angles, duration, repetitions, speed."""
+    """The thesis console's inputs (the LabVIEW console of the ankle thesis, Fig. 5.21): mode, movement, angles, duration, repetitions, speed."""
 
     geometry: Literal["prototype", "table-4.1"] = "prototype"
     mode: Literal[1, 2] = 1

@@ -302,7 +302,7 @@ def statics(
     psi_y: PsiY = 0.0,
     psi_z: PsiZ = 0.0,
     massless: Annotated[
-        bool, typer.Option("--massless", help="Massless links (the thesis's static study, spec §7.5).")
+        bool, typer.Option("--massless", help="Massless links (the thesis's static study, §4.6).")
     ] = False,
     no_passive_torque: Annotated[
         bool, typer.Option("--no-passive-torque", help="Leave out the passive ankle torque M_P.")

@@ -75,7 +75,7 @@ def dynamics(
         str,
         typer.Option(
             help="derived (from the energies), printed (the thesis's matrices as printed) or "
-            "printed-fixed (the printed matrices with the typos of spec §12.2 corrected)."
+            "printed-fixed (the printed matrices with the typos of docs/deviations.md B1-B4 corrected)."
         ),
     ] = "derived",
     model: ModelOpt = "p-a",

@@ -21,7 +21,7 @@ def demo(
 ) -> None:
     """The prototype ankle robot: home pose, assembly modes, singularity map, and closed-loop runs with reports.
 
-    Runs the thesis's co-simulation and flexion-test profiles (spec §10.5) on the MuJoCo multibody
+    Runs the thesis's co-simulation and flexion-test profiles (thesis §6.5-6.6) on the MuJoCo multibody
     plant and, since the co-simulation profile is beyond the motor, also the fastest playback of it
     that the motor can follow; writes an HTML report for each, with frames of the multibody scene.
     """
@@ -48,17 +48,20 @@ def demo(
     )
     for mode in (1, 2):
         res = solve_forward_displacement(g, mode, q_home)
-        working = res.working_mode()
+        decision = res.working_decision()
         table(
             f"Forward kinematics at the home sliders, mode {mode}: {len(res.solutions)} solutions, "
             f"{len(res.assembly_modes)} real",
             ["#", "B1 (mm)", "B2 (mm)", "psi (deg)", "working"],
             [
                 [i + 1, _vec(a.points[0] * 1e3), _vec(a.points[1] * 1e3), _vec(np.degrees(a.angles)),
-                 "yes" if a is working else ""]
+                 "yes" if a is decision.working else ("either" if decision.ambiguous and any(a is c for c in decision.candidates)
+                                                      else "")]
                 for i, a in enumerate(res.assembly_modes)
             ],
         )  # fmt: skip
+        if decision.ambiguous:
+            console.print(f"mode {mode}: {decision.reason}")
     sessions = {}
     notes = {}
     with Progress(console=console, transient=True) as progress:
@@ -71,12 +74,12 @@ def demo(
                 ("flexion-test", named_profile("flexion-test")[1]),
                 ("co-simulation-feasible", feasible)]  # fmt: skip
         notes["co-simulation"] = (
-            "The thesis's co-simulation profile needs more than the Pololu 37D can give at 12 V (spec I30): the "
+            "The thesis's co-simulation profile needs more than the Pololu 37D can give at 12 V (docs/therapy.md): the "
             f"supervisor stops it. The fastest playback the motor can follow is {scale:g} times slower: see "
             "../co-simulation-feasible/report.html.",
         )
         notes["co-simulation-feasible"] = (
-            f"The co-simulation profile (spec §10.5) played {scale:g} times slower, the fastest the motor can "
+            f"The co-simulation profile (thesis §6.5) played {scale:g} times slower, the fastest the motor can "
             "follow (actuator sizing: speed, torque and voltage within the datasheet).",
         )
         for name, ref in runs:
@@ -85,7 +88,7 @@ def demo(
             sessions[name] = run_session(g, 1, ref, ignore_motor_limits=True, allow_beyond_range=True,
                                          plant=ankle_plant(plant))  # fmt: skip
             progress.update(task, advance=1, description=f"{name}: plots and report")
-            save_session(sessions[name], out / name, title=f"Ankle robot, {name} profile (thesis spec §10.5)",
+            save_session(sessions[name], out / name, title=f"Ankle robot, {name} profile (thesis §6.5-6.6)",
                          extra_notes=notes.get(name, ()))  # fmt: skip
         progress.update(task, advance=1)
     for smap in maps:
