@@ -33,8 +33,8 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 from rehabkit.mechanisms.ankle.closed_loop import build_closed_loop, run_closed_loop  # noqa: E402
-from rehabkit.multibody.plants import ankle_plant  # noqa: E402
 from rehabkit.mechanisms.ankle.geometry import load_ankle  # noqa: E402
+from rehabkit.multibody.plants import ankle_plant  # noqa: E402
 from rehabkit.trajectories.therapy import Movement, TherapyProgramme  # noqa: E402
 
 
@@ -68,7 +68,6 @@ def programme_mode_2(seconds: float) -> TherapyProgramme:
 
 def run_python_control(g, ref):
     import control as ct
-
     from rehabkit.mechanisms.ankle import _loop_kernels as k
 
     loop = build_closed_loop(g, 1, ref)

@@ -48,7 +48,10 @@ class _Model(BaseModel):
 
 
 class TherapyRequest(_Model):
-    """The thesis console's inputs (the LabVIEW console of the ankle thesis, Fig. 5.21): mode, movement, angles, duration, repetitions, speed."""
+    """The inputs of the thesis's LabVIEW console (ankle thesis, Fig. 5.21).
+
+    Mode, movement, angles, duration, repetitions, speed.
+    """
 
     geometry: Literal["prototype", "table-4.1"] = "prototype"
     mode: Literal[1, 2] = 1

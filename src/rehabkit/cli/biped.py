@@ -100,7 +100,8 @@ def dynamics(
         payload,
         as_json,
         lambda p: (
-            table(f"M(q) (kg m^2), {m.name} ({variant})", [""] + list(JOINTS), [[JOINTS[i], *p["M_kg_m2"][i]] for i in range(6)]),
+            table(f"M(q) (kg m^2), {m.name} ({variant})", [""] + list(JOINTS),
+                  [[JOINTS[i], *p["M_kg_m2"][i]] for i in range(6)]),  # fmt: skip
             table(
                 "C(q, q')q' and g(q) (N m)",
                 ["joint", "C qd", "g"],

@@ -55,8 +55,7 @@ def demo(
             ["#", "B1 (mm)", "B2 (mm)", "psi (deg)", "working"],
             [
                 [i + 1, _vec(a.points[0] * 1e3), _vec(a.points[1] * 1e3), _vec(np.degrees(a.angles)),
-                 "yes" if a is decision.working else ("either" if decision.ambiguous and any(a is c for c in decision.candidates)
-                                                      else "")]
+                 _working_label(a, decision)]
                 for i, a in enumerate(res.assembly_modes)
             ],
         )  # fmt: skip
@@ -116,6 +115,13 @@ def demo(
     console.print(
         f"The fastest co-simulation profile the motor can follow is {scale:g} times slower than the thesis's."
     )
+
+
+def _working_label(a, decision) -> str:
+    """"yes" for the working pose, "either" for the candidates the sliders cannot tell apart."""
+    if a is decision.working:
+        return "yes"
+    return "either" if decision.ambiguous and any(a is c for c in decision.candidates) else ""
 
 
 def _vec(v) -> str:

@@ -6,13 +6,19 @@ users type to those objects. Building a MuJoCo plant imports MuJoCo; naming one 
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+from rehabkit.core.lazy import lazy_import
 from rehabkit.errors import InvalidParameterError
-from rehabkit.mechanisms.ankle.closed_loop import AnklePlant
-from rehabkit.mechanisms.ankle.plant import ModelPlant as AnkleModelPlant
-from rehabkit.mechanisms.biped.simulation import BipedPlant
-from rehabkit.mechanisms.biped.simulation import ModelPlant as BipedModelPlant
-from rehabkit.multibody.ankle import MujocoPlant
-from rehabkit.multibody.biped import MujocoBipedPlant
+
+if TYPE_CHECKING:  # the mechanisms a name resolves to are imported when it is resolved
+    from rehabkit.mechanisms.ankle.closed_loop import AnklePlant
+    from rehabkit.mechanisms.biped.simulation import BipedPlant
+
+_ankle_plant = lazy_import("rehabkit.mechanisms.ankle.plant")
+_ankle_mujoco = lazy_import("rehabkit.multibody.ankle")
+_biped = lazy_import("rehabkit.mechanisms.biped.simulation")
+_biped_mujoco = lazy_import("rehabkit.multibody.biped")
 
 __all__ = ["PLANT_NAMES", "ankle_plant", "biped_plant", "check_plant_name"]
 
@@ -29,9 +35,9 @@ def check_plant_name(name: str) -> str:
 
 def ankle_plant(name: str) -> AnklePlant:
     """The ankle robot's plant called ``name``: its analytic model or the MuJoCo multibody model."""
-    return AnkleModelPlant() if check_plant_name(name) == "model" else MujocoPlant()
+    return _ankle_plant.ModelPlant() if check_plant_name(name) == "model" else _ankle_mujoco.MujocoPlant()
 
 
 def biped_plant(name: str) -> BipedPlant:
     """The biped's plant called ``name``: the equations model or the MuJoCo model of the legs."""
-    return BipedModelPlant() if check_plant_name(name) == "model" else MujocoBipedPlant()
+    return _biped.ModelPlant() if check_plant_name(name) == "model" else _biped_mujoco.MujocoBipedPlant()

@@ -431,7 +431,8 @@ def test_derive_without_sympy_says_which_extra_to_install(tmp_path):
     done = subprocess.run([sys.executable, "-m", "rehabkit.mechanisms.biped.derive", "--check"], capture_output=True,
                           text=True, env={**__import__("os").environ, "PYTHONPATH": str(tmp_path)})  # fmt: skip
     assert done.returncode == 2
-    assert done.stderr.strip().splitlines() == ["error: the symbolic derivation needs sympy: pip install 'rehabkit[symbolic]'"]
+    expected = "error: the symbolic derivation needs sympy: pip install 'rehabkit[symbolic]'"
+    assert done.stderr.strip().splitlines() == [expected]
 
 
 # -- Pinocchio as the oracle -------------------------------------------------------------------------------------------
