@@ -41,8 +41,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import least_squares, minimize
 
+from rehabkit.core.lazy import lazy_import
 from rehabkit.errors import InvalidParameterError, LimitExceededError
-from rehabkit.mechanisms.shoulder import _lm, _static_kernels
 from rehabkit.mechanisms.shoulder.gears import GearCones, GearRatios, actuator_angles, gear_cones
 from rehabkit.mechanisms.shoulder.geometry import (
     A0,
@@ -76,6 +76,10 @@ from rehabkit.mechanisms.shoulder.synthesis import (
     kinematic_objective,
 )
 from rehabkit.mechanisms.shoulder.velocity import influence_coefficients_from_vectors
+
+# The compiled kernels (and numba) load on first use.
+_kernels = lazy_import("rehabkit.mechanisms.shoulder._synthesis_kernels")
+_static_kernels = lazy_import("rehabkit.mechanisms.shoulder._static_synthesis_kernels")
 
 __all__ = [
     "THESIS_LOADED",
@@ -579,7 +583,7 @@ def _polish_design(x: NDArray, data: _CorrectedData) -> NDArray:
     """Re-solve the design equations from x with the compiled solver (keeps the cone parameters)."""
     n = data.pts.shape[0]
     k = 6 + 2 * (n - 1)
-    xs, _, _, _ = _lm.solve_batch(
+    xs, _, _, _ = _kernels.solve_batch(
         np.ascontiguousarray(x[None, :k]), np.array(data.a0), np.array(data.pts), 0, 100, _F_STOP
     )
     return np.concatenate([xs[0], x[k:]])
@@ -644,7 +648,7 @@ def _synthesize_corrected(
     cone_starts = rng.normal(0.0, 0.3, (n_starts, 4))
     for i in range(n_starts):
         done += 1
-        xs, fo, _, _ = _lm.solve_batch(starts[i : i + 1], np.array(a0), np.array(pts), 0, 200, _F_STOP)
+        xs, fo, _, _ = _kernels.solve_batch(starts[i : i + 1], np.array(a0), np.array(pts), 0, 200, _F_STOP)
         x = xs[0]
         if x[0:3] @ a0 < 0:  # b1 on a0's side (the same joint), as in the kinematic synthesis
             x[0:3] *= -1.0

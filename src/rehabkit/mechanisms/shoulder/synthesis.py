@@ -16,8 +16,8 @@ equations, in the 2n + 4 unknowns ``b1, d1, phi_1j, eta_1j`` (18 for n = 7). The
 over-determined (20 equations); under model B it is under-determined: every ``|b_1j| = |b1|`` and every
 ``|d_1j| = |d1|``, leaving 8 independent equations, so the exact solutions form a 10-dimensional family and a local
 solver's answer depends on its start (spec §6.4, deviation S3). :func:`synthesize_kinematic` therefore runs a
-compiled Levenberg-Marquardt solver (residuals and analytic Jacobian in :mod:`._lm`) from many seeded random
-starts and keeps the distinct solutions.
+compiled Levenberg-Marquardt solver (residuals and analytic Jacobian in :mod:`._synthesis_kernels`) from many
+seeded random starts and keeps the distinct solutions.
 
 **Distinct solutions.** A joint axis is a line through O: ``(b1, eta)`` and ``(-b1, -eta)`` are the same joint
 and give exactly the same motion, and ``d1 -> -d1`` leaves every axis line, and hence the motion, unchanged (the
@@ -42,8 +42,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
+from rehabkit.core.lazy import lazy_import
 from rehabkit.errors import ConvergenceError, InvalidParameterError
-from rehabkit.mechanisms.shoulder import _lm
 from rehabkit.mechanisms.shoulder.geometry import (
     A0,
     PRECISION_POINTS,
@@ -53,6 +53,9 @@ from rehabkit.mechanisms.shoulder.geometry import (
     link_arcs,
 )
 from rehabkit.mechanisms.shoulder.kinematics import ChainPositions, chain_positions, rotation
+
+# The compiled solver (and numba) load on first use: importing this module compiles and loads nothing.
+_kernels = lazy_import("rehabkit.mechanisms.shoulder._synthesis_kernels")
 
 __all__ = [
     "OBJECTIVE_TOLERANCE",
@@ -208,7 +211,7 @@ def kinematic_residuals(
     x = np.ascontiguousarray(x, dtype=float)
     r = np.empty(3 * n - 1)
     jac = np.empty((3 * n - 1, 2 * n + 4))
-    _lm.residual_jacobian(x, np.ascontiguousarray(a0, dtype=float), pts, _model_code(model), r, jac, False)
+    _kernels.residual_jacobian(x, np.ascontiguousarray(a0, dtype=float), pts, _model_code(model), r, jac, False)
     return r
 
 
@@ -221,7 +224,7 @@ def kinematic_jacobian(
     x = np.ascontiguousarray(x, dtype=float)
     r = np.empty(3 * n - 1)
     jac = np.empty((3 * n - 1, 2 * n + 4))
-    _lm.residual_jacobian(x, np.ascontiguousarray(a0, dtype=float), pts, _model_code(model), r, jac, True)
+    _kernels.residual_jacobian(x, np.ascontiguousarray(a0, dtype=float), pts, _model_code(model), r, jac, True)
     return jac
 
 
@@ -498,7 +501,7 @@ def synthesize_kinematic(
     while done < total and (wanted is None or len(solutions) < wanted):
         chunk = starts[done : done + batch]
         done += chunk.shape[0]
-        xs, fo, _, _ = _lm.solve_batch(chunk, a0, pts, code, max_iterations, _F_STOP)
+        xs, fo, _, _ = _kernels.solve_batch(chunk, a0, pts, code, max_iterations, _F_STOP)
         best = min(best, float(np.nanmin(fo))) if np.any(np.isfinite(fo)) else best
         sols, new_keys, c, rej = _solutions_from_batch(xs, fo, a0, pts, code, tolerance, arc_limits)
         n_conv += c
@@ -562,7 +565,7 @@ def refine_kinematic_solution(
     a0, pts, code = _checked_inputs(a0, precision_points, model)
     n = pts.shape[0]
     x0 = _pack(b1, d1, phi, eta, n)[None, :]
-    xs, fo, _, _ = _lm.solve_batch(
+    xs, fo, _, _ = _kernels.solve_batch(
         np.ascontiguousarray(x0), a0, pts, code, _check_count("max_iterations", max_iterations), _F_STOP
     )
     sols, _, _, _ = _solutions_from_batch(xs, fo, a0, pts, code, tolerance, None)
@@ -585,7 +588,7 @@ def warm_up() -> None:
     """
     pts = np.array(PRECISION_POINTS, dtype=float, order="C")
     start = _random_starts(np.random.default_rng(0), 1, pts.shape[0])
-    _lm.solve_batch(start, np.array(A0, dtype=float), pts, 0, 1, _F_STOP)
+    _kernels.solve_batch(start, np.array(A0, dtype=float), pts, 0, 1, _F_STOP)
 
 
 warm_up()

@@ -10,22 +10,13 @@ import math
 
 from numba import njit
 
-from rehabkit.mechanisms.shoulder._lm import _cross, _rotate
-
-
-@njit(cache=True, inline="always")
-def _dot(ax, ay, az, bx, by, bz):
-    return ax * bx + ay * by + az * bz
-
-
-@njit(cache=True, inline="always")
-def _norm(x, y, z):
-    return math.sqrt(x * x + y * y + z * z)
+from rehabkit.core._kernels import cross3, dot3, norm3
+from rehabkit.mechanisms.shoulder._synthesis_kernels import _rotate
 
 
 @njit(cache=True, inline="always")
 def _arc(ax, ay, az, bx, by, bz):
-    c = _dot(ax, ay, az, bx, by, bz) / (_norm(ax, ay, az) * _norm(bx, by, bz))
+    c = dot3(ax, ay, az, bx, by, bz) / (norm3(ax, ay, az) * norm3(bx, by, bz))
     return math.acos(min(1.0, max(-1.0, c)))
 
 
@@ -42,9 +33,9 @@ def thesis_residuals(x, a0, pts, loaded, weight, r_m, tau, model, right_angle, o
     n21 = rn1 * rn2
     r31 = n21 * rn5 * rn6
     r32 = n21
-    na = _norm(a0[0], a0[1], a0[2])
+    na = norm3(a0[0], a0[1], a0[2])
     ax, ay, az = a0[0] / na, a0[1] / na, a0[2] / na
-    nb = _norm(b1x, b1y, b1z)
+    nb = norm3(b1x, b1y, b1z)
     ux, uy, uz = b1x / nb, b1y / nb, b1z / nb
     e1x, e1y, e1z = pts[0, 0], pts[0, 1], pts[0, 2]
     ref = (e1x - d1x) ** 2 + (e1y - d1y) ** 2 + (e1z - d1z) ** 2
@@ -85,21 +76,21 @@ def thesis_residuals(x, a0, pts, loaded, weight, r_m, tau, model, right_angle, o
             psi, alpha = x[6 + j - 1], x[10 + j - 1]
             cs, ss = math.cos(psi), math.sin(psi)
             # (4.3.60)-(4.3.66) at the precision point e_1j, A = a0 as given, B = U1 - A
-            u1x, u1y, u1z = _cross(a0[0], a0[1], a0[2], ex - a0[0], ey - a0[1], ez - a0[2])
-            u2x, u2y, u2z = _cross(bx, by, bz, ex - bx, ey - by, ez - bz)
-            u3x, u3y, u3z = _cross(dx, dy, dz, ex - dx, ey - dy, ez - dz)
+            u1x, u1y, u1z = cross3(a0[0], a0[1], a0[2], ex - a0[0], ey - a0[1], ez - a0[2])
+            u2x, u2y, u2z = cross3(bx, by, bz, ex - bx, ey - by, ez - bz)
+            u3x, u3y, u3z = cross3(dx, dy, dz, ex - dx, ey - dy, ez - dz)
             u4x, u4y, u4z = -ey, ex, 0.0  # k x e
-            u5x, u5y, u5z = _cross(-ss, cs, 0.0, ex, ey, ez)  # (R_z(psi) j) x e
+            u5x, u5y, u5z = cross3(-ss, cs, 0.0, ex, ey, ez)  # (R_z(psi) j) x e
             bbx, bby, bbz = u1x - a0[0], u1y - a0[1], u1z - a0[2]
-            r1x, r1y, r1z = _cross(u5x, u5y, u5z, a0[0], a0[1], a0[2])  # U5 x A
-            r2x, r2y, r2z = _cross(a0[0], a0[1], a0[2], u4x, u4y, u4z)  # A x U4
-            det = _dot(u4x, u4y, u4z, r1x, r1y, r1z)
-            k1 = _dot(r1x, r1y, r1z, bbx, bby, bbz) / det
-            k2 = _dot(r1x, r1y, r1z, u2x, u2y, u2z) / det
-            k3 = _dot(r1x, r1y, r1z, u3x, u3y, u3z) / det
-            k4 = _dot(r2x, r2y, r2z, bbx, bby, bbz) / det
-            k5 = _dot(r2x, r2y, r2z, u2x, u2y, u2z) / det
-            k6 = _dot(r2x, r2y, r2z, u3x, u3y, u3z) / det
+            r1x, r1y, r1z = cross3(u5x, u5y, u5z, a0[0], a0[1], a0[2])  # U5 x A
+            r2x, r2y, r2z = cross3(a0[0], a0[1], a0[2], u4x, u4y, u4z)  # A x U4
+            det = dot3(u4x, u4y, u4z, r1x, r1y, r1z)
+            k1 = dot3(r1x, r1y, r1z, bbx, bby, bbz) / det
+            k2 = dot3(r1x, r1y, r1z, u2x, u2y, u2z) / det
+            k3 = dot3(r1x, r1y, r1z, u3x, u3y, u3z) / det
+            k4 = dot3(r2x, r2y, r2z, bbx, bby, bbz) / det
+            k5 = dot3(r2x, r2y, r2z, u2x, u2y, u2z) / det
+            k6 = dot3(r2x, r2y, r2z, u3x, u3y, u3z) / det
             k7 = -k1 + k2 * n21 + k3 * r31 - k3 * r31 * n21 / r32
             k8 = -k4 + k5 * n21 + k6 * r31 - k6 * r31 * n21 / r32
             k9 = -k2 * n21 + k3 * r31 * n21 / r32
@@ -111,9 +102,9 @@ def thesis_residuals(x, a0, pts, loaded, weight, r_m, tau, model, right_angle, o
             yx, yy, yz = ca * r_m[0] + sa * r_m[2], r_m[1], -sa * r_m[0] + ca * r_m[2]
             mx, my, mz = cs * yx - ss * yy, ss * yx + cs * yy, yz
             fx, fy, fz = -my, mx, 0.0
-            gx, gy, gz = _cross(-ss, cs, 0.0, mx, my, mz)
-            qf = _dot(weight[0], weight[1], weight[2], fx, fy, fz)
-            qg = _dot(weight[0], weight[1], weight[2], gx, gy, gz)
+            gx, gy, gz = cross3(-ss, cs, 0.0, mx, my, mz)
+            qf = dot3(weight[0], weight[1], weight[2], fx, fy, fz)
+            qg = dot3(weight[0], weight[1], weight[2], gx, gy, gz)
             out[i_t + li] = tau + (k7 * qf + k8 * qg)
             out[i_t + nl + li] = tau + (k9 * qf + k10 * qg)
             out[i_t + 2 * nl + li] = tau + (k11 * qf + k12 * qg)
@@ -143,9 +134,9 @@ def corrected_model(x, a0, pts, loaded, weight, lever, min_cone, eq, tau, arcs, 
     """
     n = pts.shape[0]
     b1x, b1y, b1z, d1x, d1y, d1z = x[0], x[1], x[2], x[3], x[4], x[5]
-    na = _norm(a0[0], a0[1], a0[2])
+    na = norm3(a0[0], a0[1], a0[2])
     ax, ay, az = a0[0] / na, a0[1] / na, a0[2] / na
-    nb = _norm(b1x, b1y, b1z)
+    nb = norm3(b1x, b1y, b1z)
     ux, uy, uz = b1x / nb, b1y / nb, b1z / nb
     e1x, e1y, e1z = pts[0, 0], pts[0, 1], pts[0, 2]
     ref = (e1x - d1x) ** 2 + (e1y - d1y) ** 2 + (e1z - d1z) ** 2
@@ -176,16 +167,16 @@ def corrected_model(x, a0, pts, loaded, weight, lever, min_cone, eq, tau, arcs, 
         eq[1 + j] = (ex - dx) ** 2 + (ey - dy) ** 2 + (ez - dz) ** 2 - ref
         if li < nl and loaded[li] == j - 1:
             bx, by, bz = _rotate(ax, ay, az, cp, sp, ux, uy, uz)
-            nd = _norm(dx, dy, dz)
-            ne = _norm(ex, ey, ez)
+            nd = norm3(dx, dy, dz)
+            ne = norm3(ex, ey, ez)
             ex, ey, ez = ex / ne, ey / ne, ez / ne
             # joint torques tau_q = -W . (L q_axis x e)
-            px, py, pz = _cross(ax, ay, az, ex, ey, ez)
-            t_phi = -lever * _dot(wx_, wy_, wz_, px, py, pz)
-            px, py, pz = _cross(bx, by, bz, ex, ey, ez)
-            t_eta = -lever * _dot(wx_, wy_, wz_, px, py, pz)
-            px, py, pz = _cross(dx / nd, dy / nd, dz / nd, ex, ey, ez)
-            t_mu = -lever * _dot(wx_, wy_, wz_, px, py, pz)
+            px, py, pz = cross3(ax, ay, az, ex, ey, ez)
+            t_phi = -lever * dot3(wx_, wy_, wz_, px, py, pz)
+            px, py, pz = cross3(bx, by, bz, ex, ey, ez)
+            t_eta = -lever * dot3(wx_, wy_, wz_, px, py, pz)
+            px, py, pz = cross3(dx / nd, dy / nd, dz / nd, ex, ey, ez)
+            t_mu = -lever * dot3(wx_, wy_, wz_, px, py, pz)
             tau[li, 0] = -t_phi + n21 * t_eta
             tau[li, 1] = -n21 * t_eta + r31 * t_mu
             tau[li, 2] = -r31 * t_mu

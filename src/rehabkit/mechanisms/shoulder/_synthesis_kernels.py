@@ -25,6 +25,8 @@ import math
 import numpy as np
 from numba import njit
 
+from rehabkit.core._kernels import cross3, dot3, norm3
+
 #: Status codes of :func:`lm_solve`.
 STATUS_TARGET = 0  # the sum of squares fell below the target
 STATUS_STALLED = 1  # the step became negligible (a minimum or the rounding floor)
@@ -33,24 +35,19 @@ STATUS_BAD = 3  # a non-finite value or a zero axis
 
 
 @njit(cache=True, inline="always")
-def _cross(ax, ay, az, bx, by, bz):
-    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
-
-
-@njit(cache=True, inline="always")
 def _rotate(ux, uy, uz, c, s, vx, vy, vz):
     """Rodrigues: R(u, t) v = c v + s (u x v) + (1 - c)(u.v) u for a unit u, c = cos t, s = sin t."""
-    wx, wy, wz = _cross(ux, uy, uz, vx, vy, vz)
-    k = (1.0 - c) * (ux * vx + uy * vy + uz * vz)
+    wx, wy, wz = cross3(ux, uy, uz, vx, vy, vz)
+    k = (1.0 - c) * dot3(ux, uy, uz, vx, vy, vz)
     return c * vx + s * wx + k * ux, c * vy + s * wy + k * uy, c * vz + s * wz + k * uz
 
 
 @njit(cache=True, inline="always")
 def _daxis(ux, uy, uz, c, s, wx, wy, wz, gx, gy, gz):
     """g^T d(R(u, t) w)/du for a unit u, as a vector: s (w x g) + (1 - c)((u.w) g + (g.u) w)."""
-    qx, qy, qz = _cross(wx, wy, wz, gx, gy, gz)
-    uw = ux * wx + uy * wy + uz * wz
-    gu = gx * ux + gy * uy + gz * uz
+    qx, qy, qz = cross3(wx, wy, wz, gx, gy, gz)
+    uw = dot3(ux, uy, uz, wx, wy, wz)
+    gu = dot3(gx, gy, gz, ux, uy, uz)
     v = 1.0 - c
     return s * qx + v * (uw * gx + gu * wx), s * qy + v * (uw * gy + gu * wy), s * qz + v * (uw * gz + gu * wz)
 
@@ -64,11 +61,11 @@ def residual_jacobian(x, a0, pts, model, r, jac, want_jac):
     n = pts.shape[0]
     m = 3 * n - 1
     p = 2 * n + 4
-    na = math.sqrt(a0[0] ** 2 + a0[1] ** 2 + a0[2] ** 2)
+    na = norm3(a0[0], a0[1], a0[2])
     ax, ay, az = a0[0] / na, a0[1] / na, a0[2] / na
     b1x, b1y, b1z = x[0], x[1], x[2]
     d1x, d1y, d1z = x[3], x[4], x[5]
-    nb = math.sqrt(b1x * b1x + b1y * b1y + b1z * b1z)
+    nb = norm3(b1x, b1y, b1z)
     if not (nb > 0.0):
         return -1.0
     ux, uy, uz = b1x / nb, b1y / nb, b1z / nb
@@ -110,18 +107,18 @@ def residual_jacobian(x, a0, pts, model, r, jac, want_jac):
         if not want_jac:
             continue
         # d b_j / d phi = a x b_j ; d d_j / d phi, d eta
-        tbx, tby, tbz = _cross(ax, ay, az, bjx, bjy, bjz)
+        tbx, tby, tbz = cross3(ax, ay, az, bjx, bjy, bjz)
         if model == 0:
-            ddpx, ddpy, ddpz = _cross(ax, ay, az, djx, djy, djz)
-            cx, cy, cz = _cross(ux, uy, uz, wx, wy, wz)
+            ddpx, ddpy, ddpz = cross3(ax, ay, az, djx, djy, djz)
+            cx, cy, cz = cross3(ux, uy, uz, wx, wy, wz)
             ddex, ddey, ddez = _rotate(ax, ay, az, cp, sp, cx, cy, cz)
         else:
-            ddex, ddey, ddez = _cross(ujx, ujy, ujz, vx, vy, vz)
-            tx, ty, tz = _cross(ax, ay, az, ujx, ujy, ujz)
+            ddex, ddey, ddez = cross3(ujx, ujy, ujz, vx, vy, vz)
+            tx, ty, tz = cross3(ax, ay, az, ujx, ujy, ujz)
             # [dv/du_j] t + a x b_j, with [dv/du] t = s (t x w) + (1 - c)((u.w) t + u (w.t))
-            qx, qy, qz = _cross(tx, ty, tz, wx, wy, wz)
-            uw = ujx * wx + ujy * wy + ujz * wz
-            wt = wx * tx + wy * ty + wz * tz
+            qx, qy, qz = cross3(tx, ty, tz, wx, wy, wz)
+            uw = dot3(ujx, ujy, ujz, wx, wy, wz)
+            wt = dot3(wx, wy, wz, tx, ty, tz)
             vv = 1.0 - ce
             ddpx = se * qx + vv * (uw * tx + ujx * wt) + tbx
             ddpy = se * qy + vv * (uw * ty + ujy * wt) + tby
@@ -154,7 +151,7 @@ def residual_jacobian(x, a0, pts, model, r, jac, want_jac):
                 jac[ir, 4] += ky
                 jac[ir, 5] += kz
                 qx, qy, qz = _daxis(ux, uy, uz, ce, se, d1x, d1y, d1z, hx, hy, hz)
-                qu = qx * ux + qy * uy + qz * uz
+                qu = dot3(qx, qy, qz, ux, uy, uz)
                 jac[ir, 0] += (qx - qu * ux) / nb
                 jac[ir, 1] += (qy - qu * uy) / nb
                 jac[ir, 2] += (qz - qu * uz) / nb
@@ -166,7 +163,7 @@ def residual_jacobian(x, a0, pts, model, r, jac, want_jac):
                 jac[ir, 5] += kz
                 qx, qy, qz = _daxis(ujx, ujy, ujz, ce, se, wx, wy, wz, gx, gy, gz)
                 tx2, ty2, tz2 = _rotate(ax, ay, az, cp, -sp, qx, qy, qz)  # R_phi^T q
-                tu = tx2 * ux + ty2 * uy + tz2 * uz
+                tu = dot3(tx2, ty2, tz2, ux, uy, uz)
                 jac[ir, 0] += -kx + hx + (tx2 - tu * ux) / nb
                 jac[ir, 1] += -ky + hy + (ty2 - tu * uy) / nb
                 jac[ir, 2] += -kz + hz + (tz2 - tu * uz) / nb
