@@ -88,9 +88,9 @@ def _cold(code: str, repeats: int) -> list[dict]:
 OURS_COLD = """
 import time, json
 t0 = time.perf_counter()
-import rehabkit.mechanisms.shoulder as shoulder
+from rehabkit.mechanisms.shoulder.synthesis import synthesize_kinematic
 t1 = time.perf_counter()
-res = shoulder.synthesize_kinematic(seed=SEED, n_solutions=1)
+res = synthesize_kinematic(seed=SEED, n_solutions=1)
 t2 = time.perf_counter()
 assert res[0].objective < 1e-10
 print(json.dumps({"import": t1 - t0, "solve": t2 - t1, "fo": res[0].objective}))
@@ -143,8 +143,8 @@ def main() -> None:
     parser.add_argument("--baseline-budget", type=float, default=30.0, help="seconds of solving for the baseline")
     args = parser.parse_args()
 
-    import rehabkit.mechanisms.shoulder as shoulder
-    from rehabkit.mechanisms.shoulder.synthesis import DISTINCT_TOLERANCE
+    from rehabkit.mechanisms.shoulder.geometry import A0
+    from rehabkit.mechanisms.shoulder.synthesis import DISTINCT_TOLERANCE, synthesize_kinematic
 
     # time to the first solution, cold (fresh processes) and warm (this process)
     ours_cold = _cold(OURS_COLD, args.cold_repeats)
@@ -152,7 +152,7 @@ def main() -> None:
     warm = []
     for seed in range(args.cold_repeats):
         t0 = time.perf_counter()
-        shoulder.synthesize_kinematic(seed=100 + seed, n_solutions=1)
+        synthesize_kinematic(seed=100 + seed, n_solutions=1)
         warm.append(time.perf_counter() - t0)
 
     # distinct solutions per minute: rehabkit in rounds of 20,000 starts until the budget is spent
@@ -161,12 +161,12 @@ def main() -> None:
     t0 = time.perf_counter()
     seed = 0
     while time.perf_counter() - t0 < args.budget:
-        res = shoulder.synthesize_kinematic(seed=seed, n_starts=20_000)  # distinct within the round
+        res = synthesize_kinematic(seed=seed, n_starts=20_000)  # distinct within the round
         ours_keys.append(np.array([np.concatenate([s.b1, s.d1]) for s in res]))
         starts += res.n_starts
         seed += 1
     t_ours = time.perf_counter() - t0
-    a0 = shoulder.A0 / np.linalg.norm(shoulder.A0)
+    a0 = A0 / np.linalg.norm(A0)
     found = _count_distinct(_distinct_keys(np.vstack(ours_keys), a0), DISTINCT_TOLERANCE)  # across rounds too
     ours_rate = found / t_ours * 60.0
 

@@ -27,7 +27,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import brentq
 
 from rehabkit.errors import InvalidParameterError, LimitExceededError
 
@@ -279,6 +278,8 @@ def cone_angles_from_ratios(
             f"{math.degrees(rho_link):.6g} deg: with acute cones the three gears fill at most "
             f"{math.degrees(top + rho_link):.6g} deg (limit: the arc, {math.degrees(rho_link):.6g} deg)"
         )
+    from scipy.optimize import brentq  # here, not at import: the package loads no optimiser
+
     mid = brentq(excess, 0.0, mid_max, xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200)
     return _cones(mid, r1, r2)
 

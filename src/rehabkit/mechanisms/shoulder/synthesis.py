@@ -580,15 +580,18 @@ def refine_kinematic_solution(
 
 
 def warm_up() -> None:
-    """Load the compiled solver now (numba's runtime and the cached kernel), so the first synthesis is fast.
+    """Load the compiled solver now (numba, its runtime and the cached kernel) instead of at the first synthesis.
 
-    Called once when this module is imported. In a fresh process numba initialises its compiler runtime the first
-    time any compiled function is loaded (~0.15 s on one core) and then reads the kernel from its on-disk cache
-    (~5 ms); without a cache (first use after installation) it compiles the kernel (a few seconds, once).
+    Nothing calls it at import. In a fresh process the first synthesis loads numba (~0.3 s), initialises its
+    runtime (~0.15 s) and reads the kernel from numba's on-disk cache (~5 ms); only the very first run after
+    installation (or after the kernels change) compiles it, a few seconds, once. Call this to pay that up front,
+    e.g. before timing a synthesis or when a server starts.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.shoulder.synthesis import warm_up
+    >>> warm_up()
     """
     pts = np.array(PRECISION_POINTS, dtype=float, order="C")
     start = _random_starts(np.random.default_rng(0), 1, pts.shape[0])
     _kernels.solve_batch(start, np.array(A0, dtype=float), pts, 0, 1, _F_STOP)
-
-
-warm_up()
