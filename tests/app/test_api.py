@@ -1,5 +1,6 @@
 """The console's JSON API (FastAPI TestClient): validation, jobs, limits, files."""
 
+import json
 import threading
 import time
 
@@ -172,3 +173,24 @@ def test_shoulder_synthesis_job(client):
     frames = sols[0]["scene"]["frames"]
     assert len(frames) == 7 and len(frames[0]["link_arcs"]) == 3
     assert client.post("/api/shoulder/synthesize", json={"n_starts": 10**6}).status_code == 422
+
+
+def test_shoulder_geometries_and_analysis(client, capsys):
+    g = client.get("/api/shoulder/geometry/thesis-static-3").json()
+    assert g["name"] == "thesis-static-3" and len(g["ratios"]) == 4 and "[gears]" in g["toml"]
+    assert g["arcs_deg"] == pytest.approx([95.128947, 54.674527, 52.676762], abs=1e-5)
+    assert client.get("/api/shoulder/geometry/thesis-kinematic-1").json()["ratios"] is None
+    r = client.get("/api/shoulder/geometry/nope")
+    assert r.status_code == 404 and "'nope'" in r.json()["detail"] and "thesis-static-1" in r.json()["detail"]
+    # the same analysis as the command line
+    from rehabkit.cli.main import main
+
+    body = {"solution": "thesis-static-1", "phi_deg": 20, "eta_deg": 10}
+    api = client.post("/api/shoulder/analyze", json=body).json()
+    assert main(["shoulder", "analyze", "--phi", "20", "--eta", "10", "--solution", "thesis-static-1", "--json"]) == 0
+    assert api == json.loads(capsys.readouterr().out)  # the same code: the same numbers
+    # built-in names only: the console opens no file a client names
+    r = client.post("/api/shoulder/analyze", json={"solution": "/etc/passwd"})
+    assert r.status_code == 400 and "'/etc/passwd'" in r.json()["detail"] and "TOML" not in r.json()["detail"]
+    r = client.post("/api/shoulder/analyze", json={"phi_deg": 1000})
+    assert r.status_code == 422 and "phi_deg" in r.json()["detail"]

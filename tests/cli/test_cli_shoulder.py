@@ -1,10 +1,14 @@
 """``rehabkit shoulder``: synthesis, analysis, gears, pictures, and a synthesis that does not converge."""
 
+import json
+
 import numpy as np
 import pytest
 
 from rehabkit.cli.main import main
+from rehabkit.mechanisms.shoulder.geometry import load_shoulder
 
+from ..mechanisms.shoulder.probe import imports_of
 from .test_cli import run, run_json
 
 
@@ -59,3 +63,74 @@ def test_absurd_shoulder_input_is_refused(capsys, args, words):
     assert code == 2 and out == "" and err.startswith("error:")
     for w in words:
         assert w in err
+
+
+def test_a_saved_solution_is_a_geometry_for_analyze(capsys, tmp_path):
+    p = run_json(capsys, "shoulder", "synthesize", "--seed", "5", "--starts", "4", "--out", str(tmp_path))
+    saved = tmp_path / "solution.toml"
+    assert p["files"]["toml"] == str(saved) and saved.is_file()
+    a = run_json(capsys, "shoulder", "analyze", "--phi", "10", "--eta", "-20", "--mu", "30", "--solution", str(saved))
+    assert a["solution"] == str(saved)
+    assert len(a["holding_torques_N_m"]) == 3 and np.linalg.norm(a["e"]) == pytest.approx(1.0)
+    g = load_shoulder(saved)
+    np.testing.assert_allclose(g.b1, p["b1"], atol=1e-15)
+    np.testing.assert_allclose(np.degrees(g.arcs), p["arcs_deg"], atol=1e-12)
+    # a kinematic solution has no gear ratios: gears refuses it with one line
+    code, out, err = run(capsys, "shoulder", "gears", "--solution", str(saved), "--json")
+    assert code == 2 and out == "" and "no gear ratios" in err and err.count("\n") == 1
+
+
+def test_a_geometry_file_gives_what_its_builtin_gives(capsys, tmp_path):
+    path = tmp_path / "sol3.toml"
+    path.write_text(load_shoulder("thesis-static-3").to_toml(), encoding="utf-8")
+    args = ("--phi", "20", "--eta", "10", "--mu", "-5")
+    by_file = run_json(capsys, "shoulder", "analyze", *args, "--solution", str(path))
+    by_name = run_json(capsys, "shoulder", "analyze", *args, "--solution", "thesis-static-3")
+    assert set(by_file) == set(by_name)
+    np.testing.assert_allclose(by_file["holding_torques_N_m"], by_name["holding_torques_N_m"], atol=1e-10)
+    g = run_json(capsys, "shoulder", "gears", "--solution", str(path))
+    assert g["printed_cones_deg"] is None  # a file has no printed cones; its arcs come from its axes
+    assert g["cones_deg"]["rho_L"] == pytest.approx(24.505849, abs=1e-3)
+    assert g["ratios"] == run_json(capsys, "shoulder", "gears", "--solution", "thesis-static-3")["ratios"]
+
+
+def test_a_bad_solution_is_one_line_naming_it(capsys, tmp_path):
+    code, out, err = run(capsys, "shoulder", "analyze", "--solution", "thesis-static-0", "--json")
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert "'thesis-static-0'" in err and "thesis-kinematic-1" in err and "thesis-static-4" in err
+    bad = tmp_path / "bad.toml"
+    bad.write_text('name = "bad"\n[axes]\nb1 = [1, 0, 0]\n', encoding="utf-8")
+    code, out, err = run(capsys, "shoulder", "gears", "--solution", str(bad), "--json")
+    assert code == 2 and out == "" and err.count("\n") == 1 and "bad.toml" in err and "needs d1" in err
+
+
+ANALYZE = """
+import contextlib, io
+from rehabkit.cli.main import main
+with contextlib.redirect_stdout(io.StringIO()) as buffer:
+    assert main(["shoulder", "analyze", "--phi", "20", "--solution", "thesis-static-2", "--json"]) == 0
+print(buffer.getvalue().strip())
+"""
+
+
+def test_analyze_loads_no_compiled_code_of_the_shoulder():
+    """``rehabkit shoulder analyze`` in a fresh interpreter: no shoulder module imports numba or an optimiser."""
+    probe = imports_of(ANALYZE)
+    assert json.loads(probe.stdout)["solution"] == "thesis-static-2"
+    assert probe.loaded_by_shoulder() == {}, probe.loaded_by_shoulder()
+    for module in ("synthesis", "static_synthesis", "_synthesis_kernels", "_static_synthesis_kernels"):
+        assert not probe.loaded(f"rehabkit.mechanisms.shoulder.{module}"), module
+
+
+def test_analyze_does_not_import_numba():
+    probe = imports_of(ANALYZE)
+    if probe.loaded("numba") and not probe.loaded_by_shoulder():
+        pytest.skip(f"numba is imported by {probe.importers['numba']}, outside the shoulder's code")
+    assert not probe.loaded("numba")
+
+
+def test_the_command_module_imports_only_light_modules():
+    probe = imports_of("import rehabkit.cli.shoulder")
+    shoulder_modules = {m for m in probe.modules if m.startswith("rehabkit.mechanisms.shoulder")}
+    assert shoulder_modules == set(), shoulder_modules
+    assert probe.loaded_by_shoulder() == {}

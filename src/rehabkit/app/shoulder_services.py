@@ -1,14 +1,20 @@
-"""Console routes of the shoulder prosthesis: synthesis as a background job, solutions with their 3D scenes."""
+"""Console routes of the shoulder prosthesis: the built-in geometries, their analysis, and synthesis as a job.
+
+A geometry is named as on the command line (``thesis-static-1``, ...); the console accepts built-in names only, never
+a file path (a server must not open the files a client names).
+"""
 
 from __future__ import annotations
 
 from typing import Literal
 
+from fastapi import HTTPException
 from pydantic import BaseModel, ConfigDict, Field
 
 from rehabkit.app.jobs import Job, JobManager
+from rehabkit.errors import InvalidParameterError
 
-__all__ = ["ShoulderRequest", "register", "run_shoulder"]
+__all__ = ["ShoulderRequest", "ShoulderAnalysisRequest", "register", "run_shoulder", "geometry", "analyze"]
 
 
 class ShoulderRequest(BaseModel):
@@ -18,6 +24,47 @@ class ShoulderRequest(BaseModel):
     seed: int = Field(0, ge=0, le=2**31 - 1)
     n_starts: int = Field(64, ge=1, le=4000)
     formulation: Literal["corrected", "thesis"] = "corrected"  # static synthesis only
+
+
+class ShoulderAnalysisRequest(BaseModel):
+    """The analysis of ``rehabkit shoulder analyze``: joint angles (deg) of a built-in geometry and the load."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    solution: str = Field("thesis-static-1", max_length=64)
+    phi_deg: float = Field(0.0, ge=-360.0, le=360.0)
+    eta_deg: float = Field(0.0, ge=-360.0, le=360.0)
+    mu_deg: float = Field(0.0, ge=-360.0, le=360.0)
+    mass_kg: float = Field(15.0, gt=0.0, le=1000.0)
+    lever_m: float = Field(0.8, gt=0.0, le=10.0)
+
+
+def geometry(name: str) -> dict:
+    """A built-in geometry as JSON (:meth:`ShoulderGeometry.as_dict`) with its TOML text, ready to save.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``name`` is not a built-in geometry (the message names it and the built-in names).
+    """
+    from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+
+    g = load_shoulder(name, files=False)
+    return {**g.as_dict(), "toml": g.to_toml()}
+
+
+def analyze(req: ShoulderAnalysisRequest) -> dict:
+    """The same JSON as ``rehabkit shoulder analyze --json`` for the request's geometry, angles and load."""
+    import math
+
+    from rehabkit.mechanisms.shoulder.analysis import analyze as run
+    from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+    from rehabkit.mechanisms.shoulder.statics import LoadCase
+
+    g = load_shoulder(req.solution, files=False)
+    angles = [math.radians(a) for a in (req.phi_deg, req.eta_deg, req.mu_deg)]
+    res = run(g, *angles, load=LoadCase(mass=req.mass_kg, lever=req.lever_m))
+    return {**res.as_dict(), "solution": req.solution}
 
 
 def run_shoulder(req: ShoulderRequest, job: Job) -> dict:
@@ -50,6 +97,17 @@ def run_shoulder(req: ShoulderRequest, job: Job) -> dict:
 
 
 def register(app, jobs: JobManager) -> None:
+    @app.get("/api/shoulder/geometry/{name}")
+    def shoulder_geometry(name: str):
+        try:
+            return geometry(name)
+        except InvalidParameterError as exc:
+            raise HTTPException(404, str(exc)) from None
+
+    @app.post("/api/shoulder/analyze")
+    def shoulder_analyze(req: ShoulderAnalysisRequest):
+        return analyze(req)  # a wrong geometry or an unreachable pose: 400 with the library's message
+
     @app.post("/api/shoulder/synthesize", status_code=202)
     def shoulder(req: ShoulderRequest):
         job = jobs.submit("shoulder", req.model_dump(), lambda j: run_shoulder(req, j))

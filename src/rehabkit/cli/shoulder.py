@@ -1,6 +1,10 @@
 """``rehabkit shoulder``: analysis and synthesis of the spherical geared shoulder prosthesis.
 
-Angles on the command line are in degrees; ``--json`` keys carry their unit.
+Angles on the command line are in degrees; ``--json`` keys carry their unit. A geometry is a built-in name
+(``thesis-static-1``, ...) or a TOML file (``docs/shoulder.md``, "Geometry files"); ``synthesize --out`` writes one.
+
+Only typer and the shared helpers load with this module: each command imports what it needs, so that
+``rehabkit shoulder analyze`` never loads the compiled synthesis (numba) or scipy's optimisers.
 """
 
 from __future__ import annotations
@@ -9,7 +13,6 @@ import math
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
 import typer
 
 from rehabkit.cli.common import console, emit, prepare_out, table
@@ -23,25 +26,27 @@ MAX_STATIC_STARTS = 200
 
 
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object with unit-suffixed keys.")]
-OutOpt = Annotated[Path | None, typer.Option("--out", help="Write the 3D pictures (PNG, interactive HTML) here.")]
+OutOpt = Annotated[
+    Path | None,
+    typer.Option("--out", help="Write the 3D pictures (PNG, interactive HTML) and the solution (TOML) here."),
+]
 SolutionOpt = Annotated[
-    str, typer.Option(help="thesis-kinematic-N (N = 1..3) or thesis-static-N (N = 1..4): a geometry of the thesis.")
+    str,
+    typer.Option(
+        metavar="NAME|FILE",
+        help="A geometry of the thesis (thesis-kinematic-1..3, thesis-static-1..4) or a geometry TOML file.",
+    ),
 ]
 
 
-def _thesis_geometry(name: str):
-    from rehabkit.mechanisms.shoulder.geometry import ShoulderGeometry, thesis_static_solutions
+def _printed_static_solution(name: str):
+    """The thesis's printed record of a built-in static solution (its arcs and cones as printed), else None."""
+    from rehabkit.mechanisms.shoulder.geometry import BUILTIN_GEOMETRIES, thesis_static_solutions
 
-    kind, _, number = name.rpartition("-")
-    try:
-        n = int(number)
-    except ValueError:
-        n = -1
-    if kind == "thesis-kinematic" and 1 <= n <= 3:
-        return ShoulderGeometry.thesis_kinematic(n), None
-    if kind == "thesis-static" and 1 <= n <= 4:
-        return ShoulderGeometry.thesis_static(n), thesis_static_solutions()[n - 1]
-    raise InvalidParameterError(f"--solution must be thesis-kinematic-1..3 or thesis-static-1..4, got {name!r}")
+    key = name.strip().lower()
+    if key in BUILTIN_GEOMETRIES and key.startswith("thesis-static-"):
+        return thesis_static_solutions()[int(key.rsplit("-", 1)[1]) - 1]
+    return None
 
 
 @app.command()
@@ -64,8 +69,6 @@ def synthesize(
     as_json: JsonOpt = False,
 ) -> None:
     """Synthesise the mechanism by displacement matrices (kinematic) or virtual work (static); the first solution."""
-    from rehabkit.mechanisms.shoulder.scene import mechanism_scene
-
     limit = {"kinematic": MAX_KINEMATIC_STARTS, "static": MAX_STATIC_STARTS}.get(kind)
     if limit is not None and starts is not None and starts > limit:
         raise InvalidParameterError(f"--starts {starts} is beyond the limit of {limit} for a {kind} synthesis")
@@ -88,12 +91,19 @@ def synthesize(
     payload.update({"kind": kind, "seed": seed, "solutions_found": len(result.solutions),
                     "starts": int(result.n_starts)})  # fmt: skip
     if out is not None:
+        import dataclasses
+
+        from rehabkit.io import atomic_write_text
+        from rehabkit.mechanisms.shoulder.scene import mechanism_scene
         from rehabkit.viz.shoulder import mechanism_html, plot_mechanism_png
 
         scene = mechanism_scene(sol)
         title = f"Shoulder mechanism, {kind} synthesis (seed {seed}), FO = {sol.objective:.2e}"
-        payload["files"] = {"png": str(plot_mechanism_png(scene, Path(out) / "mechanism.png", title)),
-                            "html": str(mechanism_html(scene, Path(out) / "mechanism.html", title))}  # fmt: skip
+        geometry = dataclasses.replace(sol.geometry, name=f"{kind} synthesis, seed {seed}, solution 1")
+        folder = Path(out)
+        payload["files"] = {"png": str(plot_mechanism_png(scene, folder / "mechanism.png", title)),
+                            "html": str(mechanism_html(scene, folder / "mechanism.html", title)),
+                            "toml": str(atomic_write_text(folder / "solution.toml", geometry.to_toml()))}  # fmt: skip
     emit(payload, as_json, lambda p: _render_solution(p))
 
 
@@ -103,7 +113,7 @@ def _render_solution(p: dict) -> None:
     table(f"Shoulder {p['kind']} synthesis: {p['solutions_found']} solutions from {p['starts']} starts",
           ["quantity", "value"], rows)  # fmt: skip
     if "files" in p:
-        console.print(f"3D pictures: {p['files']['png']}, {p['files']['html']}")
+        console.print(f"3D pictures: {p['files']['png']}, {p['files']['html']}; solution: {p['files']['toml']}")
 
 
 @app.command()
@@ -116,20 +126,23 @@ def analyze(
     lever_m: Annotated[float, typer.Option(help="Distance of the load from the centre, m.")] = 0.8,
     as_json: JsonOpt = False,
 ) -> None:
-    """Positions, arm angles, influence coefficients and holding torques at joint angles (thesis Ch. 2 and 4)."""
-    from rehabkit.mechanisms.shoulder.analysis import analyze as run
-    from rehabkit.mechanisms.shoulder.gears import GearRatios
-    from rehabkit.mechanisms.shoulder.statics import LoadCase
+    """Positions, arm angles, influence coefficients and holding torques at joint angles (thesis Ch. 2 and 4).
 
+    The bevel ratios are the geometry's (a thesis static solution's, or a file's [gears]); without them, 1:1.
+    """
     for name, value in (("phi", phi), ("eta", eta), ("mu", mu)):
         if not (math.isfinite(value) and abs(value) <= 360.0):
             raise InvalidParameterError(f"--{name} must be a finite angle within +-360 deg, got {value}")
     for name, value, limit, unit in (("mass-kg", mass_kg, 1000.0, "kg"), ("lever-m", lever_m, 10.0, "m")):
         if not (math.isfinite(value) and 0 < value <= limit):
             raise InvalidParameterError(f"--{name} must be in (0, {limit:g}] {unit}, got {value}")
-    g, thesis = _thesis_geometry(solution)
-    ratios = GearRatios(*thesis.ratios) if thesis is not None else GearRatios()
-    res = run(g, *np.radians([phi, eta, mu]), ratios=ratios, load=LoadCase(mass=mass_kg, lever=lever_m))
+    from rehabkit.mechanisms.shoulder.analysis import analyze as run
+    from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+    from rehabkit.mechanisms.shoulder.statics import LoadCase
+
+    g = load_shoulder(solution)
+    angles = [math.radians(a) for a in (phi, eta, mu)]
+    res = run(g, *angles, load=LoadCase(mass=mass_kg, lever=lever_m))
     payload = res.as_dict()
     payload["solution"] = solution
     emit(payload, as_json, lambda p: table(f"Shoulder at phi={phi:g}, eta={eta:g}, mu={mu:g} deg ({solution})",
@@ -141,21 +154,36 @@ def gears(
     solution: SolutionOpt = "thesis-static-1",
     as_json: JsonOpt = False,
 ) -> None:
-    """Bevel-gear cone angles from the ratios and the link arcs (FOG1/FOG2, thesis §4.4), against the printed ones."""
-    from rehabkit.mechanisms.shoulder.gears import GearRatios, gear_cones
+    """Bevel-gear cone angles from the ratios and the link arcs (FOG1/FOG2, thesis §4.4), against the printed ones.
 
-    g, thesis = _thesis_geometry(solution)
-    if thesis is None:
-        raise InvalidParameterError("the kinematic solutions have no gear ratios; use --solution thesis-static-N")
-    cones = gear_cones(float(thesis.rho[0]), float(thesis.rho[1]), GearRatios(*thesis.ratios))
+    A thesis static solution is solved on its printed arcs and compared with its printed cones; a file is solved
+    on the arcs of its axes (it has no printed cones).
+    """
+    import numpy as np
+
+    from rehabkit.mechanisms.shoulder.gears import gear_cones
+    from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+
+    g = load_shoulder(solution)
+    if g.ratios is None:
+        raise InvalidParameterError(
+            f"geometry {solution!r} has no gear ratios (the kinematic solutions have none; a file gives them in "
+            "[gears]); use --solution thesis-static-N or a file with ratios"
+        )
+    printed = _printed_static_solution(solution)
+    arcs = g.arcs if printed is None else np.asarray(printed.rho)
+    cones = gear_cones(float(arcs[0]), float(arcs[1]), g.ratios)
     names = ("rho_D2", "rho_G", "rho_H", "rho_J", "rho_K", "rho_L")
-    ours, printed = np.degrees(cones.as_array()), np.degrees(np.asarray(thesis.cones))
+    ours = np.degrees(cones.as_array())
+    theirs = None if printed is None else np.degrees(np.asarray(printed.cones))
     payload = {
         "solution": solution,
-        "ratios": list(map(float, thesis.ratios)),
-        "arcs_deg": np.degrees(thesis.rho).tolist(),
+        "ratios": g.ratios.as_array().tolist(),
+        "arcs_deg": np.degrees(arcs).tolist(),
         "cones_deg": dict(zip(names, ours.tolist())),
-        "printed_cones_deg": dict(zip(names, printed.tolist())),
+        "printed_cones_deg": None if theirs is None else dict(zip(names, theirs.tolist())),
     }
+    shown = [None] * len(names) if theirs is None else theirs
     emit(payload, as_json, lambda p: table(f"Gear cones, {solution}", ["cone", "rehabkit (deg)", "thesis (deg)"],
-                                           [[n, o, t] for n, o, t in zip(names, ours, printed)]))  # fmt: skip
+                                           [[n, o, "-" if t is None else float(t)] for n, o, t in
+                                            zip(names, ours, shown)]))  # fmt: skip

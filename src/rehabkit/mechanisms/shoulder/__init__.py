@@ -3,7 +3,8 @@
 A spherical 3R chain (axes a0, b1, d1 through the centre) carries the arm; three ground-mounted bevel gears drive
 its joints through bevel planetary trains. Modules:
 
-* :mod:`.geometry`: the thesis's data (a0, precision points, printed solutions), :class:`ShoulderGeometry`;
+* :mod:`.geometry`: the thesis's data (a0, precision points, printed solutions), :class:`ShoulderGeometry` and
+  :func:`load_shoulder` (a built-in geometry by name, or a TOML file);
 * :mod:`.kinematics`: positions, arm angles (psi, alpha), closed-form inverse kinematics (thesis §2.2);
 * :mod:`.velocity`: velocity analysis and influence coefficients k1..k6 (thesis §2.3);
 * :mod:`.gears`: the gear trains (Willis relations, thesis §2.4) and the cone angles (FOG1/FOG2, thesis §4.4);
@@ -38,11 +39,13 @@ from rehabkit.mechanisms.shoulder.gears import (
 )
 from rehabkit.mechanisms.shoulder.geometry import (
     A0,
+    BUILTIN_GEOMETRIES,
     E1,
     PRECISION_POINT_LABELS,
     PRECISION_POINTS,
     ShoulderGeometry,
     link_arcs,
+    load_shoulder,
     thesis_kinematic_solutions,
     thesis_static_solutions,
 )
@@ -60,11 +63,13 @@ from rehabkit.mechanisms.shoulder.velocity import InfluenceCoefficients, influen
 __all__ = [
     # geometry
     "A0",
+    "BUILTIN_GEOMETRIES",
     "E1",
     "PRECISION_POINTS",
     "PRECISION_POINT_LABELS",
     "ShoulderGeometry",
     "link_arcs",
+    "load_shoulder",
     "thesis_kinematic_solutions",
     "thesis_static_solutions",
     # kinematics

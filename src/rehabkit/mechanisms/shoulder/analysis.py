@@ -102,9 +102,9 @@ def analyze(
 
     Positions (2.2.14)-(2.2.22), arm angles (2.2.5) (branch 1 unless ``psi``/``alpha`` are given), influence
     coefficients (2.3.73), gear rotations (2.4.67)-(2.4.84) and holding torques by virtual work (§4.3, spec §7.5)
-    for ``load`` (default 15 kg at 0.8 m, weight down) and ``ratios`` (default all 1:1).
+    for ``load`` (default 15 kg at 0.8 m, weight down) and ``ratios`` (default the geometry's, else all 1:1).
     """
-    ratios = GearRatios() if ratios is None else ratios
+    ratios = ratios if ratios is not None else (geometry.ratios or GearRatios())
     load = LoadCase() if load is None else load
     q = np.array([phi, eta, mu], dtype=float)
     pos = chain_positions(geometry, *q)

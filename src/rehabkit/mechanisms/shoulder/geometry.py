@@ -18,11 +18,14 @@ Everything is SI; the mechanism itself lives on the unit sphere (its physical ra
 
 from __future__ import annotations
 
+import json
 import math
 import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cache
 from importlib import resources
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -30,6 +33,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from rehabkit.core.rotations import axis_angle_matrix
 from rehabkit.errors import InvalidParameterError
+from rehabkit.mechanisms.shoulder.gears import GearRatios
 
 __all__ = [
     "UNIT_TOLERANCE",
@@ -43,7 +47,10 @@ __all__ = [
     "GRAVITY",
     "MOTOR_TORQUE",
     "SCALE",
+    "FILE_ARC_TOLERANCE_DEG",
+    "BUILTIN_GEOMETRIES",
     "ShoulderGeometry",
+    "load_shoulder",
     "ThesisKinematicSolution",
     "ThesisStaticSolution",
     "check_unit_axis",
@@ -177,21 +184,40 @@ def link_arcs(a0: ArrayLike, b1: ArrayLike, d1: ArrayLike, e1: ArrayLike = E1) -
 
 @dataclass(frozen=True, eq=False)
 class ShoulderGeometry:
-    """The home directions of the spherical chain: axes ``a0``, ``b1``, ``d1`` and the arm point ``e1``.
+    """The home directions of the spherical chain (axes ``a0``, ``b1``, ``d1``, arm point ``e1``) and its gears.
 
-    All four are unit vectors through the sphere's centre (checked to :data:`UNIT_TOLERANCE`; stored normalised).
-    The axes must not coincide: two parallel successive axes merge two joints.
+    All four directions are unit vectors through the sphere's centre (checked to :data:`UNIT_TOLERANCE`; stored
+    normalised). The axes must not coincide: two parallel successive axes merge two joints. A geometry loads
+    from a TOML file and saves to one (:func:`load_shoulder`, :meth:`to_toml`; the format is in
+    ``docs/shoulder.md``, "Geometry files").
 
     Parameters
     ----------
-    b1, d1 : array_like
+    b1, d1 : array_like, shape (3,)
         The moving axes at the home position (position 1).
-    a0 : array_like
+    a0 : array_like, shape (3,)
         The ground axis; default the thesis's :data:`A0`.
-    e1 : array_like
+    e1 : array_like, shape (3,)
         The arm direction at home; default the thesis's ``e_11 = R_{182 deg, j} k``.
     name : str
-        A label for reports.
+        A label for reports; the built-in geometries carry their names in :data:`BUILTIN_GEOMETRIES`.
+    ratios : GearRatios, optional
+        The bevel-gear ratios of the trains, if the design has them (the thesis's static solutions do). The
+        analyses use them when they are given no ratios of their own; without them the trains are 1:1.
+
+    Raises
+    ------
+    InvalidParameterError
+        A direction is not a finite unit 3-vector, two successive axes are parallel, or ``ratios`` is not a
+        :class:`~rehabkit.mechanisms.shoulder.gears.GearRatios`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.geometry import ShoulderGeometry
+    >>> g = ShoulderGeometry(b1=[0.0, 0.0, 1.0], d1=[0.0, -1.0, 0.0], name="gimbal")
+    >>> np.round(np.degrees(g.arcs), 3).tolist()
+    [75.0, 90.0, 90.0]
     """
 
     b1: NDArray
@@ -199,6 +225,7 @@ class ShoulderGeometry:
     a0: NDArray = field(default_factory=lambda: A0)
     e1: NDArray = field(default_factory=lambda: E1)
     name: str = "custom"
+    ratios: GearRatios | None = None
 
     def __post_init__(self) -> None:
         for key in ("a0", "b1", "d1", "e1"):
@@ -210,6 +237,8 @@ class ShoulderGeometry:
                     f"axes {na} and {nb} are parallel: |{na} x {nb}| = {np.linalg.norm(np.cross(va, vb)):.3g} "
                     "(limit > 1e-09); the two joints would merge"
                 )
+        if self.ratios is not None and not isinstance(self.ratios, GearRatios):
+            raise InvalidParameterError(f"gear ratios must be a GearRatios or None, got {self.ratios!r}")
 
     @property
     def arcs(self) -> NDArray:
@@ -218,19 +247,287 @@ class ShoulderGeometry:
 
     @classmethod
     def thesis_static(cls, number: int) -> ShoulderGeometry:
-        """The geometry of the thesis's static-synthesis solution ``number`` (1-4), §4.5."""
-        sol = thesis_static_solutions()[_index(number, 4)]
-        return cls(b1=sol.b1, d1=sol.d1, name=f"thesis static {sol.name}")
+        """The geometry of the thesis's static-synthesis solution ``number`` (1-4), thesis §4.5, with its ratios.
+
+        Parameters
+        ----------
+        number : int
+            1, 2, 3 or 4.
+
+        Returns
+        -------
+        ShoulderGeometry
+            ``BUILTIN_GEOMETRIES[f"thesis-static-{number}"]``.
+
+        Raises
+        ------
+        InvalidParameterError
+            ``number`` is not 1..4.
+
+        Examples
+        --------
+        >>> from rehabkit.mechanisms.shoulder.geometry import ShoulderGeometry
+        >>> g = ShoulderGeometry.thesis_static(1)
+        >>> g.name, g.ratios.rn1
+        ('thesis-static-1', 1.020206)
+        """
+        return BUILTIN_GEOMETRIES[f"thesis-static-{_index(number, 4) + 1}"]
 
     @classmethod
     def thesis_kinematic(cls, number: int) -> ShoulderGeometry:
-        """The geometry of the thesis's kinematic-synthesis solution ``number`` (1-3), §3.3.2."""
-        sol = thesis_kinematic_solutions()[_index(number, 3)]
-        return cls(b1=sol.b1, d1=sol.d1, name=f"thesis kinematic {sol.name}")
+        """The geometry of the thesis's kinematic-synthesis solution ``number`` (1-3), thesis §3.3.2.
+
+        Parameters
+        ----------
+        number : int
+            1, 2 or 3.
+
+        Returns
+        -------
+        ShoulderGeometry
+            ``BUILTIN_GEOMETRIES[f"thesis-kinematic-{number}"]`` (no gear ratios: the kinematic synthesis has none).
+
+        Raises
+        ------
+        InvalidParameterError
+            ``number`` is not 1..3.
+
+        Examples
+        --------
+        >>> from rehabkit.mechanisms.shoulder.geometry import ShoulderGeometry
+        >>> ShoulderGeometry.thesis_kinematic(2).name
+        'thesis-kinematic-2'
+        """
+        return BUILTIN_GEOMETRIES[f"thesis-kinematic-{_index(number, 3) + 1}"]
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready values: the name, the four directions, the link arcs (deg) and the ratios (or ``None``).
+
+        Returns
+        -------
+        dict
+            Keys ``name``, ``a0``, ``b1``, ``d1``, ``e1``, ``arcs_deg`` and ``ratios`` (``(R_n1, R_n2, R_n5, R_n6)``).
+
+        Examples
+        --------
+        >>> from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+        >>> d = load_shoulder("thesis-static-4").as_dict()
+        >>> d["ratios"], [round(a, 4) for a in d["arcs_deg"]]
+        ([1.0, 1.0, 1.0, 1.0], [90.0, 90.0, 90.0])
+        """
+        return {
+            "name": self.name,
+            "a0": self.a0.tolist(),
+            "b1": self.b1.tolist(),
+            "d1": self.d1.tolist(),
+            "e1": self.e1.tolist(),
+            "arcs_deg": np.degrees(self.arcs).tolist(),
+            "ratios": None if self.ratios is None else self.ratios.as_array().tolist(),
+        }
+
+    def to_toml(self) -> str:
+        """The geometry as a TOML document that :func:`load_shoulder` reads back (``docs/shoulder.md``).
+
+        The directions are written with every digit (``repr``), so a saved geometry loads back to the same
+        vectors up to the rounding of their renormalisation (1e-15); the link arcs are written in degrees as a check
+        (:data:`FILE_ARC_TOLERANCE_DEG`), and the ratios, if any, in ``[gears]`` (``rn3``, ``rn4`` only when they
+        differ from ``rn1``, ``rn2``).
+
+        Returns
+        -------
+        str
+            The TOML document.
+
+        Examples
+        --------
+        >>> from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+        >>> text = load_shoulder("thesis-static-4").to_toml()
+        >>> print(text.splitlines()[1])
+        name = "thesis-static-4"
+        >>> "[gears]" in text
+        True
+        """
+
+        def vector(v: NDArray) -> str:
+            return "[" + ", ".join(repr(float(x)) for x in v) + "]"
+
+        rho = np.degrees(self.arcs)
+        lines = [
+            '# A shoulder-prosthesis geometry (rehabkit; format in docs/shoulder.md, "Geometry files").',
+            f"name = {json.dumps(self.name)}",
+            "",
+            "[axes]",
+            "# Unit vectors through the centre of the sphere at the home position.",
+            *(f"{key} = {vector(getattr(self, key))}" for key in ("a0", "b1", "d1", "e1")),
+            "",
+            "[arcs]",
+            f"# The link arcs of these axes, a check on loading (to {FILE_ARC_TOLERANCE_DEG:g} deg).",
+            *(f"rho{i + 1}_deg = {float(rho[i])!r}" for i in range(3)),
+        ]
+        if self.ratios is not None:
+            r = self.ratios
+            lines += ["", "[gears]", "# Bevel-gear ratios R_n = sin(rho_driver) / sin(rho_driven), eq. (4.4.64)."]
+            lines += [f"{key} = {getattr(r, key)!r}" for key in ("rn1", "rn2", "rn5", "rn6")]
+            lines += [f"{key} = {getattr(r, key)!r}" for key, tie in (("rn3", r.rn1), ("rn4", r.rn2))
+                      if getattr(r, key) != tie]  # fmt: skip
+        return "\n".join(lines) + "\n"
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any], source: str = "geometry") -> ShoulderGeometry:
+        """Build from a parsed TOML document (the format of :meth:`to_toml`, ``docs/shoulder.md``).
+
+        Parameters
+        ----------
+        data : mapping
+            ``name`` (str), ``[axes]`` with ``b1``, ``d1`` and optionally ``a0``, ``e1`` (three numbers each),
+            optionally ``[arcs]`` with ``rho1_deg``, ``rho2_deg``, ``rho3_deg`` (checked against the axes) and
+            ``[gears]`` with ``rn1``, ``rn2``, ``rn5``, ``rn6`` and optionally ``rn3``, ``rn4``; ``description``
+            is allowed and ignored.
+        source : str
+            Where the data came from, for error messages.
+
+        Returns
+        -------
+        ShoulderGeometry
+
+        Raises
+        ------
+        InvalidParameterError
+            One line naming the source, the key and what is wrong with it (unknown keys are named with the allowed
+            ones).
+
+        Examples
+        --------
+        >>> from rehabkit.mechanisms.shoulder.geometry import ShoulderGeometry
+        >>> g = ShoulderGeometry.from_mapping({"name": "flat", "axes": {"b1": [0, 0, 1], "d1": [0, -1, 0]}})
+        >>> g.name, g.ratios is None
+        ('flat', True)
+        """
+        where = f"shoulder geometry {source}"
+        _check_keys(where, "the file", data, _FILE_KEYS)
+        name = data.get("name")
+        if not isinstance(name, str) or not name.strip():
+            raise InvalidParameterError(f"{where}: needs a name (a non-empty string), got {name!r}")
+        axes = _table(where, data, "axes", required=True)
+        _check_keys(where, "[axes]", axes, ("a0", "b1", "d1", "e1"))
+        vectors = {}
+        for key in ("a0", "b1", "d1", "e1"):
+            if key in axes:
+                vectors[key] = _numbers(where, f"[axes] {key}", axes[key], 3)
+            elif key in ("b1", "d1"):
+                raise InvalidParameterError(f"{where}: [axes] needs {key} (three numbers)")
+        ratios = None
+        gears = _table(where, data, "gears", required=False)
+        if gears is not None:
+            _check_keys(where, "[gears]", gears, ("rn1", "rn2", "rn5", "rn6", "rn3", "rn4"))
+            for key in ("rn1", "rn2", "rn5", "rn6"):
+                if key not in gears:
+                    raise InvalidParameterError(f"{where}: [gears] needs {key} (a positive number)")
+            values = {key: _number(where, f"[gears] {key}", gears[key]) for key in gears}
+            try:
+                ratios = GearRatios(**values)
+            except InvalidParameterError as exc:
+                raise InvalidParameterError(f"{where}: [gears] {exc}") from None
+        try:
+            geometry = cls(**vectors, name=name, ratios=ratios)
+        except InvalidParameterError as exc:
+            raise InvalidParameterError(f"{where}: {exc}") from None
+        arcs = _table(where, data, "arcs", required=False)
+        if arcs is not None:
+            keys = ("rho1_deg", "rho2_deg", "rho3_deg")
+            _check_keys(where, "[arcs]", arcs, keys)
+            have = np.degrees(geometry.arcs)
+            for i, key in enumerate(keys):
+                if key in arcs:
+                    given = _number(where, f"[arcs] {key}", arcs[key])
+                    if not abs(given - have[i]) <= FILE_ARC_TOLERANCE_DEG:
+                        raise InvalidParameterError(
+                            f"{where}: [arcs] {key} = {given:.9g} but the axes give {have[i]:.9g} deg "
+                            f"(limit: within {FILE_ARC_TOLERANCE_DEG:g} deg)"
+                        )
+        return geometry
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> ShoulderGeometry:
+        """Load and validate a geometry TOML file (see :meth:`from_mapping`).
+
+        Parameters
+        ----------
+        path : str or Path
+            The file.
+
+        Returns
+        -------
+        ShoulderGeometry
+
+        Raises
+        ------
+        InvalidParameterError
+            The file cannot be read, is not TOML, or its content is wrong: one line naming the file and the reason
+            (for an unreadable file, also the built-in names :func:`load_shoulder` accepts instead).
+
+        Examples
+        --------
+        >>> import pathlib, tempfile
+        >>> from rehabkit.mechanisms.shoulder.geometry import ShoulderGeometry, load_shoulder
+        >>> path = pathlib.Path(tempfile.mkdtemp()) / "mine.toml"
+        >>> _ = path.write_text(load_shoulder("thesis-static-2").to_toml())
+        >>> ShoulderGeometry.from_toml(path).name
+        'thesis-static-2'
+        """
+        p = Path(path)
+        try:
+            text = p.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+            raise InvalidParameterError(
+                f"shoulder geometry {str(p)!r} cannot be read ({reason}); give a TOML file or one of "
+                f"{', '.join(BUILTIN_GEOMETRIES)}"
+            ) from None
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise InvalidParameterError(f"shoulder geometry {str(p)!r} is not valid TOML: {exc}") from None
+        return cls.from_mapping(data, source=repr(str(p)))
+
+
+#: How far the link arcs written in a geometry file (``[arcs]``, degrees) may be from those of its axes. The thesis
+#: prints its arcs to 6 decimals, and its 6-decimal axes reproduce them to 5e-5 deg; 1e-4 deg accepts them and
+#: catches an edited axis.
+FILE_ARC_TOLERANCE_DEG = 1e-4
+
+_FILE_KEYS = ("name", "description", "axes", "arcs", "gears")
+
+
+def _check_keys(where: str, table: str, data: Mapping[str, Any], allowed: tuple[str, ...]) -> None:
+    unknown = [k for k in data if k not in allowed]
+    if unknown:
+        raise InvalidParameterError(f"{where}: unknown key {unknown[0]!r} in {table} (allowed: {', '.join(allowed)})")
+
+
+def _table(where: str, data: Mapping[str, Any], key: str, required: bool) -> Mapping[str, Any] | None:
+    value = data.get(key)
+    if value is None and not required:
+        return None
+    if not isinstance(value, Mapping):
+        raise InvalidParameterError(f"{where}: needs a [{key}] table, got {value!r}")
+    return value
+
+
+def _number(where: str, key: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise InvalidParameterError(f"{where}: {key} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def _numbers(where: str, key: str, value: Any, count: int) -> list[float]:
+    if not isinstance(value, (list, tuple)) or len(value) != count:
+        raise InvalidParameterError(f"{where}: {key} must be a list of {count} numbers, got {value!r}")
+    return [_number(where, key, v) for v in value]
 
 
 def _index(number: int, count: int) -> int:
-    if not isinstance(number, (int, np.integer)) or not 1 <= number <= count:
+    if isinstance(number, bool) or not isinstance(number, (int, np.integer)) or not 1 <= number <= count:
         raise InvalidParameterError(f"thesis solution number must be 1..{count}, got {number!r}")
     return int(number) - 1
 
@@ -301,4 +598,70 @@ def thesis_static_solutions() -> tuple[ThesisStaticSolution, ...]:
             cones=_frozen(np.radians(s["cones_deg"])),
         )
         for s in _data()["static_solution"]
+    )
+
+
+def _builtins() -> dict[str, ShoulderGeometry]:
+    out = {}
+    for i, sol in enumerate(thesis_kinematic_solutions(), start=1):
+        out[f"thesis-kinematic-{i}"] = ShoulderGeometry(b1=sol.b1, d1=sol.d1, name=f"thesis-kinematic-{i}")
+    for i, sol in enumerate(thesis_static_solutions(), start=1):
+        out[f"thesis-static-{i}"] = ShoulderGeometry(
+            b1=sol.b1, d1=sol.d1, name=f"thesis-static-{i}", ratios=GearRatios.from_sequence(sol.ratios)
+        )
+    return out
+
+
+#: The thesis's geometries by name: its kinematic-synthesis solutions ``thesis-kinematic-1..3`` (§3.3.2, no gears)
+#: and its static-synthesis solutions ``thesis-static-1..4`` (§4.5, with their bevel ratios), a0 and e1 its own.
+BUILTIN_GEOMETRIES: dict[str, ShoulderGeometry] = _builtins()
+
+
+def load_shoulder(name_or_path: str | Path, *, files: bool = True) -> ShoulderGeometry:
+    """A built-in geometry by name (:data:`BUILTIN_GEOMETRIES`) or one loaded from a TOML file.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A built-in name such as ``"thesis-static-1"`` (case and surrounding blanks ignored), or the path of a TOML
+        file in the format of :meth:`ShoulderGeometry.to_toml` (``docs/shoulder.md``, "Geometry files").
+    files : bool
+        Whether a path may be read; ``False`` accepts built-in names only (for a server, which must not open a
+        file that a client names).
+
+    Returns
+    -------
+    ShoulderGeometry
+
+    Raises
+    ------
+    InvalidParameterError
+        One line: an unknown name (naming it and the built-in names), or a file that cannot be read or is wrong
+        (see :meth:`ShoulderGeometry.from_toml`).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+    >>> g = load_shoulder("thesis-static-3")
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "saved.toml"
+    >>> _ = path.write_text(g.to_toml())
+    >>> back = load_shoulder(path)
+    >>> back.name, bool(abs(back.b1 - g.b1).max() < 1e-15), back.ratios == g.ratios
+    ('thesis-static-3', True, True)
+    >>> load_shoulder("thesis-static-9")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+        ...
+    rehabkit.errors.InvalidParameterError: shoulder geometry must be one of thesis-kinematic-1, ... 'thesis-static-9'
+    """
+    if isinstance(name_or_path, str) and name_or_path.strip().lower() in BUILTIN_GEOMETRIES:
+        return BUILTIN_GEOMETRIES[name_or_path.strip().lower()]
+    if not isinstance(name_or_path, (str, Path)):
+        raise InvalidParameterError(f"shoulder geometry must be a name or a path, got {name_or_path!r}")
+    path = Path(name_or_path)
+    if files and (path.suffix.lower() == ".toml" or path.exists()):
+        return ShoulderGeometry.from_toml(path)
+    allowed = ", ".join(BUILTIN_GEOMETRIES)
+    raise InvalidParameterError(
+        f"shoulder geometry must be one of {allowed}{' or a TOML file' if files else ''}, got {str(name_or_path)!r}"
     )

@@ -326,8 +326,9 @@ class StaticSolution:
 
     @property
     def geometry(self) -> ShoulderGeometry:
-        """The mechanism as a :class:`ShoulderGeometry`."""
-        return ShoulderGeometry(b1=self.b1, d1=self.d1, a0=self.a0, e1=self.precision_points[0], name="synthesised")
+        """The mechanism as a :class:`ShoulderGeometry`, with its gear ratios (if it has any)."""
+        return ShoulderGeometry(b1=self.b1, d1=self.d1, a0=self.a0, e1=self.precision_points[0], name="synthesised",
+                                ratios=self.ratios)  # fmt: skip
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready values with units in the keys."""

@@ -174,7 +174,7 @@ def holding_torques(
     :func:`joint_holding_torques`. Agrees with :func:`holding_torques_from_coefficients` wherever
     ``(psi, alpha)`` is defined; the motors see these divided by their spur reductions.
     """
-    ratios = GearRatios() if ratios is None else ratios
+    ratios = ratios if ratios is not None else (geometry.ratios or GearRatios())
     tau_q = joint_holding_torques(geometry, angles, load)
     return np.linalg.solve(actuator_matrix(ratios).T, tau_q)
 
