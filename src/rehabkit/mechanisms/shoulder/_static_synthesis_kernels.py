@@ -1,7 +1,11 @@
 """Compiled residuals of the static synthesis (thesis formulation and corrected model), scalar code, no allocation.
 
-The numpy versions in :mod:`.static_synthesis` and :mod:`.statics` define the quantities; tests hold the two
-together. These exist because the solvers evaluate them thousands of times (finite-difference Jacobians).
+The NumPy versions in :mod:`.static_synthesis` define the quantities, and ``tests/mechanisms/shoulder/test_kernels.py``
+holds each kernel against its twin: :func:`thesis_residuals` is ``static_synthesis._thesis_vector`` (the residuals
+of :func:`~rehabkit.mechanisms.shoulder.static_synthesis.thesis_static_objective`), :func:`corrected_model` is
+``static_synthesis._corrected_model``, :func:`_cone_set` is ``static_synthesis._cones_from_parameters`` and
+:func:`_arc` is :func:`~rehabkit.mechanisms.shoulder.geometry.link_arcs`. These exist because the solvers evaluate
+them thousands of times (finite-difference Jacobians).
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ from rehabkit.mechanisms.shoulder._synthesis_kernels import _rotate
 
 @njit(cache=True, inline="always")
 def _arc(ax, ay, az, bx, by, bz):
+    """The angle between two directions (rad), eqs. (4.4.59)-(4.4.61)."""
     c = dot3(ax, ay, az, bx, by, bz) / (norm3(ax, ay, az) * norm3(bx, by, bz))
     return math.acos(min(1.0, max(-1.0, c)))
 
@@ -26,7 +31,7 @@ def thesis_residuals(x, a0, pts, loaded, weight, r_m, tau, model, right_angle, o
 
     ``pts`` are e_11..e_15; ``loaded`` the 0-based rows j - 2 of the loaded positions; ``out`` receives
     ``(design j=2..5, |b_j|^2 - 1 j=1..5, |d_j|^2 - 1 j=1..5, tau_A - k.Q, tau_C - .., tau_E - .. per loaded j,
-    [f7, f8, f9 terms j=1..5])``. Returns the sum of squares.
+    [f7, f8, f9 terms j=1..5])``. Returns the sum of squares. NumPy twin: ``static_synthesis._thesis_vector``.
     """
     b1x, b1y, b1z, d1x, d1y, d1z = x[0], x[1], x[2], x[3], x[4], x[5]
     rn1, rn2, rn5, rn6 = x[26], x[27], x[28], x[29]
@@ -118,6 +123,7 @@ def thesis_residuals(x, a0, pts, loaded, weight, r_m, tau, model, right_angle, o
 
 @njit(cache=True, inline="always")
 def _cone_set(rho, u1, u2, min_cone):
+    """Three cone angles filling ``rho`` (4.4.62), each at least ``min_cone``, from two free parameters."""
     e1, e2 = math.exp(u1), math.exp(u2)
     s = 1.0 + e1 + e2
     free = rho - 4.0 * min_cone
@@ -130,7 +136,7 @@ def corrected_model(x, a0, pts, loaded, weight, lever, min_cone, eq, tau, arcs, 
 
     Fills ``eq`` (``|b1|^2 - 1, |d1|^2 - 1``, design j = 2..n), ``tau`` (loaded x 3: holding torques at gears A, C,
     E in N m by ``tau_gear = M^-T tau_q``), ``arcs`` (rho1, rho2, rho3) and ``gears``
-    (R_n1, R_n2, R_n5, R_n6, then the six cone angles).
+    (R_n1, R_n2, R_n5, R_n6, then the six cone angles). NumPy twin: ``static_synthesis._corrected_model``.
     """
     n = pts.shape[0]
     b1x, b1y, b1z, d1x, d1y, d1z = x[0], x[1], x[2], x[3], x[4], x[5]

@@ -16,6 +16,11 @@ are normalised inside the rotations (Mathematica's ``RotationMatrix`` does the s
 
 Everything here is plain scalar arithmetic on preallocated arrays: the per-iteration kernels are compiled with
 ``_nrt=False`` and never allocate; only :func:`solve_batch` allocates its workspace, once per batch.
+
+Each kernel has a readable NumPy twin, and ``tests/mechanisms/shoulder/test_kernels.py`` holds them together:
+the residuals are :func:`rehabkit.mechanisms.shoulder.synthesis.kinematic_objective` (its ``residuals``), the
+analytic Jacobian is checked against finite differences of that twin, :func:`_rotate` is the Phi matrix (3.2.13)
+``axis_angle_matrix(t, u) @ v``, and one Levenberg-Marquardt step is ``x + solve(J^T J + mu I, -J^T r)``.
 """
 
 from __future__ import annotations
@@ -36,7 +41,10 @@ STATUS_BAD = 3  # a non-finite value or a zero axis
 
 @njit(cache=True, inline="always")
 def _rotate(ux, uy, uz, c, s, vx, vy, vz):
-    """Rodrigues: R(u, t) v = c v + s (u x v) + (1 - c)(u.v) u for a unit u, c = cos t, s = sin t."""
+    """Rodrigues: R(u, t) v = c v + s (u x v) + (1 - c)(u.v) u for a unit u, c = cos t, s = sin t.
+
+    NumPy twin: ``rehabkit.core.rotations.axis_angle_matrix(t, u) @ v``, the Phi matrix (3.2.13).
+    """
     wx, wy, wz = cross3(ux, uy, uz, vx, vy, vz)
     k = (1.0 - c) * dot3(ux, uy, uz, vx, vy, vz)
     return c * vx + s * wx + k * ux, c * vy + s * wy + k * uy, c * vz + s * wz + k * uz
@@ -44,7 +52,10 @@ def _rotate(ux, uy, uz, c, s, vx, vy, vz):
 
 @njit(cache=True, inline="always")
 def _daxis(ux, uy, uz, c, s, wx, wy, wz, gx, gy, gz):
-    """g^T d(R(u, t) w)/du for a unit u, as a vector: s (w x g) + (1 - c)((u.w) g + (g.u) w)."""
+    """g^T d(R(u, t) w)/du for a unit u, as a vector: s (w x g) + (1 - c)((u.w) g + (g.u) w).
+
+    NumPy twin: ``g @ J`` with ``J`` the derivative of ``axis_angle_matrix(t, u, normalize=False) @ w`` in ``u``.
+    """
     qx, qy, qz = cross3(wx, wy, wz, gx, gy, gz)
     uw = dot3(ux, uy, uz, wx, wy, wz)
     gu = dot3(gx, gy, gz, ux, uy, uz)
@@ -56,7 +67,9 @@ def _daxis(ux, uy, uz, c, s, wx, wy, wz, gx, gy, gz):
 def residual_jacobian(x, a0, pts, model, r, jac, want_jac):
     """Fill ``r`` (3n-1) and, if ``want_jac``, ``jac`` (3n-1, 2n+4) at ``x``; return the sum of squares.
 
-    ``model`` is 0 for model B, 1 for model A. Returns -1.0 if an axis is zero.
+    ``model`` is 0 for model B, 1 for model A. Returns -1.0 if an axis is zero. NumPy twin:
+    ``kinematic_objective(b1, d1, phi, eta, a0, pts, model).residuals`` (:mod:`..synthesis`); ``jac`` is its
+    derivative, written out by the chain rule through :func:`_rotate` and :func:`_daxis`.
     """
     n = pts.shape[0]
     m = 3 * n - 1
@@ -179,6 +192,7 @@ def residual_jacobian(x, a0, pts, model, r, jac, want_jac):
 
 @njit(cache=True, _nrt=False)
 def _normal_equations(jac, r, a, g):
+    """``a = J^T J`` and ``g = J^T r`` (NumPy twin: ``jac.T @ jac``, ``jac.T @ r``)."""
     m, p = jac.shape
     for k in range(p):
         s = 0.0
@@ -195,7 +209,10 @@ def _normal_equations(jac, r, a, g):
 
 @njit(cache=True, _nrt=False)
 def _damped_solve(a, g, mu, chol, h):
-    """Solve (a + mu I) h = -g by Cholesky; return False if the matrix is not positive definite."""
+    """Solve (a + mu I) h = -g by Cholesky; return False if the matrix is not positive definite.
+
+    NumPy twin: ``h = np.linalg.solve(a + mu * np.eye(p), -g)``.
+    """
     p = a.shape[0]
     for i in range(p):
         for j in range(i + 1):
@@ -228,6 +245,7 @@ def lm_solve(x, a0, pts, model, max_iter, f_stop, r, jac, r2, jac2, a, g, chol, 
     Iterates until the sum of squares is below ``f_stop``, the step is negligible, or ``max_iter``. The damping
     ``mu I`` also makes the normal equations of this under-determined problem (rank <= 8 for model B against
     2n + 4 unknowns) positive definite; for ``mu -> 0`` the step tends to the minimum-norm Gauss-Newton step.
+    Each step is ``h = solve(J^T J + mu I, -J^T r)``, taken when it lowers the sum of squares.
     """
     p = x.shape[0]
     f = residual_jacobian(x, a0, pts, model, r, jac, True)

@@ -185,7 +185,11 @@ def _thesis_parts(x: NDArray, data: _ThesisData):
 
 
 def _thesis_vector(x: NDArray, data: _ThesisData) -> NDArray:
-    """The residual vector of :func:`thesis_static_objective` (numpy; the solver uses :func:`_thesis_kernel`)."""
+    """The residual vector of :func:`thesis_static_objective`, the readable twin of the compiled kernel.
+
+    Its squares sum to FO (4.4.58) (and (4.5.5) with the right-angle terms); the solver evaluates the same vector
+    with ``_static_synthesis_kernels.thesis_residuals`` (:func:`_thesis_kernel`), and a test holds the two together.
+    """
     design, bn, dn, tq, extra, _, _ = _thesis_parts(x, data)
     parts = [design, bn, dn, tq.T.ravel()]
     if extra is not None:
@@ -484,14 +488,21 @@ def _fractions(u1: float, u2: float) -> NDArray:
 
 
 def _cones_from_parameters(rho: float, u1: float, u2: float, min_cone: float) -> tuple[float, float, float]:
-    """Cone angles with ``first + 2 mid + last = rho`` and each >= min_cone, from two free parameters."""
+    """Cone angles with ``first + 2 mid + last = rho`` (4.4.62) and each >= min_cone, from two free parameters.
+
+    The readable twin of ``_static_synthesis_kernels._cone_set``.
+    """
     w = _fractions(u1, u2)
     free = rho - 4.0 * min_cone
     return min_cone + free * w[0], min_cone + 0.5 * free * w[1], min_cone + free * w[2]
 
 
 def _corrected_model(x: NDArray, data: _CorrectedData):
-    """Design residuals (model B), holding torques at the loaded points (N m) and link arcs at x."""
+    """Design residuals (model B), holding torques at the loaded points (N m), link arcs and gears at x.
+
+    The readable twin of ``_static_synthesis_kernels.corrected_model``, which the solver calls through
+    :class:`_Memo`; returns ``(eq, tau, arcs, (R_n1, R_n2, R_n5, R_n6), cones)`` in the kernel's order.
+    """
     n = data.pts.shape[0]
     b1, d1 = x[0:3], x[3:6]
     phi, eta = x[6 : 6 + n - 1], x[6 + n - 1 : 6 + 2 * (n - 1)]

@@ -101,20 +101,37 @@ class SynthesisConvergenceError(ConvergenceError):
 
 @dataclass(frozen=True)
 class ObjectiveTerms:
-    """The parts of the kinematic-synthesis objective, eqs. (3.3.15)-(3.3.18).
+    """The parts of the kinematic-synthesis objective, eqs. (3.3.15)-(3.3.18), and the residuals they sum.
 
-    ``design`` holds the residuals ``|e_1j - d_1j|^2 - |e_1 - d_1|^2`` for j = 2..n.
+    Attributes
+    ----------
+    f1, f2, f3 : float
+        The design term (3.3.15) and the unit-sphere terms of b (3.3.16) and d (3.3.17).
+    design : ndarray, shape (n - 1,)
+        ``|e_1j - d_1j|^2 - |e_1 - d_1|^2`` for j = 2..n, the design equations (3.3.1).
+    unit_b, unit_d : ndarray, shape (n,)
+        ``|b_1j|^2 - 1`` and ``|d_1j|^2 - 1`` for j = 1..n, the unit-sphere equations (3.3.12)-(3.3.13).
     """
 
     f1: float
     f2: float
     f3: float
     design: NDArray = field(repr=False)
+    unit_b: NDArray = field(repr=False, default_factory=lambda: np.empty(0))
+    unit_d: NDArray = field(repr=False, default_factory=lambda: np.empty(0))
 
     @property
     def total(self) -> float:
         """``FO = f1 + f2 + f3``, eq. (3.3.18)."""
         return self.f1 + self.f2 + self.f3
+
+    @property
+    def residuals(self) -> NDArray:
+        """``(design, unit_b, unit_d)``: the residual vector r with ``FO = r^T r``, in the solver's order.
+
+        It is the readable twin of the compiled :func:`kinematic_residuals`.
+        """
+        return np.concatenate([self.design, self.unit_b, self.unit_d])
 
 
 def _model_code(model: str) -> int:
@@ -184,11 +201,13 @@ def kinematic_objective(
     b1 = np.asarray(b1, dtype=float)
     d1 = np.asarray(d1, dtype=float)
     bj, dj = _moving_axes(b1, d1, phi, eta, np.asarray(a0, float), _model_code(model))
-    design = np.sum((pts[1:] - dj) ** 2, axis=-1) - np.sum((pts[0] - d1) ** 2)
+    design = np.sum((pts[1:] - dj) ** 2, axis=-1) - np.sum((pts[0] - d1) ** 2)  # (3.3.1), j = 2..n
+    unit_b = np.concatenate([[b1 @ b1 - 1.0], np.sum(bj**2, axis=-1) - 1.0])  # (3.3.12), j = 1..n
+    unit_d = np.concatenate([[d1 @ d1 - 1.0], np.sum(dj**2, axis=-1) - 1.0])  # (3.3.13), j = 1..n
     f1 = float(np.sum(design**2))
     f2 = float((b1 @ b1 - 1.0) ** 2 + np.sum((np.sum(bj**2, axis=-1) - 1.0) ** 2))
     f3 = float((d1 @ d1 - 1.0) ** 2 + np.sum((np.sum(dj**2, axis=-1) - 1.0) ** 2))
-    return ObjectiveTerms(f1, f2, f3, design)
+    return ObjectiveTerms(f1, f2, f3, design, unit_b, unit_d)
 
 
 def _pack(b1, d1, phi, eta, n) -> NDArray:
