@@ -1,6 +1,6 @@
 """Shoulder kinematic synthesis: time to the first solution and distinct solutions per minute, against scipy.
 
-Task: the displacement-matrix synthesis of the shoulder thesis (§3.3, spec ``shoulder.md`` §6): seven precision
+Task: the displacement-matrix synthesis of the shoulder thesis (§3.3; ``docs/shoulder.md``): seven precision
 points, a0 fixed, 18 unknowns, the objective FO (3.3.18) below 1e-10. rehabkit runs its compiled
 Levenberg-Marquardt solver (analytic Jacobian) from seeded random starts. Baseline: what a user would first
 write, ``scipy.optimize.minimize`` (BFGS, numerical gradients) on the same FO written in numpy, from the same

@@ -41,7 +41,7 @@ def test_analyze_and_gears(capsys):
     p = run_json(capsys, "shoulder", "analyze", "--phi", "20", "--eta", "10", "--solution", "thesis-static-1")
     assert len(p["holding_torques_N_m"]) == 3 and np.linalg.norm(p["e"]) == pytest.approx(1.0)
     g = run_json(capsys, "shoulder", "gears", "--solution", "thesis-static-3")
-    # solution 3's rho_L: printed 4.505851, FOG2 gives 24.505849 (the typo of spec §8.7)
+    # solution 3's rho_L: printed 4.505851, FOG2 gives 24.505849 (the typo S7 of docs/deviations.md)
     assert g["cones_deg"]["rho_L"] == pytest.approx(24.505849, abs=1e-4)
     assert g["printed_cones_deg"]["rho_L"] == pytest.approx(4.505851, abs=1e-6)
     for name in ("rho_D2", "rho_G", "rho_H", "rho_J", "rho_K"):

@@ -3,18 +3,35 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from rehabkit.io import atomic_write_text, save_figure
+
+if TYPE_CHECKING:
+    from rehabkit.mechanisms.shoulder.scene import MechanismScene
 
 __all__ = ["plot_mechanism_png", "mechanism_html"]
 
 _COLORS = ("#2d6cdf", "#27ae60", "#e67e22")
 
 
-def plot_mechanism_png(scene, path: str | Path, title: str = "Shoulder mechanism") -> Path:
-    """One 3D panel per frame of a :class:`~rehabkit.mechanisms.shoulder.scene.MechanismScene`."""
+def plot_mechanism_png(scene: MechanismScene, path: str | Path, title: str = "Shoulder mechanism") -> Path:
+    """One 3D panel per frame of a :class:`~rehabkit.mechanisms.shoulder.scene.MechanismScene`.
+
+    Parameters
+    ----------
+    scene : MechanismScene
+    path : str or Path
+        The PNG to write (atomically).
+    title : str
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -51,8 +68,21 @@ def plot_mechanism_png(scene, path: str | Path, title: str = "Shoulder mechanism
     return out
 
 
-def mechanism_html(scene, path: str | Path, title: str = "Shoulder mechanism") -> Path:
-    """A self-contained interactive HTML page (plotly.js embedded, nothing fetched): a slider over the frames."""
+def mechanism_html(scene: MechanismScene, path: str | Path, title: str = "Shoulder mechanism") -> Path:
+    """A self-contained interactive HTML page (plotly.js embedded, nothing fetched): a slider over the frames.
+
+    Parameters
+    ----------
+    scene : MechanismScene
+    path : str or Path
+        The HTML file to write (atomically).
+    title : str
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     import plotly.graph_objects as go
 
     def traces(f):

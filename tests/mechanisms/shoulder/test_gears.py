@@ -1,4 +1,4 @@
-"""Bevel planetary gear trains and cone angles, thesis §1.5, §2.4, §4.4 (spec §4, §8.7, V4-V7)."""
+"""Bevel planetary gear trains and cone angles, thesis §1.5, §2.4, §4.4 (the gear tables of docs/shoulder.md)."""
 
 import math
 

@@ -1,4 +1,4 @@
-"""The thesis's data, link arcs and the validators (spec §6.2, §6.5, V1-V3)."""
+"""The thesis's data (§3.3.1-3.3.2, §4.5), link arcs, the validators, and the loader of geometry files."""
 
 import re
 import tomllib

@@ -1,4 +1,4 @@
-"""Position analysis: chain positions, arm angles, closed-form inverse kinematics (thesis §2.2, spec §2, V8)."""
+"""Position analysis: chain positions, arm angles, closed-form inverse kinematics (thesis §2.2, docs/shoulder.md)."""
 
 import numpy as np
 import pytest
@@ -103,7 +103,7 @@ def test_chain_positions_broadcast_and_link3_angle_reaches_a_design_point():
     for i in range(2):
         one = chain_positions(g, phi[i], eta[i], mu[i])
         np.testing.assert_allclose(pos.e[i], one.e)
-        # b_j = R_phi b1, d_j = R_phi R_eta d1 = R_{eta, b_j} R_phi d1 (spec §6.3)
+        # b_j = R_phi b1, d_j = R_phi R_eta d1 = R_{eta, b_j} R_phi d1 (model B, (2.2.14)-(2.2.15))
         np.testing.assert_allclose(one.b, rotation(phi[i], g.a0) @ g.b1)
         np.testing.assert_allclose(one.d, rotation(eta[i], one.b) @ rotation(phi[i], g.a0) @ g.d1, atol=1e-15)
         assert link3_angle_to_reach(g, phi[i], eta[i], one.e) == pytest.approx(mu[i], abs=1e-12)

@@ -1,4 +1,4 @@
-"""Static synthesis, as printed (degenerate) and corrected (thesis §4.4-4.5, spec §8, deviations S4, S9-S11)."""
+"""Static synthesis, as printed (degenerate) and corrected (thesis §4.4-4.5, docs/shoulder.md, S4, S9-S11)."""
 
 import math
 

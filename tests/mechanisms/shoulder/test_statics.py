@@ -1,4 +1,4 @@
-"""Static analysis by virtual work, thesis chapter 4 (spec §7, V9, V10, V12, V13)."""
+"""Static analysis by virtual work, thesis §4.1-4.3 (the holding-torque tables of docs/shoulder.md)."""
 
 import numpy as np
 import pytest
@@ -94,7 +94,7 @@ def test_the_three_holding_torques_always_sum_to_the_moment_about_a0():
 def test_vertical_load_does_no_work_through_psi():
     q = generalized_loads([0, 0, -147.15], np.array([0.3, 1.2]), np.array([-0.5, 0.4]), 0.8 * E1)
     np.testing.assert_allclose(q[:, 0], 0.0, atol=1e-12)
-    # Q_G = W_z l sin(alpha + 2 deg) for e1 = R_y(182 deg) k (spec §7.4)
+    # Q_G = W_z l sin(alpha + 2 deg) for e1 = R_y(182 deg) k, from (4.3.15)-(4.3.17)
     np.testing.assert_allclose(q[:, 1], -147.15 * 0.8 * np.sin(np.array([-0.5, 0.4]) + np.radians(2)), atol=2e-4)
 
 
@@ -124,7 +124,7 @@ def test_thesis_static_objective_at_its_reported_solutions_v12_v13(number, f1, f
         assert want / 3 < got < 3 * want  # order of magnitude: they hinge on the 6th decimal of alpha
     np.testing.assert_allclose(terms.design, design, atol=1e-4)
     np.testing.assert_allclose(terms.torques.T, V13[number], atol=1e-5)
-    # under model A the design equations fail as well (spec V12)
+    # under model A the design equations fail as well (docs/shoulder.md)
     f1_a = {1: 1.20, 2: 5.02, 3: 1.22, 4: 5.65}[number]
     assert thesis_static_objective(sol, model="A").f["f1"] == pytest.approx(f1_a, abs=0.01)
 

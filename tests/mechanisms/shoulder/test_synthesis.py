@@ -1,4 +1,4 @@
-"""Kinematic synthesis by displacement matrices, thesis §3.3 (spec §6, V11)."""
+"""Kinematic synthesis by displacement matrices, thesis §3.3 (docs/shoulder.md, S1-S3)."""
 
 import math
 

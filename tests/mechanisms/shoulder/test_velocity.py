@@ -1,4 +1,4 @@
-"""Velocity analysis and influence coefficients k1..k6, thesis §2.3 (spec §3, V8)."""
+"""Velocity analysis and influence coefficients k1..k6, thesis §2.3 (the worked examples of docs/shoulder.md)."""
 
 import numpy as np
 import pytest
@@ -44,7 +44,7 @@ def test_influence_coefficients_worked_examples_v8(geometry, arm, det, k123, k45
     np.testing.assert_allclose(ic.k[3:], k456, atol=1e-5)
     # row 3 of J2^-1 J1 is the tautology phi' = phi'
     np.testing.assert_allclose(ic.c[2] / ic.det_j2, [1.0, 0.0, 0.0], atol=1e-12)
-    # Det[J2] = -(e . R_z(psi) i)(e . A)   (spec §3.3)
+    # Det[J2] = -(e . R_z(psi) i)(e . A)   (docs/shoulder.md)
     e = arm_direction(geometry, *q)
     zi = np.array([np.cos(arm[0]), np.sin(arm[0]), 0.0])
     assert ic.det_j2 == pytest.approx(-(e @ zi) * (e @ geometry.a0), abs=1e-12)

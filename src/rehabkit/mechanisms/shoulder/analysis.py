@@ -3,7 +3,7 @@
 :func:`analyze` takes joint angles, :func:`analyze_arm_angles` takes arm angles (through the inverse kinematics),
 and :func:`holding_torques_at_points` evaluates the holding torques of a geometry with the arm at given
 directions (e.g. the thesis's precision points), which is how the thesis's reported geometries are checked
-against the real load (spec §10.2, V9).
+against the real load (``docs/shoulder.md``, "The corrected static synthesis").
 """
 
 from __future__ import annotations
@@ -52,6 +52,14 @@ class ShoulderAnalysis:
         Holding torques at the actuated gears ``(tau_A, tau_C, tau_E)``.
     torque_bound : float
         ``|tau_A + tau_C + tau_E| / 3``, the least the most loaded gear can hold here, whatever the design.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.shoulder.analysis import analyze
+    >>> from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+    >>> result = analyze(load_shoulder("thesis-static-4"), 0.1, 0.2, 0.3)
+    >>> round(result.psi, 6), round(result.alpha, 6)
+    (0.190163, -0.300454)
     """
 
     angles: NDArray
@@ -69,7 +77,15 @@ class ShoulderAnalysis:
     torque_bound: float
 
     def as_dict(self) -> dict[str, Any]:
-        """JSON-ready values with units in the keys."""
+        """JSON-ready values with units in the keys (angles in degrees, torques in N m).
+
+        Returns
+        -------
+        dict
+            ``angles_deg``, ``a0``, ``b``, ``d``, ``e``, ``psi_deg``, ``alpha_deg``, ``influence_coefficients``,
+            ``det_j2``, ``actuator_angles_deg``, ``joint_torques_N_m``, ``holding_torques_N_m``,
+            ``torque_bound_N_m``.
+        """
         return {
             "angles_deg": np.degrees(self.angles).tolist(),
             "a0": self.a0.tolist(),
@@ -101,8 +117,33 @@ def analyze(
     """Analyse the configuration ``(phi, eta, mu)`` (rad) of ``geometry``.
 
     Positions (2.2.14)-(2.2.22), arm angles (2.2.5) (branch 1 unless ``psi``/``alpha`` are given), influence
-    coefficients (2.3.73), gear rotations (2.4.67)-(2.4.84) and holding torques by virtual work (§4.3, spec §7.5)
-    for ``load`` (default 15 kg at 0.8 m, weight down) and ``ratios`` (default the geometry's, else all 1:1).
+    coefficients (2.3.73), gear rotations (2.4.67)-(2.4.84) and holding torques by virtual work (§4.3).
+
+    Parameters
+    ----------
+    geometry : ShoulderGeometry
+    phi, eta, mu : float
+        Joint angles (rad).
+    ratios : GearRatios, optional
+        Default the geometry's ratios, else all 1:1.
+    load : LoadCase, optional
+        Default 15 kg at 0.8 m, weight down.
+    psi, alpha : float, optional
+        The arm angles (rad), if known; default from the arm direction (branch 1).
+
+    Returns
+    -------
+    ShoulderAnalysis
+        With ``influence = None`` at a pole of the (psi, alpha) parametrisation.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.analysis import analyze
+    >>> from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+    >>> result = analyze(load_shoulder("thesis-static-4"), 0.162831, 0.284953, 0.485785)
+    >>> np.round(result.holding_torques, 3).tolist()
+    [-13.422, 50.382, -52.031]
     """
     ratios = ratios if ratios is not None else (geometry.ratios or GearRatios())
     load = LoadCase() if load is None else load
@@ -145,10 +186,35 @@ def analyze_arm_angles(
 ) -> ShoulderAnalysis:
     """:func:`analyze` at the joint angles that point the arm at ``(psi, alpha)`` (inverse kinematics, §2.2).
 
+    Parameters
+    ----------
+    geometry : ShoulderGeometry
+    psi, alpha : float
+        Arm direction angles (rad).
+    assembly : {+1, -1}, optional
+        The inverse-kinematics branch; default the home one.
+    ratios : GearRatios, optional
+        Default the geometry's ratios, else all 1:1.
+    load : LoadCase, optional
+        Default 15 kg at 0.8 m, weight down.
+
+    Returns
+    -------
+    ShoulderAnalysis
+
     Raises
     ------
     UnreachablePoseError
         The arm angles are out of reach of the geometry.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.analysis import analyze_arm_angles
+    >>> from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+    >>> result = analyze_arm_angles(load_shoulder("thesis-static-4"), 0.3, -0.5)
+    >>> np.round(result.angles, 6).tolist(), np.round(result.holding_torques, 4).tolist()
+    ([0.162831, 0.284953, 0.485785], [-13.4222, 50.3821, -52.0312])
     """
     q = solve_inverse_kinematics(geometry, psi, alpha, assembly)
     return analyze(geometry, *q, ratios=ratios, load=load, psi=psi, alpha=alpha)
@@ -166,6 +232,32 @@ def holding_torques_at_points(
     Each point is reached by the inverse kinematics with the no-twist arm rotation ``R_z(psi) R_y(alpha)``
     (branch 1 arm angles, home assembly mode unless ``assembly`` is given). Rows of NaN mark points the geometry
     cannot reach.
+
+    Parameters
+    ----------
+    geometry : ShoulderGeometry
+    points : array_like, shape (m, 3) or (3,)
+        Arm directions.
+    ratios : GearRatios, optional
+        Default the geometry's ratios, else all 1:1.
+    load : LoadCase, optional
+        Default 15 kg at 0.8 m, weight down.
+    assembly : {+1, -1}, optional
+        The inverse-kinematics branch.
+
+    Returns
+    -------
+    ndarray, shape (m, 3)
+        ``(tau_A, tau_C, tau_E)`` (N m) per point.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.analysis import holding_torques_at_points
+    >>> from rehabkit.mechanisms.shoulder.geometry import PRECISION_POINTS, load_shoulder
+    >>> tau = holding_torques_at_points(load_shoulder("thesis-static-2"), PRECISION_POINTS[[1, 3]])
+    >>> np.round(tau, 2).tolist()  # e_12 is out of reach of solution 2 with the no-twist arm
+    [[nan, nan, nan], [11.94, -11.24, -4.66]]
     """
     pts = np.atleast_2d(np.asarray(points, dtype=float))
     out = np.full((pts.shape[0], 3), np.nan)

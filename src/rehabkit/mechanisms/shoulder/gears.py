@@ -1,4 +1,4 @@
-"""The bevel planetary gear trains of links 1-3, shoulder thesis §1.5 and §2.4 (spec ``shoulder.md`` §4, §8.7).
+"""The bevel planetary gear trains of links 1-3, shoulder thesis §1.5, §2.4 and §4.4 (``docs/shoulder.md``).
 
 Three ground-mounted bevel gears A, C, E are driven by the motors (through spur reductions):
 
@@ -14,7 +14,8 @@ Each mesh obeys the bevel-planetary (Willis) relation (1.5.6)
     (w_out - w_carrier) / (w_in - w_carrier) = -sin(rho_in) / sin(rho_out) = -R_n,
 
 with ``rho`` the pitch-cone half-angles on the common sphere (the number of teeth is proportional to sin rho).
-The thesis's prose swaps the C and E chains relative to its equations (spec §11 #15); the equations are followed.
+The thesis's prose swaps the C and E chains relative to its equations (``docs/deviations.md`` S11); the equations
+are followed.
 The cone angles of the three gears on a link fill its arc, ``rho_D2 + 2 rho_G + rho_H = rho1`` (4.4.62) and
 ``rho_J + 2 rho_K + rho_L = rho2`` (4.4.63); given the link arc and the two ratios they are the unique solution of
 the thesis's FOG1/FOG2 problems (4.4.65)-(4.4.66), found here as a 1-D root in the idler's cone angle.
@@ -46,7 +47,7 @@ __all__ = [
 ]
 
 
-def _positive_ratio(name: str, value) -> float:
+def _positive_ratio(name: str, value: object) -> float:
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -60,8 +61,27 @@ def _positive_ratio(name: str, value) -> float:
 class GearRatios:
     """Bevel-gear ratios ``R_n = sin(rho_driver)/sin(rho_driven) = N_driver/N_driven`` (4.4.64).
 
-    ``rn3`` and ``rn4`` default to ``rn1`` and ``rn2``, the tie the thesis's static synthesis uses (4.4.64): the
-    F2-I-J1 train of link 1 then copies D2-G-H.
+    Parameters
+    ----------
+    rn1, rn2 : float
+        D2-G and G-H, the train of link 2 on link 1.
+    rn5, rn6 : float
+        J2-K and K-L, the last two meshes of the train of link 3, on link 2.
+    rn3, rn4 : float, optional
+        F2-I and I-J1, the train of link 3 on link 1; default ``rn1`` and ``rn2``, the tie the thesis's static
+        synthesis uses (4.4.64): the F2-I-J1 train then copies D2-G-H.
+
+    Raises
+    ------
+    InvalidParameterError
+        A ratio is not a finite positive number.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.shoulder.gears import GearRatios
+    >>> ratios = GearRatios(1.020206, 1.160881, 0.581163, 0.603098)  # the thesis's static solution 1
+    >>> round(ratios.r32, 6), round(ratios.r31, 6)
+    (1.184338, 0.415108)
     """
 
     rn1: float = 1.0
@@ -79,7 +99,27 @@ class GearRatios:
 
     @classmethod
     def from_sequence(cls, values: ArrayLike) -> GearRatios:
-        """From ``(R_n1, R_n2, R_n5, R_n6)`` as the thesis lists them (§4.5)."""
+        """From ``(R_n1, R_n2, R_n5, R_n6)`` as the thesis lists them (§4.5).
+
+        Parameters
+        ----------
+        values : array_like, shape (4,)
+
+        Returns
+        -------
+        GearRatios
+
+        Raises
+        ------
+        InvalidParameterError
+            Not four values, or one is not positive.
+
+        Examples
+        --------
+        >>> from rehabkit.mechanisms.shoulder.gears import GearRatios
+        >>> GearRatios.from_sequence([1, 1, 1, 1]) == GearRatios()
+        True
+        """
         v = np.asarray(values, dtype=float)
         if v.shape != (4,):
             raise InvalidParameterError(f"expected the four ratios (R_n1, R_n2, R_n5, R_n6), got shape {v.shape}")
@@ -101,7 +141,12 @@ class GearRatios:
         return self.rn3 * self.rn4 * self.rn5 * self.rn6
 
     def as_array(self) -> NDArray:
-        """``(R_n1, R_n2, R_n5, R_n6)``."""
+        """``(R_n1, R_n2, R_n5, R_n6)``, the thesis's order (§4.5).
+
+        Returns
+        -------
+        ndarray, shape (4,)
+        """
         return np.array([self.rn1, self.rn2, self.rn5, self.rn6])
 
 
@@ -110,13 +155,51 @@ def willis_output_rate(rate_in: ArrayLike, rate_carrier: ArrayLike, rho_in: Arra
 
     ``w_{k+1} = -(sin rho_{k-1} / sin rho_{k+1}) (w_{k-1} - w_k) + w_k`` for input gear k-1, carrier (arm) k and
     output gear k+1; with the carrier fixed it is the ordinary ratio ``-sin rho_in / sin rho_out``.
+
+    Parameters
+    ----------
+    rate_in, rate_carrier : array_like
+        Absolute rates of the input gear and of the carrier (rad/s).
+    rho_in, rho_out : array_like
+        Pitch-cone half-angles of the input and output gears (rad).
+
+    Returns
+    -------
+    ndarray
+        The output gear's absolute rate (rad/s).
+
+    Examples
+    --------
+    >>> import math
+    >>> from rehabkit.mechanisms.shoulder.gears import willis_output_rate
+    >>> float(willis_output_rate(1.0, 0.0, math.radians(30), math.radians(30)))  # carrier fixed, 1:1
+    -1.0
+    >>> float(willis_output_rate(1.0, 1.0, 0.3, 0.5))  # input turning with the carrier: the mesh is locked
+    1.0
     """
     r = np.sin(rho_in) / np.sin(rho_out)
     return -r * (np.asarray(rate_in, float) - rate_carrier) + np.asarray(rate_carrier, float)
 
 
 def ratio_from_cone_angles(rho_driver: ArrayLike, rho_driven: ArrayLike) -> NDArray:
-    """``R_n = sin(rho_driver) / sin(rho_driven)``, eq. (4.4.64) (the number-of-teeth ratio on one sphere)."""
+    """``R_n = sin(rho_driver) / sin(rho_driven)``, eq. (4.4.64) (the number-of-teeth ratio on one sphere).
+
+    Parameters
+    ----------
+    rho_driver, rho_driven : array_like
+        Pitch-cone half-angles (rad).
+
+    Returns
+    -------
+    ndarray
+
+    Examples
+    --------
+    >>> import math
+    >>> from rehabkit.mechanisms.shoulder.gears import ratio_from_cone_angles
+    >>> round(float(ratio_from_cone_angles(math.radians(30), math.radians(90))), 12)
+    0.5
+    """
     return np.sin(rho_driver) / np.sin(rho_driven)
 
 
@@ -124,7 +207,27 @@ def actuator_angles(phi: ArrayLike, eta: ArrayLike, mu: ArrayLike, ratios: GearR
     """Rotations ``(theta_A, theta_C, theta_E)`` of the actuated gears (rad), eqs. (2.4.67), (2.4.75), (2.4.84).
 
     Zero initial displacements (2.4.61); the same linear map holds for rates (2.4.6), (2.4.25), (2.4.60) and for
-    virtual displacements (4.3.30)-(4.3.32). (2.4.75) is printed without the subscript j on eta (spec §11 #18).
+    virtual displacements (4.3.30)-(4.3.32). (2.4.75) is printed without the subscript j on eta.
+
+    Parameters
+    ----------
+    phi, eta, mu : array_like
+        Joint angles (rad), broadcast.
+    ratios : GearRatios
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        ``(theta_A, theta_C, theta_E)`` (rad).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.gears import actuator_angles
+    >>> from rehabkit.mechanisms.shoulder.gears import GearRatios
+    >>> ratios = GearRatios(1.020206, 1.160881, 0.581163, 0.603098)  # the thesis's static solution 1
+    >>> np.round(actuator_angles(0.1, 0.2, 0.3, ratios), 6).tolist()
+    [-0.1, -0.268871, -0.991574]
     """
     phi, eta, mu = (np.asarray(x, dtype=float) for x in (phi, eta, mu))
     theta_a = -phi
@@ -140,7 +243,28 @@ def joint_angles_from_actuator_angles(
 
     ``phi = -theta_A``, ``eta = R_n1 R_n2 (theta_A - theta_C)``,
     ``mu = R_31 (theta_A - ((R_n1 R_n2 / R_32)(theta_A - theta_C) + theta_E))``; with ``R_n3 = R_n1`` and
-    ``R_n4 = R_n2`` the last is ``R_31 (theta_C - theta_E)`` (spec §11 #20).
+    ``R_n4 = R_n2`` the last is ``R_31 (theta_C - theta_E)``.
+
+    Parameters
+    ----------
+    theta_a, theta_c, theta_e : array_like
+        Rotations of the actuated gears A, C, E (rad), broadcast.
+    ratios : GearRatios
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        ``(phi, eta, mu)`` (rad).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.gears import actuator_angles, joint_angles_from_actuator_angles
+    >>> from rehabkit.mechanisms.shoulder.gears import GearRatios
+    >>> ratios = GearRatios(1.020206, 1.160881, 0.581163, 0.603098)  # the thesis's static solution 1
+    >>> theta = actuator_angles(0.1, 0.2, 0.3, ratios)
+    >>> np.round(joint_angles_from_actuator_angles(*theta, ratios), 12).tolist()
+    [0.1, 0.2, 0.3]
     """
     ta, tc, te = (np.asarray(x, dtype=float) for x in (theta_a, theta_c, theta_e))
     phi = -ta
@@ -154,6 +278,20 @@ def actuator_matrix(ratios: GearRatios) -> NDArray:
 
     By virtual work the holding torques at the actuated gears and at the joints are related by
     ``tau_joint = M^T tau_gear``; :mod:`rehabkit.mechanisms.shoulder.statics` uses its inverse.
+
+    Parameters
+    ----------
+    ratios : GearRatios
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.shoulder.gears import GearRatios, actuator_matrix
+    >>> actuator_matrix(GearRatios()).tolist()
+    [[-1.0, 0.0, 0.0], [-1.0, -1.0, 0.0], [-1.0, -1.0, -1.0]]
     """
     return np.array(
         [
@@ -170,6 +308,26 @@ def gear_train_angles(phi: float, eta: float, mu: float, ratios: GearRatios) -> 
     Keys: ``"A", "C", "E"`` (actuated, relative to ground); ``"B0"`` (= phi), ``"D10"`` (D1 = D2 relative to
     ground), ``"F10"`` (F1 = F2 relative to ground); ``"G1", "I1", "J1"`` relative to link 1; ``"H1"`` (= eta,
     H is fixed to link 2); ``"J2"`` (J relative to link 2); ``"K2"`` relative to link 2; ``"L2"`` (= mu).
+
+    Parameters
+    ----------
+    phi, eta, mu : float
+        Joint angles (rad).
+    ratios : GearRatios
+
+    Returns
+    -------
+    dict of str to float
+        Angles (rad) by gear.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.shoulder.gears import gear_train_angles
+    >>> from rehabkit.mechanisms.shoulder.gears import GearRatios
+    >>> ratios = GearRatios(1.020206, 1.160881, 0.581163, 0.603098)  # the thesis's static solution 1
+    >>> angles = gear_train_angles(0.1, 0.2, 0.3, ratios)
+    >>> round(angles["G1"], 6), round(angles["J1"], 6), round(angles["K2"], 6), round(angles["L2"], 12)
+    (-0.172283, 1.055924, -0.497432, 0.3)
     """
     ta, tc, te = actuator_angles(phi, eta, mu, ratios)
     d10 = eta / ratios.r21 + phi  # (2.4.86)
@@ -197,7 +355,22 @@ def gear_train_angles(phi: float, eta: float, mu: float, ratios: GearRatios) -> 
 
 @dataclass(frozen=True)
 class GearCones:
-    """Pitch-cone half-angles (rad) of the gears on link 1 ``(D2, G, H)`` and on link 2 ``(J, K, L)``, §4.4."""
+    """Pitch-cone half-angles (rad) of the gears on link 1 ``(D2, G, H)`` and on link 2 ``(J, K, L)``, §4.4.
+
+    Parameters
+    ----------
+    rho_d2, rho_g, rho_h : float
+        Link 1: D2 (on a0), the idler G, H (on b); ``rho_d2 + 2 rho_g + rho_h = rho1`` (4.4.62).
+    rho_j, rho_k, rho_l : float
+        Link 2: J2 (on b), the idler K, L (on d); ``rho_j + 2 rho_k + rho_l = rho2`` (4.4.63).
+
+    Examples
+    --------
+    >>> import math
+    >>> from rehabkit.mechanisms.shoulder.gears import GearCones
+    >>> GearCones(*[math.radians(22.5)] * 6).ratios.as_array().tolist()  # the thesis's solution 4: all 1:1
+    [1.0, 1.0, 1.0, 1.0]
+    """
 
     rho_d2: float
     rho_g: float
@@ -207,7 +380,12 @@ class GearCones:
     rho_l: float
 
     def as_array(self) -> NDArray:
-        """``(rho_D2, rho_G, rho_H, rho_J, rho_K, rho_L)``."""
+        """``(rho_D2, rho_G, rho_H, rho_J, rho_K, rho_L)`` (rad).
+
+        Returns
+        -------
+        ndarray, shape (6,)
+        """
         return np.array([self.rho_d2, self.rho_g, self.rho_h, self.rho_j, self.rho_k, self.rho_l])
 
     @property
@@ -246,6 +424,11 @@ def cone_angles_from_ratios(
     names : tuple of str
         Names for error messages: the arc and the two ratios.
 
+    Returns
+    -------
+    tuple of float
+        ``(rho_first, rho_mid, rho_last)`` (rad).
+
     Raises
     ------
     InvalidParameterError
@@ -253,6 +436,14 @@ def cone_angles_from_ratios(
     LimitExceededError
         The ratios are infeasible on this arc: even with the largest idler cone they allow, the three cones fill
         less than the arc. The message names the ratios, the largest fill and the arc.
+
+    Examples
+    --------
+    >>> import math
+    >>> from rehabkit.mechanisms.shoulder.gears import cone_angles_from_ratios
+    >>> cones = cone_angles_from_ratios(math.radians(81.254221), 1.020206, 1.160881)  # solution 1, link 1
+    >>> [round(math.degrees(c), 5) for c in cones]  # printed: 21.399587, 20.955555, 17.943529
+    [21.39959, 20.95555, 17.94353]
     """
     arc_name, n1, n2 = names
     r1, r2 = _positive_ratio(n1, r_first), _positive_ratio(n2, r_second)
@@ -288,7 +479,33 @@ def gear_cones(rho1: float, rho2: float, ratios: GearRatios) -> GearCones:
     """All six cone angles from the link arcs and the ratios: FOG1 for link 1, FOG2 for link 2 (4.4.65)-(4.4.66).
 
     Uses ``(R_n1, R_n2)`` on link 1 and ``(R_n5, R_n6)`` on link 2; gear J here is J2, the face that meshes with K
-    (its other face J1 meshes with I and copies H when ``R_n3 = R_n1, R_n4 = R_n2``; spec §11 #17).
+    (its other face J1 meshes with I and copies H when ``R_n3 = R_n1, R_n4 = R_n2``; the thesis writes
+    rho_J for both faces).
+
+    Parameters
+    ----------
+    rho1, rho2 : float
+        The arcs of links 1 and 2 (rad).
+    ratios : GearRatios
+
+    Returns
+    -------
+    GearCones
+
+    Raises
+    ------
+    InvalidParameterError, LimitExceededError
+        As :func:`cone_angles_from_ratios`.
+
+    Examples
+    --------
+    >>> import math
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.gears import GearRatios, gear_cones
+    >>> ratios = GearRatios(1.363673, 0.659352, 0.493535, 0.505871)  # the thesis's static solution 3
+    >>> cones = gear_cones(math.radians(95.128963), math.radians(54.674496), ratios)
+    >>> np.round(np.degrees(cones.as_array()), 4).tolist()  # rho_L: 24.5058, printed 4.505851 (S7)
+    [26.692, 19.2324, 29.9723, 5.9441, 12.1123, 24.5058]
     """
     d2, g, h = cone_angles_from_ratios(rho1, ratios.rn1, ratios.rn2, ("rho1", "R_n1", "R_n2"))
     j, k, m = cone_angles_from_ratios(rho2, ratios.rn5, ratios.rn6, ("rho2", "R_n5", "R_n6"))
@@ -300,6 +517,26 @@ def fog_residuals(rho_link: float, r_first: float, r_second: float, cones: Array
 
     ``(rho_first + 2 rho_mid + rho_last - rho_link, R_first - sin rho_first / sin rho_mid,
     R_second - sin rho_mid / sin rho_last)``; FOG is the sum of their squares.
+
+    Parameters
+    ----------
+    rho_link : float
+        The link's arc (rad).
+    r_first, r_second : float
+        The two ratios of the link's train.
+    cones : array_like, shape (3,)
+        ``(rho_first, rho_mid, rho_last)`` (rad).
+
+    Returns
+    -------
+    ndarray, shape (3,)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.gears import fog_residuals
+    >>> bool(np.allclose(fog_residuals(np.radians(90.0), 1.0, 1.0, np.radians([22.5, 22.5, 22.5])), 0.0))
+    True
     """
     a, b, c = np.asarray(cones, dtype=float)
     return np.array([a + 2 * b + c - rho_link, r_first - np.sin(a) / np.sin(b), r_second - np.sin(b) / np.sin(c)])
@@ -310,6 +547,30 @@ def equal_cone_angle(rho_link: ArrayLike, n_axes: int = 3) -> NDArray:
 
     With three gear axes per link (first gear, idler counted twice, last gear) it is ``rho_n / 4``: 22.5 deg for the
     90 deg links of the thesis's solution 4.
+
+    Parameters
+    ----------
+    rho_link : array_like
+        Link arc(s) (rad).
+    n_axes : int
+        Gear axes on the link (at least 2).
+
+    Returns
+    -------
+    ndarray
+        The common cone half-angle (rad).
+
+    Raises
+    ------
+    InvalidParameterError
+        ``n_axes < 2``.
+
+    Examples
+    --------
+    >>> import math
+    >>> from rehabkit.mechanisms.shoulder.gears import equal_cone_angle
+    >>> round(math.degrees(float(equal_cone_angle(math.radians(90.0)))), 12)
+    22.5
     """
     if n_axes < 2:
         raise InvalidParameterError(f"a link carries at least 2 gear axes, got n_axes = {n_axes}")

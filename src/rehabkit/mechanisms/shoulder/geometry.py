@@ -1,6 +1,6 @@
 """Geometry, data and validators of the spherical geared shoulder prosthesis.
 
-The mechanism (shoulder thesis §1.7, §2.2; spec ``shoulder.md`` §1.6) is a spherical serial chain of three
+The mechanism (shoulder thesis §1.7, §2.2; ``docs/shoulder.md``) is a spherical serial chain of three
 revolute joints whose unit axes all pass through the centre O of a sphere:
 
 * ``a0``: ground to link 1, joint angle ``phi``;
@@ -11,9 +11,11 @@ and link 3 carries the arm point ``e1`` (the humerus direction). Vectors with th
 (initial, "position 1") directions; ``b_j``, ``d_j``, ``e_j`` are their images at position ``j``. The link arcs
 are ``rho1 = angle(a0, b1)``, ``rho2 = angle(b1, d1)`` and ``rho3 = angle(d1, e1)``, eqs. (4.4.59)-(4.4.61).
 
-Frame (inferred, spec §1.6 and §11 #29): +z cranial (up), -y lateral, -x anterior; the arm hangs along -z.
+Frame (never stated by the thesis; inferred from its precision points, §3.3.1): +z cranial (up), -y lateral,
+-x anterior; the arm hangs along -z.
 
-Everything is SI; the mechanism itself lives on the unit sphere (its physical radius is 0.055 m, §4.4).
+Everything is SI; the mechanism itself lives on the unit sphere (its physical radius is 0.055 m, §4.4). A geometry is
+a built-in name (:data:`BUILTIN_GEOMETRIES`, the thesis's printed solutions) or a TOML file: :func:`load_shoulder`.
 """
 
 from __future__ import annotations
@@ -79,11 +81,11 @@ def _frozen(values: ArrayLike) -> NDArray:
     return a
 
 
-#: The fixed ground axis a0 = (0.965926, 0, 0.258819) as printed (spec §6.5), (cos 15 deg, 0, sin 15 deg).
+#: The fixed ground axis a0 = (0.965926, 0, 0.258819) as printed (§3.3.2), (cos 15 deg, 0, sin 15 deg).
 A0: NDArray = _frozen(_data()["data"]["a0"])
-#: The seven precision points e_1j, j = 1..7 (rows), as printed in §6.2 and §4.5 (6 decimals).
+#: The seven precision points e_1j, j = 1..7 (rows), as printed in §3.3.1 and §4.5 (6 decimals).
 PRECISION_POINTS: NDArray = _frozen([p["e"] for p in _data()["precision_point"]])
-#: The anatomical labels of the precision points (§6.2).
+#: The anatomical labels of the precision points (§3.3.1).
 PRECISION_POINT_LABELS: tuple[str, ...] = tuple(p["label"] for p in _data()["precision_point"])
 #: The home arm direction e1 = e_11 = R_{182 deg, j} k.
 E1: NDArray = PRECISION_POINTS[0]
@@ -104,10 +106,21 @@ _AXES = {"x": np.array([1.0, 0.0, 0.0]), "y": np.array([0.0, 1.0, 0.0]), "z": np
 
 
 def precision_points_from_definitions() -> NDArray:
-    """The precision points computed from their defining rotations, e.g. ``e_11 = [R_{182 deg, j}] k`` (§6.2).
+    """The precision points computed from their defining rotations, e.g. ``e_11 = [R_{182 deg, j}] k`` (§3.3.1).
 
-    They agree with the printed :data:`PRECISION_POINTS` to 5e-7 (spec V1); the printed values are what the thesis
-    computed with, so they are the default everywhere.
+    They agree with the printed :data:`PRECISION_POINTS` to 5e-7; the printed values are what the thesis computed
+    with, so they are the default everywhere.
+
+    Returns
+    -------
+    ndarray, shape (7, 3)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.geometry import PRECISION_POINTS, precision_points_from_definitions
+    >>> bool(np.abs(precision_points_from_definitions() - PRECISION_POINTS).max() < 5e-7)
+    True
     """
     rows = []
     for p in _data()["precision_point"]:
@@ -119,11 +132,34 @@ def precision_points_from_definitions() -> NDArray:
 def check_unit_axis(name: str, vector: ArrayLike, tolerance: float = UNIT_TOLERANCE) -> NDArray:
     """Return ``vector`` as a float ``(3,)`` array if it is a finite unit vector, else raise.
 
+    Parameters
+    ----------
+    name : str
+        The axis's name, for the message.
+    vector : array_like, shape (3,)
+    tolerance : float
+        Largest accepted ``| |v| - 1 |``; default :data:`UNIT_TOLERANCE`.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        The vector as given (not normalised).
+
     Raises
     ------
     InvalidParameterError
         Wrong shape, non-finite entries, or ``| |v| - 1 | > tolerance``; the message names the axis, its norm and
         the limit.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.shoulder.geometry import A0, check_unit_axis
+    >>> check_unit_axis("a0", A0).tolist()
+    [0.965926, 0.0, 0.258819]
+    >>> check_unit_axis("b1", [1.1, 0.0, 0.0])  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+        ...
+    rehabkit.errors.InvalidParameterError: axis b1 must be a unit vector through the centre: |b1| = 1.1 (limit ...)
     """
     v = np.asarray(vector, dtype=float)
     if v.shape != (3,):
@@ -142,10 +178,26 @@ def check_unit_axis(name: str, vector: ArrayLike, tolerance: float = UNIT_TOLERA
 def check_precision_points(points: ArrayLike, tolerance: float = UNIT_TOLERANCE) -> NDArray:
     """Return ``points`` as an ``(n, 3)`` array (n >= 2) of finite points on the unit sphere, else raise.
 
+    Parameters
+    ----------
+    points : array_like, shape (n, 3)
+    tolerance : float
+        Largest accepted ``| |e| - 1 |``; default :data:`UNIT_TOLERANCE`.
+
+    Returns
+    -------
+    ndarray, shape (n, 3)
+
     Raises
     ------
     InvalidParameterError
         The message names the first bad point ``e_1j``, its norm and the limit.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.shoulder.geometry import PRECISION_POINTS, check_precision_points
+    >>> check_precision_points(PRECISION_POINTS).shape
+    (7, 3)
     """
     e = np.asarray(points, dtype=float)
     if e.ndim != 2 or e.shape[1] != 3 or e.shape[0] < 2:
@@ -178,6 +230,24 @@ def link_arcs(a0: ArrayLike, b1: ArrayLike, d1: ArrayLike, e1: ArrayLike = E1) -
 
     ``rho1 = arccos(a0.b1)``, ``rho2 = arccos(b1.d1)``, ``rho3 = arccos(d1.e1)`` with the vectors normalised
     first (the thesis's 6-decimal vectors are unit only to ~1e-6). Broadcasts over leading dimensions.
+
+    Parameters
+    ----------
+    a0, b1, d1 : array_like, shape (..., 3)
+        The axes at home.
+    e1 : array_like, shape (..., 3)
+        The home arm direction; default the thesis's ``e_11``.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.geometry import A0, link_arcs
+    >>> np.round(np.degrees(link_arcs(A0, [0.0, 0.0, 1.0], [0.0, -1.0, 0.0])), 4).tolist()
+    [75.0, 90.0, 90.0]
     """
     return np.stack([_arc(a0, b1), _arc(b1, d1), _arc(d1, e1)], axis=-1)
 
@@ -534,7 +604,21 @@ def _index(number: int, count: int) -> int:
 
 @dataclass(frozen=True, eq=False)
 class ThesisKinematicSolution:
-    """A kinematic-synthesis solution as the thesis prints it (§3.3.2): ``phi``, ``eta`` for j = 2..7 (rad)."""
+    """A kinematic-synthesis solution as the thesis prints it (§3.3.2): ``phi``, ``eta`` for j = 2..7 (rad).
+
+    Attributes
+    ----------
+    name : str
+    b1, d1 : ndarray, shape (3,)
+        As printed (6 decimals, not normalised).
+    phi, eta : ndarray, shape (6,)
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.shoulder.geometry import thesis_kinematic_solutions
+    >>> thesis_kinematic_solutions()[0].b1.tolist()
+    [0.596453, 0.415912, -0.686484]
+    """
 
     name: str
     b1: NDArray
@@ -547,9 +631,27 @@ class ThesisKinematicSolution:
 class ThesisStaticSolution:
     """A static-synthesis solution as the thesis prints it (§4.5); angles for j = 2..5 (rad).
 
-    ``ratios`` are ``(R_n1, R_n2, R_n5, R_n6)``; ``rho`` the printed link arcs (rad); ``cones`` the printed cone
-    angles ``(rho_D2, rho_G, rho_H, rho_J, rho_K, rho_L)`` (rad), with solution 3's ``rho_L`` as printed (a typo:
-    see :func:`rehabkit.mechanisms.shoulder.gears.cone_angles_from_ratios`).
+    Attributes
+    ----------
+    name : str
+    b1, d1 : ndarray, shape (3,)
+        As printed.
+    psi, alpha, theta_a, theta_c, theta_e : ndarray, shape (4,)
+        The arm and gear angles for j = 2..5 (rad).
+    ratios : ndarray, shape (4,)
+        ``(R_n1, R_n2, R_n5, R_n6)``.
+    rho : ndarray, shape (3,)
+        The printed link arcs (rad).
+    cones : ndarray, shape (6,)
+        The printed cone angles ``(rho_D2, rho_G, rho_H, rho_J, rho_K, rho_L)`` (rad), with solution 3's ``rho_L``
+        as printed (a typo for 24.505851 deg: ``docs/deviations.md`` S7).
+
+    Examples
+    --------
+    >>> import math
+    >>> from rehabkit.mechanisms.shoulder.geometry import thesis_static_solutions
+    >>> round(math.degrees(thesis_static_solutions()[2].cones[-1]), 6)
+    4.505851
     """
 
     name: str
@@ -567,7 +669,18 @@ class ThesisStaticSolution:
 
 @cache
 def thesis_kinematic_solutions() -> tuple[ThesisKinematicSolution, ...]:
-    """The three kinematic-synthesis solutions of §3.3.2 as printed (spec §6.6)."""
+    """The three kinematic-synthesis solutions of §3.3.2 as printed.
+
+    Returns
+    -------
+    tuple of ThesisKinematicSolution
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.shoulder.geometry import thesis_kinematic_solutions
+    >>> [s.name for s in thesis_kinematic_solutions()]
+    ['solution 1', 'solution 2', 'solution 3']
+    """
     return tuple(
         ThesisKinematicSolution(
             name=s["name"],
@@ -582,7 +695,18 @@ def thesis_kinematic_solutions() -> tuple[ThesisKinematicSolution, ...]:
 
 @cache
 def thesis_static_solutions() -> tuple[ThesisStaticSolution, ...]:
-    """The four static-synthesis solutions of §4.5 as printed (spec §8.6)."""
+    """The four static-synthesis solutions of §4.5 as printed.
+
+    Returns
+    -------
+    tuple of ThesisStaticSolution
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.shoulder.geometry import thesis_static_solutions
+    >>> thesis_static_solutions()[3].ratios.tolist()
+    [1.0, 1.0, 1.0, 1.0]
+    """
     return tuple(
         ThesisStaticSolution(
             name=s["name"],

@@ -1,17 +1,18 @@
-"""Position analysis of the spherical 3R chain, shoulder thesis chapter 2 (spec ``shoulder.md`` §2).
+"""Position analysis of the spherical 3R chain, shoulder thesis §2.2 (validation: ``docs/shoulder.md``).
 
 Joint rotations act about the *home* axes and compose as ``[R_{phi,a0}][R_{eta,b1}][R_{mu,d1}]`` (§2.2), so at
 position j
 
 * ``b_j = R_{phi,a0} b1``, eq. (2.2.14) / (3.3.2);
-* ``d_j = R_{phi,a0} R_{eta,b1} d1``, eq. (2.2.15) ("model B", spec §6.3);
+* ``d_j = R_{phi,a0} R_{eta,b1} d1``, eq. (2.2.15) ("model B" of the synthesis, :mod:`.synthesis`);
 * ``e_j = R_{phi,a0} R_{eta,b1} R_{mu,d1} e1``, eq. (2.2.22).
 
 The arm direction is also written ``e = [R_{psi,z}][R_{alpha,y}] e1`` (2.2.5): ``psi`` about the fixed z axis,
 ``alpha`` about the fixed y axis. The thesis's two-loop model (2.2.12)-(2.2.27) is equivalent to the orientation
-equation ``R_{phi,a0} R_{eta,b1} R_{mu,d1} = R_z(psi) R_y(alpha)`` (spec §2.4): the arm's spin is the "no-twist"
-one of ``R_z R_y``. :func:`solve_inverse_kinematics` solves it in closed form (Paden-Kahan subproblems 2 and 1);
-the thesis does not say how it solved it (it used Mathematica) and prints no example.
+equation ``R_{phi,a0} R_{eta,b1} R_{mu,d1} = R_z(psi) R_y(alpha)`` (loop 1 carries d1, loop 2 then e1): the
+arm's spin is the "no-twist" one of ``R_z R_y``. :func:`solve_inverse_kinematics` solves it in closed form
+(Paden-Kahan subproblems 2 and 1); the thesis does not say how it solved it (it used Mathematica) and prints no
+example (``docs/shoulder.md`` has worked ones).
 """
 
 from __future__ import annotations
@@ -46,13 +47,52 @@ _DEGENERATE = 1e-12
 
 
 def rotation(angle: ArrayLike, axis: ArrayLike) -> NDArray:
-    """``[R_{angle,axis}]``, the Phi matrix (3.2.13) with the axis normalised (as Mathematica's ``RotationMatrix``)."""
+    """``[R_{angle,axis}]``, the Phi matrix (3.2.13) with the axis normalised (as Mathematica's ``RotationMatrix``).
+
+    Parameters
+    ----------
+    angle : array_like
+        Rotation angle(s) (rad), right-hand rule.
+    axis : array_like, shape (..., 3)
+        Axis direction(s), any non-zero length; broadcast against ``angle``.
+
+    Returns
+    -------
+    ndarray, shape (..., 3, 3)
+
+    Raises
+    ------
+    ValueError
+        The axis is zero or not finite.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.kinematics import rotation
+    >>> np.round(rotation(np.pi / 2, [0.0, 0.0, 2.0]) @ [1.0, 0.0, 0.0], 12).tolist()
+    [0.0, 1.0, 0.0]
+    """
     return axis_angle_matrix(angle, axis, normalize=True)
 
 
 @dataclass(frozen=True, eq=False)
 class ChainPositions:
-    """Directions of the moving axes and of the arm at one or more positions (arrays ``(..., 3)``)."""
+    """Directions of the moving axes and of the arm at one or more positions, eqs. (2.2.14)-(2.2.22).
+
+    Attributes
+    ----------
+    b, d : ndarray, shape (..., 3)
+        The axes ``b_j = R_phi b1`` and ``d_j = R_phi R_eta d1``.
+    e : ndarray, shape (..., 3)
+        The arm direction ``e_j = R_phi R_eta R_mu e1``.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+    >>> from rehabkit.mechanisms.shoulder.kinematics import chain_positions
+    >>> chain_positions(load_shoulder("thesis-static-4"), [0.0, 0.1], [0.0, 0.2]).e.shape
+    (2, 3)
+    """
 
     b: NDArray
     d: NDArray
@@ -64,7 +104,28 @@ def _mv(m: NDArray, v: NDArray) -> NDArray:
 
 
 def chain_positions(geometry: ShoulderGeometry, phi: ArrayLike, eta: ArrayLike, mu: ArrayLike = 0.0) -> ChainPositions:
-    """``b_j``, ``d_j``, ``e_j`` for joint angles ``(phi, eta, mu)`` (rad, broadcast), eqs. (2.2.14)-(2.2.22)."""
+    """``b_j``, ``d_j``, ``e_j`` for joint angles ``(phi, eta, mu)``, eqs. (2.2.14)-(2.2.22).
+
+    Parameters
+    ----------
+    geometry : ShoulderGeometry
+    phi, eta, mu : array_like
+        Joint angles (rad) about a0, b and d; broadcast against each other.
+
+    Returns
+    -------
+    ChainPositions
+        Arrays of shape ``broadcast(phi, eta, mu).shape + (3,)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+    >>> from rehabkit.mechanisms.shoulder.kinematics import chain_positions
+    >>> pos = chain_positions(load_shoulder("thesis-static-4"), 0.1, 0.2, 0.3)
+    >>> np.round(pos.e, 6).tolist()
+    [0.257707, 0.049606, -0.964949]
+    """
     phi, eta, mu = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (phi, eta, mu)))
     r_phi = rotation(phi, np.broadcast_to(geometry.a0, phi.shape + (3,)))
     r_phi_eta = r_phi @ rotation(eta, np.broadcast_to(geometry.b1, eta.shape + (3,)))
@@ -73,17 +134,74 @@ def chain_positions(geometry: ShoulderGeometry, phi: ArrayLike, eta: ArrayLike, 
 
 
 def arm_direction(geometry: ShoulderGeometry, phi: ArrayLike, eta: ArrayLike, mu: ArrayLike) -> NDArray:
-    """The arm direction ``e = R_{phi,a0} R_{eta,b1} R_{mu,d1} e1``, eq. (2.2.22)."""
+    """The arm direction ``e = R_{phi,a0} R_{eta,b1} R_{mu,d1} e1``, eq. (2.2.22).
+
+    Parameters
+    ----------
+    geometry : ShoulderGeometry
+    phi, eta, mu : array_like
+        Joint angles (rad), broadcast.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        Unit vectors.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+    >>> from rehabkit.mechanisms.shoulder.kinematics import arm_direction
+    >>> g = load_shoulder("thesis-static-4")
+    >>> np.round(arm_direction(g, 0.162831, 0.284953, 0.485785), 5).tolist()
+    [0.42847, 0.13254, -0.89378]
+    """
     return chain_positions(geometry, phi, eta, mu).e
 
 
 def arm_rotation(psi: ArrayLike, alpha: ArrayLike) -> NDArray:
-    """``[R_{psi,z}][R_{alpha,y}]``, the arm's orientation in terms of its direction angles, eq. (2.2.5)."""
+    """``[R_{psi,z}][R_{alpha,y}]``, the arm's orientation in terms of its direction angles, eq. (2.2.5).
+
+    Parameters
+    ----------
+    psi, alpha : array_like
+        Rotation about the fixed z axis and about the fixed y axis (rad), broadcast; alpha is applied first.
+
+    Returns
+    -------
+    ndarray, shape (..., 3, 3)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.kinematics import arm_rotation
+    >>> np.allclose(arm_rotation(0.0, 0.0), np.eye(3))
+    True
+    """
     return rot_z(psi) @ rot_y(alpha)
 
 
 def arm_direction_from_angles(psi: ArrayLike, alpha: ArrayLike, e1: ArrayLike = E1) -> NDArray:
-    """``e = [R_{psi,z}][R_{alpha,y}] e1``, eq. (2.2.5) / (4.3.3)."""
+    """``e = [R_{psi,z}][R_{alpha,y}] e1``, eq. (2.2.5) / (4.3.3).
+
+    Parameters
+    ----------
+    psi, alpha : array_like
+        Arm direction angles (rad), broadcast.
+    e1 : array_like, shape (3,)
+        The home arm direction; default the thesis's ``e_11``.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.kinematics import arm_direction_from_angles
+    >>> np.round(arm_direction_from_angles(0.0, np.radians(-2.0)), 5).tolist()  # alpha = -2 deg: straight down
+    [0.0, 0.0, -1.0]
+    """
     return _mv(arm_rotation(psi, alpha), np.asarray(e1, dtype=float))
 
 
@@ -98,15 +216,41 @@ def arm_angles_from_direction(e: ArrayLike, e1: ArrayLike = E1, branch: int = 1)
     ``R_y(alpha) e1`` keeps its y component and turns in the x-z plane: with ``e1 = (r sin d, e1_y, r cos d)`` the
     z component gives ``alpha = -d +- arccos(e_z / r)``, and then ``psi`` turns ``R_y(alpha) e1`` into ``e`` about
     z. Branch 1 takes ``+``: for the thesis's ``e1 = R_y(182 deg) k`` it is ``alpha = arccos(e_z) - 182 deg``,
-    ``psi = atan2(e_y, e_x)`` (spec §2.4); branch 2 takes ``-``.
+    ``psi = atan2(e_y, e_x)``; branch 2 takes ``-``.
 
     At the poles ``e_z = +-r`` (the arm along +-z for the thesis's e1, ``alpha = -2 deg`` or ``178 deg``) ``psi``
     is undefined; it is returned as the value the formula gives there.
 
+    Parameters
+    ----------
+    e : array_like, shape (..., 3)
+        Arm direction(s), any non-zero length.
+    e1 : array_like, shape (3,)
+        The home arm direction; default the thesis's ``e_11``.
+    branch : {1, 2}
+        Which of the two solutions.
+
+    Returns
+    -------
+    ndarray, shape (..., 2)
+        ``(psi, alpha)`` (rad).
+
     Raises
     ------
+    InvalidParameterError
+        ``branch`` is not 1 or 2.
     UnreachablePoseError
         ``|e_z| > r``: no rotation ``R_z R_y`` carries ``e1`` to ``e`` (possible only when ``e1_y != 0``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.geometry import PRECISION_POINTS
+    >>> from rehabkit.mechanisms.shoulder.kinematics import arm_angles_from_direction
+    >>> np.round(arm_angles_from_direction(PRECISION_POINTS[1]), 5).tolist()  # the abduction point e_12
+    [-1.53589, -1.6057]
+    >>> np.round(arm_angles_from_direction(PRECISION_POINTS[1], branch=2), 5).tolist()
+    [1.6057, 1.53589]
     """
     if branch not in (1, 2):
         raise InvalidParameterError(f"arm-angle branch must be 1 or 2, got {branch!r}")
@@ -141,7 +285,23 @@ def home_assembly(geometry: ShoulderGeometry) -> int:
 
     The inverse kinematics has two branches; along a path that avoids their meeting points (where ``d_j`` lies in
     the plane of ``a0`` and ``b_j``) each keeps this sign, so the home sign selects the branch reached by
-    continuation from ``phi = eta = mu = 0`` (spec §10.2, V8).
+    continuation from ``phi = eta = mu = 0`` (the branch of the worked examples in ``docs/shoulder.md``).
+
+    Parameters
+    ----------
+    geometry : ShoulderGeometry
+
+    Returns
+    -------
+    int
+        +1 or -1.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+    >>> from rehabkit.mechanisms.shoulder.kinematics import home_assembly
+    >>> home_assembly(load_shoulder("thesis-static-4"))
+    1
     """
     return 1 if float(geometry.d1 @ np.cross(geometry.a0, geometry.b1)) >= 0.0 else -1
 
@@ -155,10 +315,30 @@ def inverse_kinematics_branches(geometry: ShoulderGeometry, psi: float, alpha: f
     ``sigma = +-1`` (the keys of the result). Then ``eta`` turns ``d1`` into ``z`` about ``b1``, ``phi`` turns ``z``
     into ``y`` about ``a0``, and ``mu`` follows from ``R_{mu,d1} = R_{eta,b1}^T R_{phi,a0}^T R_z R_y``.
 
+    Parameters
+    ----------
+    geometry : ShoulderGeometry
+    psi, alpha : float
+        Arm direction angles (rad).
+
+    Returns
+    -------
+    dict of int to ndarray
+        ``{+1: (phi, eta, mu), -1: (phi, eta, mu)}`` (rad); the two coincide where ``g = 0``.
+
     Raises
     ------
     UnreachablePoseError
         ``g^2 < 0``: the circle of ``d_j`` directions reachable by the first two joints misses ``y``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+    >>> from rehabkit.mechanisms.shoulder.kinematics import inverse_kinematics_branches
+    >>> branches = inverse_kinematics_branches(load_shoulder("thesis-static-4"), 0.3, -0.5)
+    >>> {k: np.round(v, 6).tolist() for k, v in branches.items()}
+    {1: [0.162831, 0.284953, 0.485785], -1: [-2.978762, -3.100277, -2.655807]}
     """
     a, b, d = geometry.a0, geometry.b1, geometry.d1
     target = arm_rotation(psi, alpha)
@@ -191,7 +371,7 @@ def inverse_kinematics_branches(geometry: ShoulderGeometry, psi: float, alpha: f
 def solve_inverse_kinematics(
     geometry: ShoulderGeometry, psi: float, alpha: float, assembly: int | None = None
 ) -> NDArray:
-    """Joint angles ``(phi, eta, mu)`` (rad) that point the arm at ``(psi, alpha)``, thesis §2.2 (spec §2.4).
+    """Joint angles ``(phi, eta, mu)`` (rad) that point the arm at ``(psi, alpha)``, thesis §2.2.
 
     Parameters
     ----------
@@ -202,10 +382,25 @@ def solve_inverse_kinematics(
         The branch (see :func:`inverse_kinematics_branches`); default :func:`home_assembly`, the branch that
         continuation from the home pose follows.
 
+    Returns
+    -------
+    ndarray, shape (3,)
+        ``(phi, eta, mu)`` (rad).
+
     Raises
     ------
+    InvalidParameterError
+        ``assembly`` is not +1 or -1.
     UnreachablePoseError
         The arm angles are out of the geometry's reach.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+    >>> from rehabkit.mechanisms.shoulder.kinematics import solve_inverse_kinematics
+    >>> np.round(solve_inverse_kinematics(load_shoulder("thesis-static-4"), 0.3, -0.5), 6).tolist()
+    [0.162831, 0.284953, 0.485785]
     """
     branch = home_assembly(geometry) if assembly is None else assembly
     if branch not in (1, -1):
@@ -218,6 +413,27 @@ def link3_angle_to_reach(geometry: ShoulderGeometry, phi: float, eta: float, e: 
 
     This exists when ``d_j . e = d1 . e1`` (the design equation (3.3.1)); otherwise the angle between the two
     projections onto the plane normal to ``d_j`` is returned.
+
+    Parameters
+    ----------
+    geometry : ShoulderGeometry
+    phi, eta : float
+        The first two joint angles (rad).
+    e : array_like, shape (3,)
+        The arm direction to reach.
+
+    Returns
+    -------
+    float
+        ``mu`` (rad), in (-pi, pi].
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+    >>> from rehabkit.mechanisms.shoulder.kinematics import arm_direction, link3_angle_to_reach
+    >>> g = load_shoulder("thesis-static-4")
+    >>> round(link3_angle_to_reach(g, 0.1, 0.2, arm_direction(g, 0.1, 0.2, 0.3)), 12)
+    0.3
     """
     pos = chain_positions(geometry, phi, eta, 0.0)
     dj = pos.d / np.linalg.norm(pos.d)
@@ -232,6 +448,29 @@ def loop_closure_residuals(
     Loop 1: ``R0 + R1 + R2 - R4 = 0`` with ``R0 = a0``, ``R1 = R_phi (b1 - a0)``, ``R2 = R_phi R_eta (d1 - b1)``,
     ``R4 = R_z R_y d1``. Loop 2: ``R4 + R3 - R5 = 0`` with ``R3 = R_phi R_eta R_mu (e1 - d1)``,
     ``R5 = R_z R_y e1``. Both vanish at a solution of the inverse kinematics.
+
+    Parameters
+    ----------
+    geometry : ShoulderGeometry
+    phi, eta, mu : float
+        Joint angles (rad).
+    psi, alpha : float
+        Arm direction angles (rad).
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        The two loop residuals, shape (3,) each.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+    >>> from rehabkit.mechanisms.shoulder.kinematics import loop_closure_residuals, solve_inverse_kinematics
+    >>> g = load_shoulder("thesis-static-1")
+    >>> q = solve_inverse_kinematics(g, 0.3, -0.5)
+    >>> [bool(np.abs(r).max() < 1e-12) for r in loop_closure_residuals(g, *q, 0.3, -0.5)]
+    [True, True]
     """
     a0, b1, d1, e1 = geometry.a0, geometry.b1, geometry.d1, geometry.e1
     r_phi = rotation(phi, a0)

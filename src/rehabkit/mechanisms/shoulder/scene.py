@@ -8,7 +8,7 @@ the arm point e_j); the arm (the virtual link 4) is the segment from the centre 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -17,13 +17,38 @@ from rehabkit.errors import InvalidParameterError
 from rehabkit.mechanisms.shoulder.geometry import PRECISION_POINT_LABELS, PRECISION_POINTS, ShoulderGeometry
 from rehabkit.mechanisms.shoulder.kinematics import chain_positions
 
-__all__ = ["SceneFrame", "MechanismScene", "great_circle_arc", "mechanism_scene", "scene_from_angles"]
+__all__ = [
+    "SceneFrame",
+    "MechanismScene",
+    "SolvedMechanism",
+    "great_circle_arc",
+    "mechanism_scene",
+    "scene_from_angles",
+]
 
 
 def great_circle_arc(u: ArrayLike, v: ArrayLike, n_points: int = 33) -> NDArray:
     """``(n_points, 3)`` points on the unit sphere along the shorter great circle from ``u`` to ``v`` (slerp).
 
     For antipodal ``u, v`` any half great circle is shortest; the one through a direction normal to ``u`` is taken.
+
+    Parameters
+    ----------
+    u, v : array_like, shape (3,)
+        The ends (any non-zero length).
+    n_points : int
+        Points on the arc, ends included.
+
+    Returns
+    -------
+    ndarray, shape (n_points, 3)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.scene import great_circle_arc
+    >>> np.round(great_circle_arc([1, 0, 0], [0, 2, 0], 3), 6).tolist()
+    [[1.0, 0.0, 0.0], [0.707107, 0.707107, 0.0], [0.0, 1.0, 0.0]]
     """
     u = np.asarray(u, dtype=float)
     v = np.asarray(v, dtype=float)
@@ -42,7 +67,28 @@ def great_circle_arc(u: ArrayLike, v: ArrayLike, n_points: int = 33) -> NDArray:
 
 @dataclass(frozen=True, eq=False)
 class SceneFrame:
-    """One configuration: unit axes, arm direction, and the three link arcs (each ``(n_points, 3)``)."""
+    """One configuration: unit axes, arm direction, and the three link arcs (each ``(n_points, 3)``).
+
+    Attributes
+    ----------
+    label : str
+    angles : ndarray, shape (3,)
+        ``(phi, eta, mu)`` (rad).
+    a0, b, d, e : ndarray, shape (3,)
+        The axes and the arm direction at this configuration.
+    link_arcs : tuple of ndarray
+        Links 1, 2, 3 as great-circle polylines: a0 to b, b to d, d to e.
+    target : ndarray, shape (3,), optional
+        The direction the arm should reach here (a precision point).
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+    >>> from rehabkit.mechanisms.shoulder.scene import scene_from_angles
+    >>> frame = scene_from_angles(load_shoulder("thesis-static-4"), [[0.1, 0.2, 0.3]], n_points=5).frames[0]
+    >>> frame.label, [arc.shape for arc in frame.link_arcs]
+    ('configuration 1', [(5, 3), (5, 3), (5, 3)])
+    """
 
     label: str
     angles: NDArray
@@ -54,7 +100,12 @@ class SceneFrame:
     target: NDArray | None = None
 
     def as_dict(self) -> dict[str, Any]:
-        """JSON-ready values."""
+        """JSON-ready values: the attributes, angles in degrees (``angles_deg``).
+
+        Returns
+        -------
+        dict
+        """
         return {
             "label": self.label,
             "angles_deg": np.degrees(self.angles).tolist(),
@@ -69,15 +120,57 @@ class SceneFrame:
 
 @dataclass(frozen=True, eq=False)
 class MechanismScene:
-    """The centre O, the sphere radius (1: the unit-sphere model) and one frame per configuration."""
+    """The centre O, the sphere radius (1: the unit-sphere model) and one frame per configuration.
+
+    Attributes
+    ----------
+    centre : ndarray, shape (3,)
+    radius : float
+    frames : list of SceneFrame
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+    >>> from rehabkit.mechanisms.shoulder.scene import scene_from_angles
+    >>> scene = scene_from_angles(load_shoulder("thesis-static-4"), [[0.0, 0.0, 0.0], [0.1, 0.2, 0.3]])
+    >>> scene.radius, len(scene.frames), sorted(scene.as_dict())
+    (1.0, 2, ['centre', 'frames', 'radius'])
+    """
 
     centre: NDArray
     radius: float
     frames: list[SceneFrame]
 
     def as_dict(self) -> dict[str, Any]:
-        """JSON-ready values."""
+        """JSON-ready values: ``centre``, ``radius`` and ``frames`` (each :meth:`SceneFrame.as_dict`).
+
+        Returns
+        -------
+        dict
+        """
         return {"centre": self.centre.tolist(), "radius": self.radius, "frames": [f.as_dict() for f in self.frames]}
+
+
+class SolvedMechanism(Protocol):
+    """What :func:`mechanism_scene` reads of a synthesis solution (a kinematic or a static one).
+
+    Attributes
+    ----------
+    geometry : ShoulderGeometry
+        The mechanism.
+    phi, eta, mu : ndarray, shape (n,)
+        Its joint angles (rad) at the n precision points.
+    precision_points : ndarray, shape (n, 3)
+    """
+
+    @property
+    def geometry(self) -> ShoulderGeometry:
+        """The mechanism."""
+
+    phi: NDArray
+    eta: NDArray
+    mu: NDArray
+    precision_points: NDArray
 
 
 def scene_from_angles(
@@ -91,6 +184,34 @@ def scene_from_angles(
 
     ``targets`` (m, 3), if given, are the directions the arm should reach (e.g. the precision points), stored with
     each frame for drawing next to the arm.
+
+    Parameters
+    ----------
+    geometry : ShoulderGeometry
+    angles : array_like, shape (m, 3)
+        Joint angles (rad).
+    labels : list of str, optional
+        One per configuration; default "configuration 1", ...
+    targets : array_like, shape (m, 3), optional
+    n_points : int
+        Points per link arc (at least 2).
+
+    Returns
+    -------
+    MechanismScene
+
+    Raises
+    ------
+    InvalidParameterError
+        ``angles`` is not (m, 3), or ``n_points < 2``.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+    >>> from rehabkit.mechanisms.shoulder.scene import scene_from_angles
+    >>> scene = scene_from_angles(load_shoulder("thesis-static-4"), [[0.1, 0.2, 0.3]], labels=["a pose"])
+    >>> scene.frames[0].label
+    'a pose'
     """
     q = np.atleast_2d(np.asarray(angles, dtype=float))
     if q.ndim != 2 or q.shape[1] != 3:
@@ -121,12 +242,30 @@ def scene_from_angles(
     return MechanismScene(centre=np.zeros(3), radius=1.0, frames=frames)
 
 
-def mechanism_scene(solution: Any, n_points: int = 33) -> MechanismScene:
+def mechanism_scene(solution: SolvedMechanism, n_points: int = 33) -> MechanismScene:
     """Frames of a synthesis solution at each of its precision points (a kinematic or static solution).
 
-    ``solution`` needs ``geometry``, ``phi``, ``eta``, ``mu`` (per precision point) and ``precision_points``, as
-    :class:`~rehabkit.mechanisms.shoulder.synthesis.KinematicSolution` and
-    :class:`~rehabkit.mechanisms.shoulder.static_synthesis.StaticSolution` have.
+    Parameters
+    ----------
+    solution : SolvedMechanism
+        Needs ``geometry``, ``phi``, ``eta``, ``mu`` (per precision point) and ``precision_points``, as
+        :class:`~rehabkit.mechanisms.shoulder.synthesis.KinematicSolution` and
+        :class:`~rehabkit.mechanisms.shoulder.static_synthesis.StaticSolution` have.
+    n_points : int
+        Points per link arc.
+
+    Returns
+    -------
+    MechanismScene
+        One frame per precision point, labelled ``e_1j (label)`` for the thesis's points.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.shoulder.scene import mechanism_scene
+    >>> from rehabkit.mechanisms.shoulder.synthesis import synthesize_kinematic
+    >>> scene = mechanism_scene(synthesize_kinematic(seed=2, n_solutions=1)[0])
+    >>> [frame.label for frame in scene.frames][:2]
+    ['e_11 (initial position)', 'e_12 (abduction)']
     """
     pts = np.asarray(solution.precision_points, dtype=float)
     n = pts.shape[0]

@@ -1,4 +1,4 @@
-"""Static synthesis by virtual work, shoulder thesis §4.4-4.5 (spec ``shoulder.md`` §8), as printed and corrected.
+"""Static synthesis by virtual work, shoulder thesis §4.4-4.5, as printed and corrected (``docs/shoulder.md``).
 
 **The thesis's formulation** (``formulation="thesis"``) adds the virtual-work equations of chapter 4 to the design
 equations of the kinematic synthesis and minimises (4.4.52)-(4.4.58)
@@ -9,10 +9,11 @@ over 30 unknowns ``b1, d1, psi_1j, alpha_1j, theta_A1j, theta_C1j, theta_E1j`` (
 ``R_n1, R_n2, R_n5, R_n6`` (with ``R_n3 = R_n1``, ``R_n4 = R_n2``), with the joint angles from the gears
 (4.3.33)-(4.3.35), design equations for j = 2..5, and f4..f6 ``= sum_j (tau_X - k.Q)^2`` for the loaded positions
 j = 2, 3, 4, ``tau_X = 0.01 N m``, ``W = (0, 0, +m g)`` and ``r_m = s l e1`` (4.5.1) as its tables use them
-(spec §8.5, V12). Nothing ties ``psi_1j, alpha_1j`` to the precision points: the load term
+(§4.5; ``docs/deviations.md`` S5). Nothing ties ``psi_1j, alpha_1j`` to the precision points: the load term
 ``Q_G = W_z s l sin(alpha + 2 deg)`` vanishes for ``alpha = -2 deg``, the arm hanging straight down (or 178 deg,
-straight up), and that is where every reported solution sits (V10) and where a solver goes (deviation S4): the
-0.01 N m "requirement" is met trivially. ``theta_E1j``, ``psi_15`` and ``alpha_15`` enter no term (spec §8.4).
+straight up), and that is where every reported solution sits and where a solver goes (S4; the tables of
+``docs/shoulder.md``): the 0.01 N m "requirement" is met trivially. ``theta_E1j``, ``psi_15`` and ``alpha_15`` enter
+no term of (4.4.52)-(4.4.58).
 
 **The corrected formulation** (``formulation="corrected"``, the default):
 
@@ -34,6 +35,7 @@ straight up), and that is where every reported solution sits (V10) and where a s
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -103,9 +105,26 @@ _HALF_PI = 0.5 * math.pi
 class StaticObjectiveTerms:
     """The parts f1..f9 of the thesis's static objective (4.4.52)-(4.5.5) and what they are made of.
 
-    ``design`` are the design residuals for j = 2..5, ``torques`` the holding torques ``k.Q`` at the loaded
-    positions (rows j = 2, 3, 4; columns A, C, E) in the thesis's units (``s`` N m, spec §8.2), ``arm`` the arm
-    directions ``R_z(psi_j) R_y(alpha_j) e1`` at the loaded positions.
+    Attributes
+    ----------
+    f : dict of str to float
+        ``"f1"`` ... ``"f6"`` (and ``"f7"`` ... ``"f9"`` with the right-angle terms).
+    design : ndarray, shape (4,)
+        The design residuals for j = 2..5.
+    torques : ndarray, shape (3, 3)
+        The holding torques ``-k.Q`` at the loaded positions (rows j = 2, 3, 4; columns A, C, E) in the thesis's
+        units (``s`` N m, §4.4).
+    arm : ndarray, shape (3, 3)
+        The arm directions ``R_z(psi_j) R_y(alpha_j) e1`` at the loaded positions.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.geometry import thesis_static_solutions
+    >>> from rehabkit.mechanisms.shoulder.static_synthesis import thesis_static_objective
+    >>> terms = thesis_static_objective(thesis_static_solutions()[0])
+    >>> np.round(np.abs(terms.arm), 4).tolist()  # the arm hangs straight down at every loaded position (S4)
+    [[0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 0.0, 1.0]]
     """
 
     f: dict[str, float]
@@ -244,14 +263,38 @@ def thesis_static_objective(
         A solution as printed (§4.5), or the 30 unknowns in the thesis's order.
     model : {"B", "A"}
         Displacement of the d axis (see :mod:`.synthesis`).
+    right_angle_links : bool
+        Add f7..f9, the 90 deg links of the thesis's solution 4 (4.5.2)-(4.5.5).
+    a0, precision_points : array_like
+        The ground axis and the precision points (the first five are used, §4.4); default the thesis's.
     load : LoadCase, optional
-        Default :meth:`LoadCase.thesis` (``W = +m g k``, ``r_m = s l e1``), which reproduces the thesis (V12).
+        Default :meth:`LoadCase.thesis` (``W = +m g k``, ``r_m = s l e1``), which reproduces the thesis
+        (``docs/shoulder.md``).
     motor_torque : float
         The imposed actuator torque ``T`` (thesis units).
+
+    Returns
+    -------
+    StaticObjectiveTerms
+
+    Raises
+    ------
+    InvalidParameterError
+        Not 30 unknowns, or an unknown model.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.shoulder.geometry import thesis_static_solutions
+    >>> from rehabkit.mechanisms.shoulder.static_synthesis import thesis_static_objective
+    >>> terms = thesis_static_objective(thesis_static_solutions()[0])
+    >>> round(terms.f["f1"], 3), terms.f["f4"] < 1e-3  # the design equations fail; the torques "hold"
+    (1.826, True)
     """
     x = _thesis_x(solution) if isinstance(solution, ThesisStaticSolution) else np.asarray(solution, dtype=float)
     if x.shape != (30,):
         raise InvalidParameterError(f"the thesis's static synthesis has 30 unknowns, got shape {x.shape}")
+    if str(model).upper() not in ("A", "B"):
+        raise InvalidParameterError(f"displacement model must be 'A' or 'B', got {model!r}")
     data = _thesis_data(a0, precision_points, str(model).upper(), right_angle_links, load, motor_torque)
     design, bn, dn, tq, extra, torques, arm = _thesis_parts(x, data)
     f = {
@@ -304,6 +347,14 @@ class StaticSolution:
     arm_directions : ndarray, shape (n, 3)
         ``R_z(psi_j) R_y(alpha_j) e1``; for the thesis formulation (0, 0, -1) at the loaded positions.
     precision_points, a0 : ndarray
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.static_synthesis import synthesize_static
+    >>> sol = synthesize_static(seed=0, n_starts=1)[0]
+    >>> sol.loaded, round(float(np.max(np.abs(sol.holding_torques))), 2)  # the bound at e_12: 37.88 N m
+    ((2, 4, 7), 37.88)
     """
 
     formulation: str
@@ -330,12 +381,21 @@ class StaticSolution:
 
     @property
     def geometry(self) -> ShoulderGeometry:
-        """The mechanism as a :class:`ShoulderGeometry`, with its gear ratios (if it has any)."""
+        """The mechanism as a :class:`ShoulderGeometry`, with its gear ratios (if it has any): ready for
+        :meth:`~rehabkit.mechanisms.shoulder.geometry.ShoulderGeometry.to_toml`."""
         return ShoulderGeometry(b1=self.b1, d1=self.d1, a0=self.a0, e1=self.precision_points[0], name="synthesised",
                                 ratios=self.ratios)  # fmt: skip
 
     def as_dict(self) -> dict[str, Any]:
-        """JSON-ready values with units in the keys."""
+        """JSON-ready values with units in the keys.
+
+        Returns
+        -------
+        dict
+            ``formulation``, ``objective``, ``b1``, ``d1``, ``phi_deg``, ``eta_deg``, ``mu_deg``, ``psi_deg``,
+            ``alpha_deg``, ``arcs_deg``, ``ratios``, ``cones_deg``, ``loaded``, ``holding_torques_N_m``,
+            ``spur_reductions``.
+        """
         out = {
             "formulation": self.formulation,
             "objective": float(self.objective),
@@ -358,7 +418,23 @@ class StaticSolution:
 
 @dataclass(frozen=True, eq=False)
 class StaticSynthesisResult:
-    """Solutions of a multi-start static synthesis; iterating, indexing and ``len`` act on :attr:`solutions`."""
+    """Solutions of a multi-start static synthesis; iterating, indexing and ``len`` act on :attr:`solutions`.
+
+    Attributes
+    ----------
+    solutions : list of StaticSolution
+    formulation : str
+    n_starts : int
+    best_objective : float
+    seed : int
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.shoulder.static_synthesis import synthesize_static
+    >>> result = synthesize_static(seed=0, n_starts=1)
+    >>> len(result), result.formulation
+    (1, 'corrected')
+    """
 
     solutions: list[StaticSolution]
     formulation: str
@@ -369,7 +445,7 @@ class StaticSynthesisResult:
     def __len__(self) -> int:
         return len(self.solutions)
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[StaticSolution]:
         return iter(self.solutions)
 
     def __getitem__(self, index: int) -> StaticSolution:
@@ -528,7 +604,7 @@ def _corrected_model(x: NDArray, data: _CorrectedData):
     bu, du = unit(bj[rows]), unit(dj[rows])
     an = data.a0 / np.linalg.norm(data.a0)
     w = data.weight
-    # joint torques tau_q = -W^T L de/dq, then tau_gear = M^-T tau_q (spec §7.5)
+    # joint torques tau_q = -W^T L de/dq, then tau_gear = M^-T tau_q (statics.holding_torques)
     t_phi = -data.lever * np.cross(an, e) @ w
     t_eta = -data.lever * np.cross(bu, e) @ w
     t_mu = -data.lever * np.cross(du, e) @ w
@@ -732,12 +808,25 @@ def synthesize_static(
     max_iterations : int
         SLSQP iterations of the corrected formulation.
 
+    Returns
+    -------
+    StaticSynthesisResult
+        The solutions that converged (and, for the corrected formulation, keep their arcs within the limits).
+
     Raises
     ------
     InvalidParameterError
         Bad axis, precision points, formulation, loaded positions or limits.
     SynthesisConvergenceError
         No start converged; carries the best objective reached.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.static_synthesis import synthesize_static
+    >>> sol = synthesize_static(seed=0, n_starts=1)[0]
+    >>> np.round(sol.spur_reductions).tolist()  # 37.88 N m over the motors' 0.01 N m, at each gear
+    [3788.0, 3788.0, 3788.0]
     """
     a0 = np.array(check_unit_axis("a0", a0), dtype=float)
     pts = np.array(check_precision_points(precision_points), dtype=float)

@@ -1,6 +1,6 @@
-"""Kinematic synthesis by displacement matrices, shoulder thesis §3.1-3.3 (spec ``shoulder.md`` §6).
+"""Kinematic synthesis by displacement matrices, shoulder thesis §3.1-3.3 (validation: ``docs/shoulder.md``).
 
-Rigid-body guidance of the arm point through n precision points ``e_1j`` (the seven of §6.2 by default) with
+Rigid-body guidance of the arm point through n precision points ``e_1j`` (the seven of §3.3.1 by default) with
 the ground axis ``a0`` fixed. The design equations are (3.3.1)-(3.3.13):
 
 * ``(e_1j - d_1j)^T (e_1j - d_1j) = (e_1 - d_1)^T (e_1 - d_1)``, j = 2..n: link 3's arc stays constant;
@@ -8,14 +8,14 @@ the ground axis ``a0`` fixed. The design equations are (3.3.1)-(3.3.13):
 * ``(d_1j) = [E_1j](d_1)``: by default **model B**, the rigid motion of link 2,
   ``d_1j = R_{phi_1j,a0} R_{eta_1j,b1} d1``, which is what the position and velocity analyses (2.2.3), (2.3.29)
   use; ``model="A"`` is (3.3.11) taken literally, ``d_1j = R_{eta,b_1j} d1 + b_1j - R_{eta,b_1j} b1``, which is not
-  a rigid motion of link 2 (spec §6.3, deviation S1);
+  a rigid motion of link 2 (``docs/deviations.md`` S1);
 * ``b_1j^T b_1j = 1``, ``d_1j^T d_1j = 1`` (3.3.12)-(3.3.13).
 
 The objective is the thesis's ``FO = f1 + f2 + f3`` (3.3.15)-(3.3.18), the sum of the squared residuals of these
 equations, in the 2n + 4 unknowns ``b1, d1, phi_1j, eta_1j`` (18 for n = 7). The thesis calls the system
 over-determined (20 equations); under model B it is under-determined: every ``|b_1j| = |b1|`` and every
 ``|d_1j| = |d1|``, leaving 8 independent equations, so the exact solutions form a 10-dimensional family and a local
-solver's answer depends on its start (spec §6.4, deviation S3). :func:`synthesize_kinematic` therefore runs a
+solver's answer depends on its start (S3). :func:`synthesize_kinematic` therefore runs a
 compiled Levenberg-Marquardt solver (residuals and analytic Jacobian in :mod:`._synthesis_kernels`) from many
 seeded random starts and keeps the distinct solutions.
 
@@ -35,6 +35,7 @@ from the normalised values it reports.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -85,12 +86,28 @@ _DEFAULT_STARTS = 64
 class SynthesisConvergenceError(ConvergenceError):
     """No start of a synthesis reached the objective tolerance.
 
-    Attributes
+    Parameters
     ----------
+    message : str
+        One line: what did not converge, the best objective and the limit.
     best_objective : float
         The smallest objective any start reached.
     n_starts : int
         How many starts were run.
+
+    Attributes
+    ----------
+    best_objective : float
+    n_starts : int
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.shoulder.synthesis import SynthesisConvergenceError, synthesize_kinematic
+    >>> try:
+    ...     synthesize_kinematic(seed=0, n_starts=3, max_iterations=1)
+    ... except SynthesisConvergenceError as exc:
+    ...     print(exc.n_starts, exc.best_objective > 1e-10)
+    3 True
     """
 
     def __init__(self, message: str, best_objective: float, n_starts: int) -> None:
@@ -111,6 +128,15 @@ class ObjectiveTerms:
         ``|e_1j - d_1j|^2 - |e_1 - d_1|^2`` for j = 2..n, the design equations (3.3.1).
     unit_b, unit_d : ndarray, shape (n,)
         ``|b_1j|^2 - 1`` and ``|d_1j|^2 - 1`` for j = 1..n, the unit-sphere equations (3.3.12)-(3.3.13).
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.shoulder.synthesis import kinematic_objective
+    >>> from rehabkit.mechanisms.shoulder.geometry import thesis_kinematic_solutions
+    >>> sol = thesis_kinematic_solutions()[0]  # as printed (it does not solve the equations, S2)
+    >>> terms = kinematic_objective(sol.b1, sol.d1, sol.phi, sol.eta)
+    >>> round(terms.total, 4), terms.residuals.shape
+    (0.682, (20,))
     """
 
     f1: float
@@ -193,6 +219,26 @@ def kinematic_objective(
         ``e_1j``; the first is the home arm direction ``e_1``.
     model : {"B", "A"}
         The displacement of ``d`` (see the module docstring).
+
+    Returns
+    -------
+    ObjectiveTerms
+        f1, f2, f3 and the residuals they sum.
+
+    Raises
+    ------
+    InvalidParameterError
+        Angles of the wrong length, a non-zero angle at j = 1, or an unknown model.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.shoulder.synthesis import kinematic_objective
+    >>> from rehabkit.mechanisms.shoulder.geometry import thesis_kinematic_solutions
+    >>> sol = thesis_kinematic_solutions()[0]  # as printed (it does not solve the equations, S2)
+    >>> round(kinematic_objective(sol.b1, sol.d1, sol.phi, sol.eta).total, 4)  # FO, model B
+    0.682
+    >>> round(kinematic_objective(sol.b1, sol.d1, sol.phi, sol.eta, model="A").total, 3)  # (3.3.11) literally
+    1.578
     """
     pts = np.asarray(precision_points, dtype=float)
     n = pts.shape[0]
@@ -224,7 +270,37 @@ def _pack(b1, d1, phi, eta, n) -> NDArray:
 def kinematic_residuals(
     x: ArrayLike, a0: ArrayLike = A0, precision_points: ArrayLike = PRECISION_POINTS, model: str = "B"
 ) -> NDArray:
-    """The residual vector r (3n - 1) at ``x = (b1, d1, phi_12..1n, eta_12..1n)``: ``FO = r^T r`` (compiled)."""
+    """The residual vector r (3n - 1) at ``x = (b1, d1, phi_12..1n, eta_12..1n)``: ``FO = r^T r`` (compiled).
+
+    The compiled twin of ``kinematic_objective(...).residuals``, in the same order: design (j = 2..n), |b|^2 - 1
+    and |d|^2 - 1 (j = 1..n).
+
+    Parameters
+    ----------
+    x : array_like, shape (2n + 4,)
+    a0 : array_like, shape (3,)
+    precision_points : array_like, shape (n, 3)
+    model : {"B", "A"}
+
+    Returns
+    -------
+    ndarray, shape (3n - 1,)
+
+    Raises
+    ------
+    InvalidParameterError
+        An unknown model.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.synthesis import kinematic_residuals
+    >>> from rehabkit.mechanisms.shoulder.geometry import thesis_kinematic_solutions
+    >>> sol = thesis_kinematic_solutions()[0]  # as printed (it does not solve the equations, S2)
+    >>> r = kinematic_residuals(np.concatenate([sol.b1, sol.d1, sol.phi, sol.eta]))
+    >>> r.shape, round(float(r @ r), 4)
+    ((20,), 0.682)
+    """
     pts = np.ascontiguousarray(precision_points, dtype=float)
     n = pts.shape[0]
     x = np.ascontiguousarray(x, dtype=float)
@@ -237,7 +313,33 @@ def kinematic_residuals(
 def kinematic_jacobian(
     x: ArrayLike, a0: ArrayLike = A0, precision_points: ArrayLike = PRECISION_POINTS, model: str = "B"
 ) -> NDArray:
-    """The analytic Jacobian ``dr/dx`` (3n - 1, 2n + 4) of :func:`kinematic_residuals` (compiled)."""
+    """The analytic Jacobian ``dr/dx`` (3n - 1, 2n + 4) of :func:`kinematic_residuals` (compiled).
+
+    Parameters
+    ----------
+    x : array_like, shape (2n + 4,)
+    a0 : array_like, shape (3,)
+    precision_points : array_like, shape (n, 3)
+    model : {"B", "A"}
+
+    Returns
+    -------
+    ndarray, shape (3n - 1, 2n + 4)
+
+    Raises
+    ------
+    InvalidParameterError
+        An unknown model.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.synthesis import kinematic_jacobian
+    >>> from rehabkit.mechanisms.shoulder.geometry import thesis_kinematic_solutions
+    >>> sol = thesis_kinematic_solutions()[0]  # as printed (it does not solve the equations, S2)
+    >>> kinematic_jacobian(np.concatenate([sol.b1, sol.d1, sol.phi, sol.eta])).shape
+    (20, 18)
+    """
     pts = np.ascontiguousarray(precision_points, dtype=float)
     n = pts.shape[0]
     x = np.ascontiguousarray(x, dtype=float)
@@ -271,6 +373,14 @@ class KinematicSolution:
     precision_points : ndarray, shape (n, 3)
     model : str
         The displacement model, "B" (rigid, default) or "A" (literal 3.3.11).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.synthesis import synthesize_kinematic
+    >>> sol = synthesize_kinematic(seed=0, n_solutions=1)[0]
+    >>> bool(sol.objective < 1e-10), np.round(np.degrees(sol.arcs), 2).tolist()
+    (True, [63.01, 62.63, 72.33])
     """
 
     objective: float
@@ -286,15 +396,26 @@ class KinematicSolution:
 
     @property
     def geometry(self) -> ShoulderGeometry:
-        """The mechanism as a :class:`ShoulderGeometry` (home arm direction = first precision point)."""
+        """The mechanism as a :class:`ShoulderGeometry` (home arm direction = first precision point, no gears)."""
         return ShoulderGeometry(b1=self.b1, d1=self.d1, a0=self.a0, e1=self.precision_points[0], name="synthesised")
 
     def positions(self) -> ChainPositions:
-        """``b_1j``, ``d_1j``, ``e_1j`` at every precision point (arrays (n, 3)), model B kinematics."""
+        """``b_1j``, ``d_1j``, ``e_1j`` at every precision point (arrays (n, 3)), model B kinematics.
+
+        Returns
+        -------
+        ChainPositions
+        """
         return chain_positions(self.geometry, self.phi, self.eta, self.mu)
 
     def as_dict(self) -> dict[str, Any]:
-        """JSON-ready values with units in the keys: objective, b1, d1, phi_deg, eta_deg, mu_deg, arcs_deg."""
+        """JSON-ready values with units in the keys.
+
+        Returns
+        -------
+        dict
+            ``objective``, ``b1``, ``d1``, ``phi_deg``, ``eta_deg``, ``mu_deg``, ``arcs_deg``.
+        """
         return {
             "objective": float(self.objective),
             "b1": self.b1.tolist(),
@@ -311,6 +432,29 @@ class KinematicSynthesisResult:
     """The distinct solutions of a multi-start synthesis and what happened to the other starts.
 
     Iterating, indexing and ``len`` act on :attr:`solutions`.
+
+    Attributes
+    ----------
+    solutions : list of KinematicSolution
+        The distinct mechanisms, in the order their starts were drawn.
+    n_starts : int
+        Starts run.
+    n_converged : int
+        Starts that reached the tolerance.
+    n_duplicates : int
+        Converged starts that found a mechanism already found.
+    n_rejected : int
+        Converged starts dropped by the arc limits or for merged joints.
+    best_objective : float
+    seed : int
+    model : str
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.shoulder.synthesis import synthesize_kinematic
+    >>> result = synthesize_kinematic(seed=0, n_solutions=3)
+    >>> len(result), result.n_starts, result.model
+    (3, 4, 'B')
     """
 
     solutions: list[KinematicSolution]
@@ -325,7 +469,7 @@ class KinematicSynthesisResult:
     def __len__(self) -> int:
         return len(self.solutions)
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[KinematicSolution]:
         return iter(self.solutions)
 
     def __getitem__(self, index: int) -> KinematicSolution:
@@ -438,7 +582,7 @@ def _solutions_from_batch(xs, fo, a0, pts, model_code, tolerance, arc_limits):
     return sols, keys, int(ok.size), int(ok.size - idx.size)
 
 
-def _check_count(name: str, value, minimum: int = 1) -> int:
+def _check_count(name: str, value: object, minimum: int = 1) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
         raise InvalidParameterError(f"{name} must be an integer >= {minimum}, got {value!r}")
     return int(value)
@@ -471,9 +615,9 @@ def synthesize_kinematic(
     a0 : array_like
         The fixed ground axis (unit); default the thesis's.
     precision_points : array_like, shape (n, 3)
-        Points on the unit sphere; the first is the home arm direction. Default the thesis's seven (§6.2).
+        Points on the unit sphere; the first is the home arm direction. Default the thesis's seven (§3.3.1).
     model : {"B", "A"}
-        Displacement of the d axis; "A" reproduces (3.3.11) literally (spec §6.3).
+        Displacement of the d axis; "A" reproduces (3.3.11) literally (S1).
     tolerance : float
         A start counts as a solution when FO at its normalised values is below this.
     distinct_tolerance : float
@@ -495,6 +639,17 @@ def synthesize_kinematic(
         ``a0`` is not a unit vector, a precision point is off the unit sphere, or a count or the model is invalid.
     SynthesisConvergenceError
         No start reached ``tolerance`` (the message and ``best_objective`` give the best FO reached).
+
+    Examples
+    --------
+    >>> import math
+    >>> from rehabkit.mechanisms.shoulder.synthesis import synthesize_kinematic
+    >>> result = synthesize_kinematic(seed=0, n_starts=64)
+    >>> len(result), result.n_converged  # every start converges, every one to another mechanism
+    (64, 64)
+    >>> preferred = synthesize_kinematic(seed=0, arc_limits=(math.radians(45), math.radians(90)))
+    >>> len(preferred)  # the thesis's preference: every arc in 45..90 deg
+    7
     """
     a0, pts, code = _checked_inputs(a0, precision_points, model)
     n = pts.shape[0]
@@ -571,15 +726,40 @@ def refine_kinematic_solution(
     tolerance: float = OBJECTIVE_TOLERANCE,
     max_iterations: int = 200,
 ) -> KinematicSolution:
-    """Solve the design equations from one given start, e.g. a solution the thesis prints (spec V11(b)).
+    """Solve the design equations from one given start, e.g. a solution the thesis prints.
 
-    ``phi`` and ``eta`` as in :func:`kinematic_objective`. The result is normalised like those of
-    :func:`synthesize_kinematic`.
+    The result is normalised like those of :func:`synthesize_kinematic` (``docs/shoulder.md`` lists what each of
+    the thesis's printed solutions refines to).
+
+    Parameters
+    ----------
+    b1, d1 : array_like, shape (3,)
+        The start's axes.
+    phi, eta : array_like
+        The start's angles, as in :func:`kinematic_objective`.
+    a0, precision_points, model, tolerance, max_iterations
+        As in :func:`synthesize_kinematic`.
+
+    Returns
+    -------
+    KinematicSolution
 
     Raises
     ------
+    InvalidParameterError
+        Bad axis, precision points, angles, model or count.
     SynthesisConvergenceError
         FO did not fall below ``tolerance``; ``best_objective`` is the FO reached.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.synthesis import refine_kinematic_solution
+    >>> from rehabkit.mechanisms.shoulder.geometry import thesis_kinematic_solutions
+    >>> sol = thesis_kinematic_solutions()[0]  # as printed (it does not solve the equations, S2)
+    >>> refined = refine_kinematic_solution(sol.b1, sol.d1, sol.phi, sol.eta)
+    >>> bool(refined.objective < 1e-10), np.round(np.degrees(refined.arcs), 2).tolist()
+    (True, [69.84, 89.9, 43.82])
     """
     a0, pts, code = _checked_inputs(a0, precision_points, model)
     n = pts.shape[0]

@@ -1,4 +1,4 @@
-"""Velocity analysis and influence coefficients, shoulder thesis §2.3 (spec ``shoulder.md`` §3).
+"""Velocity analysis and influence coefficients, shoulder thesis §2.3 (validation: ``docs/shoulder.md``).
 
 Differentiating the two vector loops gives (2.3.22)-(2.3.23)
 
@@ -15,7 +15,8 @@ matrices of ``a0, b1, d1, k, j`` (2.3.9). The thesis completes the system with `
 For a consistent configuration ``U1 = a0 x e``, ``U2 = b_j x e``, ``U3 = d_j x e``, ``U4 = k x e``,
 ``U5 = (R_z(psi) j) x e``; all are tangent to the sphere at e, so the coefficients do not depend on ``A`` (as long
 as ``A . e != 0``) nor on the sign in ``B = U1 +- A`` ((2.3.33) prints +, (4.3.66) prints -); and
-``Det[J2] = -(e . R_z(psi) i)(e . A)``, zero only at the poles of the (psi, alpha) parametrisation (spec §3.3).
+``Det[J2] = -(e . R_z(psi) i)(e . A)``, zero only at the poles of the (psi, alpha) parametrisation (a test checks
+it). Row 3 of ``J2^-1 J1`` is ``(1, 0, 0)``: the completed system only restates ``phi' = phi'``.
 """
 
 from __future__ import annotations
@@ -49,7 +50,27 @@ SINGULAR_DET = 1e-12
 
 @dataclass(frozen=True, eq=False)
 class VelocityVectors:
-    """The vectors U1..U5, A, B of eqs. (2.3.27)-(2.3.33) at one configuration."""
+    """The vectors U1..U5, A, B of eqs. (2.3.27)-(2.3.33) at one configuration.
+
+    Attributes
+    ----------
+    u1, u2, u3 : ndarray, shape (3,)
+        The rate vectors of phi, eta and mu (2.3.27)-(2.3.29).
+    u4, u5 : ndarray, shape (3,)
+        The rate vectors of psi and alpha (2.3.30)-(2.3.31).
+    a, b : ndarray, shape (3,)
+        The completing vector ``A = a0`` (2.3.32) and ``B = U1 +- A`` (2.3.33) / (4.3.66).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.velocity import velocity_vectors
+    >>> from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+    >>> g = load_shoulder("thesis-static-4")
+    >>> q = (0.162831, 0.284953, 0.485785)  # the arm at psi = 0.3, alpha = -0.5 (docs/shoulder.md)
+    >>> np.round(velocity_vectors(g, *q, psi=0.3).u4, 6).tolist()  # k x e
+    [-0.132543, 0.428475, 0.0]
+    """
 
     u1: NDArray
     u2: NDArray
@@ -72,6 +93,19 @@ class InfluenceCoefficients:
         ``Det[J2]``, eq. (2.3.49).
     c : ndarray, shape (..., 3, 3)
         ``[C] = adj[J2] [J1]``, eqs. (2.3.53)-(2.3.64); its third row over ``Det[J2]`` is ``(1, 0, 0)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.velocity import influence_coefficients
+    >>> from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+    >>> g = load_shoulder("thesis-static-4")
+    >>> q = (0.162831, 0.284953, 0.485785)  # the arm at psi = 0.3, alpha = -0.5 (docs/shoulder.md)
+    >>> ic = influence_coefficients(g, *q, psi=0.3)
+    >>> np.round(ic.matrix, 4).tolist()
+    [[2.0977, 0.4041, -0.3787], [-0.2855, -0.0312, -0.9855]]
+    >>> bool(np.allclose(ic.c[2] / ic.det_j2, [1.0, 0.0, 0.0]))  # row 3: phi' = phi'
+    True
     """
 
     k: NDArray
@@ -80,7 +114,7 @@ class InfluenceCoefficients:
 
     @property
     def matrix(self) -> NDArray:
-        """``[[k1, k2, k3], [k4, k5, k6]]``: ``(psi', alpha') = matrix @ (phi', eta', mu')``."""
+        """``[[k1, k2, k3], [k4, k5, k6]]``: ``(psi', alpha') = matrix @ (phi', eta', mu')``, shape (..., 2, 3)."""
         return self.k.reshape(self.k.shape[:-1] + (2, 3))
 
 
@@ -97,6 +131,31 @@ def velocity_vectors(
     ``R1 = b_j - a0``, ``R2 = d_j - b_j``, ``R3 = e_j - d_j``, ``R5 = e_j`` (the loop vectors at position j);
     ``psi`` defaults to branch 1 of :func:`~rehabkit.mechanisms.shoulder.kinematics.arm_angles_from_direction`.
     ``b_sign = -1`` gives ``B = U1 - A`` of (4.3.66).
+
+    Parameters
+    ----------
+    geometry : ShoulderGeometry
+    phi, eta, mu : float
+        Joint angles (rad).
+    psi : float, optional
+        The arm's angle about z (rad); default from the arm direction.
+    b_sign : float
+        +1 for (2.3.33), -1 for (4.3.66).
+
+    Returns
+    -------
+    VelocityVectors
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.velocity import velocity_vectors
+    >>> from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+    >>> g = load_shoulder("thesis-static-4")
+    >>> q = (0.162831, 0.284953, 0.485785)  # the arm at psi = 0.3, alpha = -0.5 (docs/shoulder.md)
+    >>> v = velocity_vectors(g, *q)
+    >>> bool(np.allclose(v.b, v.u1 + v.a))
+    True
     """
     a0, b1, d1 = geometry.a0, geometry.b1, geometry.d1
     pos = chain_positions(geometry, phi, eta, mu)
@@ -115,10 +174,10 @@ def velocity_vectors(
     return VelocityVectors(u1=u1, u2=u2, u3=u3, u4=u4, u5=u5, a=a, b=u1 + b_sign * a)
 
 
-def _coefficients(b, u2, u3, u4, u5, a) -> InfluenceCoefficients:
+def _coefficients(b: NDArray, u2: NDArray, u3: NDArray, u4: NDArray, u5: NDArray, a: NDArray) -> InfluenceCoefficients:
     """k1..k6 from the explicit adjugate, eqs. (2.3.49)-(2.3.73), vectorised over leading dimensions."""
     det = np.sum(u4 * np.cross(u5, a), axis=-1)  # (2.3.49): U4 . (U5 x A)
-    # Rows of adj[J2] (2.3.51) with the (2,1) cofactor corrected to U5z Ax - U5x Az (spec §11 #13):
+    # Rows of adj[J2] (2.3.51) with the (2,1) cofactor corrected to U5z Ax - U5x Az (printed U5z Ax - U5x Ay, S8):
     rows = (np.cross(u5, a), np.cross(a, u4), np.cross(u4, u5))
     cols = (b, u2, u3)
     c = np.stack([np.stack([np.sum(r * col, axis=-1) for col in cols], axis=-1) for r in rows], axis=-2)
@@ -142,12 +201,36 @@ def influence_coefficients(
     """Influence coefficients k1..k6 at joint angles ``(phi, eta, mu)`` (rad), eqs. (2.3.65)-(2.3.73).
 
     Built from :func:`velocity_vectors` (the literal matrices of (2.3.27)-(2.3.33)) and the adjugate of ``[J2]``
-    (2.3.51) with its misprinted cofactor corrected. ``psi`` as in :func:`velocity_vectors`.
+    (2.3.51) with its misprinted cofactor corrected (``docs/deviations.md`` S8).
+
+    Parameters
+    ----------
+    geometry : ShoulderGeometry
+    phi, eta, mu : float
+        Joint angles (rad).
+    psi : float, optional
+        The arm's angle about z (rad); default from the arm direction (branch 1).
+    b_sign : float
+        +1 for ``B = U1 + A`` (2.3.33), -1 for ``B = U1 - A`` (4.3.66); the coefficients do not depend on it.
+
+    Returns
+    -------
+    InfluenceCoefficients
 
     Raises
     ------
     SingularConfigurationError
         ``Det[J2] = 0``: the arm points at a pole (``alpha = -2 deg`` or ``178 deg`` for the thesis's e1).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.velocity import influence_coefficients
+    >>> from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+    >>> g = load_shoulder("thesis-static-4")
+    >>> q = (0.162831, 0.284953, 0.485785)  # the arm at psi = 0.3, alpha = -0.5 (docs/shoulder.md)
+    >>> np.round(influence_coefficients(g, *q, psi=0.3).k, 4).tolist()
+    [2.0977, 0.4041, -0.3787, -0.2855, -0.0312, -0.9855]
     """
     v = velocity_vectors(geometry, phi, eta, mu, psi, b_sign)
     return _coefficients(v.b, v.u2, v.u3, v.u4, v.u5, v.a)
@@ -167,8 +250,41 @@ def influence_coefficients_from_vectors(
     The same equations as :func:`influence_coefficients` with ``R_phi [E2] R_phi^T = [b_j]x`` and
     ``R_phi R_eta [E3] R_eta^T R_phi^T = [d_j]x``, which hold because ``b_j = R_phi b1`` and
     ``d_j = R_phi R_eta d1``. ``e`` need not be the arm direction the joint angles produce: the thesis's static
-    synthesis evaluates the vectors at the precision point e_1j (4.3.57)-(4.3.64). ``a`` defaults to ``a0``
-    (2.3.32); ``b_sign`` selects ``B = U1 + A`` (2.3.33) or ``U1 - A`` (4.3.66).
+    synthesis evaluates the vectors at the precision point e_1j (4.3.57)-(4.3.64).
+
+    Parameters
+    ----------
+    a0 : array_like, shape (3,)
+        The ground axis.
+    b, d, e : array_like, shape (..., 3)
+        The axes ``b_j``, ``d_j`` and the arm point ``e`` at each configuration.
+    psi : array_like, shape (...)
+        The arm's angle about z (rad) at each configuration.
+    a : array_like, optional
+        The completing vector; default ``a0`` (2.3.32).
+    b_sign : float
+        +1 for ``B = U1 + A`` (2.3.33), -1 for ``B = U1 - A`` (4.3.66).
+
+    Returns
+    -------
+    InfluenceCoefficients
+
+    Raises
+    ------
+    SingularConfigurationError
+        ``Det[J2] = 0`` at some configuration.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.kinematics import chain_positions
+    >>> from rehabkit.mechanisms.shoulder.velocity import influence_coefficients_from_vectors
+    >>> from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+    >>> g = load_shoulder("thesis-static-4")
+    >>> q = (0.162831, 0.284953, 0.485785)  # the arm at psi = 0.3, alpha = -0.5 (docs/shoulder.md)
+    >>> pos = chain_positions(g, *q)
+    >>> np.round(influence_coefficients_from_vectors(g.a0, pos.b, pos.d, pos.e, 0.3).k, 4).tolist()
+    [2.0977, 0.4041, -0.3787, -0.2855, -0.0312, -0.9855]
     """
     a0 = np.asarray(a0, dtype=float)
     b, d, e = (np.asarray(x, dtype=float) for x in (b, d, e))
@@ -185,7 +301,35 @@ def influence_coefficients_from_vectors(
 
 
 def arm_angle_rates(geometry: ShoulderGeometry, angles: ArrayLike, rates: ArrayLike) -> NDArray:
-    """``(psi', alpha')`` (rad/s) for joint angles and rates ``(phi, eta, mu)``, eqs. (2.3.69) and (2.3.72)."""
+    """``(psi', alpha')`` (rad/s) for joint angles and rates ``(phi, eta, mu)``, eqs. (2.3.69) and (2.3.72).
+
+    Parameters
+    ----------
+    geometry : ShoulderGeometry
+    angles : array_like, shape (3,)
+        ``(phi, eta, mu)`` (rad).
+    rates : array_like, shape (3,)
+        ``(phi', eta', mu')`` (rad/s).
+
+    Returns
+    -------
+    ndarray, shape (2,)
+
+    Raises
+    ------
+    SingularConfigurationError
+        The arm points at a pole of the (psi, alpha) parametrisation.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.velocity import arm_angle_rates
+    >>> from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+    >>> g = load_shoulder("thesis-static-4")
+    >>> q = (0.162831, 0.284953, 0.485785)  # the arm at psi = 0.3, alpha = -0.5 (docs/shoulder.md)
+    >>> np.round(arm_angle_rates(g, q, [0.1, 0.0, 0.0]), 6).tolist()  # 0.1 rad/s about a0: 0.1 (k1, k4)
+    [0.209773, -0.028545]
+    """
     q = np.asarray(angles, dtype=float)
     qd = np.asarray(rates, dtype=float)
     return influence_coefficients(geometry, *q).matrix @ qd
@@ -195,6 +339,29 @@ def arm_angular_velocity(geometry: ShoulderGeometry, angles: ArrayLike, rates: A
     """Angular velocity of link 3 (rad/s): ``omega = phi' a0 + eta' b_j + mu' d_j`` (the sum in (2.3.18)).
 
     The arm point moves with ``e' = omega x e``; its pointing part is what k1..k6 map to ``(psi', alpha')``.
+
+    Parameters
+    ----------
+    geometry : ShoulderGeometry
+    angles : array_like, shape (3,)
+        ``(phi, eta, mu)`` (rad).
+    rates : array_like, shape (3,)
+        ``(phi', eta', mu')`` (rad/s).
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        ``omega`` (rad/s).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.shoulder.velocity import arm_angular_velocity
+    >>> from rehabkit.mechanisms.shoulder.geometry import load_shoulder
+    >>> g = load_shoulder("thesis-static-4")
+    >>> q = (0.162831, 0.284953, 0.485785)  # the arm at psi = 0.3, alpha = -0.5 (docs/shoulder.md)
+    >>> bool(np.allclose(arm_angular_velocity(g, q, [1.0, 0.0, 0.0]), g.a0))
+    True
     """
     phi, eta, mu = np.asarray(angles, dtype=float)
     pos = chain_positions(geometry, phi, eta, mu)
