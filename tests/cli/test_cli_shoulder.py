@@ -1,6 +1,9 @@
 """``rehabkit shoulder``: synthesis, analysis, gears, pictures, and a synthesis that does not converge."""
 
 import json
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -134,3 +137,17 @@ def test_the_command_module_imports_only_light_modules():
     shoulder_modules = {m for m in probe.modules if m.startswith("rehabkit.mechanisms.shoulder")}
     assert shoulder_modules == set(), shoulder_modules
     assert probe.loaded_by_shoulder() == {}
+
+
+def test_a_fresh_process_loads_the_compiled_solver_from_numbas_cache(tmp_path):
+    """The first synthesis of a process compiles only on the very first run; later processes load the cache."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path), NUMBA_DEBUG_CACHE="1")
+    command = [sys.executable, "-m", "rehabkit.cli.main", "shoulder", "synthesize", "--kind", "kinematic", "--json"]
+    first = subprocess.run(command, capture_output=True, text=True, env=env, timeout=600)
+    assert first.returncode == 0, first.stderr
+    second = subprocess.run(command, capture_output=True, text=True, env=env, timeout=600)
+    assert second.returncode == 0, second.stderr
+    assert json.loads(second.stdout.splitlines()[-1])["b1"] == json.loads(first.stdout.splitlines()[-1])["b1"]
+    log = second.stdout + second.stderr
+    assert "data loaded" in log and "_synthesis_kernels.solve_batch" in log
+    assert "data saved" not in log  # nothing compiled

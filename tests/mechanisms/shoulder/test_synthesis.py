@@ -195,3 +195,20 @@ def test_no_convergence_is_an_error_with_the_best_objective():
     assert isinstance(info.value, ConvergenceError)
     assert info.value.best_objective > 1e-10
     assert info.value.n_starts == 3
+
+
+def test_direct_and_tree_duplicate_searches_decide_alike(monkeypatch):
+    """Small batches compare every pair with numpy, large ones use k-d trees: the same mechanisms are new."""
+    from rehabkit.mechanisms.shoulder import synthesis
+
+    rng = np.random.default_rng(9)
+    keys = rng.uniform(-1, 1, (40, 6))
+    near = keys[rng.integers(0, 40, 10)] + rng.uniform(-0.5, 0.5, (10, 6)) * DISTINCT_TOLERANCE
+    far = rng.uniform(-1, 1, (10, 6))
+    twins = far[:3] + 0.3 * DISTINCT_TOLERANCE  # duplicates within the batch
+    batch = np.vstack([near, far, twins])[rng.permutation(23)]
+    direct = synthesis._fresh(keys, batch, DISTINCT_TOLERANCE)
+    monkeypatch.setattr(synthesis, "_DIRECT_PAIRS", 0)
+    tree = synthesis._fresh(keys, batch, DISTINCT_TOLERANCE)
+    np.testing.assert_array_equal(direct, tree)
+    assert direct.sum() == 10  # the far ones; their twins and the near ones are duplicates

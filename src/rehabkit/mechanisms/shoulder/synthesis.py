@@ -41,7 +41,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial import cKDTree
 
 from rehabkit.core.lazy import lazy_import
 from rehabkit.errors import ConvergenceError, InvalidParameterError
@@ -582,6 +581,38 @@ def _solutions_from_batch(xs, fo, a0, pts, model_code, tolerance, arc_limits):
     return sols, keys, int(ok.size), int(ok.size - idx.size)
 
 
+#: Up to this many key pairs a batch is compared with every key directly; beyond, through k-d trees.
+_DIRECT_PAIRS = 1 << 16
+
+
+def _fresh(keys: NDArray, new_keys: NDArray, tolerance: float) -> NDArray:
+    """Which of ``new_keys`` are new mechanisms: farther than ``tolerance`` (max norm) from every key found before,
+    and from the earlier new keys that are themselves new.
+
+    Small batches (the default synthesis) compare every pair with numpy; large ones use scipy's k-d tree, loaded
+    only then (it costs a fresh process ~0.3 s to import). The two decide alike: a known key closer than the
+    tolerance, a pair within it.
+    """
+    n = new_keys.shape[0]
+    fresh = np.ones(n, dtype=bool)
+    if n * (keys.shape[0] + n) <= _DIRECT_PAIRS:
+        if keys.shape[0]:
+            fresh &= ~np.any(np.max(np.abs(new_keys[:, None, :] - keys[None, :, :]), axis=-1) < tolerance, axis=1)
+        close = np.max(np.abs(new_keys[:, None, :] - new_keys[None, :, :]), axis=-1) <= tolerance
+        pairs = zip(*np.nonzero(np.triu(close, k=1)))
+    else:
+        from scipy.spatial import cKDTree
+
+        if keys.shape[0]:
+            dist, _ = cKDTree(keys).query(new_keys, k=1, p=np.inf, distance_upper_bound=tolerance)
+            fresh &= ~np.isfinite(dist)
+        pairs = cKDTree(new_keys).query_pairs(tolerance, p=np.inf)
+    for i, j in pairs:
+        if fresh[i] and fresh[j]:
+            fresh[max(i, j)] = False
+    return fresh
+
+
 def _check_count(name: str, value: object, minimum: int = 1) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
         raise InvalidParameterError(f"{name} must be an integer >= {minimum}, got {value!r}")
@@ -681,13 +712,7 @@ def synthesize_kinematic(
         n_conv += c
         n_rej += rej
         if sols:
-            fresh = np.ones(len(sols), dtype=bool)
-            if keys.shape[0]:
-                dist, _ = cKDTree(keys).query(new_keys, k=1, p=np.inf, distance_upper_bound=distinct_tolerance)
-                fresh &= ~np.isfinite(dist)
-            for i, jj in cKDTree(new_keys).query_pairs(distinct_tolerance, p=np.inf):
-                if fresh[i] and fresh[jj]:
-                    fresh[max(i, jj)] = False
+            fresh = _fresh(keys, new_keys, distinct_tolerance)
             for i in np.flatnonzero(fresh):
                 solutions.append(sols[i])
             n_dup += int(len(sols) - fresh.sum())
