@@ -1,15 +1,16 @@
 """Shoulder kinematic synthesis: time to the first solution and distinct solutions per minute, against scipy.
 
-Task: the displacement-matrix synthesis of the shoulder thesis (§3.3, spec ``shoulder.md`` §6): seven precision
+Task: the displacement-matrix synthesis of the shoulder thesis (§3.3; ``docs/shoulder.md``): seven precision
 points, a0 fixed, 18 unknowns, the objective FO (3.3.18) below 1e-10. rehabkit runs its compiled
 Levenberg-Marquardt solver (analytic Jacobian) from seeded random starts. Baseline: what a user would first
 write, ``scipy.optimize.minimize`` (BFGS, numerical gradients) on the same FO written in numpy, from the same
 kind of random starts. Both count a solution only if FO < 1e-10 at its normalised values, and only once per
 mechanism (the distinctness rule of :mod:`rehabkit.mechanisms.shoulder.synthesis`).
 
-* *time to first solution*: median over fresh processes (cold starts) of the time from the end of the imports to
-  the first solution. rehabkit loads its compiled kernel when the package is imported; the import times are
-  printed too.
+* *time to first solution*: median over fresh processes (cold starts) of the time to the first solution, after
+  the imports and, for rehabkit, after loading its compiled kernel from numba's cache (``warm_up``: numba's
+  runtime, once per process; it is part of a process's first synthesis). The import and load times are printed
+  too.
 * *distinct solutions per minute*: one core, measured over a fixed wall-clock budget.
 
 Run: ``python benchmarks/bench_shoulder_synthesis.py`` (threads limited to 1; medians). Not part of the test gate.
@@ -88,12 +89,14 @@ def _cold(code: str, repeats: int) -> list[dict]:
 OURS_COLD = """
 import time, json
 t0 = time.perf_counter()
-import rehabkit.mechanisms.shoulder as shoulder
+from rehabkit.mechanisms.shoulder.synthesis import synthesize_kinematic, warm_up
 t1 = time.perf_counter()
-res = shoulder.synthesize_kinematic(seed=SEED, n_solutions=1)
+warm_up()
 t2 = time.perf_counter()
+res = synthesize_kinematic(seed=SEED, n_solutions=1)
+t3 = time.perf_counter()
 assert res[0].objective < 1e-10
-print(json.dumps({"import": t1 - t0, "solve": t2 - t1, "fo": res[0].objective}))
+print(json.dumps({"import": t1 - t0, "load": t2 - t1, "solve": t3 - t2, "fo": res[0].objective}))
 """
 
 BASELINE_COLD = (
@@ -143,8 +146,8 @@ def main() -> None:
     parser.add_argument("--baseline-budget", type=float, default=30.0, help="seconds of solving for the baseline")
     args = parser.parse_args()
 
-    import rehabkit.mechanisms.shoulder as shoulder
-    from rehabkit.mechanisms.shoulder.synthesis import DISTINCT_TOLERANCE
+    from rehabkit.mechanisms.shoulder.geometry import A0
+    from rehabkit.mechanisms.shoulder.synthesis import DISTINCT_TOLERANCE, synthesize_kinematic
 
     # time to the first solution, cold (fresh processes) and warm (this process)
     ours_cold = _cold(OURS_COLD, args.cold_repeats)
@@ -152,7 +155,7 @@ def main() -> None:
     warm = []
     for seed in range(args.cold_repeats):
         t0 = time.perf_counter()
-        shoulder.synthesize_kinematic(seed=100 + seed, n_solutions=1)
+        synthesize_kinematic(seed=100 + seed, n_solutions=1)
         warm.append(time.perf_counter() - t0)
 
     # distinct solutions per minute: rehabkit in rounds of 20,000 starts until the budget is spent
@@ -161,12 +164,12 @@ def main() -> None:
     t0 = time.perf_counter()
     seed = 0
     while time.perf_counter() - t0 < args.budget:
-        res = shoulder.synthesize_kinematic(seed=seed, n_starts=20_000)  # distinct within the round
+        res = synthesize_kinematic(seed=seed, n_starts=20_000)  # distinct within the round
         ours_keys.append(np.array([np.concatenate([s.b1, s.d1]) for s in res]))
         starts += res.n_starts
         seed += 1
     t_ours = time.perf_counter() - t0
-    a0 = shoulder.A0 / np.linalg.norm(shoulder.A0)
+    a0 = A0 / np.linalg.norm(A0)
     found = _count_distinct(_distinct_keys(np.vstack(ours_keys), a0), DISTINCT_TOLERANCE)  # across rounds too
     ours_rate = found / t_ours * 60.0
 
@@ -195,13 +198,14 @@ def main() -> None:
     )
     print("|---|---:|---:|---:|")
     print(
-        f"| first solution, cold process, solver time after import (s) | {med(ours_cold, 'solve'):.4f} "
+        f"| first solution, cold process, solver time after import and kernel load (s) | {med(ours_cold, 'solve'):.4f} "
         f"| {med(base_cold, 'solve'):.3f} | < 0.1 |"
     )
     print(f"| first solution, warm process (s) | {statistics.median(warm):.4f} | | |")
-    tot_ours = statistics.median(r["import"] + r["solve"] for r in ours_cold)
+    print(f"| loading the compiled kernel from numba's cache, cold process (s) | {med(ours_cold, 'load'):.3f} | | |")
+    tot_ours = statistics.median(r["import"] + r["load"] + r["solve"] for r in ours_cold)
     tot_base = statistics.median(r["import"] + r["solve"] for r in base_cold)
-    print(f"| cold process, import + first solution (s) | {tot_ours:.3f} | {tot_base:.3f} | |")
+    print(f"| cold process, import + load + first solution (s) | {tot_ours:.3f} | {tot_base:.3f} | |")
     print(f"| import time of a cold process (s) | {med(ours_cold, 'import'):.3f} | {med(base_cold, 'import'):.3f} | |")
     print(f"| distinct solutions per minute | {ours_rate:,.0f} | {base_rate:,.1f} | >= 1,000 and >= 20x baseline |")
     print(f"| starts run / solutions (budget) | {starts:,} / {found:,} ({t_ours:.1f} s) "

@@ -1,7 +1,11 @@
 """Compiled residuals of the static synthesis (thesis formulation and corrected model), scalar code, no allocation.
 
-The numpy versions in :mod:`.static_synthesis` and :mod:`.statics` define the quantities; tests hold the two
-together. These exist because the solvers evaluate them thousands of times (finite-difference Jacobians).
+The NumPy versions in :mod:`.static_synthesis` define the quantities, and ``tests/mechanisms/shoulder/test_kernels.py``
+holds each kernel against its twin: :func:`thesis_residuals` is ``static_synthesis._thesis_vector`` (the residuals
+of :func:`~rehabkit.mechanisms.shoulder.static_synthesis.thesis_static_objective`), :func:`corrected_model` is
+``static_synthesis._corrected_model``, :func:`_cone_set` is ``static_synthesis._cones_from_parameters`` and
+:func:`_arc` is :func:`~rehabkit.mechanisms.shoulder.geometry.link_arcs`. These exist because the solvers evaluate
+them thousands of times (finite-difference Jacobians).
 """
 
 from __future__ import annotations
@@ -10,22 +14,14 @@ import math
 
 from numba import njit
 
-from rehabkit.mechanisms.shoulder._lm import _cross, _rotate
-
-
-@njit(cache=True, inline="always")
-def _dot(ax, ay, az, bx, by, bz):
-    return ax * bx + ay * by + az * bz
-
-
-@njit(cache=True, inline="always")
-def _norm(x, y, z):
-    return math.sqrt(x * x + y * y + z * z)
+from rehabkit.core._kernels import cross3, dot3, norm3
+from rehabkit.mechanisms.shoulder._synthesis_kernels import _rotate
 
 
 @njit(cache=True, inline="always")
 def _arc(ax, ay, az, bx, by, bz):
-    c = _dot(ax, ay, az, bx, by, bz) / (_norm(ax, ay, az) * _norm(bx, by, bz))
+    """The angle between two directions (rad), eqs. (4.4.59)-(4.4.61)."""
+    c = dot3(ax, ay, az, bx, by, bz) / (norm3(ax, ay, az) * norm3(bx, by, bz))
     return math.acos(min(1.0, max(-1.0, c)))
 
 
@@ -35,16 +31,16 @@ def thesis_residuals(x, a0, pts, loaded, weight, r_m, tau, model, right_angle, o
 
     ``pts`` are e_11..e_15; ``loaded`` the 0-based rows j - 2 of the loaded positions; ``out`` receives
     ``(design j=2..5, |b_j|^2 - 1 j=1..5, |d_j|^2 - 1 j=1..5, tau_A - k.Q, tau_C - .., tau_E - .. per loaded j,
-    [f7, f8, f9 terms j=1..5])``. Returns the sum of squares.
+    [f7, f8, f9 terms j=1..5])``. Returns the sum of squares. NumPy twin: ``static_synthesis._thesis_vector``.
     """
     b1x, b1y, b1z, d1x, d1y, d1z = x[0], x[1], x[2], x[3], x[4], x[5]
     rn1, rn2, rn5, rn6 = x[26], x[27], x[28], x[29]
     n21 = rn1 * rn2
     r31 = n21 * rn5 * rn6
     r32 = n21
-    na = _norm(a0[0], a0[1], a0[2])
+    na = norm3(a0[0], a0[1], a0[2])
     ax, ay, az = a0[0] / na, a0[1] / na, a0[2] / na
-    nb = _norm(b1x, b1y, b1z)
+    nb = norm3(b1x, b1y, b1z)
     ux, uy, uz = b1x / nb, b1y / nb, b1z / nb
     e1x, e1y, e1z = pts[0, 0], pts[0, 1], pts[0, 2]
     ref = (e1x - d1x) ** 2 + (e1y - d1y) ** 2 + (e1z - d1z) ** 2
@@ -85,21 +81,21 @@ def thesis_residuals(x, a0, pts, loaded, weight, r_m, tau, model, right_angle, o
             psi, alpha = x[6 + j - 1], x[10 + j - 1]
             cs, ss = math.cos(psi), math.sin(psi)
             # (4.3.60)-(4.3.66) at the precision point e_1j, A = a0 as given, B = U1 - A
-            u1x, u1y, u1z = _cross(a0[0], a0[1], a0[2], ex - a0[0], ey - a0[1], ez - a0[2])
-            u2x, u2y, u2z = _cross(bx, by, bz, ex - bx, ey - by, ez - bz)
-            u3x, u3y, u3z = _cross(dx, dy, dz, ex - dx, ey - dy, ez - dz)
+            u1x, u1y, u1z = cross3(a0[0], a0[1], a0[2], ex - a0[0], ey - a0[1], ez - a0[2])
+            u2x, u2y, u2z = cross3(bx, by, bz, ex - bx, ey - by, ez - bz)
+            u3x, u3y, u3z = cross3(dx, dy, dz, ex - dx, ey - dy, ez - dz)
             u4x, u4y, u4z = -ey, ex, 0.0  # k x e
-            u5x, u5y, u5z = _cross(-ss, cs, 0.0, ex, ey, ez)  # (R_z(psi) j) x e
+            u5x, u5y, u5z = cross3(-ss, cs, 0.0, ex, ey, ez)  # (R_z(psi) j) x e
             bbx, bby, bbz = u1x - a0[0], u1y - a0[1], u1z - a0[2]
-            r1x, r1y, r1z = _cross(u5x, u5y, u5z, a0[0], a0[1], a0[2])  # U5 x A
-            r2x, r2y, r2z = _cross(a0[0], a0[1], a0[2], u4x, u4y, u4z)  # A x U4
-            det = _dot(u4x, u4y, u4z, r1x, r1y, r1z)
-            k1 = _dot(r1x, r1y, r1z, bbx, bby, bbz) / det
-            k2 = _dot(r1x, r1y, r1z, u2x, u2y, u2z) / det
-            k3 = _dot(r1x, r1y, r1z, u3x, u3y, u3z) / det
-            k4 = _dot(r2x, r2y, r2z, bbx, bby, bbz) / det
-            k5 = _dot(r2x, r2y, r2z, u2x, u2y, u2z) / det
-            k6 = _dot(r2x, r2y, r2z, u3x, u3y, u3z) / det
+            r1x, r1y, r1z = cross3(u5x, u5y, u5z, a0[0], a0[1], a0[2])  # U5 x A
+            r2x, r2y, r2z = cross3(a0[0], a0[1], a0[2], u4x, u4y, u4z)  # A x U4
+            det = dot3(u4x, u4y, u4z, r1x, r1y, r1z)
+            k1 = dot3(r1x, r1y, r1z, bbx, bby, bbz) / det
+            k2 = dot3(r1x, r1y, r1z, u2x, u2y, u2z) / det
+            k3 = dot3(r1x, r1y, r1z, u3x, u3y, u3z) / det
+            k4 = dot3(r2x, r2y, r2z, bbx, bby, bbz) / det
+            k5 = dot3(r2x, r2y, r2z, u2x, u2y, u2z) / det
+            k6 = dot3(r2x, r2y, r2z, u3x, u3y, u3z) / det
             k7 = -k1 + k2 * n21 + k3 * r31 - k3 * r31 * n21 / r32
             k8 = -k4 + k5 * n21 + k6 * r31 - k6 * r31 * n21 / r32
             k9 = -k2 * n21 + k3 * r31 * n21 / r32
@@ -111,9 +107,9 @@ def thesis_residuals(x, a0, pts, loaded, weight, r_m, tau, model, right_angle, o
             yx, yy, yz = ca * r_m[0] + sa * r_m[2], r_m[1], -sa * r_m[0] + ca * r_m[2]
             mx, my, mz = cs * yx - ss * yy, ss * yx + cs * yy, yz
             fx, fy, fz = -my, mx, 0.0
-            gx, gy, gz = _cross(-ss, cs, 0.0, mx, my, mz)
-            qf = _dot(weight[0], weight[1], weight[2], fx, fy, fz)
-            qg = _dot(weight[0], weight[1], weight[2], gx, gy, gz)
+            gx, gy, gz = cross3(-ss, cs, 0.0, mx, my, mz)
+            qf = dot3(weight[0], weight[1], weight[2], fx, fy, fz)
+            qg = dot3(weight[0], weight[1], weight[2], gx, gy, gz)
             out[i_t + li] = tau + (k7 * qf + k8 * qg)
             out[i_t + nl + li] = tau + (k9 * qf + k10 * qg)
             out[i_t + 2 * nl + li] = tau + (k11 * qf + k12 * qg)
@@ -127,6 +123,7 @@ def thesis_residuals(x, a0, pts, loaded, weight, r_m, tau, model, right_angle, o
 
 @njit(cache=True, inline="always")
 def _cone_set(rho, u1, u2, min_cone):
+    """Three cone angles filling ``rho`` (4.4.62), each at least ``min_cone``, from two free parameters."""
     e1, e2 = math.exp(u1), math.exp(u2)
     s = 1.0 + e1 + e2
     free = rho - 4.0 * min_cone
@@ -139,13 +136,13 @@ def corrected_model(x, a0, pts, loaded, weight, lever, min_cone, eq, tau, arcs, 
 
     Fills ``eq`` (``|b1|^2 - 1, |d1|^2 - 1``, design j = 2..n), ``tau`` (loaded x 3: holding torques at gears A, C,
     E in N m by ``tau_gear = M^-T tau_q``), ``arcs`` (rho1, rho2, rho3) and ``gears``
-    (R_n1, R_n2, R_n5, R_n6, then the six cone angles).
+    (R_n1, R_n2, R_n5, R_n6, then the six cone angles). NumPy twin: ``static_synthesis._corrected_model``.
     """
     n = pts.shape[0]
     b1x, b1y, b1z, d1x, d1y, d1z = x[0], x[1], x[2], x[3], x[4], x[5]
-    na = _norm(a0[0], a0[1], a0[2])
+    na = norm3(a0[0], a0[1], a0[2])
     ax, ay, az = a0[0] / na, a0[1] / na, a0[2] / na
-    nb = _norm(b1x, b1y, b1z)
+    nb = norm3(b1x, b1y, b1z)
     ux, uy, uz = b1x / nb, b1y / nb, b1z / nb
     e1x, e1y, e1z = pts[0, 0], pts[0, 1], pts[0, 2]
     ref = (e1x - d1x) ** 2 + (e1y - d1y) ** 2 + (e1z - d1z) ** 2
@@ -176,16 +173,16 @@ def corrected_model(x, a0, pts, loaded, weight, lever, min_cone, eq, tau, arcs, 
         eq[1 + j] = (ex - dx) ** 2 + (ey - dy) ** 2 + (ez - dz) ** 2 - ref
         if li < nl and loaded[li] == j - 1:
             bx, by, bz = _rotate(ax, ay, az, cp, sp, ux, uy, uz)
-            nd = _norm(dx, dy, dz)
-            ne = _norm(ex, ey, ez)
+            nd = norm3(dx, dy, dz)
+            ne = norm3(ex, ey, ez)
             ex, ey, ez = ex / ne, ey / ne, ez / ne
             # joint torques tau_q = -W . (L q_axis x e)
-            px, py, pz = _cross(ax, ay, az, ex, ey, ez)
-            t_phi = -lever * _dot(wx_, wy_, wz_, px, py, pz)
-            px, py, pz = _cross(bx, by, bz, ex, ey, ez)
-            t_eta = -lever * _dot(wx_, wy_, wz_, px, py, pz)
-            px, py, pz = _cross(dx / nd, dy / nd, dz / nd, ex, ey, ez)
-            t_mu = -lever * _dot(wx_, wy_, wz_, px, py, pz)
+            px, py, pz = cross3(ax, ay, az, ex, ey, ez)
+            t_phi = -lever * dot3(wx_, wy_, wz_, px, py, pz)
+            px, py, pz = cross3(bx, by, bz, ex, ey, ez)
+            t_eta = -lever * dot3(wx_, wy_, wz_, px, py, pz)
+            px, py, pz = cross3(dx / nd, dy / nd, dz / nd, ex, ey, ez)
+            t_mu = -lever * dot3(wx_, wy_, wz_, px, py, pz)
             tau[li, 0] = -t_phi + n21 * t_eta
             tau[li, 1] = -n21 * t_eta + r31 * t_mu
             tau[li, 2] = -r31 * t_mu
