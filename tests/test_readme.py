@@ -73,8 +73,9 @@ def _argv(command: str) -> list[str]:
 
 @pytest.mark.parametrize("command", RUN)
 def test_a_readme_command_runs_as_written(command, tmp_path):
-    done = subprocess.run(_argv(command), cwd=tmp_path, capture_output=True, text=True, timeout=900)
-    assert done.returncode == 0, f"{command}\n{done.stderr[-2000:]}"
+    for part in command.split("&&"):  # a chain runs in order, in the same folder
+        done = subprocess.run(_argv(part.strip()), cwd=tmp_path, capture_output=True, text=True, timeout=900)
+        assert done.returncode == 0, f"{part}\n{done.stderr[-2000:]}"
 
 
 def _free_port() -> int:
