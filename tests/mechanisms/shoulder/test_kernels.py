@@ -48,7 +48,7 @@ def test_rotation_and_its_axis_derivative_are_the_phi_matrix():
         c, s = math.cos(t), math.sin(t)
         np.testing.assert_allclose(kk._rotate(*u, c, s, *v), axis_angle_matrix(t, u) @ v, atol=1e-14)
         jac = _numerical_jacobian(lambda uu: axis_angle_matrix(t, uu, normalize=False) @ w, u)
-        np.testing.assert_allclose(kk._daxis(*u, c, s, *w, *g), g @ jac, atol=1e-8)
+        np.testing.assert_allclose(kk._daxis(tuple(u), c, s, tuple(w), tuple(g)), g @ jac, atol=1e-8)
 
 
 @pytest.mark.parametrize("model", ["B", "A"])
@@ -94,7 +94,7 @@ def test_one_levenberg_marquardt_step_is_the_damped_gauss_newton_step_of_the_twi
         candidate = x0 + np.linalg.solve(a + mu * np.eye(p), -jac.T @ r)
         better = _twin_residuals(candidate, "B") @ _twin_residuals(candidate, "B") < r @ r
         x = x0.copy()
-        f, it, status = kk.lm_solve(x, A0C, PTS, 0, 1, _F_STOP, *work)
+        f, it, status = kk.lm_solve(x, A0C, PTS, 0, 1, _F_STOP, tuple(work))
         assert it == 1
         if better:
             taken += 1

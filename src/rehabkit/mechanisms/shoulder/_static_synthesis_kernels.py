@@ -26,13 +26,15 @@ def _arc(ax, ay, az, bx, by, bz):
 
 
 @njit(cache=True, _nrt=False)
-def thesis_residuals(x, a0, pts, loaded, weight, r_m, tau, model, right_angle, out):
+def thesis_residuals(x, problem, out):
     """The residual vector of the thesis's static objective (4.4.52)-(4.5.5) at the 30 unknowns ``x``.
 
     ``pts`` are e_11..e_15; ``loaded`` the 0-based rows j - 2 of the loaded positions; ``out`` receives
     ``(design j=2..5, |b_j|^2 - 1 j=1..5, |d_j|^2 - 1 j=1..5, tau_A - k.Q, tau_C - .., tau_E - .. per loaded j,
     [f7, f8, f9 terms j=1..5])``. Returns the sum of squares. NumPy twin: ``static_synthesis._thesis_vector``.
+    ``problem`` = (a0, pts, loaded, weight, r_m, tau, model, right_angle).
     """
+    a0, pts, loaded, weight, r_m, tau, model, right_angle = problem
     b1x, b1y, b1z, d1x, d1y, d1z = x[0], x[1], x[2], x[3], x[4], x[5]
     rn1, rn2, rn5, rn6 = x[26], x[27], x[28], x[29]
     n21 = rn1 * rn2
@@ -131,13 +133,16 @@ def _cone_set(rho, u1, u2, min_cone):
 
 
 @njit(cache=True, _nrt=False)
-def corrected_model(x, a0, pts, loaded, weight, lever, min_cone, eq, tau, arcs, gears):
+def corrected_model(x, problem, out):
     """The corrected static model at ``x = (b1, d1, phi_12..1n, eta_12..1n, u1..u4)``, model B.
 
     Fills ``eq`` (``|b1|^2 - 1, |d1|^2 - 1``, design j = 2..n), ``tau`` (loaded x 3: holding torques at gears A, C,
     E in N m by ``tau_gear = M^-T tau_q``), ``arcs`` (rho1, rho2, rho3) and ``gears``
     (R_n1, R_n2, R_n5, R_n6, then the six cone angles). NumPy twin: ``static_synthesis._corrected_model``.
+    ``problem`` = (a0, pts, loaded, weight, lever, min_cone), ``out`` = (eq, tau, arcs, gears).
     """
+    a0, pts, loaded, weight, lever, min_cone = problem
+    eq, tau, arcs, gears = out
     n = pts.shape[0]
     b1x, b1y, b1z, d1x, d1y, d1z = x[0], x[1], x[2], x[3], x[4], x[5]
     na = norm3(a0[0], a0[1], a0[2])

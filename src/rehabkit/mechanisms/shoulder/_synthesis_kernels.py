@@ -51,11 +51,15 @@ def _rotate(ux, uy, uz, c, s, vx, vy, vz):
 
 
 @njit(cache=True, inline="always")
-def _daxis(ux, uy, uz, c, s, wx, wy, wz, gx, gy, gz):
+def _daxis(u, c, s, w, g):
     """g^T d(R(u, t) w)/du for a unit u, as a vector: s (w x g) + (1 - c)((u.w) g + (g.u) w).
 
     NumPy twin: ``g @ J`` with ``J`` the derivative of ``axis_angle_matrix(t, u, normalize=False) @ w`` in ``u``.
+    ``u``, ``w``, ``g`` are (x, y, z) tuples.
     """
+    ux, uy, uz = u
+    wx, wy, wz = w
+    gx, gy, gz = g
     qx, qy, qz = cross3(wx, wy, wz, gx, gy, gz)
     uw = dot3(ux, uy, uz, wx, wy, wz)
     gu = dot3(gx, gy, gz, ux, uy, uz)
@@ -163,7 +167,7 @@ def residual_jacobian(x, a0, pts, model, r, jac, want_jac):
                 jac[ir, 3] += kx
                 jac[ir, 4] += ky
                 jac[ir, 5] += kz
-                qx, qy, qz = _daxis(ux, uy, uz, ce, se, d1x, d1y, d1z, hx, hy, hz)
+                qx, qy, qz = _daxis((ux, uy, uz), ce, se, (d1x, d1y, d1z), (hx, hy, hz))
                 qu = dot3(qx, qy, qz, ux, uy, uz)
                 jac[ir, 0] += (qx - qu * ux) / nb
                 jac[ir, 1] += (qy - qu * uy) / nb
@@ -174,7 +178,7 @@ def residual_jacobian(x, a0, pts, model, r, jac, want_jac):
                 jac[ir, 3] += kx
                 jac[ir, 4] += ky
                 jac[ir, 5] += kz
-                qx, qy, qz = _daxis(ujx, ujy, ujz, ce, se, wx, wy, wz, gx, gy, gz)
+                qx, qy, qz = _daxis((ujx, ujy, ujz), ce, se, (wx, wy, wz), (gx, gy, gz))
                 tx2, ty2, tz2 = _rotate(ax, ay, az, cp, -sp, qx, qy, qz)  # R_phi^T q
                 tu = dot3(tx2, ty2, tz2, ux, uy, uz)
                 jac[ir, 0] += -kx + hx + (tx2 - tu * ux) / nb
@@ -239,14 +243,16 @@ def _damped_solve(a, g, mu, chol, h):
 
 
 @njit(cache=True, _nrt=False)
-def lm_solve(x, a0, pts, model, max_iter, f_stop, r, jac, r2, jac2, a, g, chol, h, xn):
+def lm_solve(x, a0, pts, model, max_iter, f_stop, work):
     """Levenberg-Marquardt (Madsen-Nielsen damping update) from ``x``, in place; returns (f, iterations, status).
 
     Iterates until the sum of squares is below ``f_stop``, the step is negligible, or ``max_iter``. The damping
     ``mu I`` also makes the normal equations of this under-determined problem (rank <= 8 for model B against
     2n + 4 unknowns) positive definite; for ``mu -> 0`` the step tends to the minimum-norm Gauss-Newton step.
-    Each step is ``h = solve(J^T J + mu I, -J^T r)``, taken when it lowers the sum of squares.
+    Each step is ``h = solve(J^T J + mu I, -J^T r)``, taken when it lowers the sum of squares. ``work`` holds the
+    scratch arrays (r, jac, r2, jac2, a, g, chol, h, xn) of :func:`solve_batch`.
     """
+    r, jac, r2, jac2, a, g, chol, h, xn = work
     p = x.shape[0]
     f = residual_jacobian(x, a0, pts, model, r, jac, True)
     if not (f >= 0.0) or not math.isfinite(f):
@@ -317,10 +323,11 @@ def solve_batch(starts, a0, pts, model, max_iter, f_stop):
     h = np.empty(p)
     xn = np.empty(p)
     x = np.empty(p)
+    work = (r, jac, r2, jac2, a, g, chol, h, xn)
     for s in range(ns):
         for k in range(p):
             x[k] = starts[s, k]
-        f, it, st = lm_solve(x, a0, pts, model, max_iter, f_stop, r, jac, r2, jac2, a, g, chol, h, xn)
+        f, it, st = lm_solve(x, a0, pts, model, max_iter, f_stop, work)
         for k in range(p):
             xs[s, k] = x[k]
         fo[s] = f

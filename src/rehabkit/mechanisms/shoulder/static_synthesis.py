@@ -224,18 +224,8 @@ def _thesis_kernel(data: _ThesisData):
 
     def fun(x):
         out = np.empty(m)
-        _static_kernels.thesis_residuals(
-            np.ascontiguousarray(x, dtype=float),
-            a0,
-            pts,
-            loaded,
-            w,
-            rm,
-            data.tau,
-            data.model,
-            data.right_angle_links,
-            out,
-        )
+        problem = (a0, pts, loaded, w, rm, data.tau, data.model, data.right_angle_links)
+        _static_kernels.thesis_residuals(np.ascontiguousarray(x, dtype=float), problem, out)
         return out
 
     return fun
@@ -634,7 +624,7 @@ class _Memo:
     def __call__(self, x: NDArray):
         if self.x is None or not np.array_equal(x, self.x):
             self.x = np.array(x, dtype=float)
-            _static_kernels.corrected_model(self.x, *self.args, self.eq, self.tau, self.arcs, self.gears)
+            _static_kernels.corrected_model(self.x, self.args, (self.eq, self.tau, self.arcs, self.gears))
         # copies: the caller (finite differences) keeps earlier values while this buffer is refilled
         return self.eq.copy(), self.tau.copy(), self.arcs.copy()
 
