@@ -10,6 +10,16 @@ the private ``_*_kernels`` modules. Importing the package loads no compiler and 
 
 Joint order everywhere: ``[right hip, right knee, right ankle, left hip, left knee, left ankle]``,
 rad; ``q = 0`` is both legs hanging straight down.
+
+Examples
+--------
+>>> import numpy as np
+>>> from rehabkit.mechanisms.biped import JOINT_NAMES, joint_positions, load_biped
+>>> model = load_biped()  # Table 4.2 of the thesis with the link lengths P-A
+>>> JOINT_NAMES[:3]
+('right hip', 'right knee', 'right ankle')
+>>> joint_positions(model, np.zeros(6))[0, :, 2].round(4).tolist()  # heights of hip, knee, ankle, foot end (m)
+[0.0, -0.2568, -0.4848, -0.5648]
 """
 
 from rehabkit.mechanisms.biped.kinematics import joint_positions, leg_frames

@@ -13,6 +13,17 @@ Every function takes joint angles ``q`` of shape (..., 6), ordered
 with the same leading dimensions followed by a leg axis (0 right, 1 left).
 Coordinates are in the base frame {0} (x0 lateral towards the right leg,
 y0 forward, z0 up), in metres.
+
+Examples
+--------
+>>> import numpy as np
+>>> from rehabkit.mechanisms.biped import joint_positions, load_biped
+>>> q = np.radians([30, -60, 20, 0, 0, 0])  # right hip flexed 30 deg, knee flexed 60 deg
+>>> joint_positions(load_biped(), q)[0].round(4) + 0.0  # right hip, knee, ankle, foot end
+array([[ 0.1   ,  0.    ,  0.    ],
+       [ 0.1   ,  0.1284, -0.2224],
+       [ 0.1   ,  0.0144, -0.4198],
+       [ 0.1   ,  0.0005, -0.4986]])
 """
 
 from __future__ import annotations
@@ -35,6 +46,7 @@ __all__ = [
     "sagittal_points",
 ]
 
+#: The four frames of a leg, in the order of :func:`leg_frames` and :func:`joint_positions`.
 FRAME_NAMES = ("hip", "knee", "ankle", "foot end")
 
 #: Rot(y0, +90°), the rotation part of ^0A_1 and ^0A_4 (eqs. 3.7, 3.17): x1
@@ -48,8 +60,35 @@ def dh_transform(theta: ArrayLike, d: ArrayLike = 0.0, a: ArrayLike = 0.0, alpha
     """The standard DH link matrix, eqs. (2.1)–(2.2) of the biped thesis.
 
     ``^{i-1}A_i = Rot(z, theta) Trans(0, 0, d) Trans(a, 0, 0) Rot(x, alpha)``
-    (the thesis's elementary translation "a_i(0, 0, a_i)" is (a_i, 0, 0)).
-    The arguments broadcast; the result has shape ``broadcast + (4, 4)``.
+    (the thesis's elementary translation "a_i(0, 0, a_i)" is (a_i, 0, 0);
+    docs/deviations.md, B6).
+
+    Parameters
+    ----------
+    theta : array_like
+        Joint angle ``theta_i`` (rad).
+    d : array_like, optional
+        Offset ``d_i`` along the previous z axis (m).
+    a : array_like, optional
+        Link length ``a_i`` along the new x axis (m).
+    alpha : array_like, optional
+        Twist ``alpha_i`` about the new x axis (rad).
+
+    Returns
+    -------
+    ndarray, shape ``broadcast + (4, 4)``
+        The homogeneous transforms; the arguments broadcast against each other.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> dh_transform(np.pi / 2, a=0.3).round(3) + 0.0  # a leg row of Tables 3.1-3.2: (3.1)
+    array([[ 0. , -1. ,  0. ,  0. ],
+           [ 1. ,  0. ,  0. ,  0.3],
+           [ 0. ,  0. ,  1. ,  0. ],
+           [ 0. ,  0. ,  0. ,  1. ]])
+    >>> dh_transform([0.0, 0.1, 0.2], a=0.25).shape
+    (3, 4, 4)
     """
     th, dd, aa, al = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (theta, d, a, alpha)))
     ct, st, ca, sa = np.cos(th), np.sin(th), np.cos(al), np.sin(al)
@@ -62,7 +101,34 @@ def dh_transform(theta: ArrayLike, d: ArrayLike = 0.0, a: ArrayLike = 0.0, alpha
 
 
 def hip_transform(model: BipedModel, side: str) -> NDArray:
-    """``^0A_1`` (right, eq. 3.7) or ``^0A_4`` (left, eq. 3.17): ``Trans(+-L, 0, 0) Rot(y0, 90°)``, (4, 4)."""
+    """``^0A_1`` (right, eq. 3.7) or ``^0A_4`` (left, eq. 3.17): ``Trans(+-L, 0, 0) Rot(y0, 90°)``, (4, 4).
+
+    Parameters
+    ----------
+    model : BipedModel
+        Gives the hip half-width ``L``.
+    side : {"right", "left"}
+        The leg.
+
+    Returns
+    -------
+    ndarray, shape (4, 4)
+        The hip joint's frame in the base frame {0}.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``side`` is neither ``"right"`` nor ``"left"``.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> hip_transform(load_biped(), "left")
+    array([[ 0. ,  0. ,  1. , -0.1],
+           [ 0. ,  1. ,  0. ,  0. ],
+           [-1. ,  0. ,  0. ,  0. ],
+           [ 0. ,  0. ,  0. ,  1. ]])
+    """
     try:
         sign = _SIDES[side]
     except (KeyError, TypeError):
@@ -79,7 +145,37 @@ def leg_frames(model: BipedModel, q: ArrayLike) -> NDArray:
     Frames ``[hip, knee, ankle, foot end]`` = ``[^0A_1, ^0A_2, ^0A_3, ^0A_3f]``
     for the right leg (eqs. 3.7–3.10) and ``[^0A_4, ^0A_5, ^0A_6, ^0A_6f]`` for
     the left (eqs. 3.17–3.20), each the running product of the DH matrices
-    (3.1)–(3.3).
+    (3.1)–(3.3) and (3.11)–(3.13).
+
+    Parameters
+    ----------
+    model : BipedModel
+        Link lengths and hip half-width.
+    q : array_like, shape (..., 6)
+        Joint angles (rad), ``[right hip, knee, ankle, left hip, knee, ankle]``.
+
+    Returns
+    -------
+    ndarray, shape (..., 2, 4, 4, 4)
+        Axes: leg (0 right, 1 left), frame (:data:`FRAME_NAMES`), 4x4 transform.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``q`` is not (..., 6) or not finite.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> q = np.radians([30, -60, 20, 0, 0, 0])
+    >>> leg_frames(load_biped(), q)[0, 1].round(4) + 0.0  # ^0A_2, eq. (3.8) at theta1 = 30 deg
+    array([[ 0.    ,  0.    ,  1.    ,  0.1   ],
+           [ 0.5   ,  0.866 ,  0.    ,  0.1284],
+           [-0.866 ,  0.5   ,  0.    , -0.2224],
+           [ 0.    ,  0.    ,  0.    ,  1.    ]])
+    >>> leg_frames(load_biped(), np.zeros((10, 6))).shape
+    (10, 2, 4, 4, 4)
     """
     a = as_joint_array(q, "q")
     batch = a.shape[:-1]
@@ -95,7 +191,34 @@ def leg_frames(model: BipedModel, q: ArrayLike) -> NDArray:
 
 
 def joint_positions(model: BipedModel, q: ArrayLike) -> NDArray:
-    """Hip joint, knee, ankle and foot end of each leg, shape (..., 2, 4, 3) (spec §2.3; eqs. 3.8–3.10)."""
+    """Hip joint, knee, ankle and foot end of each leg, shape (..., 2, 4, 3) (eqs. 3.7–3.10, 3.17–3.20).
+
+    The translation columns of :func:`leg_frames`.
+
+    Parameters
+    ----------
+    model : BipedModel
+        Link lengths and hip half-width.
+    q : array_like, shape (..., 6)
+        Joint angles (rad).
+
+    Returns
+    -------
+    ndarray, shape (..., 2, 4, 3)
+        Axes: leg (0 right, 1 left), point (:data:`FRAME_NAMES`), (x0, y0, z0) in m.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``q`` is not (..., 6) or not finite.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> joint_positions(load_biped(), np.zeros(6))[1, 3].round(4)  # left foot end, legs hanging
+    array([-0.1   ,  0.    , -0.5648])
+    """
     return leg_frames(model, q)[..., :3, 3]
 
 
@@ -104,6 +227,32 @@ def com_positions(model: BipedModel, q: ArrayLike) -> NDArray:
 
     ``r_ci = ^0A_{i+1} [-l_i + l_ci, 0, 0, 1]^T``: frame i+1 sits at the
     distal end of link i (eqs. 3.25, 3.29, 3.33 and 3.63, 3.67, 3.71).
+
+    Parameters
+    ----------
+    model : BipedModel
+        Link lengths, centre-of-mass distances and hip half-width.
+    q : array_like, shape (..., 6)
+        Joint angles (rad).
+
+    Returns
+    -------
+    ndarray, shape (..., 2, 3, 3)
+        Axes: leg, link (thigh, shank, foot), (x0, y0, z0) in m.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``q`` is not (..., 6) or not finite.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> com_positions(load_biped(), np.radians([30, -60, 20, 0, 0, 0]))[0].round(4)  # right leg
+    array([[ 0.1   ,  0.0642, -0.1112],
+           [ 0.1   ,  0.0714, -0.3211],
+           [ 0.1   ,  0.0081, -0.4554]])
     """
     frames = leg_frames(model, q)
     out = np.empty(frames.shape[:-4] + (2, 3, 3))
@@ -118,7 +267,30 @@ def link_angles(q: ArrayLike) -> NDArray:
     """Absolute angles of thigh, shank and foot from the downward vertical, (..., 2, 3).
 
     ``(theta1, theta1 + theta2, theta1 + theta2 + theta3)`` per leg, positive
-    rotating about +x0 (spec §2.3).
+    rotating about +x0: the angles of the rotations in (3.8)–(3.10) and
+    (3.18)–(3.20).
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 6)
+        Joint angles (rad).
+
+    Returns
+    -------
+    ndarray, shape (..., 2, 3)
+        Axes: leg, link (thigh, shank, foot); rad.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``q`` is not (..., 6) or not finite.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> np.degrees(link_angles(np.radians([30, -60, 20, 0, 0, 0]))).round(6)
+    array([[ 30., -30., -10.],
+           [  0.,   0.,   0.]])
     """
     a = as_joint_array(q, "q")
     return np.cumsum(a.reshape(a.shape[:-1] + (2, 3)), axis=-1)
@@ -131,8 +303,33 @@ def sagittal_points(model: BipedModel, q: ArrayLike) -> NDArray:
     ``x_knee = l1 sin(th_i)``, ``y_knee = -l1 cos(th_i)``,
     ``x_ankle = l2 sin(th_i + th_j) + l1 sin(th_i)``,
     ``y_ankle = -l2 cos(th_i + th_j) - l1 cos(th_i)``, with x forward (y0) and
-    y up (z0), (i, j) = (1, 2) for the right leg and (4, 5) for the left. Axes:
-    leg, point (knee, ankle), (x, y).
+    y up (z0), (i, j) = (1, 2) for the right leg and (4, 5) for the left
+    (docs/deviations.md, B7).
+
+    Parameters
+    ----------
+    model : BipedModel
+        Thigh and shank lengths.
+    q : array_like, shape (..., 6)
+        Joint angles (rad).
+
+    Returns
+    -------
+    ndarray, shape (..., 2, 2, 2)
+        Axes: leg, point (knee, ankle), (x forward, y up) in m, relative to the leg's hip joint.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``q`` is not (..., 6) or not finite.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> sagittal_points(load_biped(), np.radians([30, -60, 20, 0, 0, 0]))[0].round(4)  # right knee, ankle
+    array([[ 0.1284, -0.2224],
+           [ 0.0144, -0.4198]])
     """
     angles = link_angles(q)
     out = np.empty(angles.shape[:-1] + (2, 2))

@@ -4,9 +4,12 @@ The biped is link 0, the hip (pelvis, length 2L), welded to the world, and two
 planar 3-link legs hanging from it: the right leg (SPD, joints 1–3, hip joint
 at x0 = +L) and the left leg (SPI, joints 4–6, at x0 = -L). Each leg is
 thigh, shank and foot with revolute hip, knee and ankle joints whose axes are
-all lateral (x0), so the legs move in the sagittal plane (spec §1).
+all lateral (x0), so the legs move in the sagittal plane (thesis §3.1–3.3,
+Figs. 3.1–3.3).
 
-Conventions (spec §0, §1.4), used by every module of this package:
+Conventions (the DH parameters of Tables 3.1–3.2 and the base-to-hip
+transforms (3.7), (3.17) of the thesis; docs/biped.md), used by every module
+of this package:
 
 * joint vector ``q = [right hip, right knee, right ankle, left hip, left knee,
   left ankle]`` = ``[theta1 .. theta6]``, in rad; knee and ankle angles are
@@ -23,6 +26,13 @@ joint along the link (the thesis's ``l_ci``), and ``inertia`` its moment of
 inertia about the lateral axis through the centre of mass (``I_i``, footnote 7).
 These are the numbers anthropometric tables give per segment, so a model for a
 person is ``BipedModel.from_segments(thigh, shank, foot, ...)``.
+
+Examples
+--------
+>>> from rehabkit.mechanisms.biped.model import load_biped
+>>> model = load_biped("p-a")
+>>> model.name, round(model.right.mass, 5), model.right.thigh.length
+('P-A', 2.98311, 0.2568)
 """
 
 from __future__ import annotations
@@ -54,7 +64,9 @@ __all__ = [
     "as_joint_array",
 ]
 
+#: The three links of a leg, proximal first.
 SEGMENT_NAMES = ("thigh", "shank", "foot")
+#: The six joints in the order of the joint vector ``q``.
 JOINT_NAMES = ("right hip", "right knee", "right ankle", "left hip", "left knee", "left ankle")
 
 #: Angles this close beyond a limit (rad) are accepted: a limit written in
@@ -90,14 +102,35 @@ class Segment:
 
     Parameters
     ----------
-    length : joint-to-joint length, the DH ``a_i`` (m): thigh hip→knee ``l1``,
-        shank knee→ankle ``l2``, foot ankle→foot end ``l3``.
-    mass : mass ``m_i`` (kg).
-    com : distance ``l_ci`` of the centre of mass from the proximal joint along
+    length : float
+        Joint-to-joint length, the DH ``a_i`` (m): thigh hip→knee ``l1``,
+        shank knee→ankle ``l2``, foot ankle→foot end ``l3``. Positive.
+    mass : float
+        Mass ``m_i`` (kg), positive.
+    com : float
+        Distance ``l_ci`` of the centre of mass from the proximal joint along
         the link (m), in ``[0, length]``.
-    inertia : moment of inertia ``I_i`` about the lateral axis through the
-        centre of mass (kg m^2).
-    name : used in messages ("right thigh").
+    inertia : float
+        Moment of inertia ``I_i`` about the lateral axis through the centre of
+        mass (kg m^2), positive.
+    name : str, optional
+        Used in messages ("right thigh").
+
+    Raises
+    ------
+    InvalidParameterError
+        A value that is not a finite number, a non-positive length, mass or
+        inertia, or a centre of mass outside ``[0, length]``.
+
+    Examples
+    --------
+    >>> thigh = Segment(length=0.2568, mass=1.59103, com=0.1284, inertia=0.0191822, name="thigh")
+    >>> thigh.com / thigh.length
+    0.5
+    >>> Segment(0.2568, 1.59103, 0.3, 0.0191822, name="thigh")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.InvalidParameterError: thigh centre-of-mass distance ... [0, length = 0.2568 m], got 0.3 m
     """
 
     length: float
@@ -121,7 +154,30 @@ class Segment:
 
     @classmethod
     def coerce(cls, value: Any, name: str) -> Segment:
-        """A :class:`Segment` from a Segment, a mapping (length, mass, com, inertia) or a 4-sequence."""
+        """A :class:`Segment` from a Segment, a mapping (length, mass, com, inertia) or a 4-sequence.
+
+        Parameters
+        ----------
+        value : Segment, mapping or sequence
+            A :class:`Segment` (renamed to ``name`` if needed), a mapping with exactly the keys
+            ``length``, ``mass``, ``com`` and ``inertia``, or ``(length, mass, com, inertia)``, SI.
+        name : str
+            The segment's name, used in messages.
+
+        Returns
+        -------
+        Segment
+
+        Raises
+        ------
+        InvalidParameterError
+            ``value`` has another form, missing or unknown keys, or invalid numbers.
+
+        Examples
+        --------
+        >>> Segment.coerce((0.228, 0.88747, 0.114, 0.0070339), "right shank")
+        Segment(length=0.228, mass=0.88747, com=0.114, inertia=0.0070339, name='right shank')
+        """
         if isinstance(value, Segment):
             return value if value.name == name else replace(value, name=name)
         if isinstance(value, Mapping):
@@ -142,7 +198,24 @@ class Segment:
 
 @dataclass(frozen=True)
 class Leg:
-    """Thigh, shank and foot of one leg (links 1–3 or 4–6)."""
+    """Thigh, shank and foot of one leg (links 1–3 or 4–6 of thesis Table 3.3).
+
+    Parameters
+    ----------
+    thigh, shank, foot : Segment
+        The links from the hip down.
+
+    Raises
+    ------
+    InvalidParameterError
+        A link that is not a :class:`Segment`.
+
+    Examples
+    --------
+    >>> leg = load_biped().right
+    >>> round(leg.mass, 5), leg.lengths.tolist()
+    (2.98311, [0.2568, 0.228, 0.08])
+    """
 
     thigh: Segment
     shank: Segment
@@ -155,6 +228,7 @@ class Leg:
 
     @property
     def segments(self) -> tuple[Segment, Segment, Segment]:
+        """``(thigh, shank, foot)``, proximal first."""
         return (self.thigh, self.shank, self.foot)
 
     @property
@@ -168,7 +242,24 @@ class Leg:
         return np.array([s.length for s in self.segments])
 
     def raw_parameters(self, gravity: float) -> tuple[float, ...]:
-        """The parameters of the leg's dynamics in the order of ``derive.RAW_PARAMETER_NAMES``."""
+        """The parameters of the leg's dynamics in the order of ``derive.RAW_PARAMETER_NAMES``.
+
+        Parameters
+        ----------
+        gravity : float
+            Magnitude ``g`` of gravity (m/s^2).
+
+        Returns
+        -------
+        tuple of float
+            ``(l1, l2, lc1, lc2, lc3, m1, m2, m3, I1, I2, I3, g)``, the symbols of thesis
+            Table 3.3 that enter M, C and g (the foot length ``l3`` does not).
+
+        Examples
+        --------
+        >>> [round(x, 6) for x in load_biped().right.raw_parameters(9.81)[:5]]
+        [0.2568, 0.228, 0.1284, 0.114, 0.0361]
+        """
         t, s, f = self.segments
         return (t.length, s.length, t.com, s.com, f.com, t.mass, s.mass, f.mass,
                 t.inertia, s.inertia, f.inertia, gravity)  # fmt: skip
@@ -190,12 +281,32 @@ def _interval(quantity: str, value: Any) -> tuple[float, float]:
 class JointLimits:
     """Allowed joint angles ``(lower, upper)`` in rad, the same for both legs.
 
-    The default is the anatomical range of motion of thesis §2.7.1 (spec §8.2)
-    in the robot's sign convention: hip extension 15° to flexion 140°
-    (``[-15°, 140°]``); knee hyper-extension 10° to flexion 140° (flexion is a
-    negative angle: ``[-140°, 10°]``); ankle plantar flexion 55° to
-    dorsiflexion 20° (``[-55°, 20°]``, the largest values of the quoted ranges).
-    :meth:`table_5_2` gives the narrower simulator input ranges of Table 5.2.
+    The default is the anatomical range of motion of thesis §2.7.1
+    (Figs. 2.16–2.18) in the robot's sign convention: hip extension 15° to
+    flexion 140° (``[-15°, 140°]``); knee hyper-extension 10° to flexion 140°
+    (flexion is a negative angle: ``[-140°, 10°]``); ankle plantar flexion 55°
+    to dorsiflexion 20° (``[-55°, 20°]``, the largest values of the quoted
+    ranges). :meth:`table_5_2` gives the narrower simulator input ranges of
+    Table 5.2 (docs/deviations.md, B12).
+
+    Parameters
+    ----------
+    hip, knee, ankle : tuple of float, optional
+        ``(lower, upper)`` of the joint (rad), ``-pi <= lower < upper <= pi``.
+
+    Raises
+    ------
+    InvalidParameterError
+        A limit that is not a pair of finite numbers in that order and range.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> limits = JointLimits()
+    >>> np.degrees(limits.knee).round(6).tolist()
+    [-140.0, 10.0]
+    >>> bool(limits.contains(np.radians([90, -90, 0, -15, 0, 20])))
+    True
     """
 
     hip: tuple[float, float] = (math.radians(-15.0), math.radians(140.0))
@@ -208,17 +319,59 @@ class JointLimits:
 
     @classmethod
     def anatomical(cls) -> JointLimits:
-        """The anatomical ranges of thesis §2.7.1 (the default)."""
+        """The anatomical ranges of thesis §2.7.1 (the default).
+
+        Returns
+        -------
+        JointLimits
+
+        Examples
+        --------
+        >>> JointLimits.anatomical() == JointLimits()
+        True
+        """
         return cls()
 
     @classmethod
     def table_5_2(cls) -> JointLimits:
-        """Table 5.2, the simulator's input ranges: hip [-15°, 90°], knee [-90°, 0°], ankle [-25°, 20°]."""
+        """Table 5.2, the simulator's input ranges: hip [-15°, 90°], knee [-90°, 0°], ankle [-25°, 20°].
+
+        Returns
+        -------
+        JointLimits
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> np.degrees(JointLimits.table_5_2().upper).round(6).tolist()
+        [90.0, 0.0, 20.0, 90.0, 0.0, 20.0]
+        """
         return cls.from_degrees(hip=(-15.0, 90.0), knee=(-90.0, 0.0), ankle=(-25.0, 20.0))
 
     @classmethod
     def from_degrees(cls, **limits_deg: tuple[float, float]) -> JointLimits:
-        """Build from ``hip=(lo, hi)``, ``knee=...``, ``ankle=...`` in degrees; omitted joints keep the default."""
+        """Build from ``hip=(lo, hi)``, ``knee=...``, ``ankle=...`` in degrees; omitted joints keep the default.
+
+        Parameters
+        ----------
+        **limits_deg : tuple of float
+            ``(lower, upper)`` per joint (deg), keyed ``hip``, ``knee`` or ``ankle``.
+
+        Returns
+        -------
+        JointLimits
+
+        Raises
+        ------
+        InvalidParameterError
+            An unknown joint or an invalid limit.
+
+        Examples
+        --------
+        >>> import math
+        >>> JointLimits.from_degrees(hip=(-10, 100)).hip == (math.radians(-10), math.radians(100))
+        True
+        """
         unknown = set(limits_deg) - {f.name for f in fields(cls)}
         if unknown:
             raise InvalidParameterError(f"unknown joints {sorted(unknown)}; use hip, knee, ankle")
@@ -238,7 +391,29 @@ class JointLimits:
         return np.array(hi + hi)
 
     def contains(self, q: ArrayLike) -> NDArray:
-        """True where every angle of ``q`` (..., 6) is within the limits."""
+        """True where every angle of ``q`` (..., 6) is within the limits.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., 6)
+            Joint angles (rad), ordered as :data:`JOINT_NAMES`.
+
+        Returns
+        -------
+        ndarray of bool, shape (...)
+            One value per joint vector; an angle within 1e-12 rad beyond a limit counts as inside.
+
+        Raises
+        ------
+        InvalidParameterError
+            ``q`` is not (..., 6) or not finite.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> JointLimits().contains(np.radians([[0, 0, 0, 0, 0, 0], [150, 0, 0, 0, 0, 0]])).tolist()
+        [True, False]
+        """
         a = as_joint_array(q, "q")
         return np.all((a >= self.lower - LIMIT_TOLERANCE) & (a <= self.upper + LIMIT_TOLERANCE), axis=-1)
 
@@ -255,18 +430,42 @@ class BipedModel:
 
     Parameters
     ----------
-    right, left : the legs (SPD, SPI). The thesis uses the same parameters for
-        both; they may differ (a brace, a prosthesis).
-    hip_half_width : ``L`` (m), the hip joints sit at x0 = +-L. It does not enter
-        the dynamics (spec §1.6: 0.10 m is a placeholder).
-    gravity : magnitude ``g`` of gravity along -z0 (m/s^2), >= 0.
-    limits : joint limits (default: anatomical, spec §8.2).
-    pelvis_mass : ``m0`` (kg), reported only: the hip is fixed, K0 = U0 = 0
+    right, left : Leg
+        The legs (SPD, SPI). The thesis uses the same parameters for both;
+        they may differ (a brace, a prosthesis).
+    hip_half_width : float, optional
+        ``L`` (m), the hip joints sit at x0 = +-L. It does not enter the
+        dynamics; the thesis never prints it, and 0.10 m is a placeholder
+        (docs/biped.md).
+    gravity : float, optional
+        Magnitude ``g`` of gravity along -z0 (m/s^2), >= 0.
+    limits : JointLimits, optional
+        Joint limits (default: the anatomical ranges of thesis §2.7.1).
+    pelvis_mass : float, optional
+        ``m0`` (kg), reported only: the hip is fixed, K0 = U0 = 0
         (eqs. 3.24, 3.37). 0 when unknown.
-    name, description : labels.
+    name, description : str, optional
+        Labels.
 
-    The lumped parameters (Property 1; spec §1.6) that the dynamics kernels use
-    are computed once on creation (:attr:`lumped_parameters`).
+    Raises
+    ------
+    InvalidParameterError
+        A leg that is not a :class:`Leg`, limits that are not
+        :class:`JointLimits`, a non-positive half-width, negative gravity or
+        pelvis mass.
+
+    Notes
+    -----
+    The lumped parameters (Property 1, eq. 2.38 of the biped thesis: M, C and
+    g are linear in them) that the dynamics kernels use are computed once on
+    creation (:attr:`lumped_parameters`).
+
+    Examples
+    --------
+    >>> model = BipedModel.from_segments((0.2568, 1.59103, 0.1284, 0.0191822), (0.228, 0.88747, 0.114, 0.0070339),
+    ...                                  (0.08, 0.50461, 0.0361, 0.0016189))
+    >>> model.lumped_parameters.shape, round(model.total_mass, 5)
+    ((2, 9), 5.96622)
     """
 
     right: Leg
@@ -304,22 +503,47 @@ class BipedModel:
 
     @property
     def legs(self) -> tuple[Leg, Leg]:
-        """``(right, left)``, in the order of the joint vector."""
+        """``(right, left)``, in the order of the joint vector.
+
+        Examples
+        --------
+        >>> [leg.thigh.name for leg in load_biped().legs]
+        ['right thigh', 'left thigh']
+        """
         return (self.right, self.left)
 
     @property
     def raw_parameters(self) -> NDArray:
-        """(2, 12) raw parameters per leg, columns as ``derive.RAW_PARAMETER_NAMES`` (read-only)."""
+        """(2, 12) raw parameters per leg, columns as ``derive.RAW_PARAMETER_NAMES`` (read-only).
+
+        Row 0 is the right leg, row 1 the left (:meth:`Leg.raw_parameters`).
+        """
         return self._raw  # type: ignore[attr-defined]
 
     @property
     def lumped_parameters(self) -> NDArray:
-        """(2, 9) lumped parameters ``theta_k`` per leg (``_lumped_parameters.LUMPED_PARAMETER_EXPRESSIONS``, read-only)."""
+        """(2, 9) lumped parameters ``theta_k`` per leg (read-only).
+
+        Their expressions are ``_lumped_parameters.LUMPED_PARAMETER_EXPRESSIONS``:
+        the parameter combinations in which M, C and g are linear (Property 1,
+        eq. 2.38 of the biped thesis), derived by :mod:`.derive`.
+
+        Examples
+        --------
+        >>> load_biped().lumped_parameters[0, -3:].round(4).tolist()  # the gravity terms G1, G2, G3 (N m)
+        [5.511, 2.1211, 0.1787]
+        """
         return self._theta  # type: ignore[attr-defined]
 
     @property
     def total_mass(self) -> float:
-        """Both legs and the pelvis (kg)."""
+        """Both legs and the pelvis (kg).
+
+        Examples
+        --------
+        >>> round(load_biped().total_mass, 5)
+        6.641
+        """
         return self.right.mass + self.left.mass + self.pelvis_mass
 
     # -- construction -------------------------------------------------------
@@ -345,6 +569,33 @@ class BipedModel:
         ``mass``, ``com`` (from the proximal joint) and ``inertia`` (about the
         centre of mass), or the 4-tuple ``(length, mass, com, inertia)``, SI.
         Both legs get the same segments unless ``left = (thigh, shank, foot)``.
+
+        Parameters
+        ----------
+        thigh, shank, foot : Segment, mapping or sequence
+            The right leg's links (and the left's unless ``left`` is given).
+        left : tuple, optional
+            ``(thigh, shank, foot)`` of the left leg, in the same forms.
+        hip_half_width, gravity, pelvis_mass, name, description
+            As in :class:`BipedModel`.
+        limits : JointLimits, optional
+            Default: the anatomical ranges (:class:`JointLimits`).
+
+        Returns
+        -------
+        BipedModel
+
+        Raises
+        ------
+        InvalidParameterError
+            Any invalid segment (:meth:`Segment.coerce`) or model parameter.
+
+        Examples
+        --------
+        >>> thigh = {"length": 0.42, "mass": 10.6, "com": 0.17, "inertia": 0.2}
+        >>> model = BipedModel.from_segments(thigh, (0.43, 3.2, 0.19, 0.04), (0.1, 1.0, 0.04, 0.004), name="adult")
+        >>> model.left.thigh
+        Segment(length=0.42, mass=10.6, com=0.17, inertia=0.2, name='left thigh')
         """
         right = Leg(*(Segment.coerce(s, f"right {n}") for s, n in zip((thigh, shank, foot), SEGMENT_NAMES)))
         left_segments = (thigh, shank, foot) if left is None else left
@@ -363,7 +614,24 @@ class BipedModel:
         )
 
     def with_limits(self, limits: JointLimits) -> BipedModel:
-        """The same model with other joint limits."""
+        """The same model with other joint limits.
+
+        Parameters
+        ----------
+        limits : JointLimits
+            The new limits.
+
+        Returns
+        -------
+        BipedModel
+            A copy; the model itself is frozen.
+
+        Examples
+        --------
+        >>> narrow = load_biped().with_limits(JointLimits.table_5_2())
+        >>> narrow.limits == JointLimits.table_5_2(), narrow.right == load_biped().right
+        (True, True)
+        """
         return replace(self, limits=limits)
 
     # -- I/O ----------------------------------------------------------------
@@ -378,6 +646,37 @@ class BipedModel:
         entries for the left leg. ``[pelvis]`` has ``half_width`` and ``mass``,
         ``[joint_limits]`` ``hip``, ``knee``, ``ankle`` as ``[lower, upper]``
         with ``_deg`` or ``_rad``; ``gravity_m_s2`` is top level.
+
+        Parameters
+        ----------
+        data : mapping
+            The parsed document.
+        source : str, optional
+            Named in error messages (a file name) and the default model name.
+
+        Returns
+        -------
+        BipedModel
+
+        Raises
+        ------
+        InvalidParameterError
+            A missing table, an unknown key, a key without a unit suffix, two
+            units for one quantity, or an invalid value.
+
+        Examples
+        --------
+        >>> data = {"thigh": {"length_m": 0.42, "mass_kg": 10.6, "com_m": 0.17, "inertia_kg_m2": 0.2},
+        ...         "shank": {"length_cm": 43, "mass_kg": 3.2, "com_cm": 19, "inertia_kg_m2": 0.04},
+        ...         "foot": {"length_mm": 100, "mass_g": 1000, "com_mm": 40, "inertia_g_cm2": 40000},
+        ...         "left": {"foot": {"mass_kg": 1.2}}, "joint_limits": {"knee_deg": [-120, 0]}}
+        >>> model = BipedModel.from_mapping(data, source="example")
+        >>> model.right.shank.length, model.left.foot.mass, model.name
+        (0.43, 1.2, 'example')
+        >>> BipedModel.from_mapping({**data, "foot": {"length": 0.1}})  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        rehabkit.errors.InvalidParameterError: biped: unknown keys in [foot]: ['length'] ...
         """
         if not isinstance(data, Mapping):
             raise InvalidParameterError(f"{source}: expected a TOML table, got {type(data).__name__}")
@@ -440,7 +739,34 @@ class BipedModel:
 
     @classmethod
     def from_toml(cls, path: str | Path) -> BipedModel:
-        """Load and validate a biped TOML file."""
+        """Load and validate a biped TOML file.
+
+        Parameters
+        ----------
+        path : str or Path
+            A TOML file in the format of :meth:`from_mapping`.
+
+        Returns
+        -------
+        BipedModel
+            Named after the file's ``name`` key, or the path.
+
+        Raises
+        ------
+        InvalidParameterError
+            The file cannot be read, is not TOML, or holds invalid parameters.
+
+        Examples
+        --------
+        >>> import tempfile
+        >>> from pathlib import Path
+        >>> with tempfile.TemporaryDirectory() as folder:
+        ...     path = Path(folder) / "legs.toml"
+        ...     _ = path.write_text(load_biped().to_toml(), encoding="utf-8")
+        ...     model = BipedModel.from_toml(path)
+        >>> model.right == load_biped().right
+        True
+        """
         p = Path(path)
         try:
             text = p.read_text(encoding="utf-8")
@@ -453,7 +779,23 @@ class BipedModel:
         return cls.from_mapping(data, source=str(p))
 
     def to_toml(self) -> str:
-        """The model as a TOML document (SI keys) that :meth:`from_toml` reads back."""
+        """The model as a TOML document (SI keys) that :meth:`from_toml` reads back.
+
+        Returns
+        -------
+        str
+            ``[left.*]`` tables appear only for segments that differ from the right leg's.
+
+        Examples
+        --------
+        >>> for line in load_biped().to_toml().splitlines()[8:13]:
+        ...     print(line)
+        [thigh]
+        length_m = 0.2568
+        mass_kg = 1.59103
+        com_m = 0.12840000000000001
+        inertia_kg_m2 = 0.019182209999999998
+        """
         lines = [f"name = {_toml_string(self.name)}", f"description = {_toml_string(self.description)}",
                  f"gravity_m_s2 = {self.gravity!r}", "", "[pelvis]",
                  f"half_width_m = {self.hip_half_width!r}", f"mass_kg = {self.pelvis_mass!r}"]  # fmt: skip
@@ -526,13 +868,39 @@ def _builtin(name: str) -> BipedModel:
     return BipedModel.from_mapping(tomllib.loads(text), source=name)
 
 
-#: The built-in parameter sets, by name: ``p-a`` is Table 4.2 with the link
-#: lengths P-A of spec §1.6.
+#: The built-in parameter sets, by name: ``p-a`` is Table 4.2 of the biped
+#: thesis with the link lengths P-A (``rehabkit/data/biped/p-a.toml``, which
+#: lists its assumptions; the thesis never prints its link lengths).
 BUILTIN_MODELS: dict[str, BipedModel] = {n: _builtin(n) for n in ("p-a",)}
 
 
 def load_biped(spec: str | Path | BipedModel = "p-a") -> BipedModel:
-    """A built-in model by name (``p-a``), a model loaded from a TOML file, or ``spec`` itself if a model."""
+    """A built-in model by name (``p-a``), a model loaded from a TOML file, or ``spec`` itself if a model.
+
+    Parameters
+    ----------
+    spec : str, Path or BipedModel, optional
+        A key of :data:`BUILTIN_MODELS` (case-insensitive), a TOML file
+        (:meth:`BipedModel.from_toml`), or a model, returned as it is.
+
+    Returns
+    -------
+    BipedModel
+
+    Raises
+    ------
+    InvalidParameterError
+        ``spec`` is neither a built-in name nor an existing TOML file, or the file is invalid.
+
+    Examples
+    --------
+    >>> load_biped().name, load_biped("P-A") is load_biped()
+    ('P-A', True)
+    >>> load_biped("nonexistent")
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.InvalidParameterError: biped model must be one of ['p-a'] or a TOML file, got 'nonexistent'
+    """
     if isinstance(spec, BipedModel):
         return spec
     key = str(spec).strip().lower()
@@ -546,7 +914,34 @@ def load_biped(spec: str | Path | BipedModel = "p-a") -> BipedModel:
 
 
 def as_joint_array(values: ArrayLike, quantity: str = "q") -> NDArray:
-    """``values`` as a float array of shape (..., 6), finite; InvalidParameterError otherwise."""
+    """``values`` as a float array of shape (..., 6), finite; InvalidParameterError otherwise.
+
+    Parameters
+    ----------
+    values : array_like, shape (..., 6)
+        Joint values ordered as :data:`JOINT_NAMES`.
+    quantity : str, optional
+        Its name in error messages.
+
+    Returns
+    -------
+    ndarray, shape (..., 6)
+        ``values`` as floats (not copied if already a float array).
+
+    Raises
+    ------
+    InvalidParameterError
+        Not numeric, the last axis not of length 6, or a value not finite (the message names the joint).
+
+    Examples
+    --------
+    >>> as_joint_array([0, 1, 2, 3, 4, 5]).dtype
+    dtype('float64')
+    >>> as_joint_array([0, 0, float("nan"), 0, 0, 0], "qd")
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.InvalidParameterError: qd (right ankle) must be finite, got nan
+    """
     try:
         a = np.asarray(values, dtype=float)
     except (TypeError, ValueError):
@@ -565,6 +960,18 @@ def as_joint_array(values: ArrayLike, quantity: str = "q") -> NDArray:
 def check_joint_angles(model: BipedModel, q: ArrayLike) -> NDArray:
     """Validate joint angles ``q`` (..., 6) in rad against ``model.limits``; return them as an array.
 
+    Parameters
+    ----------
+    model : BipedModel
+        Its :attr:`~BipedModel.limits` are checked.
+    q : array_like, shape (..., 6)
+        Joint angles (rad), ordered as :data:`JOINT_NAMES`.
+
+    Returns
+    -------
+    ndarray, shape (..., 6)
+        ``q`` as a float array.
+
     Raises
     ------
     InvalidParameterError
@@ -572,6 +979,16 @@ def check_joint_angles(model: BipedModel, q: ArrayLike) -> NDArray:
     LimitExceededError
         An angle is beyond its limit; the message names the joint, its value
         and the limit in degrees (thesis Table 5.2 validation of the inputs).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> check_joint_angles(load_biped(), np.radians([90, 0, 20, -15, -90, -25])).shape
+    (6,)
+    >>> check_joint_angles(load_biped(), np.radians([0, 20, 0, 0, 0, 0]))
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.LimitExceededError: right knee angle 20 deg is beyond its upper limit 10 deg (range [-140, 10] deg)
     """
     a = as_joint_array(q, "q")
     lo, hi = model.limits.lower, model.limits.upper
