@@ -24,8 +24,8 @@ the generated file.
 The entries are then rewritten in *lumped parameters* ``theta_k``: every
 coefficient of ``M`` and ``U`` is a product of a rational number and one of
 nine parameter combinations (linearity in the dynamic parameters, Property 1,
-eq. 2.38; spec §1.6 calls them ``p_a .. p_f, G1 .. G3``). The generated kernels
-take these nine numbers per leg, computed once per model.
+eq. 2.38; :mod:`.dynamics` writes them ``p_a .. p_f, G1 .. G3``). The
+generated kernels take these nine numbers per leg, computed once per model.
 
 Run ``python -m rehabkit.mechanisms.biped.derive`` to rewrite the two
 generated modules: ``_dynamics_kernels.py`` (the compiled M, C, g kernels) and
@@ -34,6 +34,14 @@ that building a model needs no compiler); ``--check`` only compares (exit
 status 1 if they differ), ``--output-dir DIR`` writes elsewhere. The output
 depends only on the sympy version, which the generated files record. The
 derivation needs sympy (``pip install 'rehabkit[symbolic]'``).
+
+Examples
+--------
+>>> import sympy as sp
+>>> from rehabkit.mechanisms.biped.derive import derive_leg
+>>> leg = derive_leg(1)
+>>> sp.simplify(leg.mass_matrix[2, 2]), leg.gravity[2]
+(I3 + lc3**2*m3, g*lc3*m3*sin(q0 + q1 + q2))
 """
 
 from __future__ import annotations
@@ -72,6 +80,7 @@ RAW_PARAMETER_NAMES = ("l1", "l2", "lc1", "lc2", "lc3", "m1", "m2", "m3", "I1", 
 
 #: The generated modules, beside this file.
 GENERATED_FILES = ("_dynamics_kernels.py", "_lumped_parameters.py")
+#: The folder of this module, where the generated modules are written by default.
 HERE = Path(__file__).parent
 
 #: Rot(y0, +90 deg): the rotation of the base-to-hip transforms (3.7), (3.17).
@@ -79,7 +88,31 @@ HIP_ROTATION = sp.Matrix([[0, 0, 1], [0, 1, 0], [-1, 0, 0]])
 
 
 def dh_matrix(theta: sp.Expr, d: sp.Expr, a: sp.Expr, alpha: sp.Expr) -> sp.Matrix:
-    """The standard DH link matrix ``Rot(z, theta) Trans(0, 0, d) Trans(a, 0, 0) Rot(x, alpha)``, eq. (2.2)."""
+    """The standard DH link matrix ``Rot(z, theta) Trans(0, 0, d) Trans(a, 0, 0) Rot(x, alpha)``, eq. (2.2).
+
+    The symbolic twin of :func:`rehabkit.mechanisms.biped.kinematics.dh_transform`.
+
+    Parameters
+    ----------
+    theta, d, a, alpha : sympy.Expr
+        The DH parameters of the row (numbers are accepted).
+
+    Returns
+    -------
+    sympy.Matrix
+        4x4 homogeneous transform.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> theta, l1 = sp.symbols("theta1 l1")
+    >>> dh_matrix(theta, 0, l1, 0)  # eq. (3.1)
+    Matrix([
+    [cos(theta1), -sin(theta1), 0, l1*cos(theta1)],
+    [sin(theta1),  cos(theta1), 0, l1*sin(theta1)],
+    [          0,            0, 1,              0],
+    [          0,            0, 0,              1]])
+    """
     ct, st, ca, sa = sp.cos(theta), sp.sin(theta), sp.cos(alpha), sp.sin(alpha)
     return sp.Matrix(
         [
@@ -96,8 +129,32 @@ class LegDerivation:
     """Symbolic kinematics, energies and dynamics of one leg (raw parameters).
 
     ``q = (q0, q1, q2)`` are the hip, knee and ankle angles of the leg (the
-    thesis's theta1..3 or theta4..6), ``qd = (v0, v1, v2)`` their rates,
-    ``side`` is +1 for the right leg (hip joint at x0 = +L) and -1 for the left.
+    thesis's theta1..3 or theta4..6), ``qd = (v0, v1, v2)`` their rates; the
+    leg is the right one (hip joint at x0 = +L) or the left (x0 = -L), as
+    :func:`derive_leg` was asked.
+
+    Attributes
+    ----------
+    q, qd : tuple of sympy.Symbol
+        Joint angles and rates.
+    params : dict of str to sympy.Symbol
+        The raw parameters (:data:`RAW_PARAMETER_NAMES`, and ``l3``, ``L``).
+    frames : tuple of sympy.Matrix
+        ``^0A_1 .. ^0A_3f`` (eqs. 3.7–3.10), 4x4.
+    com : tuple of sympy.Matrix
+        Centres of mass of thigh, shank and foot in {0} (eqs. 3.25, 3.29, 3.33), 3x1.
+    omega : tuple of sympy.Expr
+        Angular velocities of the links about x0.
+    kinetic, potential : sympy.Expr
+        K (3.43) and U (3.42).
+    mass_matrix : sympy.Matrix
+        M (2.17), 3x3.
+    coriolis_matrix : sympy.Matrix
+        The Christoffel-symbol C, 3x3.
+    coriolis_vector : sympy.Matrix
+        ``C qd``, 3x1.
+    gravity : sympy.Matrix
+        g = dU/dq (2.25), 3x1.
     """
 
     q: tuple[sp.Symbol, ...]
@@ -136,7 +193,30 @@ def derive_leg(side: int = 1) -> LegDerivation:
     """Derive one leg's frames, energies, ``M``, Christoffel ``C``, ``C qd`` and ``g`` (thesis §3.2–3.3).
 
     The hip half-width ``L`` and the foot length ``l3`` appear in the frames
-    and cancel out of the dynamics.
+    and cancel out of the dynamics. Cached: the derivation takes seconds.
+
+    Parameters
+    ----------
+    side : {1, -1}, optional
+        +1 for the right leg (SPD, eqs. 3.7–3.60), -1 for the left (SPI, eqs. 3.17–3.97).
+
+    Returns
+    -------
+    LegDerivation
+
+    Raises
+    ------
+    ValueError
+        ``side`` is neither +1 nor -1.
+
+    Examples
+    --------
+    >>> leg = derive_leg(1)
+    >>> leg.omega  # thigh, shank, foot
+    (v0, v0 + v1, v0 + v1 + v2)
+    >>> L, l3 = leg.params["L"], leg.params["l3"]
+    >>> L in leg.frames[0].free_symbols, {L, l3} & (leg.mass_matrix.free_symbols | leg.gravity.free_symbols)
+    (True, set())
     """
     if side not in (1, -1):
         raise ValueError(f"side must be +1 (right) or -1 (left), got {side!r}")
@@ -206,6 +286,19 @@ class LumpedDynamics:
     """One leg's dynamics in the lumped parameters ``theta_k`` (symbols ``th0, th1, ...``).
 
     ``definitions[k]`` is ``theta_k`` as a function of the raw parameters.
+
+    Attributes
+    ----------
+    theta : tuple of sympy.Symbol
+        ``th0 .. th8``.
+    definitions : tuple of sympy.Expr
+        Each ``theta_k`` in the raw parameters of thesis Table 3.3.
+    mass_matrix, coriolis_matrix : sympy.Matrix
+        M and the Christoffel-symbol C in the lumped parameters, 3x3.
+    coriolis_vector, gravity : sympy.Matrix
+        ``C qd`` and g, 3x1.
+    potential : sympy.Expr
+        U.
     """
 
     theta: tuple[sp.Symbol, ...]
@@ -247,7 +340,27 @@ def _lumped(expr: sp.Expr, state: tuple[sp.Symbol, ...], registry: _Registry) ->
 
 @functools.cache
 def lump_parameters() -> LumpedDynamics:
-    """Rewrite ``M`` and ``U`` of :func:`derive_leg` in lumped parameters; derive ``C``, ``C qd``, ``g`` from them."""
+    """Rewrite ``M`` and ``U`` of :func:`derive_leg` in lumped parameters; derive ``C``, ``C qd``, ``g`` from them.
+
+    Linearity in the dynamic parameters (Property 1, eq. 2.38 of the biped
+    thesis): each coefficient of M and U is a rational multiple of one of the
+    combinations found. Cached.
+
+    Returns
+    -------
+    LumpedDynamics
+
+    Raises
+    ------
+    AssertionError
+        The rewrite is not exact (a bug, never for this chain).
+
+    Examples
+    --------
+    >>> ld = lump_parameters()
+    >>> len(ld.theta), ld.definitions[-1], ld.gravity[2]  # G3 = m3 l_c3 g
+    (9, g*lc3*m3, th8*sin(q0 + q1 + q2))
+    """
     leg = derive_leg(1)
     q, qd = leg.q, leg.qd
     state = q + qd
@@ -367,7 +480,8 @@ def _idx(i: int) -> str:
 def _lumped_source(ld, raw) -> str:
     n = len(ld.theta)
     out = [
-        '"""The biped leg\'s lumped dynamic parameters, GENERATED by ``rehabkit.mechanisms.biped.derive``. Do not edit.',
+        '"""The biped leg\'s lumped dynamic parameters, GENERATED by ``rehabkit.mechanisms.biped.derive``.'
+        " Do not edit.",
         "",
         "Plain Python: a model computes its lumped parameters here without compiling anything; the compiled",
         "kernels that take them are in ``_dynamics_kernels.py``.",
@@ -393,7 +507,20 @@ def _lumped_source(ld, raw) -> str:
 
 
 def generate_sources() -> dict[str, str]:
-    """The full texts of the generated modules, by file name (:data:`GENERATED_FILES`)."""
+    """The full texts of the generated modules, by file name (:data:`GENERATED_FILES`).
+
+    Returns
+    -------
+    dict of str to str
+        ``{"_dynamics_kernels.py": ..., "_lumped_parameters.py": ...}``.
+
+    Examples
+    --------
+    >>> sources = generate_sources()
+    >>> sorted(sources) == sorted(GENERATED_FILES), (HERE / "_lumped_parameters.py").read_text() == sources[
+    ...     "_lumped_parameters.py"]
+    (True, True)
+    """
     ld = lump_parameters()
     n = len(ld.theta)
     raw = derive_leg(1).params
@@ -630,7 +757,24 @@ def forward_dynamics_batch(q, qd, tau, theta, qdd):
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Command line: regenerate the generated modules (or ``--check`` that they are up to date)."""
+    """Command line: regenerate the generated modules (or ``--check`` that they are up to date).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (default ``sys.argv[1:]``): ``--check``, ``--output-dir DIR``.
+
+    Returns
+    -------
+    int
+        The exit status: 0, or 1 with ``--check`` if a generated file is out of date.
+
+    Examples
+    --------
+    >>> main(["--check"])  # doctest: +ELLIPSIS
+    _dynamics_kernels.py, _lumped_parameters.py in ... are up to date
+    0
+    """
     parser = argparse.ArgumentParser(
         prog="python -m rehabkit.mechanisms.biped.derive", description=__doc__.split("\n")[0]
     )

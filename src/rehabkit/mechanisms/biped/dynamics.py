@@ -20,14 +20,38 @@ distal link forward, ``q = 0`` is both legs hanging (see :mod:`.model`);
 ``variant`` selects the equations:
 
 * ``"derived"`` (default): the derivation; what rehabkit uses.
-* ``"printed"``: the thesis's printed matrices (3.59)–(3.60), typos included
-  (spec §3.4): M11 with ``l_c2`` for ``l_c3``, M12 with ``m2 l_c2`` for
-  ``m2 l_c2^2`` (M not symmetric), C without the ``theta2dot^2`` term of row 1.
+* ``"printed"``: the thesis's printed matrices (3.56)–(3.60), typos included
+  (docs/deviations.md, B1–B3): M11 with ``l_c2`` for ``l_c3``, M12 with
+  ``m2 l_c2`` for ``m2 l_c2^2`` (M not symmetric), C without the
+  ``theta2dot^2`` term of row 1.
 * ``"printed-fixed"``: the printed factorisation with the smallest fixes
-  (spec §3.4): M and ``C qd`` are right, but C is not the Christoffel matrix.
+  (docs/deviations.md, B3–B4): M and ``C qd`` are right, but C is not the
+  Christoffel matrix.
 
 Batched inputs broadcast against each other; a single state of shape (6,)
 takes a fast path (one compiled call).
+
+Per leg, M, C and g depend on the raw parameters of thesis Table 3.3 only
+through nine combinations (linearity in the dynamic parameters, Property 1,
+eq. 2.38), written here as in the entries of (3.59)::
+
+    p_a = m1 l_c1^2 + (m2 + m3) l1^2 + I1     p_d = (m2 l_c2 + m3 l2) l1    G1 = (m1 l_c1 + (m2 + m3) l1) g
+    p_b = m2 l_c2^2 + m3 l2^2 + I2            p_e = m3 l_c3 l1              G2 = (m2 l_c2 + m3 l2) g
+    p_c = m3 l_c3^2 + I3                      p_f = m3 l_c3 l2              G3 = m3 l_c3 g
+
+(the model keeps them as :attr:`~rehabkit.mechanisms.biped.model.BipedModel.lumped_parameters`,
+in the order :mod:`.derive` finds them).
+
+Examples
+--------
+>>> import numpy as np
+>>> from rehabkit.mechanisms.biped import load_biped
+>>> from rehabkit.mechanisms.biped.dynamics import forward_dynamics, inverse_dynamics
+>>> model = load_biped()
+>>> q, qd, qdd = np.radians([30, -60, 20, -15, -90, -25]), np.full(6, 0.5), np.ones(6)
+>>> tau = inverse_dynamics(model, q, qd, qdd)
+>>> bool(np.allclose(forward_dynamics(model, q, qd, tau), qdd))
+True
 """
 
 from __future__ import annotations
@@ -93,10 +117,47 @@ def _printed_fixed(variant: str) -> bool:
 
 
 def mass_matrix(model: BipedModel, q: ArrayLike, variant: str = "derived") -> NDArray:
-    """The inertia matrix M(q), shape (..., 6, 6) (kg m^2), block-diagonal (eqs. 3.60, 3.97, 3.101).
+    """The inertia matrix M(q), shape (..., 6, 6) (kg m^2), block-diagonal (eqs. 3.59–3.60, 3.96–3.97, 3.101).
 
-    Per leg (spec §3.4, with the lumped parameters of §1.6)
-    ``M11 = p_a + p_b + p_c + 2 p_d cos th2 + 2 p_e cos(th2 + th3) + 2 p_f cos th3``, ...
+    Per leg, with the lumped parameters of the module docstring and the
+    leg's knee and ankle angles ``th2``, ``th3`` (the derived M, symmetric;
+    the printed one differs in M11 and M12, docs/deviations.md B1–B2)::
+
+        M11 = p_a + p_b + p_c + 2 p_d cos th2 + 2 p_e cos(th2 + th3) + 2 p_f cos th3
+        M12 = p_b + p_c + p_d cos th2 + p_e cos(th2 + th3) + 2 p_f cos th3
+        M13 = p_c + p_e cos(th2 + th3) + p_f cos th3
+        M22 = p_b + p_c + 2 p_f cos th3,   M23 = p_c + p_f cos th3,   M33 = p_c
+
+    Parameters
+    ----------
+    model : BipedModel
+        The biped.
+    q : array_like, shape (..., 6)
+        Joint angles (rad).
+    variant : {"derived", "printed", "printed-fixed"}, optional
+        See the module docstring.
+
+    Returns
+    -------
+    ndarray, shape (..., 6, 6)
+        Zero outside the two 3x3 leg blocks.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``q`` is not (..., 6) or not finite (the message names the joint), or an unknown variant.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> mass_matrix(load_biped(), np.zeros(6))[:3, :3].round(4)  # the right leg's block, legs hanging
+    array([[0.313 , 0.1156, 0.0111],
+           [0.1156, 0.0554, 0.0064],
+           [0.0111, 0.0064, 0.0023]])
+    >>> M = mass_matrix(load_biped(), np.radians([30, -60, 20, 0, 0, 0]), variant="printed")
+    >>> bool(np.allclose(M, M.T))  # the printed M12 is not M21 (docs/deviations.md, B2)
+    False
     """
     if variant == "derived" and _is_state(q):
         out = np.empty((6, 6))
@@ -120,7 +181,35 @@ def coriolis_matrix(model: BipedModel, q: ArrayLike, qd: ArrayLike, variant: str
 
     ``"derived"``: ``C_kj = sum_i 1/2 (dM_kj/dq_i + dM_ki/dq_j - dM_ij/dq_k) qd_i``
     (Christoffel symbols, eqs. 2.49, 2.53), for which ``Mdot = C + C^T``.
-    The printed variants return the factorisation printed in (3.60).
+    The printed variants return the factorisation printed in (3.59)–(3.60).
+
+    Parameters
+    ----------
+    model : BipedModel
+        The biped.
+    q, qd : array_like, shape (..., 6)
+        Joint angles (rad) and rates (rad/s), broadcast against each other.
+    variant : {"derived", "printed", "printed-fixed"}, optional
+        See the module docstring.
+
+    Returns
+    -------
+    ndarray, shape (..., 6, 6)
+        Zero outside the two 3x3 leg blocks.
+
+    Raises
+    ------
+    InvalidParameterError
+        Bad shapes, non-finite values (the message names the joint) or an unknown variant.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> model, q, qd = load_biped(), np.radians([30, -60, 20, 0, 0, 0]), np.array([0.5, -1, 0.8, 0, 0, 0])
+    >>> C = coriolis_matrix(model, q, qd)
+    >>> bool(np.allclose(C @ qd, coriolis_vector(model, q, qd)))
+    True
     """
     if variant == "derived" and _is_state(q) and _is_state(qd):
         out = np.empty((6, 6))
@@ -145,6 +234,31 @@ def gravity_vector(model: BipedModel, q: ArrayLike, variant: str = "derived") ->
     Per leg ``g1 = G1 sin th1 + G2 sin(th1 + th2) + G3 sin(th1 + th2 + th3)``,
     ``g2 = G2 sin(th1 + th2) + G3 sin(th1 + th2 + th3)``,
     ``g3 = G3 sin(th1 + th2 + th3)`` (printed correctly in the thesis).
+
+    Parameters
+    ----------
+    model : BipedModel
+        The biped.
+    q : array_like, shape (..., 6)
+        Joint angles (rad).
+    variant : {"derived", "printed", "printed-fixed"}, optional
+        See the module docstring (all three give the same g).
+
+    Returns
+    -------
+    ndarray, shape (..., 6)
+
+    Raises
+    ------
+    InvalidParameterError
+        ``q`` is not (..., 6) or not finite, or an unknown variant.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> gravity_vector(load_biped(), np.radians([90, 0, 20, -15, -90, -25])).round(4)  # Experiment 1's set-points
+    array([ 7.8001,  2.2891,  0.1679, -3.6121, -2.1858, -0.1369])
     """
     if variant == "derived" and _is_state(q):
         out = np.empty(6)
@@ -167,27 +281,42 @@ def dynamics_terms(
 ) -> tuple[NDArray, NDArray, NDArray]:
     """The three terms of ``M(q) qdd + C(q, qd) qd + g(q) = tau``, eq. (3.101), in one compiled call.
 
-    (3.100) prints ``qdot`` in the inertia term; it is ``qddot``.
+    (3.100) prints ``qdot`` in the inertia term; it is ``qddot`` (docs/deviations.md, B5).
 
     Parameters
     ----------
-    model : the biped.
-    q, qd : joint angles (rad) and rates (rad/s), shape (..., 6), broadcast
-        against each other.
-    variant : ``"derived"`` (default), ``"printed"`` or ``"printed-fixed"``
-        (see the module docstring).
+    model : BipedModel
+        The biped.
+    q, qd : array_like, shape (..., 6)
+        Joint angles (rad) and rates (rad/s), broadcast against each other.
+    variant : {"derived", "printed", "printed-fixed"}, optional
+        See the module docstring.
 
     Returns
     -------
-    M : (..., 6, 6) inertia matrix (kg m^2), block-diagonal.
-    C_qd : (..., 6) Coriolis and centrifugal torques ``C(q, qd) qd`` (N m).
-    g : (..., 6) gravity torques (N m).
+    M : ndarray, shape (..., 6, 6)
+        Inertia matrix (kg m^2), block-diagonal.
+    C_qd : ndarray, shape (..., 6)
+        Coriolis and centrifugal torques ``C(q, qd) qd`` (N m).
+    g : ndarray, shape (..., 6)
+        Gravity torques (N m).
 
     Raises
     ------
     InvalidParameterError
         Bad shapes, non-finite values (the message names the joint) or an
         unknown variant.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> q, qd = np.radians([30, -60, 20, 0, 0, 0]), np.array([0.5, -1, 0.8, 0, 0, 0])
+    >>> M, C_qd, g = dynamics_terms(load_biped(), q, qd)
+    >>> M.shape, C_qd[:3].round(4), g[:3].round(4)
+    ((6, 6), array([-0.0003, -0.0125, -0.0004]), array([ 1.6639, -1.0916, -0.031 ]))
+    >>> [a.shape for a in dynamics_terms(load_biped(), np.zeros((4, 6)), qd)]  # qd broadcast
+    [(4, 6, 6), (4, 6), (4, 6)]
     """
     if variant == "derived" and _is_state(q) and _is_state(qd):
         M, h, g = np.empty((6, 6)), np.empty(6), np.empty(6)
@@ -208,14 +337,69 @@ def dynamics_terms(
 
 
 def coriolis_vector(model: BipedModel, q: ArrayLike, qd: ArrayLike, variant: str = "derived") -> NDArray:
-    """``C(q, qd) qd`` (N m), shape (..., 6): Coriolis and centrifugal torques, eq. (2.24)."""
+    """``C(q, qd) qd`` (N m), shape (..., 6): Coriolis and centrifugal torques, eq. (2.24).
+
+    Parameters
+    ----------
+    model : BipedModel
+        The biped.
+    q, qd : array_like, shape (..., 6)
+        Joint angles (rad) and rates (rad/s), broadcast against each other.
+    variant : {"derived", "printed", "printed-fixed"}, optional
+        See the module docstring; ``"printed"`` lacks a ``theta2dot^2`` term
+        in rows 1 and 4 (docs/deviations.md, B3).
+
+    Returns
+    -------
+    ndarray, shape (..., 6)
+
+    Raises
+    ------
+    InvalidParameterError
+        Bad shapes, non-finite values or an unknown variant.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> model, q, qd = load_biped(), np.radians([30, -60, 20, 0, 0, 0]), np.array([0.5, -1, 0.8, 0, 0, 0])
+    >>> (coriolis_vector(model, q, qd, "printed") - coriolis_vector(model, q, qd))[:3].round(4) + 0.0
+    array([-0.0481,  0.    ,  0.    ])
+    """
     return dynamics_terms(model, q, qd, variant)[1]
 
 
 def inverse_dynamics(
     model: BipedModel, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, variant: str = "derived"
 ) -> NDArray:
-    """Joint torques ``tau = M(q) qdd + C(q, qd) qd + g(q)`` (N m), shape (..., 6), eqs. (2.23), (3.101)."""
+    """Joint torques ``tau = M(q) qdd + C(q, qd) qd + g(q)`` (N m), shape (..., 6), eqs. (2.23), (3.101).
+
+    Parameters
+    ----------
+    model : BipedModel
+        The biped.
+    q, qd, qdd : array_like, shape (..., 6)
+        Joint angles (rad), rates (rad/s) and accelerations (rad/s^2), broadcast against each other.
+    variant : {"derived", "printed", "printed-fixed"}, optional
+        See the module docstring.
+
+    Returns
+    -------
+    ndarray, shape (..., 6)
+
+    Raises
+    ------
+    InvalidParameterError
+        Bad shapes, non-finite values or an unknown variant.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> model, q = load_biped(), np.radians([30, -60, 20, 0, 0, 0])
+    >>> bool(np.allclose(inverse_dynamics(model, q, np.zeros(6), np.zeros(6)), gravity_vector(model, q)))  # statics
+    True
+    """
     batch, (qf, qdf, qddf) = _states((q, "q"), (qd, "qd"), (qdd, "qdd"))
     M, h, g = dynamics_terms(model, qf, qdf, variant)
     tau = np.einsum("nij,nj->ni", M, qddf) + h + g
@@ -232,14 +416,17 @@ def forward_dynamics(
 
     Parameters
     ----------
-    model : the biped.
-    q, qd, tau : joint angles (rad), rates (rad/s) and torques (N m), shape
-        (..., 6), broadcast against each other.
-    variant : as in :func:`dynamics_terms`.
+    model : BipedModel
+        The biped.
+    q, qd, tau : array_like, shape (..., 6)
+        Joint angles (rad), rates (rad/s) and torques (N m), broadcast against each other.
+    variant : {"derived", "printed", "printed-fixed"}, optional
+        As in :func:`dynamics_terms`.
 
     Returns
     -------
-    qdd : (..., 6) joint accelerations.
+    qdd : ndarray, shape (..., 6)
+        Joint accelerations (rad/s^2).
 
     Raises
     ------
@@ -247,6 +434,17 @@ def forward_dynamics(
         Bad shapes, non-finite values or an unknown variant.
     SingularConfigurationError
         M is not positive definite (never for valid parameters and the derived M).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> model = load_biped()
+    >>> forward_dynamics(model, np.zeros(6), np.zeros(6), np.zeros(6))  # hanging at rest: an equilibrium
+    array([0., 0., 0., 0., 0., 0.])
+    >>> q, qd = np.radians([30, -60, 20, 0, 0, 0]), np.zeros(6)
+    >>> forward_dynamics(model, q, qd, np.zeros(6))[:3].round(2)  # released: the leg falls
+    array([-28.29,  70.78, -57.16])
     """
     if variant == "derived" and _is_state(q) and _is_state(qd) and _is_state(tau):
         out = np.empty(6)
@@ -277,7 +475,41 @@ def forward_dynamics(
 
 
 def state_derivative(model: BipedModel, x: ArrayLike, tau: ArrayLike, variant: str = "derived") -> NDArray:
-    """``d/dt [q; qd] = [qd; M^-1 (tau - C qd - g)]`` for a state ``x = [q; qd]`` of shape (..., 12), eq. (2.26)."""
+    """``d/dt [q; qd] = [qd; M^-1 (tau - C qd - g)]`` for a state ``x = [q; qd]`` of shape (..., 12), eq. (2.26).
+
+    Parameters
+    ----------
+    model : BipedModel
+        The biped.
+    x : array_like, shape (..., 12)
+        The state: joint angles (rad), then rates (rad/s).
+    tau : array_like, shape (..., 6)
+        Joint torques (N m), broadcast against the state.
+    variant : {"derived", "printed", "printed-fixed"}, optional
+        As in :func:`dynamics_terms`.
+
+    Returns
+    -------
+    ndarray, shape (..., 12)
+        ``[qd; qdd]``.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``x`` is not (..., 12), bad shapes or non-finite values, or an unknown variant.
+    SingularConfigurationError
+        As in :func:`forward_dynamics`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> model = load_biped()
+    >>> x = np.concatenate([np.radians([30, -60, 20, 0, 0, 0]), np.full(6, 0.1)])
+    >>> xdot = state_derivative(model, x, gravity_vector(model, x[:6]))
+    >>> xdot[:6].tolist() == x[6:].tolist(), xdot.shape
+    (True, (12,))
+    """
     if variant == "derived" and type(x) is np.ndarray and x.shape == (12,) and x.dtype == _F64 and _is_state(tau):
         out = np.empty(12)
         out[:6] = x[6:]
@@ -298,14 +530,65 @@ def state_derivative(model: BipedModel, x: ArrayLike, tau: ArrayLike, variant: s
 
 
 def kinetic_energy(model: BipedModel, q: ArrayLike, qd: ArrayLike) -> NDArray:
-    """``K = 1/2 qd^T M(q) qd`` (J), shape (...), eqs. (2.17), (3.43), (3.80)."""
+    """``K = 1/2 qd^T M(q) qd`` (J), shape (...), eqs. (2.17), (3.43), (3.80).
+
+    Parameters
+    ----------
+    model : BipedModel
+        The biped.
+    q, qd : array_like, shape (..., 6)
+        Joint angles (rad) and rates (rad/s), broadcast against each other.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        A 0-d array for a single state.
+
+    Raises
+    ------
+    InvalidParameterError
+        Bad shapes or non-finite values.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> round(float(kinetic_energy(load_biped(), np.zeros(6), [1, 0, 0, 0, 0, 0])), 4)  # 1/2 M11 at q = 0
+    0.1565
+    """
     batch, (qf, qdf) = _states((q, "q"), (qd, "qd"))
     M = mass_matrix(model, qf)
     return (0.5 * np.einsum("ni,nij,nj->n", qdf, M, qdf)).reshape(batch)
 
 
 def potential_energy(model: BipedModel, q: ArrayLike) -> NDArray:
-    """``U(q)`` (J), zero on the plane through the hip, shape (...), eqs. (3.42), (3.81)."""
+    """``U(q)`` (J), zero on the plane through the hip, shape (...), eqs. (3.42), (3.81).
+
+    The heights are z0 (docs/deviations.md, B9).
+
+    Parameters
+    ----------
+    model : BipedModel
+        The biped.
+    q : array_like, shape (..., 6)
+        Joint angles (rad).
+
+    Returns
+    -------
+    ndarray, shape (...)
+
+    Raises
+    ------
+    InvalidParameterError
+        ``q`` is not (..., 6) or not finite.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> round(float(potential_energy(load_biped(), np.zeros(6))), 4)  # -2 (G1 + G2 + G3), legs hanging
+    -15.6217
+    """
     batch, (qf,) = _states((q, "q"))
     out = np.empty(qf.shape[0])
     bad = _gen.potential_energy_batch(qf, model.lumped_parameters, out)
@@ -315,5 +598,30 @@ def potential_energy(model: BipedModel, q: ArrayLike) -> NDArray:
 
 
 def mechanical_energy(model: BipedModel, q: ArrayLike, qd: ArrayLike) -> NDArray:
-    """``E = K + U`` (J), eq. (2.12); constant along unforced motion of the derived model."""
+    """``E = K + U`` (J), eq. (2.12); constant along unforced motion of the derived model.
+
+    Parameters
+    ----------
+    model : BipedModel
+        The biped.
+    q, qd : array_like, shape (..., 6)
+        Joint angles (rad) and rates (rad/s), broadcast against each other.
+
+    Returns
+    -------
+    ndarray, shape (...)
+
+    Raises
+    ------
+    InvalidParameterError
+        Bad shapes or non-finite values.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> model, q, qd = load_biped(), np.radians([30, -60, 20, 0, 0, 0]), np.array([0.5, -1, 0.8, 0, 0, 0])
+    >>> bool(np.isclose(mechanical_energy(model, q, qd), kinetic_energy(model, q, qd) + potential_energy(model, q)))
+    True
+    """
     return kinetic_energy(model, q, qd) + potential_energy(model, q)

@@ -13,6 +13,19 @@ have the order of the joint vector ``[right hip, knee, ankle, left hip, knee,
 ankle]``.
 
 Pinocchio (PyPI package ``pin``) is only needed to call this module.
+
+Examples
+--------
+>>> import numpy as np
+>>> import pinocchio as pin
+>>> from rehabkit.mechanisms.biped import load_biped
+>>> from rehabkit.mechanisms.biped.dynamics import gravity_vector
+>>> from rehabkit.mechanisms.biped.pinocchio_model import build_pinocchio_model
+>>> model = load_biped()
+>>> pm = build_pinocchio_model(model)
+>>> q = np.radians([30, -60, 20, -15, -90, -25])
+>>> bool(np.allclose(pin.computeGeneralizedGravity(pm, pm.createData(), q), gravity_vector(model, q)))
+True
 """
 
 from __future__ import annotations
@@ -27,7 +40,30 @@ __all__ = ["build_pinocchio_model"]
 
 
 def build_pinocchio_model(model: BipedModel) -> Any:
-    """A ``pinocchio.Model`` of both legs whose ``q`` and ``v`` match ours joint for joint."""
+    """A ``pinocchio.Model`` of both legs whose ``q`` and ``v`` match ours joint for joint.
+
+    Parameters
+    ----------
+    model : BipedModel
+        The biped.
+
+    Returns
+    -------
+    pinocchio.Model
+        Six revolute joints named ``"right hip"`` .. ``"left ankle"``.
+
+    Raises
+    ------
+    ImportError
+        Pinocchio is not installed.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> pm = build_pinocchio_model(load_biped())
+    >>> pm.nq, pm.nv, list(pm.names)[1:4]
+    (6, 6, ['right hip', 'right knee', 'right ankle'])
+    """
     try:
         import pinocchio as pin
     except ImportError as exc:  # pragma: no cover - depends on the environment
