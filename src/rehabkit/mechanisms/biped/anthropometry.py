@@ -1,7 +1,7 @@
 """Thigh, shank and foot of a person from stature and body mass (de Leva 1996).
 
 The biped thesis takes its masses and inertias from CAD solids (Table 4.2,
-spec §1.5) and never gives a human-scaled leg. This module builds one from
+§4.3.1) and never gives a human-scaled leg. This module builds one from
 the adjusted Zatsiorsky-Seluyanov parameters of
 
     P. de Leva (1996), "Adjustments to Zatsiorsky-Seluyanov's segment inertia
@@ -47,17 +47,28 @@ proportions are those of young adults, segment proportions change during
 growth, and scaling a 1.74-m sample beyond that range is an extrapolation that
 the table does not support. Values outside raise
 :class:`~rehabkit.errors.LimitExceededError`.
+
+Examples
+--------
+>>> from rehabkit.mechanisms.biped.anthropometry import model_from_person
+>>> model = model_from_person(1.75, 75.0, "male")
+>>> round(model.right.thigh.length, 4), round(model.right.thigh.mass, 2)
+(0.4244, 10.62)
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from rehabkit.errors import InvalidParameterError, LimitExceededError
+
+if TYPE_CHECKING:
+    from rehabkit.mechanisms.biped.model import BipedModel, JointLimits
 
 __all__ = [
     "DE_LEVA_1996",
@@ -74,12 +85,15 @@ __all__ = [
     "segments_from_person",
 ]
 
+#: The source of every coefficient of this module.
 DE_LEVA_1996 = (
     "de Leva P. (1996) Adjustments to Zatsiorsky-Seluyanov's segment inertia parameters. "
     "J. Biomech. 29(9):1223-1230, Table 4"
 )
 
+#: The two sets of de Leva's Table 4.
 SEXES = ("male", "female")
+#: The segments of a leg this module scales, proximal first.
 SEGMENTS = ("thigh", "shank", "foot")
 
 #: Stature (m) accepted by :func:`segments_from_person`: adults, see the module docstring.
@@ -95,7 +109,29 @@ REFERENCE_MASS_KG = {"male": 73.0, "female": 61.9}
 
 @dataclass(frozen=True)
 class DeLevaCoefficients:
-    """One row of de Leva (1996) Table 4 for one sex (percentages as printed)."""
+    """One row of de Leva (1996) Table 4 for one sex (percentages as printed).
+
+    Parameters
+    ----------
+    proximal : str
+        The "origin" endpoint column (HJC, KJC, HEEL).
+    distal : str
+        The "other" endpoint column (KJC, LMAL, TTIP).
+    length_mm : float
+        Mean segment length of the sample (mm).
+    mass_pct : float
+        Segment mass, % of body mass.
+    com_pct : float
+        Centre of mass from the origin endpoint, % of segment length.
+    r_sagittal_pct, r_transverse_pct, r_longitudinal_pct : float
+        Radii of gyration about the centre of mass, about the sagittal,
+        transverse and longitudinal axes, % of segment length.
+
+    Examples
+    --------
+    >>> DE_LEVA_TABLE_4["female"]["foot"].com_pct
+    40.14
+    """
 
     proximal: str  # "origin" endpoint column
     distal: str  # "other" endpoint column
@@ -110,6 +146,7 @@ class DeLevaCoefficients:
 # de Leva (1996), Table 4 "Adjusted ... segment inertia parameters", upper part (segments
 # defined by joint centres / landmarks). Columns in each row: Endpoints (origin, other) |
 # Length (mm) | Mass (%) | CM (%) | r_sag (%) | r_trans (%) | r_long (%).
+#: De Leva (1996) Table 4, thigh, shank and foot rows, by sex and segment.
 DE_LEVA_TABLE_4: dict[str, dict[str, DeLevaCoefficients]] = {
     "male": {
         # Thigh, males: HJC-KJC | 422.2 | 14.16 | 40.95 | 32.9 | 32.9 | 14.9
@@ -134,7 +171,7 @@ DE_LEVA_TABLE_4: dict[str, dict[str, DeLevaCoefficients]] = {
 class Segment:
     """Inertial parameters of one body segment (SI).
 
-    Attributes
+    Parameters
     ----------
     name : str
         ``"thigh"``, ``"shank"`` or ``"foot"``.
@@ -151,8 +188,20 @@ class Segment:
         transverse, longitudinal) axes. Read-only.
     source : str
         Citation of the coefficients.
-    proximal, distal : str
+    proximal, distal : str, optional
         De Leva's endpoint labels (HJC, KJC, LMAL, HEEL, TTIP).
+
+    Raises
+    ------
+    InvalidParameterError
+        A length, mass or distance that is negative or not finite, or
+        ``inertia`` not three finite moments >= 0.
+
+    Examples
+    --------
+    >>> foot = segments_from_person(1.75, 75.0)["foot"]
+    >>> foot.proximal, foot.distal, foot.inertia.round(5)
+    ('HEEL', 'TTIP', array([0.00457, 0.00415, 0.00106]))
     """
 
     name: str
@@ -180,12 +229,24 @@ class Segment:
 
     @property
     def inertia_mediolateral(self) -> float:
-        """Moment about the CoM for flexion-extension (medio-lateral axis, de Leva's transverse column), kg m^2."""
+        """Moment about the CoM for flexion-extension (medio-lateral axis, de Leva's transverse column), kg m^2.
+
+        Examples
+        --------
+        >>> round(segments_from_person(1.75, 75.0)["shank"].inertia_mediolateral, 5)
+        0.03832
+        """
         return float(self.inertia[1])
 
     @property
     def radii_of_gyration_m(self) -> NDArray:
-        """``sqrt(I / m)`` about the three axes (m)."""
+        """``sqrt(I / m)`` about the three axes (m).
+
+        Examples
+        --------
+        >>> segments_from_person(1.75, 75.0)["thigh"].radii_of_gyration_m.round(4)
+        array([0.1396, 0.1396, 0.0632])
+        """
         return np.sqrt(self.inertia / self.mass_kg)
 
 
@@ -202,12 +263,35 @@ def _finite_number(name: str, value: float, unit: str) -> float:
 def check_person(height_m: float, mass_kg: float, sex: str = "male") -> tuple[float, float, str]:
     """Validate stature, body mass and sex for the de Leva scaling.
 
+    Parameters
+    ----------
+    height_m : float
+        Body height (stature), m.
+    mass_kg : float
+        Body mass, kg.
+    sex : {"male", "female"}, optional
+        Case and surrounding spaces are ignored.
+
+    Returns
+    -------
+    tuple of (float, float, str)
+        ``(height_m, mass_kg, sex)`` as floats and the normalised sex.
+
     Raises
     ------
     InvalidParameterError
         Not a finite number, or ``sex`` not ``"male"``/``"female"``.
     LimitExceededError
         Stature outside :data:`HEIGHT_RANGE_M` or mass outside :data:`MASS_RANGE_KG`.
+
+    Examples
+    --------
+    >>> check_person(1.62, 58, " Female")
+    (1.62, 58.0, 'female')
+    >>> check_person(2.3, 80)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.LimitExceededError: body height 2.3 m is above the limit 2.1 m (de Leva scaling valid ...)
     """
     h = _finite_number("body height", height_m, "m")
     m = _finite_number("body mass", mass_kg, "kg")
@@ -247,7 +331,8 @@ def segments_from_person(height_m: float, mass_kg: float, sex: str = "male") -> 
         Body height (stature), m, within :data:`HEIGHT_RANGE_M`.
     mass_kg : float
         Body mass, kg, within :data:`MASS_RANGE_KG`.
-    sex : {"male", "female"}
+    sex : {"male", "female"}, optional
+        Which of de Leva's two sets.
 
     Returns
     -------
@@ -261,6 +346,12 @@ def segments_from_person(height_m: float, mass_kg: float, sex: str = "male") -> 
         quantity, its value and the limit).
     InvalidParameterError
         Non-numeric or non-finite input, unknown ``sex``.
+
+    Examples
+    --------
+    >>> legs = segments_from_person(1.75, 75.0)
+    >>> [(name, round(s.length_m, 4), round(s.mass_kg, 4)) for name, s in legs.items()]
+    [('thigh', 0.4244, 10.62), ('shank', 0.4362, 3.2475), ('foot', 0.2594, 1.0275)]
     """
     h, m, s = check_person(height_m, mass_kg, sex)
     scale = h / REFERENCE_STATURE_M[s]
@@ -284,18 +375,45 @@ def segments_from_person(height_m: float, mass_kg: float, sex: str = "male") -> 
     return out
 
 
-def model_from_person(height_m: float, mass_kg: float, sex: str = "male", limits=None):
+def model_from_person(
+    height_m: float, mass_kg: float, sex: str = "male", limits: JointLimits | None = None
+) -> BipedModel:
     """A :class:`~rehabkit.mechanisms.biped.model.BipedModel` with a person's legs (both the same).
 
     Thigh and shank are de Leva's segments as they are (hip joint centre -> knee -> lateral
     malleolus), with the medio-lateral (transverse) moment about the CoM, the axis of
     flexion-extension. The foot: the biped's model hinges its foot link at the ankle, collinear
-    with the shank (the thesis's model, spec biped §12.2 item 4), while de Leva's foot runs heel ->
+    with the shank (the thesis's DH model, Tables 3.1-3.2), while de Leva's foot runs heel ->
     toe tip. rehabkit hinges that segment at its proximal end, so the foot's CoM sits 44 % (men) /
     40 % (women) of the foot length from the joint. The real ankle is above and ahead of the heel,
     so this overstates the foot's CoM distance (by about a third for an average foot) and with it
     the foot's gravity torque, which is below 1 N m for a 1.75-m, 75-kg person. The pelvis mass
     (reported only; the hip is fixed) is 0.
+
+    Parameters
+    ----------
+    height_m, mass_kg, sex
+        As in :func:`segments_from_person`.
+    limits : JointLimits, optional
+        Default: the anatomical ranges.
+
+    Returns
+    -------
+    BipedModel
+        Named ``"person <height> m <mass> kg (<sex>)"``.
+
+    Raises
+    ------
+    LimitExceededError
+        Height or mass outside the documented range.
+    InvalidParameterError
+        Non-numeric or non-finite input, unknown ``sex``.
+
+    Examples
+    --------
+    >>> model = model_from_person(1.62, 58.0, "female")
+    >>> model.name, round(model.right.foot.com, 4), round(model.left.shank.inertia, 5)
+    ('person 1.62 m 58 kg (female)', 0.0856, 0.0324)
     """
     from rehabkit.mechanisms.biped.model import BipedModel
 
