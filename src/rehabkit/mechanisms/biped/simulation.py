@@ -6,30 +6,39 @@ zero-order-hold loop as the ankle robot (:func:`rehabkit.sim.loop.run_fixed_rate
 
 * the **sensor** reads the joint angles and rates;
 * the **controller** is PD + gravity compensation (:mod:`rehabkit.control.pd`),
-  law (4.3) or (2.79), gains Table 4.4; with ``motors="actuated"`` it sends
-  each motor the voltage ``v = R_a tau / (r K_a)`` (option M2 of spec §4.3),
-  clamped to the motor's supply;
+  law (4.3) or (2.79), gains Table 4.4; with ``motor_mode="actuated"`` it
+  sends each motor the voltage ``v = R_a tau / (r K_a)``, the ``K v = R tau``
+  of the robot–actuator model (2.33)/(4.1), clamped to the motor's supply;
 * the **supervisor** stops the run when the state stops being finite or a
   joint goes beyond its anatomical limit by more than a margin;
 * the **plant** is ``(M(q) + D_J) q'' + C q' + g + D_B q' = tau`` integrated by
   classical Runge-Kutta (the thesis's block model used RK4, §4.5) over each
   control period with the command held. ``D_J = diag(r^2 J_m)`` and
-  ``D_B = diag(r^2 B)`` are the motors' reflected inertia and damping with
-  ``motors="actuated"``, zero otherwise (the thesis's equations model, where
-  the motors' signals are computed afterwards from the motion, option M1).
+  ``D_B = diag(r^2 B)`` are the motors' reflected inertia and damping of
+  (2.35) with ``motor_mode="actuated"``, zero otherwise (``"post"``: the
+  thesis's equations model, where the motors' signals are computed afterwards
+  from the motion by (B.41)).
 
 Experiment 1 (position control, §5.2.1): from the hanging pose q = 0, the
 right leg to flexion (hip 90°, knee 0°, ankle 20°), the left to extension
 (hip -15°, knee -90°, ankle -25°). Experiment 2 (motion control, §5.2.2):
 the gait references of :mod:`rehabkit.trajectories.gait`, 12-s cycles, left
 leg half a cycle behind, starting on the reference (angles and rates).
+docs/biped.md compares both experiments with the thesis.
+
+Examples
+--------
+>>> from rehabkit.mechanisms.biped.simulation import position_experiment
+>>> run = position_experiment(duration=1.0)
+>>> run.stop_reason.label, run.metrics["settling_time_s"]["right_hip"]
+('none', 0.392)
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal, NamedTuple, Protocol
+from typing import Any, Literal, NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -77,19 +86,61 @@ JOINT_KEYS = tuple(n.replace(" ", "_") for n in JOINT_NAMES)
 #: Experiment 1 set-points (deg): right leg to flexion, left leg to extension (thesis §5.2.1, Table 5.2).
 POSITION_SET_POINTS_DEG = (90.0, 0.0, 20.0, -15.0, -90.0, -25.0)
 
-#: Gear ratios (hip, knee, ankle): not in the thesis; the placeholders of spec biped §4.3.
+#: Gear ratios (hip, knee, ankle): not in the thesis; documented placeholders (docs/biped.md, Motors).
 DEFAULT_GEAR_RATIOS = (10.0, 50.0, 20.0)
 
 
 def default_motors(ratios: tuple[float, float, float] = DEFAULT_GEAR_RATIOS) -> tuple[GearedJoint, ...]:
-    """The thesis's motors (§4.3.3) on the six joints: ME1003 hips, 82 830 502 knees, 82 850 002 ankles."""
+    """The thesis's motors (§4.3.3) on the six joints: ME1003 hips, 82 830 502 knees, 82 850 002 ankles.
+
+    Parameters
+    ----------
+    ratios : tuple of float, optional
+        Gear ratios ``r`` of hip, knee and ankle, the same on both legs
+        (default :data:`DEFAULT_GEAR_RATIOS`; the thesis gives none).
+
+    Returns
+    -------
+    tuple of GearedJoint
+        Six geared motors in the order of the joint vector.
+
+    Examples
+    --------
+    >>> [(j.motor.name, j.ratio) for j in default_motors()[:3]]
+    [('Motenergy ME1003', 10.0), ('Crouzet 82 830 502 (67 W)', 50.0), ('Crouzet 82 850 002 (52 W)', 20.0)]
+    """
     motors = (MOTENERGY_ME1003, CROUZET_82_830_502, CROUZET_82_850_002)
     return tuple(GearedJoint(m, r) for m, r in zip(motors * 2, tuple(ratios) * 2))
 
 
 @dataclass(frozen=True)
 class BipedGains:
-    """PD gains per joint (N m/rad, N m s/rad), the law, and the control period (s). Default: Table 4.4, (4.3)."""
+    """PD gains per joint (N m/rad, N m s/rad), the law, and the control period (s). Default: Table 4.4, (4.3).
+
+    Parameters
+    ----------
+    kp, kv : tuple of float, optional
+        Six proportional (N m/rad) and derivative (N m s/rad) gains, >= 0, in
+        the order of the joint vector (default Table 4.4, the same for both legs).
+    law : PDLaw or str, optional
+        ``PDLaw.VELOCITY_DAMPING`` (``"4.3"``, ``"velocity"``):
+        ``tau = Kp (q_d - q) - Kv q' + g(q)``, eq. (4.3), the default; or
+        ``PDLaw.ERROR_DAMPING`` (``"2.79"``, ``"4.11"``, ``"error"``):
+        ``tau = Kp (q_d - q) + Kv (q_d' - q') + g(q)``, eq. (2.79).
+    period : float, optional
+        Control period (s), in (0, 10 ms].
+
+    Raises
+    ------
+    InvalidParameterError
+        Gains that are not six finite values >= 0, an unknown law or a period out of range.
+
+    Examples
+    --------
+    >>> gains = BipedGains(law="2.79")
+    >>> gains.law.name, gains.kp[:3], gains.kv[:3]
+    ('ERROR_DAMPING', (90.0, 12.0, 1.3), (12.0, 1.6, 0.9))
+    """
 
     kp: tuple[float, ...] = tuple(TABLE_4_4["kp"])
     kv: tuple[float, ...] = tuple(TABLE_4_4["kv"])
@@ -112,7 +163,17 @@ class BipedGains:
 
 
 class DynamicsWork(NamedTuple):
-    """Scratch of the equations model: M(q) (6, 6), C(q, q') q' (6,), g(q) (6,)."""
+    """Scratch of the equations model: M(q) (6, 6), C(q, q') q' (6,), g(q) (6,).
+
+    Attributes
+    ----------
+    M : ndarray, shape (6, 6)
+        Inertia matrix (kg m^2).
+    h : ndarray, shape (6,)
+        ``C(q, q') q'`` (N m).
+    g : ndarray, shape (6,)
+        Gravity torques (N m).
+    """
 
     M: NDArray
     h: NDArray
@@ -120,7 +181,24 @@ class DynamicsWork(NamedTuple):
 
 
 class BipedPlantParams(NamedTuple):
-    """The equations plant ``(M(q) + D_J) q'' + C q' + g + D_B q' = input_gain * u``, RK4 per period."""
+    """The equations plant ``(M(q) + D_J) q'' + C q' + g + D_B q' = input_gain * u``, RK4 per period.
+
+    With the motors in the loop this is the robot–actuator model (2.35) of the
+    biped thesis; without, (2.23).
+
+    Attributes
+    ----------
+    theta : ndarray, shape (2, 9)
+        Lumped parameters per leg (:attr:`BipedModel.lumped_parameters`).
+    extra_inertia : ndarray, shape (6,)
+        ``D_J``: the motors' reflected inertia ``r^2 J_m`` (actuated), else 0 (kg m^2).
+    extra_damping : ndarray, shape (6,)
+        ``D_B``: their reflected damping ``r^2 B``, else 0 (N m s/rad).
+    input_gain : ndarray, shape (6,)
+        N m per unit of command: 1 for torques, ``r K_a / R_a`` per volt.
+    substeps : int
+        RK4 steps per control period.
+    """
 
     theta: NDArray  # (2, 9) lumped parameters per leg
     extra_inertia: NDArray  # (6,) the motors' reflected inertia r^2 J_m (actuated), else 0
@@ -130,6 +208,20 @@ class BipedPlantParams(NamedTuple):
 
 
 class BipedPlantWork(NamedTuple):
+    """Scratch of :class:`ModelPlant` in the loop.
+
+    Attributes
+    ----------
+    dyn : DynamicsWork
+        M, C q', g at the current stage.
+    tau : ndarray, shape (6,)
+        Joint torques of the held command (N m).
+    stages : ndarray, shape (4, 12)
+        The RK4 stages.
+    scratch : ndarray, shape (12,)
+        The state at a stage.
+    """
+
     dyn: DynamicsWork
     tau: NDArray  # (6,) joint torques of the held command
     stages: NDArray  # (4, 12) RK4 stages
@@ -137,7 +229,21 @@ class BipedPlantWork(NamedTuple):
 
 
 class PDParams(NamedTuple):
-    """PD + gravity compensation per joint (Table 4.4) and the command it sends."""
+    """PD + gravity compensation per joint (Table 4.4) and the command it sends.
+
+    Attributes
+    ----------
+    kp, kv : ndarray, shape (6,)
+        Gains (N m/rad, N m s/rad).
+    law : int
+        A :class:`~rehabkit.control.pd.PDLaw`: (2.79) or (4.3).
+    theta : ndarray, shape (2, 9)
+        Lumped parameters, for g(q).
+    out_gain : ndarray, shape (6,)
+        Command per N m (1 for torques, ``1 / torque_per_volt`` for volts).
+    u_limit : ndarray, shape (6,)
+        The command's limit per joint (inf for torques, the motor's supply voltage).
+    """
 
     kp: NDArray
     kv: NDArray
@@ -148,17 +254,41 @@ class PDParams(NamedTuple):
 
 
 class PDWork(NamedTuple):
+    """Scratch of the PD controller: g(q) and the torque it asks for (N m), each (6,)."""
+
     g: NDArray
     tau: NDArray
 
 
 class JointLimitParams(NamedTuple):
+    """The supervisor's limits: it stops the run when a joint leaves ``[lower, upper]``.
+
+    Attributes
+    ----------
+    lower, upper : ndarray, shape (6,)
+        The anatomical limits widened by the margin (rad).
+    """
+
     lower: NDArray  # (6,) rad, the anatomical limits widened by the margin
     upper: NDArray
 
 
 class BipedPlantStart(NamedTuple):
-    """What :func:`simulate` tells its plant factory."""
+    """What :func:`simulate` tells its plant factory.
+
+    Attributes
+    ----------
+    model : BipedModel
+        The biped.
+    dt : float
+        Control period (s).
+    x0 : ndarray, shape (12,)
+        ``(q, q')`` at the start (rad, rad/s).
+    substeps : int
+        Integration steps per control period.
+    extra_inertia, extra_damping, input_gain : ndarray, shape (6,)
+        As in :class:`BipedPlantParams`.
+    """
 
     model: BipedModel
     dt: float
@@ -171,7 +301,19 @@ class BipedPlantStart(NamedTuple):
 
 @dataclass
 class BipedPlantBuild:
-    """A plant ready for the biped's loop: its name, loop kernel, component and what must stay alive."""
+    """A plant ready for the biped's loop: its name, loop kernel, component and what must stay alive.
+
+    Parameters
+    ----------
+    name : str
+        ``"model"`` or ``"mujoco"``, kept with the run.
+    kernel : object
+        The compiled loop kernel that advances this plant.
+    component : Component
+        The plant's parameters and work for the kernel.
+    keepalive : tuple, optional
+        Objects whose memory the kernel addresses (a MuJoCo model and data).
+    """
 
     name: str
     kernel: object
@@ -181,19 +323,57 @@ class BipedPlantBuild:
 
 class BipedPlant(Protocol):
     """What :func:`simulate` is handed as its plant (:class:`ModelPlant`, or
-    :class:`rehabkit.multibody.biped.MujocoBipedPlant`)."""
+    :class:`rehabkit.multibody.biped.MujocoBipedPlant`).
+
+    Attributes
+    ----------
+    name : str
+        The plant's label.
+    """
 
     name: str
 
-    def build(self, start: BipedPlantStart) -> BipedPlantBuild: ...
+    def build(self, start: BipedPlantStart) -> BipedPlantBuild:
+        """Build the plant for one run.
+
+        Parameters
+        ----------
+        start : BipedPlantStart
+            The model, period, initial state and motor terms of the run.
+
+        Returns
+        -------
+        BipedPlantBuild
+        """
+        ...
 
 
 class ModelPlant:
-    """The equations model (M, C, g of :mod:`rehabkit.mechanisms.biped.dynamics`), RK4 in the loop."""
+    """The equations model (M, C, g of :mod:`rehabkit.mechanisms.biped.dynamics`), RK4 in the loop.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> start = BipedPlantStart(load_biped(), 1e-3, np.zeros(12), 2, np.zeros(6), np.zeros(6), np.ones(6))
+    >>> ModelPlant().build(start).name
+    'model'
+    """
 
     name = "model"
 
     def build(self, start: BipedPlantStart) -> BipedPlantBuild:
+        """The loop kernel and component of the equations plant for ``start``.
+
+        Parameters
+        ----------
+        start : BipedPlantStart
+            The model, period, substeps and motor terms of the run.
+
+        Returns
+        -------
+        BipedPlantBuild
+        """
         params = BipedPlantParams(np.ascontiguousarray(start.model.lumped_parameters), start.extra_inertia,
                                   start.extra_damping, start.input_gain, int(start.substeps))  # fmt: skip
         work = BipedPlantWork(_dynamics_work(), np.zeros(6), np.zeros((4, 12)), np.zeros(12))
@@ -220,7 +400,24 @@ BIPED_SIGNALS = SignalNames(
 
 
 class JointReference(NamedTuple):
-    """Joint references sampled at the control period: time (n,) and q_d, q_d', q_d'' (n, 6), SI."""
+    """Joint references sampled at the control period: time (n,) and q_d, q_d', q_d'' (n, 6), SI.
+
+    Attributes
+    ----------
+    time : ndarray, shape (n,)
+        A grid at the control period (s).
+    q, qd, qdd : ndarray, shape (n, 6)
+        Desired angles (rad), rates (rad/s) and accelerations (rad/s^2).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.trajectories.gait import gait_reference
+    >>> t = np.arange(0.0, 12.0, 1e-3)
+    >>> ref = JointReference(t, *gait_reference(t))
+    >>> ref.q.shape
+    (12000, 6)
+    """
 
     time: NDArray
     q: NDArray
@@ -230,7 +427,33 @@ class JointReference(NamedTuple):
 
 @dataclass
 class BipedRun:
-    """A recorded run (SI; columns by name in :attr:`record`) and its metrics (human units, unit-suffixed keys)."""
+    """A recorded run (SI; columns by name in :attr:`record`) and its metrics (human units, unit-suffixed keys).
+
+    Parameters
+    ----------
+    model : BipedModel
+        The biped that ran.
+    record : Record
+        The loop's record; its columns are named by :data:`BIPED_SIGNALS`.
+    torque : ndarray, shape (n, 6)
+        The controller's joint torque (N m).
+    motors : tuple of GearedJoint
+        One geared motor per joint.
+    motor_mode : {"post", "actuated"}
+        As in :func:`simulate`.
+    experiment : str, optional
+        A label.
+    plant : str, optional
+        The plant's name (``"model"`` or ``"mujoco"``).
+    metrics : dict, optional
+        :func:`run_metrics` and the experiment's own metrics.
+
+    Examples
+    --------
+    >>> run = position_experiment(duration=0.2)
+    >>> run.q.shape, run.reference.shape, run.motor_mode, run.plant
+    ((200, 6), (200, 18), 'post', 'model')
+    """
 
     model: BipedModel
     record: Record
@@ -243,6 +466,7 @@ class BipedRun:
 
     @property
     def time(self) -> NDArray:
+        """(n,): the tick times (s)."""
         return self.record.time
 
     @property
@@ -262,18 +486,22 @@ class BipedRun:
 
     @property
     def stop_reason(self) -> StopReason:
+        """Why the supervisor stopped the run (``StopReason.NONE`` if it ran to the end)."""
         return self.record.stop_reason
 
     @property
     def stop_time(self) -> float | None:
+        """When the supervisor stopped the run (s), or None."""
         return self.record.stop_time
 
     @property
     def q(self) -> NDArray:
+        """(n, 6): joint angles (rad)."""
         return self.state[:, :6]
 
     @property
     def qd(self) -> NDArray:
+        """(n, 6): joint rates (rad/s)."""
         return self.state[:, 6:]
 
     @property
@@ -282,7 +510,21 @@ class BipedRun:
         return self.reference[:, :6] - self.q
 
     def accelerations(self) -> NDArray:
-        """q'' (n, 6) of the plant at each recorded tick under that tick's command (for the motor signals)."""
+        """q'' (n, 6) of the plant at each recorded tick under that tick's command (for the motor signals).
+
+        The accelerations of the equations plant (2.23), or (2.35) with the
+        motors in the loop, in rad/s^2.
+
+        Returns
+        -------
+        ndarray, shape (n, 6)
+
+        Examples
+        --------
+        >>> run = position_experiment(duration=0.1)
+        >>> run.accelerations()[0, :3].round(1)  # the set-point step at t = 0
+        array([ 2080.6, -4741.7,  3440.1])
+        """
         m = self.model
         extra_j, extra_b, gain = _motor_terms(self.motors, self.motor_mode)
         out = np.zeros((self.time.size, 12))
@@ -291,7 +533,24 @@ class BipedRun:
         return out[:, 6:]
 
     def motor_signals(self) -> list[MotorSignals]:
-        """Per joint: voltage, current, motor torque and speed, electrical and mechanical power (option M1/M2)."""
+        """Per joint: voltage, current, motor torque and speed, electrical and mechanical power.
+
+        With ``motor_mode="post"``, from the motion by (B.41) of the biped
+        thesis (:meth:`~rehabkit.actuators.gearbox.GearedJoint.signals`); with
+        ``"actuated"``, from the voltage the controller sent, ``i_a = (v - K_b r q') / R_a``
+        ((B.26)–(B.28) with ``L_a = 0``) and ``tau_m = K_a i_a`` (B.25).
+
+        Returns
+        -------
+        list of MotorSignals
+            Six, in the order of the joint vector; each field is an (n,) array, SI.
+
+        Examples
+        --------
+        >>> run = position_experiment(duration=0.1)
+        >>> round(float(run.motor_signals()[0].current[0]), 1)  # right hip (A), far beyond the motor: docs/biped.md
+        2858.7
+        """
         with np.errstate(over="ignore", invalid="ignore"):
             return self._motor_signals()
 
@@ -337,6 +596,7 @@ def simulate(
     Parameters
     ----------
     model : BipedModel
+        The biped.
     reference : JointReference
         Time and ``(q_d, q_d', q_d'')``, each (n, 6), rad.
     q0, qd0 : array_like, optional
@@ -345,14 +605,15 @@ def simulate(
         PD gains, law and period (default Table 4.4, law (4.3), 1 ms).
     motors : tuple of GearedJoint, optional
         One geared motor per joint (default :func:`default_motors`).
-    motor_mode : {"post", "actuated"}
-        ``"post"`` simulates the equations model and computes the motor signals from the motion
-        (option M1); ``"actuated"`` puts the motors in the loop (option M2, voltage-limited).
-    limit_margin_deg : float
-        How far beyond its anatomical limit a joint may go before the supervisor stops the run.
-    substeps : int
-        RK4 steps per control period.
-    experiment : str
+    motor_mode : {"post", "actuated"}, optional
+        ``"post"`` simulates the equations model (2.23) and computes the motor signals from the
+        motion by (B.41); ``"actuated"`` puts the motors in the loop, the robot–actuator model
+        (2.33)/(2.35), with the voltage limited to each motor's supply.
+    limit_margin_deg : float, optional
+        How far beyond its anatomical limit a joint may go before the supervisor stops the run (deg).
+    substeps : int, optional
+        RK4 steps per control period, in [1, 100].
+    experiment : str, optional
         A label kept with the run.
     plant : BipedPlant, optional
         :class:`ModelPlant` (the equations model, default) or
@@ -361,12 +622,25 @@ def simulate(
     Returns
     -------
     BipedRun
+        With :func:`run_metrics` in ``metrics``.
 
     Raises
     ------
     InvalidParameterError
-        On a bad option, a time grid not at the control period, or non-finite references;
-        ``LimitExceededError`` for references beyond the joint limits.
+        A bad option, not six motors, a time grid not at the control period, or non-finite references.
+    LimitExceededError
+        References or ``q0`` beyond the joint limits.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> t = np.arange(0.0, 1.0, 1e-3)
+    >>> q_ref = np.broadcast_to(np.radians([20, -20, 10, 0, 0, 0]), (t.size, 6))
+    >>> zeros = np.zeros((t.size, 6))
+    >>> run = simulate(load_biped(), JointReference(t, q_ref, zeros, zeros), q0=np.zeros(6))
+    >>> run.stop_reason.label, np.degrees(run.q[-1, :3]).round(1)  # the ankle is the slow joint
+    ('none', array([ 20. , -20. ,   7.7]))
     """
     gains = BipedGains() if gains is None else gains
     motors = default_motors() if motors is None else tuple(motors)
@@ -384,7 +658,8 @@ def simulate(
     if t.ndim != 1 or t.size < 2 or not np.allclose(np.diff(t), dt, rtol=1e-6, atol=1e-12):
         raise InvalidParameterError(f"time must be a grid with the control period {dt} s")
     ref = np.ascontiguousarray(np.concatenate([np.asarray(a, dtype=float).reshape(t.size, 6)
-                                               for a in (reference.q, reference.qd, reference.qdd)], axis=1))  # fmt: skip
+                                               for a in (reference.q, reference.qd, reference.qdd)],
+                                              axis=1))  # fmt: skip
     if not np.all(np.isfinite(ref)):
         raise InvalidParameterError("the references must be finite")
     check_joint_angles(model, ref[:, :6])
@@ -421,7 +696,33 @@ def settling_times(time: NDArray, q: NDArray, target: NDArray, start: NDArray, b
                    fraction: float = 0.02) -> NDArray:  # fmt: skip
     """Time after which each joint stays within ``max(fraction |step|, band)`` of its target (s; NaN if never).
 
-    The band of spec biped §12.1 (the thesis gives no criterion, §12.2 item 30).
+    The thesis gives no criterion for its settling times (§5.2.1); this is the
+    one docs/biped.md uses for Experiment 1.
+
+    Parameters
+    ----------
+    time : ndarray, shape (n,)
+        Tick times (s).
+    q : ndarray, shape (n, m)
+        Joint angles (rad).
+    target, start : ndarray, shape (m,)
+        Set-points and initial angles (rad); the step is ``target - start``.
+    band_deg : float, optional
+        The smallest band (deg).
+    fraction : float, optional
+        The band as a fraction of the step.
+
+    Returns
+    -------
+    ndarray, shape (m,)
+        Measured from ``time[0]``; NaN for a joint still outside its band at the last tick.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> q = np.array([[0.0], [0.5], [0.99], [1.0], [1.0]])
+    >>> settling_times(np.arange(5.0), q, np.array([1.0]), np.array([0.0]))
+    array([2.])
     """
     band = np.maximum(fraction * np.abs(target - start), math.radians(band_deg))
     outside = np.abs(q - target) > band
@@ -457,7 +758,27 @@ def _checked(metrics: dict) -> dict:
 
 
 def run_metrics(run: BipedRun) -> dict:
-    """Per-joint metrics in degrees, seconds, N m, V, A (keys carry their unit)."""
+    """Per-joint metrics in degrees, seconds, N m, V, A (keys carry their unit).
+
+    Parameters
+    ----------
+    run : BipedRun
+        A finished run.
+
+    Returns
+    -------
+    dict
+        Tracking errors, peak torques, motor voltages and currents per joint,
+        the motor limits violated, the stop reason; non-finite numbers of a
+        diverged run become None and ``diverged`` is True.
+
+    Examples
+    --------
+    >>> run = position_experiment(duration=0.2)
+    >>> m = run_metrics(run)
+    >>> m["stopped"], m["diverged"], round(m["peak_torque_Nm"]["right_hip"], 2)
+    (False, False, 141.37)
+    """
     with np.errstate(over="ignore", invalid="ignore"):
         return _checked(_run_metrics(run))
 
@@ -487,11 +808,42 @@ def _run_metrics(run: BipedRun) -> dict:
 
 def position_experiment(
     model: BipedModel | None = None,
-    set_points_deg=POSITION_SET_POINTS_DEG,
+    set_points_deg: ArrayLike = POSITION_SET_POINTS_DEG,
     duration: float = 8.0,
-    **kwargs,
+    **kwargs: Any,
 ) -> BipedRun:
-    """Experiment 1 (thesis §5.2.1): from the hanging pose, constant set-points (deg), ``duration`` s."""
+    """Experiment 1 (thesis §5.2.1): from the hanging pose, constant set-points (deg), ``duration`` s.
+
+    Parameters
+    ----------
+    model : BipedModel, optional
+        Default: :func:`~rehabkit.mechanisms.biped.model.load_biped` (P-A).
+    set_points_deg : array_like, shape (6,), optional
+        Set-points (deg); default :data:`POSITION_SET_POINTS_DEG`, the flexion and extension of Table 5.2.
+    duration : float, optional
+        Seconds, in (0, 600].
+    **kwargs : Any
+        Passed to :func:`simulate` (``gains``, ``motors``, ``motor_mode``, ``plant``, ...).
+
+    Returns
+    -------
+    BipedRun
+        Its metrics add ``settling_time_s`` (:func:`settling_times`), ``overshoot_deg`` and
+        ``initial_torque_Nm``.
+
+    Raises
+    ------
+    InvalidParameterError
+        Not six set-points, or a duration out of range.
+    LimitExceededError
+        A set-point beyond the joint limits.
+
+    Examples
+    --------
+    >>> run = position_experiment(duration=0.5)
+    >>> [round(v, 2) for v in run.metrics["initial_torque_Nm"].values()]  # Kp q_d at q = 0, right leg first
+    [141.37, 0.0, 0.45, -23.56, -18.85, -0.57]
+    """
     model = load_biped() if model is None else model
     gains = kwargs.get("gains") or BipedGains()
     target = np.radians(np.asarray(set_points_deg, dtype=float))
@@ -515,11 +867,40 @@ def position_experiment(
     return run
 
 
-def gait_experiment(model: BipedModel | None = None, cycles: float = 2.0, **kwargs) -> BipedRun:
+def gait_experiment(model: BipedModel | None = None, cycles: float = 2.0, **kwargs: Any) -> BipedRun:
     """Experiment 2 (thesis §5.2.2): ``cycles`` 12-s gait cycles starting on the reference (pose and rates:
     the left leg starts at 50 %, between two of the ankle's via points, where its reference moves).
 
+    The references are :func:`rehabkit.trajectories.gait.gait_reference` (Tables 4.5–4.7).
     ``max_abs_error_deg`` covers the whole run; ``last_cycle_max_abs_error_deg`` the last full cycle.
+
+    Parameters
+    ----------
+    model : BipedModel, optional
+        Default: :func:`~rehabkit.mechanisms.biped.model.load_biped` (P-A).
+    cycles : float, optional
+        Number of gait cycles, in (0, 50].
+    **kwargs : Any
+        Passed to :func:`simulate`.
+
+    Returns
+    -------
+    BipedRun
+        Its metrics add ``last_cycle_max_abs_error_deg`` and ``last_cycle_rms_error_deg``.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``cycles`` out of range, or a bad option of :func:`simulate`.
+
+    Examples
+    --------
+    >>> errors = gait_experiment(cycles=1.0).metrics["last_cycle_max_abs_error_deg"]  # law (4.3)
+    >>> [round(errors[k], 2) for k in ("right_hip", "right_knee", "right_ankle")]
+    [3.26, 3.8, 12.08]
+    >>> errors = gait_experiment(cycles=1.0, gains=BipedGains(law="2.79")).metrics["last_cycle_max_abs_error_deg"]
+    >>> [round(errors[k], 2) for k in ("right_hip", "right_knee", "right_ankle")]
+    [0.08, 0.21, 0.15]
     """
     model = load_biped() if model is None else model
     gains = kwargs.get("gains") or BipedGains()
