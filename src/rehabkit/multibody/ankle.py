@@ -1,24 +1,25 @@
 """The 2-PUS+RR ankle robot as a MuJoCo model, generated from its geometry, masses and actuator.
 
-Bodies (world frame of the thesis: Y up along the post, gravity along -Y):
+Bodies (world frame of the ankle thesis: Y up along the post, gravity along -Y):
 
 * the **platform** hangs on the RR joint at O: a hinge about Y (psi_y), then a
   hinge about X (psi_x, mode 1) or Z (psi_z, mode 2), in the order of the
   rotation R = R_y R_x or R_y R_z the kinematics uses. Mode 2 as built
-  (``lock_psi_y``, thesis §5.4) has no psi_y hinge;
+  (``lock_psi_y``, ankle thesis §5.4; docs/deviations.md, D21) has no psi_y hinge;
 * each **carriage** slides along Z on its guide at (x_A, -c): a slide joint
   whose position is the actuator coordinate q_i, driven by a motor actuator;
 * each **rod** hangs on its carriage by a universal joint (two hinges
   perpendicular to the rod) and meets the platform point B_i at a spherical
   joint, closed by a ``connect`` equality constraint.
 
-The actuator model (6.8), ``J_eq q'' = -alpha q' + beta u - p xi``, divided
+The actuator model (6.8) of the ankle thesis, ``J_eq q'' = -alpha q' + beta u - p xi``, divided
 by p, is ``(J_m/p^2 + m) q'' = -(alpha/p) q' + (beta/p) u - xi``: the carriage
 mass m is the body's, the rotor's reflected inertia J_m/p^2 is the slide
 joint's ``armature``, alpha/p its ``damping`` (back-emf and friction), and the
 actuator's gear is beta/p (N per volt), with the supply's +-12 V as control
 range. Masses and inertias are the documented estimates of
-:data:`rehabkit.mechanisms.ankle.statics.PROTOTYPE_MASSES` (spec §1.6).
+:data:`rehabkit.mechanisms.ankle.statics.PROTOTYPE_MASSES` (the carriage mass
+of Table 6.1 of the ankle thesis, the parts' weights on its drawings, Annex A).
 
 Loads: gravity on every body; the passive ankle torque M_P(psi_x) about X on
 the platform (applied each step by the plant); the leg load F_P = 157 N along
@@ -36,16 +37,27 @@ inverse effective mass, which is large at the tip of a 5-g rod: at a 1-ms step
 the loops close to 7e-6 m under the flexion loads (about 100 N per rod). The
 error scales with the time constant squared, so the model steps at 0.25 ms
 (four steps per 1-ms control period, the command held): about 4e-7 m, tested
-over a 60-s session.
+over a 60-s session (docs/multibody.md, "Loop-closure settings").
+
+Examples
+--------
+>>> import numpy as np
+>>> from rehabkit.mechanisms.ankle import load_ankle
+>>> from rehabkit.multibody.ankle import build_ankle, set_ankle_pose
+>>> mm = build_ankle(load_ankle("prototype"), mode=1)
+>>> set_ankle_pose(mm, np.radians([20.0, 10.0, 0.0]))
+>>> sites = mm.info["sites"]
+>>> bool(np.allclose(mm.data.site_xpos[sites["B1"]], mm.data.site_xpos[sites["rod_end1"]]))  # loop closed
+True
 """
 
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from rehabkit.actuators.dc_motor import ScrewActuator
 from rehabkit.core.lazy import lazy_import
@@ -104,8 +116,43 @@ def _vec(v) -> str:
     return " ".join(f"{float(x):.17g}" for x in np.ravel(v))
 
 
-def rod_frames(geometry: AnkleGeometry, mode) -> tuple[np.ndarray, np.ndarray]:
-    """Home rod directions ``d0`` (2, 3) and universal-joint axes ``(e1, e2)`` (2, 2, 3), (e1, e2, d0) right-handed."""
+def rod_frames(geometry: AnkleGeometry, mode: OperatingMode | int) -> tuple[np.ndarray, np.ndarray]:
+    """Home rod directions ``d0`` (2, 3) and universal-joint axes ``(e1, e2)`` (2, 2, 3), (e1, e2, d0) right-handed.
+
+    ``d0`` is the unit vector from each carriage's guide point to its platform
+    point at the home pose (inverse kinematics at zero angles); ``e1`` is
+    horizontal (perpendicular to the guide Z and the rod).
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+        The robot.
+    mode : OperatingMode or int
+        1 or 2.
+
+    Returns
+    -------
+    d0 : ndarray, shape (2, 3)
+        Home rod directions.
+    axes : ndarray, shape (2, 2, 3)
+        ``(e1, e2)`` per rod: the universal joint's two hinge axes.
+
+    Raises
+    ------
+    InvalidParameterError
+        An unknown mode, or mode 2 on an asymmetric platform.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> d0, axes = rod_frames(load_ankle("prototype"), 1)
+    >>> d0.round(4)  # the home rod unit vectors
+    array([[ 0.2732,  0.4876,  0.8292],
+           [-0.2732,  0.4876,  0.8292]])
+    >>> bool(np.allclose(np.cross(axes[:, 0], axes[:, 1]), d0))
+    True
+    """
     m = check_mode(geometry, mode)
     q = solve_inverse_kinematics(geometry, m, np.zeros(3))
     d0 = (geometry.home_points - geometry.guide_points(q)) / geometry.rod_lengths[:, None]
@@ -120,7 +167,7 @@ def rod_frames(geometry: AnkleGeometry, mode) -> tuple[np.ndarray, np.ndarray]:
 
 def ankle_mjcf(
     geometry: AnkleGeometry,
-    mode=1,
+    mode: OperatingMode | int = 1,
     masses: AnkleMassModel = PROTOTYPE_MASSES,
     actuator: ScrewActuator | None = None,
     lock_psi_y: bool | None = None,
@@ -129,9 +176,48 @@ def ankle_mjcf(
     solimp: tuple[float, ...] = SOLIMP,
     include_motor: bool = True,
 ) -> str:
-    """The MJCF text of the ankle robot (see the module docstring). ``lock_psi_y`` defaults to True in mode 2;
-    ``solref`` to (2 timestep, 1). ``include_motor=False`` leaves the motor's reflected inertia and damping
-    out of the slider joints (the mechanism alone, as the Newton-Euler inverse dynamics sees it)."""
+    """The MJCF text of the ankle robot (see the module docstring).
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+        Dimensions: guides, rods, platform points.
+    mode : OperatingMode or int, optional
+        1 (flexion/extension and abduction/adduction) or 2 (inversion/eversion).
+    masses : AnkleMassModel, optional
+        Carriage, rod and platform masses and inertias (default :data:`PROTOTYPE_MASSES`).
+    actuator : ScrewActuator, optional
+        Motor and lead screw (default ``ScrewActuator()``).
+    lock_psi_y : bool, optional
+        Leave out the psi_y hinge; default True in mode 2 (the robot as built), False in mode 1.
+    timestep : float, optional
+        MuJoCo's step (s), default :data:`TIMESTEP`.
+    solref : tuple of float, optional
+        The loop closures' ``solref``; default ``(2 timestep, 1)``, the deadbeat limit.
+    solimp : tuple of float, optional
+        Their ``solimp``, default :data:`SOLIMP`.
+    include_motor : bool, optional
+        False leaves the motor's reflected inertia and damping out of the
+        slider joints (the mechanism alone, as the Newton-Euler inverse
+        dynamics sees it).
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    InvalidParameterError
+        An unknown mode, mode 2 on an asymmetric platform, ``lock_psi_y`` in
+        mode 1, or a timestep out of range.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> xml = ankle_mjcf(load_ankle("prototype"), 2)
+    >>> xml.splitlines()[0], 'name="psi_y"' in xml
+    ('<mujoco model="ankle-2PUS-RR-prototype-mode2-locked">', False)
+    """
     timestep = check_timestep(timestep)
     solref = (2.0 * timestep, 1.0) if solref is None else solref
     m = check_mode(geometry, mode)
@@ -215,8 +301,36 @@ def ankle_mjcf(
     )
 
 
-def build_ankle(geometry: AnkleGeometry, mode=1, **kwargs) -> MujocoModel:
-    """Compile :func:`ankle_mjcf` and record the joint, site and body indices the adapters need."""
+def build_ankle(geometry: AnkleGeometry, mode: OperatingMode | int = 1, **kwargs: Any) -> MujocoModel:
+    """Compile :func:`ankle_mjcf` and record the joint, site and body indices the adapters need.
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+        The robot.
+    mode : OperatingMode or int, optional
+        1 or 2.
+    **kwargs : Any
+        Passed to :func:`ankle_mjcf` (``masses``, ``actuator``, ``lock_psi_y``, ``timestep``, ...).
+
+    Returns
+    -------
+    MujocoModel
+        ``info`` holds ``geometry``, ``mode``, the ``qpos`` and ``dof`` addresses by joint name, the
+        ``sites`` B1, B2, rod_end1, rod_end2, ``platform_body``, ``locked`` and the ``seize_eq`` equalities.
+
+    Raises
+    ------
+    InvalidParameterError
+        As :func:`ankle_mjcf`, or MuJoCo is not installed.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> mm = build_ankle(load_ankle("prototype"), 1)
+    >>> mm.model.nq, mm.info["locked"], sorted(mm.info["qpos"])[:3]
+    (8, False, ['psi_x', 'psi_y', 'slider1'])
+    """
     mujoco = load_mujoco()
 
     xml = ankle_mjcf(geometry, mode, **kwargs)
@@ -241,8 +355,38 @@ def build_ankle(geometry: AnkleGeometry, mode=1, **kwargs) -> MujocoModel:
     return mm
 
 
-def set_ankle_pose(mm: MujocoModel, angles, rates=None) -> None:
-    """Put the model at platform angles (rad) with the sliders and rods assembled exactly (and the rates)."""
+def set_ankle_pose(mm: MujocoModel, angles: ArrayLike, rates: ArrayLike | None = None) -> None:
+    """Put the model at platform angles (rad) with the sliders and rods assembled exactly (and the rates).
+
+    The sliders come from the inverse kinematics, the universal-joint angles
+    from the rod directions; the data are reset first and ``mj_forward`` runs
+    last.
+
+    Parameters
+    ----------
+    mm : MujocoModel
+        From :func:`build_ankle`.
+    angles : array_like, shape (3,)
+        Platform angles ``(psi_x, psi_y, psi_z)`` (rad); poses beyond the range of motion are accepted.
+    rates : array_like, shape (3,), optional
+        Their rates (rad/s); the sliders' rates follow from the velocity analysis. Default: at rest.
+
+    Raises
+    ------
+    InvalidParameterError
+        A pose the mode cannot take (for instance psi_y in locked mode 2) or an unreachable pose.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.ankle import load_ankle, solve_inverse_kinematics
+    >>> geometry = load_ankle("prototype")
+    >>> mm = build_ankle(geometry, 1)
+    >>> set_ankle_pose(mm, np.radians([20.0, 10.0, 0.0]))
+    >>> sliders = mm.data.qpos[[mm.info["qpos"]["slider1"], mm.info["qpos"]["slider2"]]]
+    >>> bool(np.allclose(sliders, solve_inverse_kinematics(geometry, 1, np.radians([20.0, 10.0, 0.0]))))
+    True
+    """
     mujoco = load_mujoco()
 
     info = mm.info
@@ -284,7 +428,23 @@ def set_ankle_pose(mm: MujocoModel, angles, rates=None) -> None:
 
 
 class MujocoAnkleIndex(NamedTuple):
-    """Where the plant finds its joints, bodies, sites and equalities in MuJoCo's arrays."""
+    """Where the plant finds its joints, bodies, sites and equalities in MuJoCo's arrays.
+
+    Attributes
+    ----------
+    slider_qpos, slider_dof : ndarray of int64, shape (2,)
+        qpos and dof addresses of the sliders.
+    psi_y : int
+        qpos address of psi_y, -1 when it is locked.
+    second : int
+        qpos address of the mode's second hinge (psi_x or psi_z).
+    platform_body : int
+        Body id of the platform.
+    sites : ndarray of int64, shape (4,)
+        Site ids of B1, B2, rod_end1, rod_end2.
+    seize : ndarray of int64, shape (2,)
+        The (inactive) equality constraints that seize each slider.
+    """
 
     slider_qpos: NDArray  # (2,) qpos addresses of the sliders
     slider_dof: NDArray  # (2,) their dof addresses
@@ -296,7 +456,33 @@ class MujocoAnkleIndex(NamedTuple):
 
 
 class MujocoAnkleParams(NamedTuple):
-    """The MuJoCo plant: addresses and views of the bindings' ``mjModel``/``mjData``, and the mechanism."""
+    """The MuJoCo plant: addresses and views of the bindings' ``mjModel``/``mjData``, and the mechanism.
+
+    Attributes
+    ----------
+    step : int
+        Address of ``mj_step`` (:func:`~rehabkit.multibody.engine.mj_step_address`).
+    model, data : int
+        Addresses of the ``mjModel`` and ``mjData``.
+    qpos, qvel, ctrl, xfrc_applied, site_xpos, qfrc_constraint, eq_active : ndarray
+        Views of the ``mjData`` arrays of those names.
+    eq_data : ndarray
+        View of the ``mjModel``'s ``eq_data``.
+    index : MujocoAnkleIndex
+        Where the joints, bodies, sites and equalities are.
+    stall_time : ndarray, shape (2,)
+        When each slider seizes (s), for fault injection (inf: never).
+    mp_coeffs : ndarray
+        The passive ankle torque polynomial M_P(psi_x), eq. (4.79) of the ankle thesis.
+    passive : float
+        1 to apply M_P, 0 not to.
+    kin : KinematicParams
+        The mechanism's kinematic parameters for the mode.
+    det_scale : float
+        The unit of the singularity measure.
+    substeps : int
+        MuJoCo steps per control period.
+    """
 
     step: int  # address of mj_step (engine.mj_step_address)
     model: int  # address of the mjModel
@@ -319,12 +505,53 @@ class MujocoAnkleParams(NamedTuple):
 
 
 class MujocoAnkleWork(NamedTuple):
+    """Scratch of the MuJoCo plant.
+
+    Attributes
+    ----------
+    pts : ndarray, shape (2, 3)
+        Platform points of the current pose (m).
+    """
+
     pts: NDArray  # (2, 3) platform points of the current pose
 
 
 def mujoco_plant_component(mm: MujocoModel, stall_time: NDArray, passive_torque: bool, det_scale: float,
                            dt: float = 1e-3) -> Component:  # fmt: skip
-    """Parameters and work of the MuJoCo plant for the compiled loop (:func:`mujoco_ankle_plant_step`)."""
+    """Parameters and work of the MuJoCo plant for the compiled loop (``_ankle_kernels.mujoco_ankle_plant_step``).
+
+    Parameters
+    ----------
+    mm : MujocoModel
+        From :func:`build_ankle`; it must stay alive while the loop runs.
+    stall_time : ndarray, shape (2,)
+        When each slider seizes (s; inf: never).
+    passive_torque : bool
+        Apply the passive ankle torque M_P(psi_x) to the platform each step.
+    det_scale : float
+        The unit of the singularity measure.
+    dt : float, optional
+        The control period (s), a whole number of MuJoCo steps.
+
+    Returns
+    -------
+    Component
+        :class:`MujocoAnkleParams` and :class:`MujocoAnkleWork`.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``dt`` is not a whole number of MuJoCo steps.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> mm = build_ankle(load_ankle("prototype"), 1)
+    >>> component = mujoco_plant_component(mm, np.full(2, np.inf), True, 1.0)
+    >>> component.params.substeps, component.params.index.psi_y >= 0
+    (4, True)
+    """
     info, data, model = mm.info, mm.data, mm.model
     g, m = info["geometry"], info["mode"]
     qa, dof = info["qpos"], info["dof"]
@@ -356,12 +583,34 @@ class MujocoPlant:
 
     The model is built from the run's geometry, mode, masses and actuator, assembled exactly at the
     reference's first pose and at rest; the loop starts from the analytic plant's signals there.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.mechanisms.ankle.closed_loop import run_closed_loop
+    >>> from rehabkit.trajectories.therapy import Movement, TherapyProgramme
+    >>> prog = TherapyProgramme(mode=1, movements=(Movement("flexion-extension", 0.3, 0.2),), repetitions=1,
+    ...                         rate=10.0)
+    >>> result = run_closed_loop(load_ankle("prototype"), 1, prog.reference(), plant=MujocoPlant())
+    >>> result.plant, result.stop_reason.label, result.metrics["max_constraint_violation_m"] < 1e-5
+    ('mujoco', 'none', True)
     """
 
     name = "mujoco"
 
     def build(self, start: PlantStart) -> PlantBuild:
-        """Compile the MJCF model for ``start`` and bind it to the loop kernel of the mode."""
+        """Compile the MJCF model for ``start`` and bind it to the loop kernel of the mode.
+
+        Parameters
+        ----------
+        start : PlantStart
+            The run's geometry, mode, masses, actuator, period, faults and first pose.
+
+        Returns
+        -------
+        PlantBuild
+            Keeps the MuJoCo model alive (``keepalive``).
+        """
         _, x0, aux0 = analytic_start(start)  # the same start as the analytic plant
         mm = build_ankle(start.geometry, start.mode, masses=start.masses, actuator=start.actuator)
         set_ankle_pose(mm, start.first_pose)

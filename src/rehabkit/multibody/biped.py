@@ -10,7 +10,20 @@ below its proximal joint, its sagittal moment of inertia is the model's I_i
 to I_i and 1e-3 I_i so that the inertia is physical). The pelvis is welded to
 the world (the thesis's fixed hip). Joint torques enter as motor actuators of
 gear 1; MuJoCo integrates with RK4 at the control period divided by
-``substeps``.
+``substeps``. docs/multibody.md compares it with the equations model.
+
+Examples
+--------
+>>> import numpy as np
+>>> from rehabkit.mechanisms.biped import load_biped
+>>> from rehabkit.mechanisms.biped.dynamics import gravity_vector
+>>> from rehabkit.multibody.biped import build_biped, set_biped_state
+>>> model = load_biped()
+>>> mm = build_biped(model)
+>>> q = np.radians([30, -60, 20, -15, -90, -25])
+>>> set_biped_state(mm, q)
+>>> bool(np.allclose(mm.data.qfrc_bias[mm.info["dof"]], gravity_vector(model, q)))  # at rest: bias = g(q)
+True
 """
 
 from __future__ import annotations
@@ -18,7 +31,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from rehabkit.core.lazy import lazy_import
 from rehabkit.mechanisms.biped.model import BipedModel
@@ -42,11 +55,45 @@ _JOINTS = ("hip", "knee", "ankle")
 _SIDES = (("right", 1.0), ("left", -1.0))
 
 
-def biped_mjcf(model: BipedModel, timestep: float = 5e-4, armature=None, damping=None, gear=None) -> str:
+def biped_mjcf(
+    model: BipedModel,
+    timestep: float = 5e-4,
+    armature: ArrayLike | None = None,
+    damping: ArrayLike | None = None,
+    gear: ArrayLike | None = None,
+) -> str:
     """The MJCF text of the biped (see the module docstring).
 
     ``armature``, ``damping`` (per joint, our order) add the motors' reflected rotor inertia and damping
-    r^2 J_m, r^2 B; ``gear`` (N m per unit of control, e.g. r K_a / R_a per volt) scales the actuators.
+    r^2 J_m, r^2 B (eq. 2.35 of the biped thesis); ``gear`` (N m per unit of control, e.g. r K_a / R_a per
+    volt) scales the actuators.
+
+    Parameters
+    ----------
+    model : BipedModel
+        Lengths, masses, centres of mass, inertias, gravity.
+    timestep : float, optional
+        MuJoCo's step (s), in (0, 10 ms].
+    armature, damping : array_like, shape (6,), optional
+        Added joint inertia (kg m^2) and damping (N m s/rad); default 0.
+    gear : array_like, shape (6,), optional
+        The actuators' gear; default 1 (the control is the joint torque).
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    InvalidParameterError
+        A timestep out of range.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> xml = biped_mjcf(load_biped())
+    >>> xml.splitlines()[0], xml.count('type="hinge"')
+    ('<mujoco model="biped-P-A">', 6)
     """
     armature = np.zeros(6) if armature is None else np.asarray(armature, dtype=float)
     damping = np.zeros(6) if damping is None else np.asarray(damping, dtype=float)
@@ -94,9 +141,36 @@ def biped_mjcf(model: BipedModel, timestep: float = 5e-4, armature=None, damping
     )
 
 
-def build_biped(model: BipedModel, timestep: float = 5e-4, **motors) -> MujocoModel:
+def build_biped(model: BipedModel, timestep: float = 5e-4, **motors: ArrayLike) -> MujocoModel:
     """Compile :func:`biped_mjcf` (``motors``: its armature, damping, gear); ``info["qpos"]`` maps our joint
-    order to MuJoCo's qpos addresses."""
+    order to MuJoCo's qpos addresses.
+
+    Parameters
+    ----------
+    model : BipedModel
+        The biped.
+    timestep : float, optional
+        MuJoCo's step (s).
+    **motors : array_like
+        ``armature``, ``damping``, ``gear`` of :func:`biped_mjcf`.
+
+    Returns
+    -------
+    MujocoModel
+        ``info`` holds ``qpos`` and ``dof`` (the addresses of our six joints) and ``biped`` (the model).
+
+    Raises
+    ------
+    InvalidParameterError
+        A timestep out of range, or MuJoCo is not installed.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> mm = build_biped(load_biped(), 1e-3)
+    >>> mm.model.nq, mm.info["qpos"].tolist(), mm.model.opt.timestep
+    (6, [0, 1, 2, 3, 4, 5], 0.001)
+    """
     mujoco = load_mujoco()
 
     mm = MujocoModel.from_xml(biped_mjcf(model, timestep, **motors))
@@ -109,8 +183,29 @@ def build_biped(model: BipedModel, timestep: float = 5e-4, **motors) -> MujocoMo
     return mm
 
 
-def set_biped_state(mm: MujocoModel, q, qd=None) -> None:
-    """Joint angles (and rates) in our order [right hip, knee, ankle, left ...], then ``mj_forward``."""
+def set_biped_state(mm: MujocoModel, q: ArrayLike, qd: ArrayLike | None = None) -> None:
+    """Joint angles (and rates) in our order [right hip, knee, ankle, left ...], then ``mj_forward``.
+
+    The data are reset first.
+
+    Parameters
+    ----------
+    mm : MujocoModel
+        From :func:`build_biped`.
+    q : array_like, shape (6,)
+        Joint angles (rad).
+    qd : array_like, shape (6,), optional
+        Joint rates (rad/s); default at rest.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> mm = build_biped(load_biped())
+    >>> set_biped_state(mm, np.radians([90, 0, 0, 0, 0, 0]))
+    >>> mm.data.xanchor[mm.model.joint("right_knee").id].round(4) + 0.0  # the knee, thigh horizontal
+    array([0.1   , 0.2568, 0.    ])
+    """
     mujoco = load_mujoco()
 
     mujoco.mj_resetData(mm.model, mm.data)
@@ -121,7 +216,21 @@ def set_biped_state(mm: MujocoModel, q, qd=None) -> None:
 
 
 class MujocoBipedParams(NamedTuple):
-    """The MuJoCo plant of the biped: addresses and views of the bindings' ``mjModel``/``mjData``."""
+    """The MuJoCo plant of the biped: addresses and views of the bindings' ``mjModel``/``mjData``.
+
+    Attributes
+    ----------
+    step : int
+        Address of ``mj_step``.
+    model, data : int
+        Addresses of the ``mjModel`` and ``mjData``.
+    qpos, qvel, ctrl : ndarray
+        Views of the ``mjData`` arrays.
+    qadr : ndarray of int64, shape (6,)
+        qpos (= dof) addresses of our joints.
+    substeps : int
+        MuJoCo steps per control period.
+    """
 
     step: int  # address of mj_step
     model: int
@@ -134,7 +243,32 @@ class MujocoBipedParams(NamedTuple):
 
 
 def mujoco_biped_component(mm: MujocoModel, dt: float) -> Component:
-    """Parameters and work of :func:`mujoco_biped_plant_step`; the period must be a whole number of MuJoCo steps."""
+    """Parameters and work of ``_biped_kernels.mujoco_biped_plant_step``; the period must be a whole number of
+    MuJoCo steps.
+
+    Parameters
+    ----------
+    mm : MujocoModel
+        From :func:`build_biped`; it must stay alive while the loop runs.
+    dt : float
+        The control period (s).
+
+    Returns
+    -------
+    Component
+        :class:`MujocoBipedParams` and no work.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``dt`` is not a whole number of MuJoCo steps.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> mujoco_biped_component(build_biped(load_biped(), 5e-4), 1e-3).params.substeps
+    2
+    """
     n = substeps_per_period(mm.model, dt)
     d = mm.data
     params = MujocoBipedParams(mj_step_address(), mm.model_address, mm.data_address, d.qpos, d.qvel, d.ctrl,
@@ -144,11 +278,33 @@ def mujoco_biped_component(mm: MujocoModel, dt: float) -> Component:
 
 class MujocoBipedPlant:
     """The biped's legs on MuJoCo as the plant of :func:`rehabkit.mechanisms.biped.simulation.simulate`: RK4 at
-    the control period divided by the substeps, the motors' reflected inertia and damping as armature and damping."""
+    the control period divided by the substeps, the motors' reflected inertia and damping as armature and damping.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.biped.simulation import position_experiment
+    >>> on_mujoco = position_experiment(duration=0.5, plant=MujocoBipedPlant())
+    >>> ours = position_experiment(duration=0.5)
+    >>> on_mujoco.plant, bool(np.abs(on_mujoco.q - ours.q).max() < 1e-9)  # the same motion (docs/multibody.md)
+    ('mujoco', True)
+    """
 
     name = "mujoco"
 
     def build(self, start: BipedPlantStart) -> BipedPlantBuild:
+        """Compile the legs for ``start`` (step ``dt / substeps``), set the initial state, bind the loop kernel.
+
+        Parameters
+        ----------
+        start : BipedPlantStart
+            The run's model, period, substeps, initial state and motor terms.
+
+        Returns
+        -------
+        BipedPlantBuild
+            Keeps the MuJoCo model alive (``keepalive``).
+        """
         mm = build_biped(start.model, start.dt / start.substeps, armature=start.extra_inertia,
                          damping=start.extra_damping, gear=start.input_gain)  # fmt: skip
         set_biped_state(mm, start.x0[:6], start.x0[6:])
