@@ -1,1 +1,15 @@
-"""Plots, animations and 3D scenes (matplotlib with the Agg backend)."""
+"""Plots, animations and 3D scenes (matplotlib with the Agg backend).
+
+Modules: :mod:`.biped` (a biped run's plots and stick-figure GIF), :mod:`.therapy` (an ankle
+closed-loop run), :mod:`.singularity` (the ankle's singularity maps), :mod:`.multibody` (frames
+of the ankle's MuJoCo scene), :mod:`.shoulder` (the shoulder mechanism in 3D, PNG and HTML).
+Every function writes its files atomically and returns their paths; importing a module imports
+no plotting library.
+
+Examples
+--------
+>>> import pkgutil
+>>> import rehabkit.viz
+>>> sorted(m.name for m in pkgutil.iter_modules(rehabkit.viz.__path__))
+['biped', 'multibody', 'shoulder', 'singularity', 'therapy']
+"""

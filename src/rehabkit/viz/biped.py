@@ -1,12 +1,28 @@
-"""Plots and a stick-figure animation of a biped run (the outputs of biped thesis Table 5.1)."""
+"""Plots and a stick-figure animation of a biped run (the outputs of biped thesis Table 5.1).
+
+Examples
+--------
+>>> import tempfile
+>>> from rehabkit.mechanisms.biped.simulation import position_experiment
+>>> from rehabkit.viz.biped import plot_biped_run
+>>> run = position_experiment(duration=0.2)
+>>> with tempfile.TemporaryDirectory() as folder:
+...     names = [p.name for p in plot_biped_run(run, folder)]
+>>> names
+['joint_angles.png', 'errors.png', 'torques.png', 'motors.png', 'sagittal_patterns.png']
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from rehabkit.io import atomic_write_with, save_figure
+
+if TYPE_CHECKING:
+    from rehabkit.mechanisms.biped.simulation import BipedRun
 
 __all__ = ["plot_biped_run", "animate_biped"]
 
@@ -46,9 +62,36 @@ def _per_joint(plt, run, values, ylabel, title, reference=None, ref_label="desir
     return fig
 
 
-def plot_biped_run(run, out_dir: str | Path) -> list[Path]:
+def plot_biped_run(run: BipedRun, out_dir: str | Path) -> list[Path]:
     """Joint angles against references, errors, controller torques, motor signals and the sagittal knee/ankle
-    patterns (thesis Figs. 5.2-5.35) as PNG files in ``out_dir``."""
+    patterns (thesis Figs. 5.2-5.35) as PNG files in ``out_dir``.
+
+    The knee and ankle paths are those of eqs. (5.1)–(5.2)
+    (:func:`rehabkit.mechanisms.biped.kinematics.sagittal_points`); a dotted
+    line marks where the supervisor stopped the run.
+
+    Parameters
+    ----------
+    run : BipedRun
+        A run of :func:`rehabkit.mechanisms.biped.simulation.simulate`.
+    out_dir : str or Path
+        The folder (created if needed).
+
+    Returns
+    -------
+    list of Path
+        ``joint_angles.png``, ``errors.png``, ``torques.png``, ``motors.png``, ``sagittal_patterns.png``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from rehabkit.mechanisms.biped.simulation import position_experiment
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     paths = plot_biped_run(position_experiment(duration=0.2), folder)
+    ...     sizes = [p.stat().st_size > 0 for p in paths]
+    >>> len(paths), all(sizes)
+    (5, True)
+    """
     from rehabkit.mechanisms.biped.kinematics import sagittal_points
 
     plt = _pyplot()
@@ -95,10 +138,37 @@ def plot_biped_run(run, out_dir: str | Path) -> list[Path]:
     return paths
 
 
-def animate_biped(run, path: str | Path, fps: int = 10, max_frames: int = 150) -> Path:
+def animate_biped(run: BipedRun, path: str | Path, fps: int = 10, max_frames: int = 150) -> Path:
     """A stick-figure GIF of the two legs in the sagittal plane (forward to the right), desired pose dashed.
 
     Written atomically: a partial file never replaces a finished one.
+
+    Parameters
+    ----------
+    run : BipedRun
+        A run of :func:`rehabkit.mechanisms.biped.simulation.simulate`.
+    path : str or Path
+        The GIF (its folder is created if needed).
+    fps : int, optional
+        Frames per second of the GIF; the run is sampled at that rate of its own time.
+    max_frames : int, optional
+        At most this many frames, evenly spread over the run.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from rehabkit.mechanisms.biped.simulation import position_experiment
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     gif = animate_biped(position_experiment(duration=0.3), Path(folder) / "exp1.gif", max_frames=3)
+    ...     header = gif.read_bytes()[:6]
+    >>> gif.name, header
+    ('exp1.gif', b'GIF89a')
     """
     from matplotlib.animation import FuncAnimation, PillowWriter
 

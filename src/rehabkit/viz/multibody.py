@@ -10,10 +10,15 @@ in, and the figure says which it is.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from rehabkit.io import save_figure
+
+if TYPE_CHECKING:
+    from rehabkit.mechanisms.ankle.closed_loop import ClosedLoopResult
+    from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode
 
 __all__ = ["ankle_frames"]
 
@@ -63,10 +68,60 @@ def _draw_matplotlib(ax, geometry, mode, pose):
     ax.set_zlabel("Y (m)")
 
 
-def ankle_frames(result, geometry, mode, path: str | Path, count: int = 4, size=(480, 360)) -> tuple[Path, str]:
+def ankle_frames(
+    result: ClosedLoopResult,
+    geometry: AnkleGeometry,
+    mode: OperatingMode | int,
+    path: str | Path,
+    count: int = 4,
+    size: tuple[int, int] = (480, 360),
+) -> tuple[Path, str]:
     """``count`` pictures of the robot at evenly spaced moments of ``result`` as one PNG; returns (path, renderer).
 
     The poses are the plant's recorded platform angles, with the rods and carriages assembled exactly.
+
+    Parameters
+    ----------
+    result : ClosedLoopResult
+        A closed-loop run of the ankle robot (on either plant).
+    geometry : AnkleGeometry
+        The robot that ran.
+    mode : OperatingMode or int
+        Its operating mode.
+    path : str or Path
+        The PNG to write.
+    count : int, optional
+        Number of moments, first and last included.
+    size : tuple of int, optional
+        ``(width, height)`` of each MuJoCo picture in pixels.
+
+    Returns
+    -------
+    path : Path
+        The PNG.
+    renderer : str
+        ``"MuJoCo (offscreen)"``, or the matplotlib stand-in where no OpenGL context can be made.
+
+    Raises
+    ------
+    InvalidParameterError
+        An unknown mode, or one the geometry does not support.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.mechanisms.ankle.closed_loop import run_closed_loop
+    >>> from rehabkit.trajectories.therapy import Movement, TherapyProgramme
+    >>> prog = TherapyProgramme(mode=1, movements=(Movement("flexion-extension", 0.3, 0.2),), repetitions=1,
+    ...                         rate=10.0)
+    >>> geometry = load_ankle("prototype")
+    >>> result = run_closed_loop(geometry, 1, prog.reference())
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path, renderer = ankle_frames(result, geometry, 1, Path(folder) / "frames.png", count=2)
+    >>> path.name, renderer.split()[0] in ("MuJoCo", "matplotlib")
+    ('frames.png', True)
     """
     import matplotlib
 

@@ -3,18 +3,55 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from rehabkit.io import atomic_write_text, save_figure
+
+if TYPE_CHECKING:
+    from rehabkit.mechanisms.shoulder.scene import MechanismScene
 
 __all__ = ["plot_mechanism_png", "mechanism_html"]
 
 _COLORS = ("#2d6cdf", "#27ae60", "#e67e22")
 
 
-def plot_mechanism_png(scene, path: str | Path, title: str = "Shoulder mechanism") -> Path:
-    """One 3D panel per frame of a :class:`~rehabkit.mechanisms.shoulder.scene.MechanismScene`."""
+def plot_mechanism_png(scene: MechanismScene, path: str | Path, title: str = "Shoulder mechanism") -> Path:
+    """One 3D panel per frame of a :class:`~rehabkit.mechanisms.shoulder.scene.MechanismScene`.
+
+    Each panel draws the unit sphere, the three link arcs, the axes a0, b and
+    d, the arm and, when the frame has one, its precision point; up to four
+    panels per row.
+
+    Parameters
+    ----------
+    scene : MechanismScene
+        The frames to draw.
+    path : str or Path
+        The PNG to write.
+    title : str, optional
+        The figure's title.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from rehabkit.mechanisms.shoulder.geometry import ShoulderGeometry
+    >>> from rehabkit.mechanisms.shoulder.scene import scene_from_angles
+    >>> geometry = ShoulderGeometry(b1=[0.0, 0.6, 0.8], d1=[0.6, 0.0, 0.8], name="example")
+    >>> scene = scene_from_angles(geometry, [[0.0, 0.0, 0.0], [0.3, -0.2, 0.5]], labels=["home", "moved"])
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     png = plot_mechanism_png(scene, Path(folder) / "mechanism.png")
+    ...     header = png.read_bytes()[:4]
+    >>> png.name, header
+    ('mechanism.png', b'\x89PNG')
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -51,8 +88,36 @@ def plot_mechanism_png(scene, path: str | Path, title: str = "Shoulder mechanism
     return out
 
 
-def mechanism_html(scene, path: str | Path, title: str = "Shoulder mechanism") -> Path:
-    """A self-contained interactive HTML page (plotly.js embedded, nothing fetched): a slider over the frames."""
+def mechanism_html(scene: MechanismScene, path: str | Path, title: str = "Shoulder mechanism") -> Path:
+    """A self-contained interactive HTML page (plotly.js embedded, nothing fetched): a slider over the frames.
+
+    Parameters
+    ----------
+    scene : MechanismScene
+        The frames, one slider step each (labelled by the frame's label).
+    path : str or Path
+        The page to write (atomically).
+    title : str, optional
+        The page's title.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from rehabkit.mechanisms.shoulder.geometry import ShoulderGeometry
+    >>> from rehabkit.mechanisms.shoulder.scene import scene_from_angles
+    >>> geometry = ShoulderGeometry(b1=[0.0, 0.6, 0.8], d1=[0.6, 0.0, 0.8], name="example")
+    >>> scene = scene_from_angles(geometry, [[0.0, 0.0, 0.0], [0.3, -0.2, 0.5]], labels=["home", "moved"])
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     page = mechanism_html(scene, Path(folder) / "mechanism.html").read_text(encoding="utf-8")
+    >>> page.startswith("<!doctype html>"), '"label":"moved"' in page.replace(" ", "")
+    (True, True)
+    """
     import plotly.graph_objects as go
 
     def traces(f):

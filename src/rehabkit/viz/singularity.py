@@ -17,8 +17,34 @@ _GREEK = {"psi_x": r"$\psi_x$", "psi_y": r"$\psi_y$", "psi_z": r"$\psi_z$"}
 def plot_singularity_maps(maps: list[SingularityMap], path: str | Path) -> Path:
     """|det A| and |det B| over each map's grid, with unreachable poses grey and det A = 0 drawn.
 
-    One row per map (for instance mode 1 and mode 2), the layout of thesis
-    Figs. 4.7 and 4.8.
+    One row per map (for instance mode 1 and mode 2), the layout of Figs. 4.7
+    and 4.8 of the ankle thesis. Colours are logarithmic; the det A = 0 curve
+    (type 2 singularities) and the type 1 poses are drawn in red.
+
+    Parameters
+    ----------
+    maps : list of SingularityMap
+        From :func:`rehabkit.mechanisms.ankle.singularity.singularity_map`.
+    path : str or Path
+        The PNG to write.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.mechanisms.ankle.singularity import singularity_map
+    >>> geometry = load_ankle("prototype")
+    >>> maps = [singularity_map(geometry, mode, points=15) for mode in (1, 2)]
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     name = plot_singularity_maps(maps, Path(folder) / "maps.png").name
+    >>> name
+    'maps.png'
     """
     import matplotlib
 

@@ -3,16 +3,52 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from rehabkit.io import save_figure
 
+if TYPE_CHECKING:
+    from rehabkit.mechanisms.ankle.closed_loop import ClosedLoopResult
+
 __all__ = ["plot_closed_loop"]
 
 
-def plot_closed_loop(result, out_dir: str | Path) -> list[Path]:
-    """Actuator tracking, platform angles, voltages and loads as four PNG files in ``out_dir``."""
+def plot_closed_loop(result: ClosedLoopResult, out_dir: str | Path) -> list[Path]:
+    """Actuator tracking, platform angles, voltages and loads as four PNG files in ``out_dir``.
+
+    The tracking plot shows each actuator's reference and encoder reading (mm)
+    with the error; the platform plot the desired angles and those the
+    forward kinematics estimates from the encoders; a dashed line marks where
+    the supervisor stopped the run.
+
+    Parameters
+    ----------
+    result : ClosedLoopResult
+        A run of :func:`rehabkit.mechanisms.ankle.closed_loop.run_closed_loop`.
+    out_dir : str or Path
+        The folder (created if needed).
+
+    Returns
+    -------
+    list of Path
+        ``actuator_tracking.png``, ``platform_angles.png``, ``voltages.png``, ``forces.png``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.mechanisms.ankle.closed_loop import run_closed_loop
+    >>> from rehabkit.trajectories.therapy import Movement, TherapyProgramme
+    >>> prog = TherapyProgramme(mode=1, movements=(Movement("flexion-extension", 0.3, 0.2),), repetitions=1,
+    ...                         rate=10.0)
+    >>> result = run_closed_loop(load_ankle("prototype"), 1, prog.reference())
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     names = [p.name for p in plot_closed_loop(result, folder)]
+    >>> names
+    ['actuator_tracking.png', 'platform_angles.png', 'voltages.png', 'forces.png']
+    """
     import matplotlib
 
     matplotlib.use("Agg")
