@@ -1,5 +1,13 @@
 """Files and reports of runs, above the mechanisms: CSV time series, plots, HTML reports.
 
 Mechanisms compute and return records; this package writes them (through :mod:`rehabkit.io`),
-with :mod:`rehabkit.viz` drawing the figures.
+with :mod:`rehabkit.viz` drawing the figures. Modules: :mod:`.html` (a self-contained HTML page),
+:mod:`.ankle_session` (an ankle therapy session), :mod:`.biped_run` (a biped run).
+
+Examples
+--------
+>>> import pkgutil
+>>> import rehabkit.reports
+>>> sorted(m.name for m in pkgutil.iter_modules(rehabkit.reports.__path__))
+['ankle_session', 'biped_run', 'html']
 """

@@ -16,7 +16,32 @@ __all__ = ["save_session", "session_columns"]
 
 
 def session_columns(session: Session) -> dict[str, np.ndarray]:
-    """The session's record as CSV columns in human units (mm, deg, V, N; the names carry them)."""
+    """The session's record as CSV columns in human units (mm, deg, V, N; the names carry them).
+
+    Parameters
+    ----------
+    session : Session
+        A session run by :func:`rehabkit.mechanisms.ankle.session.run_session`.
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``time_s``; per actuator its reference, encoder reading, true position (mm), rate (mm/s),
+        voltage (V) and load (N); per platform angle its reference, true value and forward-kinematics
+        estimate (deg); ``sensor_status``; ``loop_closure_error_m`` on the MuJoCo plant.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.mechanisms.ankle.session import run_session
+    >>> from rehabkit.trajectories.therapy import Movement, TherapyProgramme
+    >>> prog = TherapyProgramme(mode=1, movements=(Movement("flexion-extension", 0.3, 0.2),), repetitions=1,
+    ...                         rate=10.0)
+    >>> session = run_session(load_ankle("prototype"), 1, prog.reference(), programme=prog)
+    >>> columns = session_columns(session)
+    >>> len(columns), list(columns)[:4]
+    (23, ['time_s', 'q1_ref_mm', 'q1_encoder_mm', 'q1_true_mm'])
+    """
     r = session.result
     deg = np.degrees
     cols = {"time_s": r.time}
@@ -58,8 +83,23 @@ def save_session(
 
     Returns
     -------
-    dict
-        ``{"csv": path, <plot name>: path, ..., "report": path}``.
+    dict of str to str
+        ``{"csv": path, <plot name>: path, ..., "report": path}``, with ``"multibody_frames"`` for a
+        run on MuJoCo and ``"programme"`` when the session has one.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.mechanisms.ankle.session import run_session
+    >>> from rehabkit.trajectories.therapy import Movement, TherapyProgramme
+    >>> prog = TherapyProgramme(mode=1, movements=(Movement("flexion-extension", 0.3, 0.2),), repetitions=1,
+    ...                         rate=10.0)
+    >>> session = run_session(load_ankle("prototype"), 1, prog.reference(), programme=prog)
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     files = save_session(session, folder)
+    >>> sorted(files)
+    ['actuator_tracking', 'csv', 'forces', 'platform_angles', 'programme', 'report', 'voltages']
     """
     out = Path(out_dir)
     r = session.result

@@ -38,6 +38,17 @@ def write_html_report(
     -------
     Path
         ``path``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     page = write_html_report(Path(folder) / "report.html", "Session", {"max error (mm)": 0.0123456789},
+    ...                              figures=[], notes=["Mode 1, one repetition."])
+    ...     text = page.read_text(encoding="utf-8")
+    >>> "<th>max error (mm)</th><td>0.0123457</td>" in text, "<p>Mode 1, one repetition.</p>" in text
+    (True, True)
     """
     rows = "".join(
         f"<tr><th>{html.escape(str(k))}</th><td>{html.escape(_fmt(v))}</td></tr>" for k, v in summary.items()
