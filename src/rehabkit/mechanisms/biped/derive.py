@@ -155,6 +155,12 @@ class LegDerivation:
         ``C qd``, 3x1.
     gravity : sympy.Matrix
         g = dU/dq (2.25), 3x1.
+
+    Examples
+    --------
+    >>> leg = derive_leg(1)
+    >>> leg.com[0].T  # the thigh's centre of mass, eq. (3.25)
+    Matrix([[L, lc1*sin(q0), -lc1*cos(q0)]])
     """
 
     q: tuple[sp.Symbol, ...]
@@ -299,6 +305,12 @@ class LumpedDynamics:
         ``C qd`` and g, 3x1.
     potential : sympy.Expr
         U.
+
+    Examples
+    --------
+    >>> ld = lump_parameters()
+    >>> ld.mass_matrix[2, 2], ld.definitions[5]  # M33 = p_c = m3 l_c3^2 + I3
+    (th5, I3 + lc3**2*m3)
     """
 
     theta: tuple[sp.Symbol, ...]

@@ -173,6 +173,12 @@ class DynamicsWork(NamedTuple):
         ``C(q, q') q'`` (N m).
     g : ndarray, shape (6,)
         Gravity torques (N m).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> DynamicsWork(np.zeros((6, 6)), np.zeros(6), np.zeros(6))._fields
+    ('M', 'h', 'g')
     """
 
     M: NDArray
@@ -198,6 +204,15 @@ class BipedPlantParams(NamedTuple):
         N m per unit of command: 1 for torques, ``r K_a / R_a`` per volt.
     substeps : int
         RK4 steps per control period.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> start = BipedPlantStart(load_biped(), 1e-3, np.zeros(12), 2, np.zeros(6), np.zeros(6), np.ones(6))
+    >>> params = ModelPlant().build(start).component.params
+    >>> type(params).__name__, params.substeps, params.input_gain.tolist()
+    ('BipedPlantParams', 2, [1.0, 1.0, 1.0, 1.0, 1.0, 1.0])
     """
 
     theta: NDArray  # (2, 9) lumped parameters per leg
@@ -220,6 +235,11 @@ class BipedPlantWork(NamedTuple):
         The RK4 stages.
     scratch : ndarray, shape (12,)
         The state at a stage.
+
+    Examples
+    --------
+    >>> BipedPlantWork._fields
+    ('dyn', 'tau', 'stages', 'scratch')
     """
 
     dyn: DynamicsWork
@@ -243,6 +263,11 @@ class PDParams(NamedTuple):
         Command per N m (1 for torques, ``1 / torque_per_volt`` for volts).
     u_limit : ndarray, shape (6,)
         The command's limit per joint (inf for torques, the motor's supply voltage).
+
+    Examples
+    --------
+    >>> PDParams._fields
+    ('kp', 'kv', 'law', 'theta', 'out_gain', 'u_limit')
     """
 
     kp: NDArray
@@ -254,7 +279,13 @@ class PDParams(NamedTuple):
 
 
 class PDWork(NamedTuple):
-    """Scratch of the PD controller: g(q) and the torque it asks for (N m), each (6,)."""
+    """Scratch of the PD controller: g(q) and the torque it asks for (N m), each (6,).
+
+    Examples
+    --------
+    >>> PDWork._fields
+    ('g', 'tau')
+    """
 
     g: NDArray
     tau: NDArray
@@ -267,6 +298,14 @@ class JointLimitParams(NamedTuple):
     ----------
     lower, upper : ndarray, shape (6,)
         The anatomical limits widened by the margin (rad).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> limits, margin = load_biped().limits, np.radians(5.0)
+    >>> np.degrees(JointLimitParams(limits.lower - margin, limits.upper + margin).upper[:3]).round(6)
+    array([145.,  15.,  25.])
     """
 
     lower: NDArray  # (6,) rad, the anatomical limits widened by the margin
@@ -288,6 +327,15 @@ class BipedPlantStart(NamedTuple):
         Integration steps per control period.
     extra_inertia, extra_damping, input_gain : ndarray, shape (6,)
         As in :class:`BipedPlantParams`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> start = BipedPlantStart(load_biped(), dt=1e-3, x0=np.zeros(12), substeps=2, extra_inertia=np.zeros(6),
+    ...                         extra_damping=np.zeros(6), input_gain=np.ones(6))
+    >>> start.model.name, start.dt
+    ('P-A', 0.001)
     """
 
     model: BipedModel
@@ -313,6 +361,15 @@ class BipedPlantBuild:
         The plant's parameters and work for the kernel.
     keepalive : tuple, optional
         Objects whose memory the kernel addresses (a MuJoCo model and data).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> start = BipedPlantStart(load_biped(), 1e-3, np.zeros(12), 2, np.zeros(6), np.zeros(6), np.ones(6))
+    >>> built = ModelPlant().build(start)
+    >>> built.name, built.keepalive
+    ('model', ())
     """
 
     name: str
@@ -329,6 +386,19 @@ class BipedPlant(Protocol):
     ----------
     name : str
         The plant's label.
+
+    Examples
+    --------
+    Any object with a ``name`` and a ``build`` method is a plant; this one runs the equations model
+    under another name:
+
+    >>> class RenamedPlant:
+    ...     name = "renamed"
+    ...     def build(self, start):
+    ...         built = ModelPlant().build(start)
+    ...         return BipedPlantBuild(self.name, built.kernel, built.component)
+    >>> position_experiment(duration=0.1, plant=RenamedPlant()).plant
+    'renamed'
     """
 
     name: str
@@ -344,6 +414,10 @@ class BipedPlant(Protocol):
         Returns
         -------
         BipedPlantBuild
+
+        Examples
+        --------
+        See the class docstring.
         """
         ...
 
@@ -373,6 +447,14 @@ class ModelPlant:
         Returns
         -------
         BipedPlantBuild
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from rehabkit.mechanisms.biped import load_biped
+        >>> start = BipedPlantStart(load_biped(), 1e-3, np.zeros(12), 4, np.zeros(6), np.zeros(6), np.ones(6))
+        >>> ModelPlant().build(start).component.params.substeps
+        4
         """
         params = BipedPlantParams(np.ascontiguousarray(start.model.lumped_parameters), start.extra_inertia,
                                   start.extra_damping, start.input_gain, int(start.substeps))  # fmt: skip
