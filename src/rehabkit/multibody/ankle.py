@@ -444,6 +444,15 @@ class MujocoAnkleIndex(NamedTuple):
         Site ids of B1, B2, rod_end1, rod_end2.
     seize : ndarray of int64, shape (2,)
         The (inactive) equality constraints that seize each slider.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> mm = build_ankle(load_ankle("prototype"), 2)
+    >>> index = mujoco_plant_component(mm, np.full(2, np.inf), True, 1.0).params.index
+    >>> index.psi_y  # mode 2 as built: no psi_y hinge
+    -1
     """
 
     slider_qpos: NDArray  # (2,) qpos addresses of the sliders
@@ -482,6 +491,15 @@ class MujocoAnkleParams(NamedTuple):
         The unit of the singularity measure.
     substeps : int
         MuJoCo steps per control period.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> mm = build_ankle(load_ankle("prototype"), 1)
+    >>> params = mujoco_plant_component(mm, np.full(2, np.inf), True, 1.0).params
+    >>> params.model == mm.model_address, params.substeps, params.passive
+    (True, 4, 1.0)
     """
 
     step: int  # address of mj_step (engine.mj_step_address)
@@ -511,6 +529,12 @@ class MujocoAnkleWork(NamedTuple):
     ----------
     pts : ndarray, shape (2, 3)
         Platform points of the current pose (m).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> MujocoAnkleWork(np.zeros((2, 3))).pts.shape
+    (2, 3)
     """
 
     pts: NDArray  # (2, 3) platform points of the current pose
@@ -610,6 +634,17 @@ class MujocoPlant:
         -------
         PlantBuild
             Keeps the MuJoCo model alive (``keepalive``).
+
+        Examples
+        --------
+        >>> from rehabkit.mechanisms.ankle import load_ankle
+        >>> from rehabkit.mechanisms.ankle.closed_loop import build_closed_loop
+        >>> from rehabkit.trajectories.therapy import Movement, TherapyProgramme
+        >>> prog = TherapyProgramme(mode=1, movements=(Movement("flexion-extension", 0.3, 0.2),), repetitions=1,
+        ...                         rate=10.0)
+        >>> loop = build_closed_loop(load_ankle("prototype"), 1, prog.reference(), plant=MujocoPlant())  # builds
+        >>> loop.meta["plant"], type(loop.keepalive[0]).__name__
+        ('mujoco', 'MujocoModel')
         """
         _, x0, aux0 = analytic_start(start)  # the same start as the analytic plant
         mm = build_ankle(start.geometry, start.mode, masses=start.masses, actuator=start.actuator)

@@ -230,6 +230,13 @@ class MujocoBipedParams(NamedTuple):
         qpos (= dof) addresses of our joints.
     substeps : int
         MuJoCo steps per control period.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.biped import load_biped
+    >>> params = mujoco_biped_component(build_biped(load_biped(), 2.5e-4), 1e-3).params
+    >>> params.substeps, params.qadr.tolist()
+    (4, [0, 1, 2, 3, 4, 5])
     """
 
     step: int  # address of mj_step
@@ -304,6 +311,16 @@ class MujocoBipedPlant:
         -------
         BipedPlantBuild
             Keeps the MuJoCo model alive (``keepalive``).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from rehabkit.mechanisms.biped import load_biped
+        >>> from rehabkit.mechanisms.biped.simulation import BipedPlantStart
+        >>> start = BipedPlantStart(load_biped(), 1e-3, np.zeros(12), 2, np.zeros(6), np.zeros(6), np.ones(6))
+        >>> built = MujocoBipedPlant().build(start)
+        >>> built.name, built.keepalive[0].model.opt.timestep
+        ('mujoco', 0.0005)
         """
         mm = build_biped(start.model, start.dt / start.substeps, armature=start.extra_inertia,
                          damping=start.extra_damping, gear=start.input_gain)  # fmt: skip

@@ -177,6 +177,12 @@ class MujocoModel:
         ------
         ValueError
             MuJoCo cannot compile ``xml`` (MuJoCo's message).
+
+        Examples
+        --------
+        >>> mm = MujocoModel.from_xml(mjcf_header("empty", 1e-3, "Euler", (0, 0, -9.81)) + "<worldbody/></mujoco>")
+        >>> mm.model.nbody, mm.xml.startswith('<mujoco model="empty">')
+        (1, True)
         """
         mujoco = load_mujoco()
         model = mujoco.MjModel.from_xml_string(xml)
