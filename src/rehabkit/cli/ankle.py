@@ -7,6 +7,7 @@ SI. ``--json`` prints one JSON object whose keys carry their unit.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated
 
@@ -357,10 +358,28 @@ def statics(
     )
 
 
-def _reference_from_options(g, programme_file, profile, mode, movement, positive_deg, negative_deg, repetitions,
-                            rate, pause, duration, dt=1e-3):  # fmt: skip
+@dataclass(frozen=True)
+class _ProgrammeOptions:
+    """The options of ``sizing`` and ``therapy`` that say what to run: a programme file or name, a thesis profile,
+    or a programme from the options themselves (degrees, rep/min, s)."""
+
+    programme_file: str | None
+    profile: str | None
+    mode: int
+    movement: str
+    positive_deg: float
+    negative_deg: float
+    repetitions: int
+    rate: float
+    pause: float
+    duration: float | None
+
+
+def _reference_from_options(o: _ProgrammeOptions, dt: float = 1e-3):
+    """``(mode, reference, programme or None)`` of the options."""
     from rehabkit.trajectories.therapy import Movement, TherapyProgramme, load_programme, named_profile
 
+    programme_file, profile = o.programme_file, o.profile
     chosen = [x for x in (programme_file, profile) if x is not None]
     if len(chosen) > 1:
         raise ValueError("give either --programme or --profile, not both")
@@ -371,12 +390,12 @@ def _reference_from_options(g, programme_file, profile, mode, movement, positive
         prog = load_programme(programme_file)
     else:
         prog = TherapyProgramme(
-            mode=mode,
-            movements=(Movement(movement, np.radians(positive_deg), np.radians(negative_deg)),),
-            repetitions=repetitions,
-            rate=rate,
-            pause=pause,
-            duration=duration,
+            mode=o.mode,
+            movements=(Movement(o.movement, np.radians(o.positive_deg), np.radians(o.negative_deg)),),
+            repetitions=o.repetitions,
+            rate=o.rate,
+            pause=o.pause,
+            duration=o.duration,
             name="command-line",
         )
     return prog.mode, prog.reference(dt), prog
@@ -412,8 +431,10 @@ def sizing(
     from rehabkit.mechanisms.ankle.sizing import size_actuators
 
     g = geometry.load_ankle(geometry_name)
-    m, ref, _ = _reference_from_options(g, programme_file, profile, mode, movement, positive_deg, negative_deg,
-                                        repetitions, rate, pause, duration)  # fmt: skip
+    chosen = _ProgrammeOptions(programme_file=programme_file, profile=profile, mode=mode, movement=movement,
+                               positive_deg=positive_deg, negative_deg=negative_deg, repetitions=repetitions,
+                               rate=rate, pause=pause, duration=duration)  # fmt: skip
+    m, ref, _ = _reference_from_options(chosen)
     report = size_actuators(g, geometry.check_mode(g, m), ref)
     payload = report.as_dict()
 
@@ -473,8 +494,10 @@ def therapy(
     prepare_out(out)
     act = ScrewActuator(transmission=transmission)
     gains = ControllerGains(period=period_ms * 1e-3)
-    m, ref, prog = _reference_from_options(g, programme_file, profile, mode, movement, positive_deg, negative_deg,
-                                           repetitions, rate, pause, duration, gains.period)  # fmt: skip
+    chosen = _ProgrammeOptions(programme_file=programme_file, profile=profile, mode=mode, movement=movement,
+                               positive_deg=positive_deg, negative_deg=negative_deg, repetitions=repetitions,
+                               rate=rate, pause=pause, duration=duration)  # fmt: skip
+    m, ref, prog = _reference_from_options(chosen, gains.period)
     options = ClosedLoopOptions(actuator=act, gains=gains, faults=faults)
     session = run_session(g, geometry.check_mode(g, m), ref, programme=prog, options=options,
                           ignore_motor_limits=ignore_motor_limits, allow_beyond_range=allow_beyond_range,
