@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from rehabkit.io import atomic_write_with, save_figure
+from rehabkit.viz._series import envelope
 
 if TYPE_CHECKING:
     from rehabkit.mechanisms.biped.simulation import BipedRun
@@ -47,8 +48,8 @@ def _per_joint(plt, run, values, ylabel, title, reference=None, ref_label="desir
             ax = axes[j, leg]
             k = 3 * leg + j
             if reference is not None:
-                ax.plot(t, reference[:, k], "--", color="tab:red", linewidth=1, label=ref_label)
-            ax.plot(t, values[:, k], color="tab:blue", linewidth=1, label=label)
+                ax.plot(*envelope(t, reference[:, k]), "--", color="tab:red", linewidth=1, label=ref_label)
+            ax.plot(*envelope(t, values[:, k]), color="tab:blue", linewidth=1, label=label)
             ax.set_title(f"{_LEGS[leg]} {_JOINTS[j]}", fontsize=9)
             ax.set_ylabel(ylabel, fontsize=8)
             if run.stop_time is not None:
@@ -111,8 +112,8 @@ def plot_biped_run(run: BipedRun, out_dir: str | Path) -> list[Path]:
     fig, axes = plt.subplots(2, 2, figsize=(10, 6), sharex=True)
     for k, s in enumerate(signals):
         leg, j = divmod(k, 3)
-        axes[0, leg].plot(run.time, s.voltage, label=_JOINTS[j])
-        axes[1, leg].plot(run.time, s.current, label=_JOINTS[j])
+        axes[0, leg].plot(*envelope(run.time, s.voltage), label=_JOINTS[j])
+        axes[1, leg].plot(*envelope(run.time, s.current), label=_JOINTS[j])
     for leg in range(2):
         axes[0, leg].set_title(f"{_LEGS[leg]} leg motors ({run.motor_mode})", fontsize=9)
         axes[0, leg].set_ylabel("voltage (V)")

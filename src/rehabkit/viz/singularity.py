@@ -11,7 +11,8 @@ from rehabkit.mechanisms.ankle.singularity import SingularityMap
 
 __all__ = ["plot_singularity_maps"]
 
-_GREEK = {"psi_x": r"$\psi_x$", "psi_y": r"$\psi_y$", "psi_z": r"$\psi_z$"}
+# Unicode rather than mathtext: laying out TeX-like labels took most of the figure's time
+_GREEK = {"psi_x": "ψx", "psi_y": "ψy", "psi_z": "ψz"}
 
 
 def plot_singularity_maps(maps: list[SingularityMap], path: str | Path) -> Path:
@@ -51,6 +52,7 @@ def plot_singularity_maps(maps: list[SingularityMap], path: str | Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.colors import LogNorm
+    from matplotlib.ticker import FuncFormatter, NullFormatter
 
     fig, axes = plt.subplots(len(maps), 2, figsize=(11, 4.2 * len(maps)), squeeze=False)
     for row, smap in zip(axes, maps):
@@ -58,7 +60,7 @@ def plot_singularity_maps(maps: list[SingularityMap], path: str | Path) -> Path:
         y = np.degrees(smap.angles_2)
         n1, n2 = smap.axis_names
         for ax, values, title, unit in (
-            (row[0], np.abs(smap.det_a) * 1e9, "|det A|", "mm$^3$"),
+            (row[0], np.abs(smap.det_a) * 1e9, "|det A|", "mm³"),
             (row[1], np.abs(smap.det_b), "|det B|", ""),
         ):
             ax.set_facecolor("0.8")  # unreachable poses show the background
@@ -74,7 +76,12 @@ def plot_singularity_maps(maps: list[SingularityMap], path: str | Path) -> Path:
                 cmap="viridis",
                 norm=LogNorm(vmin=max(vmin, vmax * 1e-6), vmax=vmax),
             )
-            fig.colorbar(mesh, ax=ax, label=f"{title} {unit}".strip())
+            # plain-text numbers (1e+03, 1.8e+06): mathtext labels cost more to lay out than the map to draw
+            bar = fig.colorbar(mesh, ax=ax, label=f"{title} {unit}".strip())
+            plain = FuncFormatter(lambda value, _: f"{value:.3g}")
+            bar.ax.yaxis.set_major_formatter(plain)
+            wide = mesh.norm.vmax > 30.0 * mesh.norm.vmin  # wider: the decades alone are labelled
+            bar.ax.yaxis.set_minor_formatter(NullFormatter() if wide else plain)
             if title == "|det A|" and np.any(smap.reachable):
                 signed = np.where(smap.reachable, smap.det_a, np.nan)
                 if np.nanmin(signed) < 0 < np.nanmax(signed) or np.any(signed == 0):

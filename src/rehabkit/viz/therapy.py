@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from rehabkit.io import save_figure
+from rehabkit.viz._series import envelope
 
 if TYPE_CHECKING:
     from rehabkit.mechanisms.ankle.closed_loop import ClosedLoopResult
@@ -65,12 +66,12 @@ def plot_closed_loop(result: ClosedLoopResult, out_dir: str | Path) -> list[Path
 
     fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     for j, ax in enumerate(axes):
-        ax.plot(t, result.reference[:, j] * 1e3, "k--", linewidth=1, label="reference q*")
-        ax.plot(t, result.measured[:, j] * 1e3, label="encoder")
+        ax.plot(*envelope(t, result.reference[:, j] * 1e3), "k--", linewidth=1, label="reference q*")
+        ax.plot(*envelope(t, result.measured[:, j] * 1e3), label="encoder")
         ax.set_ylabel(f"q{j + 1} (mm)")
         err = (result.measured[:, j] - result.reference[:, j]) * 1e3
         twin = ax.twinx()
-        twin.plot(t, err, color="tab:red", alpha=0.4, linewidth=0.8)
+        twin.plot(*envelope(t, err), color="tab:red", alpha=0.4, linewidth=0.8)
         twin.set_ylabel("error (mm)", color="tab:red")
         mark_stop(ax)
         ax.legend(loc="upper right", fontsize=8)
@@ -83,8 +84,9 @@ def plot_closed_loop(result: ClosedLoopResult, out_dir: str | Path) -> list[Path
     names = ("psi_x", "psi_y", "psi_z")
     for k in range(3):
         if np.any(result.reference[:, 6 + k] != 0) or np.any(result.platform_angles[:, k] != 0):
-            ax.plot(t, np.degrees(result.reference[:, 6 + k]), "--", linewidth=1, label=f"{names[k]} desired")
-            ax.plot(t, np.degrees(result.estimated_angles[:, k]), label=f"{names[k]} from encoders (FK)")
+            ax.plot(*envelope(t, np.degrees(result.reference[:, 6 + k])), "--", linewidth=1,
+                    label=f"{names[k]} desired")  # fmt: skip
+            ax.plot(*envelope(t, np.degrees(result.estimated_angles[:, k])), label=f"{names[k]} from encoders (FK)")
     mark_stop(ax)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("angle (deg)")
@@ -100,7 +102,7 @@ def plot_closed_loop(result: ClosedLoopResult, out_dir: str | Path) -> list[Path
     ):  # fmt: skip
         fig, ax = plt.subplots(figsize=(9, 3.5))
         for j in range(2):
-            ax.plot(t, values[:, j], linewidth=0.8, label=label.format(j + 1))
+            ax.plot(*envelope(t, values[:, j]), linewidth=0.8, label=label.format(j + 1))
         mark_stop(ax)
         ax.set_xlabel("time (s)")
         ax.set_ylabel(ylabel)

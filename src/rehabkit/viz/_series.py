@@ -1,0 +1,44 @@
+"""Long time series thinned for plotting without changing what the figure shows."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["envelope"]
+
+
+def envelope(t: NDArray, y: NDArray, max_points: int = 4000) -> tuple[NDArray, NDArray]:
+    """``(t, y)`` with at most about ``max_points`` samples, keeping each bucket's minimum and maximum.
+
+    A figure 9 inches wide at 130 dpi has about 1,200 pixel columns; a 60-s record at 1 kHz has 60,000
+    samples. Keeping the extremes of each of ``max_points / 2`` buckets, in time order, draws the same
+    envelope (a chattering voltage still fills its band) at a fraction of the cost. NaN samples (a
+    missing reading) stay NaN, so gaps stay gaps. Series shorter than ``max_points`` come back as they are.
+
+    Examples
+    --------
+    >>> t = np.arange(10000) * 1e-3
+    >>> tt, yy = envelope(t, np.sin(40 * t), 400)
+    >>> len(tt) <= 400, float(yy.max()) == float(np.sin(40 * t).max())
+    (True, True)
+    """
+    t = np.asarray(t)
+    y = np.asarray(y, dtype=float)
+    n = t.shape[0]
+    if n <= max_points:
+        return t, y
+    buckets = max(1, max_points // 2)
+    edges = np.linspace(0, n, buckets + 1).astype(np.int64)
+    keep = []
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        seg = y[lo:hi]
+        if np.all(np.isnan(seg)):
+            keep.append(lo)
+            continue
+        a, b = lo + int(np.nanargmin(seg)), lo + int(np.nanargmax(seg))
+        keep.extend((a, b) if a <= b else (b, a))
+        if np.any(np.isnan(seg)):  # a gap inside: keep its first sample so the line breaks there
+            keep.append(lo + int(np.flatnonzero(np.isnan(seg))[0]))
+    idx = np.unique(np.array(keep, dtype=np.int64))
+    return t[idx], y[idx]
