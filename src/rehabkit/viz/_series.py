@@ -28,17 +28,16 @@ def envelope(t: NDArray, y: NDArray, max_points: int = 4000) -> tuple[NDArray, N
     n = t.shape[0]
     if n <= max_points:
         return t, y
-    buckets = max(1, max_points // 2)
-    edges = np.linspace(0, n, buckets + 1).astype(np.int64)
-    keep = []
-    for lo, hi in zip(edges[:-1], edges[1:]):
-        seg = y[lo:hi]
-        if np.all(np.isnan(seg)):
-            keep.append(lo)
-            continue
-        a, b = lo + int(np.nanargmin(seg)), lo + int(np.nanargmax(seg))
-        keep.extend((a, b) if a <= b else (b, a))
-        if np.any(np.isnan(seg)):  # a gap inside: keep its first sample so the line breaks there
-            keep.append(lo + int(np.flatnonzero(np.isnan(seg))[0]))
-    idx = np.unique(np.array(keep, dtype=np.int64))
+    width = -(-n // max(1, max_points // 2))  # samples per bucket
+    rows = -(-n // width)
+    padded = np.full(rows * width, np.nan)
+    padded[:n] = y
+    block = padded.reshape(rows, width)
+    nan = np.isnan(block)
+    start = np.arange(rows) * width
+    low = start + np.argmin(np.where(nan, np.inf, block), axis=1)
+    high = start + np.argmax(np.where(nan, -np.inf, block), axis=1)
+    gaps = start + np.argmax(nan, axis=1)  # the first missing sample of a bucket that has one
+    keep = np.concatenate([low, high, gaps[nan.any(axis=1)]])
+    idx = np.unique(keep[keep < n])  # the padding after the last sample is not data
     return t[idx], y[idx]
