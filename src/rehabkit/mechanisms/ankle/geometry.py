@@ -149,19 +149,41 @@ def _positive_length(name: str, value: Any) -> float:
 
 @dataclass(frozen=True)
 class AnkleGeometry:
-    """Lengths of the 2-PUS+RR robot in metres (thesis Table 4.1 notation).
+    """Lengths of the 2-PUS+RR robot in metres (Table 4.1 of the ankle thesis, its notation).
+
+    The home pose has the platform horizontal (Y1 = Y2 = 0) with ``B2 - B1``
+    along +X; B1 and B2 then lie at the distance ``h = sqrt(e13^2 - X1^2)``
+    in front of O, along +Z. The lengths are validated on creation.
 
     Parameters
     ----------
-    b : half the lateral spacing of the guides (A_i at X = -+b).
-    c : depth of the guides below O (A_i at Y = -c).
-    d1, d2 : rod lengths |B_i - A_i|.
-    e12, e13, e23 : platform distances |B1 - B2|, |B1 - O|, |B2 - O|.
-    range_of_motion : allowed platform angles.
-    name : a label for reports.
+    b : float
+        Half the lateral spacing of the guides (A_i at X = -+b), m.
+    c : float
+        Depth of the guides below O (A_i at Y = -c), m.
+    d1, d2 : float
+        Rod lengths ``|B_i - A_i|``, m.
+    e12, e13, e23 : float
+        Platform distances ``|B1 - B2|``, ``|B1 - O|``, ``|B2 - O|``, m.
+    range_of_motion : RangeOfMotion
+        Allowed platform angles (default: the thesis's design range).
+    name : str
+        A label for reports.
 
-    The home pose has the platform horizontal (Y1 = Y2 = 0) with ``B2 - B1``
-    along +X; B1 and B2 then lie at height ``h`` in front of O.
+    Raises
+    ------
+    InvalidParameterError
+        A length is not a finite positive number, the platform triangle has
+        no home pose in front of O, or a rod cannot reach its platform point
+        at home.
+
+    Examples
+    --------
+    >>> g = AnkleGeometry(b=0.085, c=0.135, d1=0.2075, d2=0.2075, e12=0.1, e13=0.1, e23=0.1)
+    >>> g.home_points.round(6).tolist()
+    [[-0.05, 0.0, 0.086603], [0.05, 0.0, 0.086603]]
+    >>> g.is_symmetric
+    True
     """
 
     b: float
