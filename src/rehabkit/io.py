@@ -14,14 +14,33 @@ import os
 import tempfile
 from collections.abc import Callable, Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:  # only for the annotation: importing rehabkit.io does not import matplotlib
+    from matplotlib.figure import Figure
 
 __all__ = ["atomic_write_bytes", "atomic_write_text", "atomic_write_with", "write_csv", "save_figure", "file_mode"]
 
 
 def file_mode() -> int:
-    """The permission bits of a newly created regular file: ``0o666`` without the umask's bits."""
+    """The permission bits of a newly created regular file: ``0o666`` without the umask's bits.
+
+    Returns
+    -------
+    int
+        The mode :func:`atomic_write_with` gives the files it writes.
+
+    Examples
+    --------
+    >>> import os
+    >>> old = os.umask(0o022)
+    >>> oct(file_mode())
+    '0o644'
+    >>> _ = os.umask(old)
+    """
     mask = os.umask(0)
     os.umask(mask)
     return 0o666 & ~mask
@@ -46,6 +65,15 @@ def atomic_write_with(path: str | Path, write: Callable[[str], None]) -> Path:
     ------
     OSError
         If the folder cannot be created or written; no file is left under ``path``'s name.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> atomic_write_with(folder / "b.txt", lambda tmp: pathlib.Path(tmp).write_text("ok")).read_text()
+    'ok'
+    >>> sorted(p.name for p in folder.iterdir())  # no temporary file is left behind
+    ['b.txt']
     """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -63,7 +91,32 @@ def atomic_write_with(path: str | Path, write: Callable[[str], None]) -> Path:
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically (see the module docstring)."""
+    """Write ``data`` to ``path`` atomically (see the module docstring), flushed to disk before the rename.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to create or replace; its folder is created if needed.
+    data : bytes
+        The whole content.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    OSError
+        If the folder cannot be created or written.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> atomic_write_bytes(folder / "sub" / "a.bin", b"abc").read_bytes()
+    b'abc'
+    """
 
     def write(tmp: str) -> None:
         with open(tmp, "wb") as fh:
@@ -77,6 +130,23 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
 def atomic_write_text(path: str | Path, text: str) -> Path:
     """Write ``text`` (UTF-8, newlines as given) to ``path`` atomically.
 
+    Parameters
+    ----------
+    path : str or Path
+        The file to create or replace; its folder is created if needed.
+    text : str
+        The whole content.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    OSError
+        If the folder cannot be created or written.
+
     Examples
     --------
     >>> import tempfile, pathlib
@@ -87,10 +157,39 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 
-def write_csv(path: str | Path, columns: Mapping[str, np.ndarray]) -> Path:
-    """Columns of equal length to a CSV file with a header row (the names carry their units).
+def write_csv(path: str | Path, columns: Mapping[str, ArrayLike]) -> Path:
+    """Columns of equal length to a CSV file with a header row (the names carry their units), atomically.
 
     Values are written with 9 significant digits (``%.9g``).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to create or replace.
+    columns : mapping of str to array_like
+        Column name (with its unit, e.g. ``q1_m``) to values, all of one length; the header keeps
+        the mapping's order.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    ValueError
+        The columns differ in length.
+    OSError
+        If the file cannot be written.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> print(write_csv(folder / "run.csv", {"time_s": [0.0, 0.001], "q1_m": [1 / 3, 0.5]}).read_text(), end="")
+    time_s,q1_m
+    0,0.333333333
+    0.001,0.5
     """
     names = list(columns)
     data = np.column_stack([np.asarray(columns[n], dtype=float) for n in names])
@@ -99,7 +198,36 @@ def write_csv(path: str | Path, columns: Mapping[str, np.ndarray]) -> Path:
     return atomic_write_text(path, "\n".join(lines) + "\n")
 
 
-def save_figure(fig, path: str | Path, dpi: int = 130) -> Path:
-    """Write the matplotlib figure ``fig`` to ``path`` atomically, in the format of its suffix."""
+def save_figure(fig: Figure, path: str | Path, dpi: int = 130) -> Path:
+    """Write the matplotlib figure ``fig`` to ``path`` atomically, in the format of its suffix.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure to save (``bbox_inches="tight"``).
+    path : str or Path
+        The file to create or replace; ``.png`` when it has no suffix.
+    dpi : int
+        Resolution of raster formats.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    OSError
+        If the file cannot be written.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from matplotlib.figure import Figure
+    >>> fig = Figure(figsize=(2, 1))
+    >>> _ = fig.add_subplot().plot([0, 1], [0, 1])
+    >>> save_figure(fig, pathlib.Path(tempfile.mkdtemp()) / "line.png").read_bytes()[1:4]
+    b'PNG'
+    """
     fmt = Path(path).suffix.lstrip(".") or "png"
     return atomic_write_with(path, lambda tmp: fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format=fmt))
