@@ -53,18 +53,60 @@ _TICK, _STOP_REASON, _STOP_TICK, _FINISHED = 0, 1, 2, 3
 
 
 class Component(NamedTuple):
-    """A loop component's named parameters (read-only in the loop) and work (its mutable arrays)."""
+    """A loop component's named parameters (read-only in the loop) and work (its mutable arrays).
+
+    The ``make_*`` functions of a mechanism build them (Pinocchio's model and data): ``params`` is a
+    named tuple of numbers and arrays the compiled component only reads, ``work`` a named tuple of
+    the arrays it updates from tick to tick (an observer's state, a filter's history).
+
+    Attributes
+    ----------
+    params : NamedTuple
+        The component's parameters.
+    work : NamedTuple
+        The component's mutable arrays.
+
+    Examples
+    --------
+    >>> Component(NoWork(), NoWork())
+    Component(params=NoWork(), work=NoWork())
+    """
 
     params: Any
     work: Any
 
 
 class NoWork(NamedTuple):
-    """The parameters or work of a component that has none."""
+    """The parameters or work of a component that has none (an empty named tuple, which compiles).
+
+    Examples
+    --------
+    >>> len(NoWork())
+    0
+    """
 
 
 class LoopModel(NamedTuple):
-    """What a run is given: period (s), stop ramp (ticks), references ``(n_ticks, r)``, each component's params."""
+    """What a run is given: period (s), stop ramp (ticks), references ``(n_ticks, r)``, each component's params.
+
+    Immutable during a run; :func:`make_loop` builds it.
+
+    Attributes
+    ----------
+    dt : float
+        The control period (s).
+    ramp_ticks : int
+        Ticks over which a stop ramps the command to zero.
+    references : ndarray, shape (n_ticks, r)
+        One reference row per tick.
+    plant, sensor, controller, supervisor : NamedTuple
+        Each component's parameters (:attr:`Component.params`).
+
+    Examples
+    --------
+    >>> LoopModel._fields
+    ('dt', 'ramp_ticks', 'references', 'plant', 'sensor', 'controller', 'supervisor')
+    """
 
     dt: float
     ramp_ticks: int
@@ -78,8 +120,31 @@ class LoopModel(NamedTuple):
 class LoopData(NamedTuple):
     """What a run changes: signals, each component's work, counters, and the record (``n_ticks`` rows).
 
-    ``counters`` = (next tick, stop reason, stop tick or -1, finished flag); ``u_stop`` holds the
-    command at a stop, from which the ramp starts.
+    Attributes
+    ----------
+    x : ndarray
+        The plant state.
+    aux : ndarray
+        The auxiliary signals (written by the plant, and by the supervisor where a mechanism says so).
+    y : ndarray
+        The measurement.
+    u : ndarray
+        The command.
+    u_stop : ndarray
+        The command at a stop, from which the ramp starts.
+    counters : ndarray of int64, shape (4,)
+        (next tick, stop reason, stop tick or -1, finished flag).
+    plant, sensor, controller, supervisor : NamedTuple
+        Each component's work (:attr:`Component.work`).
+    rec_x, rec_y, rec_u, rec_aux : ndarray, shape (n_ticks, ...)
+        The recorded state, measurement, command and auxiliary signals, one row per tick.
+    rec_status : ndarray of int64, shape (n_ticks,)
+        The sensor's status per tick.
+
+    Examples
+    --------
+    >>> LoopData._fields[:6]
+    ('x', 'aux', 'y', 'u', 'u_stop', 'counters')
     """
 
     x: NDArray
@@ -104,16 +169,47 @@ LoopKernel = Callable[[LoopModel, LoopData, int], int]
 
 @dataclass
 class Loop:
-    """A closed loop ready to run: a compiled kernel with its model and data.
+    """A closed loop ready to run: a compiled kernel with its model and data (built by :func:`make_loop`).
+
+    Run a session in one call (:meth:`run`), or a given number of ticks at a time (:meth:`advance`),
+    exchanging I/O with a device between calls; the records are the same bits either way.
+
+    Attributes
+    ----------
+    kernel : callable
+        The compiled ``kernel(model, data, ticks) -> ticks_run``.
+    model : LoopModel
+        Period, references and component parameters.
+    data : LoopData
+        Signals, component work, counters and the record.
+    names : SignalNames
+        The names of the signals' columns.
+    time : ndarray, shape (n_ticks,)
+        The time of each tick (s).
+    keepalive : tuple
+        Objects whose memory the kernel reads through addresses (MuJoCo's model and data).
+    meta : dict
+        What the builder wants to remember about the run (the plant's name, the actuator).
 
     Examples
     --------
-    Run a session in one call, or tick by tick (the records are identical)::
+    The ankle robot's closed loop over one flexion, 1000 ticks at a time:
 
-        loop = build_closed_loop(...)       # e.g. rehabkit.mechanisms.ankle.closed_loop
-        while not loop.finished:
-            loop.advance(1)                 # exchange I/O with a device between calls
-        record = loop.record()
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.mechanisms.ankle.closed_loop import build_closed_loop
+    >>> from rehabkit.trajectories.therapy import Movement, TherapyProgramme
+    >>> programme = TherapyProgramme(mode=1, movements=(Movement("flexion-extension", 0.3),), repetitions=1,
+    ...                              rate=20.0, start_delay=0.5)
+    >>> loop = build_closed_loop(load_ankle("prototype"), 1, programme.reference())
+    >>> loop.n_ticks, loop.tick, loop.finished
+    (4000, 0, False)
+    >>> while not loop.finished:
+    ...     _ = loop.advance(1000)  # exchange I/O with a device here
+    >>> loop.tick, loop.stop_reason.label, loop.stop_tick
+    (4000, 'none', None)
+    >>> record = loop.record()
+    >>> len(record), record.names.state
+    (4000, ('q1', 'q2', 'q1_dot', 'q2_dot'))
     """
 
     kernel: LoopKernel
@@ -153,6 +249,19 @@ class Loop:
     def advance(self, ticks: int) -> int:
         """Run up to ``ticks`` more ticks (fewer if the run ends); returns how many ran.
 
+        All state stays in :attr:`data`, so calling this k ticks at a time gives the same record as
+        one call for all of them.
+
+        Parameters
+        ----------
+        ticks : int
+            How many ticks to run at most (>= 0).
+
+        Returns
+        -------
+        int
+            How many ran: ``ticks`` unless the run ended first.
+
         Raises
         ------
         InvalidParameterError
@@ -163,12 +272,24 @@ class Loop:
         return int(self.kernel(self.model, self.data, int(ticks)))
 
     def run(self) -> Record:
-        """Run to the end and return the record."""
+        """Run to the end and return the record.
+
+        Returns
+        -------
+        Record
+            As :meth:`record` after the last tick.
+        """
         self.advance(self.n_ticks - self.tick)
         return self.record()
 
     def record(self) -> Record:
-        """The ticks recorded so far, as named columns (views of the loop's arrays, not copies)."""
+        """The ticks recorded so far, as named columns (views of the loop's arrays, not copies).
+
+        Returns
+        -------
+        Record
+            One row per tick run so far, with the stop reason and tick if the supervisor stopped it.
+        """
         n = self.tick
         d = self.data
         return Record(
@@ -233,11 +354,44 @@ def make_loop(
     Returns
     -------
     Loop
+        Ready to run, at tick 0.
 
     Raises
     ------
     InvalidParameterError
-        If a signal's size disagrees with its names, or the references are not a 2-D array of finite rows.
+        If a signal's size disagrees with its names, the references are not a 2-D array with one
+        column per reference name, or ``time`` has not one entry per reference row.
+
+    Examples
+    --------
+    A first-order plant ``x' = u`` under proportional control, toward the reference 1:
+
+    >>> import numpy as np
+    >>> from numba import njit
+    >>> from rehabkit.sim.loop import Component, NoWork, make_loop, loop_kernel
+    >>> from rehabkit.sim.record import SignalNames
+    >>> from rehabkit.sim.safety import StopReason
+    >>> @njit(_nrt=False)
+    ... def plant_step(t, dt, x, u, params, work, aux):  # an integrator, x' = u
+    ...     x[0] += dt * u[0]
+    >>> @njit(_nrt=False)
+    ... def sensor_read(t, x, params, work, y):  # reads x exactly; status 0 (valid)
+    ...     y[0] = x[0]
+    ...     return 0
+    >>> @njit(_nrt=False)
+    ... def controller_update(t, y, ref, params, work, u):  # proportional, 10 1/s
+    ...     u[0] = 10.0 * (ref[0] - y[0])
+    >>> @njit(_nrt=False)
+    ... def supervisor_check(t, y, status, u, ref, aux, params, work):
+    ...     return StopReason.NONE
+    >>> kernel = loop_kernel(plant_step, sensor_read, controller_update, supervisor_check)
+    >>> names = SignalNames(state=("x",), measured=("x_measured",), command=("u",), aux=(), reference=("x_ref",))
+    >>> none = Component(NoWork(), NoWork())
+    >>> loop = make_loop(kernel, np.ones((500, 1)), 0.01, plant=none, sensor=none, controller=none,
+    ...                  supervisor=none, x0=np.zeros(1), aux0=np.zeros(0), names=names)
+    >>> record = loop.run()
+    >>> len(record), round(float(record["x"][-1]), 6), loop.finished
+    (500, 1.0, True)
     """
     ref = np.ascontiguousarray(references, dtype=float)
     if ref.ndim != 2 or ref.shape[0] < 1:
@@ -277,11 +431,58 @@ def make_loop(
                 meta=dict(meta or {}))  # fmt: skip
 
 
-def loop_kernel(plant_step, sensor_read, controller_update, supervisor_check) -> LoopKernel:
+def loop_kernel(
+    plant_step: Callable[..., None],
+    sensor_read: Callable[..., int],
+    controller_update: Callable[..., None],
+    supervisor_check: Callable[..., int],
+) -> LoopKernel:
     """A loop kernel for components of one's own, compiled in this process (not cached).
 
     The mechanisms of rehabkit define their kernels at module level so that numba caches them;
     this is for experiments and tests, where a second or so of compilation per process is fine.
+
+    Parameters
+    ----------
+    plant_step, sensor_read, controller_update, supervisor_check : numba dispatcher
+        The four components, compiled with ``@njit(_nrt=False)``, with the signatures of the
+        module docstring.
+
+    Returns
+    -------
+    callable
+        ``kernel(model, data, ticks) -> ticks_run``, for :func:`make_loop`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from numba import njit
+    >>> from rehabkit.sim.loop import Component, NoWork, make_loop, loop_kernel
+    >>> from rehabkit.sim.record import SignalNames
+    >>> from rehabkit.sim.safety import StopReason
+    >>> @njit(_nrt=False)
+    ... def plant_step(t, dt, x, u, params, work, aux):  # an integrator, x' = u
+    ...     x[0] += dt * u[0]
+    >>> @njit(_nrt=False)
+    ... def sensor_read(t, x, params, work, y):  # reads x exactly; status 0 (valid)
+    ...     y[0] = x[0]
+    ...     return 0
+    >>> @njit(_nrt=False)
+    ... def controller_update(t, y, ref, params, work, u):  # proportional, 10 1/s
+    ...     u[0] = 10.0 * (ref[0] - y[0])
+    >>> @njit(_nrt=False)
+    ... def supervisor_check(t, y, status, u, ref, aux, params, work):
+    ...     return StopReason.NONE
+    >>> kernel = loop_kernel(plant_step, sensor_read, controller_update, supervisor_check)
+    >>> names = SignalNames(state=("x",), measured=("x_measured",), command=("u",), aux=(), reference=("x_ref",))
+    >>> none = Component(NoWork(), NoWork())
+    >>> loop = make_loop(kernel, np.ones((500, 1)), 0.01, plant=none, sensor=none, controller=none,
+    ...                  supervisor=none, x0=np.zeros(1), aux0=np.zeros(0), names=names)
+    >>> loop.advance(100), loop.tick, loop.finished
+    (100, 100, False)
+    >>> record = loop.run()
+    >>> record.columns("x", "u").shape, loop.stop_reason.label
+    ((500, 2), 'none')
     """
     from numba import njit
 

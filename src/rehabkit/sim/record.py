@@ -20,7 +20,29 @@ class SignalNames:
     """The column names of a loop's signals: plant state, measurement, command, auxiliary, reference.
 
     Names are unique across the five groups (``q1`` is the true slider position, ``q1_encoder`` its
-    reading, ``q1_ref`` its reference); SI units unless the name says otherwise.
+    reading, ``q1_ref`` its reference); SI units unless the name says otherwise. Their lengths fix
+    the sizes of the loop's signals (:func:`rehabkit.sim.loop.make_loop`).
+
+    Parameters
+    ----------
+    state, measured, command, aux, reference : tuple of str
+        The names of each group's columns, in order.
+
+    Raises
+    ------
+    InvalidParameterError
+        A name appears twice.
+
+    Examples
+    --------
+    >>> names = SignalNames(state=("q", "q_dot"), measured=("q_encoder",), command=("u",), aux=(),
+    ...                     reference=("q_ref",))
+    >>> names.locate("q_dot"), names.all()
+    (('state', 1), ('q', 'q_dot', 'q_encoder', 'u', 'q_ref'))
+    >>> SignalNames(state=("q",), measured=("q",), command=(), aux=(), reference=())
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.InvalidParameterError: signal name 'q' appears twice
     """
 
     state: tuple[str, ...]
@@ -38,7 +60,24 @@ class SignalNames:
                 seen.add(name)
 
     def locate(self, name: str) -> tuple[str, int]:
-        """``(group, column)`` of the signal ``name``."""
+        """``(group, column)`` of the signal ``name``.
+
+        Parameters
+        ----------
+        name : str
+            A signal's name.
+
+        Returns
+        -------
+        tuple of (str, int)
+            The group (``"state"``, ``"measured"``, ``"command"``, ``"aux"`` or ``"reference"``) and
+            the column in it.
+
+        Raises
+        ------
+        KeyError
+            There is no signal ``name``; the message lists the signals.
+        """
         for group in _GROUPS:
             names = getattr(self, group)
             if name in names:
@@ -46,7 +85,12 @@ class SignalNames:
         raise KeyError(f"no signal named {name!r}; the signals are {', '.join(self.all())}")
 
     def all(self) -> tuple[str, ...]:
-        """Every name, group by group."""
+        """Every name, group by group (state, measured, command, aux, reference).
+
+        Returns
+        -------
+        tuple of str
+        """
         return tuple(n for group in _GROUPS for n in getattr(self, group))
 
 
@@ -57,6 +101,36 @@ class Record:
     ``record["q1"]`` is a column, ``record.columns("psi_x", "psi_y")`` an ``(n, 2)`` array. The five
     arrays ``state``, ``measured``, ``command``, ``aux`` and ``reference`` hold the columns in the
     order of :class:`SignalNames`; ``status`` is the sensor's status per tick.
+    :meth:`rehabkit.sim.loop.Loop.record` builds it.
+
+    Attributes
+    ----------
+    time : ndarray, shape (n,)
+        The time of each tick (s).
+    state, measured, command, aux, reference : ndarray, shape (n, ...)
+        Each group's columns.
+    status : ndarray of int, shape (n,)
+        The sensor's status per tick (0: valid).
+    names : SignalNames
+        The columns' names.
+    stop_reason : StopReason
+        Why the supervisor stopped the run (``StopReason.NONE`` if it did not).
+    stop_tick : int or None
+        The tick of the stop, or None.
+    dt : float
+        The control period (s).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> names = SignalNames(state=("q",), measured=("q_encoder",), command=("u",), aux=(), reference=("q_ref",))
+    >>> rec = Record(time=np.array([0.0, 0.1]), state=np.array([[0.0], [0.5]]), measured=np.array([[0.0], [0.4]]),
+    ...              command=np.array([[1.0], [0.5]]), aux=np.zeros((2, 0)), reference=np.ones((2, 1)),
+    ...              status=np.zeros(2, dtype=int), names=names, stop_reason=StopReason.NONE, stop_tick=None, dt=0.1)
+    >>> len(rec), rec["q_encoder"].tolist(), rec.columns("q", "u").tolist()
+    (2, [0.0, 0.4], [[0.0, 1.0], [0.5, 0.5]])
+    >>> list(rec.as_columns())
+    ['time', 'q', 'q_encoder', 'u', 'q_ref', 'sensor_status']
     """
 
     time: NDArray
@@ -79,7 +153,22 @@ class Record:
         return getattr(self, group)[:, column]
 
     def columns(self, *names: str) -> NDArray:
-        """The named columns side by side, ``(n, len(names))``."""
+        """The named columns side by side, ``(n, len(names))``.
+
+        Parameters
+        ----------
+        *names : str
+            Signal names, of any groups.
+
+        Returns
+        -------
+        ndarray, shape (n, len(names))
+
+        Raises
+        ------
+        KeyError
+            A name is not a signal.
+        """
         return np.column_stack([self[n] for n in names]) if names else np.zeros((len(self), 0))
 
     @property
@@ -88,7 +177,13 @@ class Record:
         return None if self.stop_tick is None else float(self.time[self.stop_tick])
 
     def as_columns(self) -> dict[str, NDArray]:
-        """Every signal by name (``time`` first), for writing a table."""
+        """Every signal by name (``time`` first, ``sensor_status`` last), for writing a table.
+
+        Returns
+        -------
+        dict of str to ndarray
+            Columns of length n, in the order of :meth:`SignalNames.all`.
+        """
         out = {"time": self.time}
         for name in self.names.all():
             out[name] = self[name]
