@@ -32,7 +32,7 @@ def backstepping_voltage(
     k2: float,
     input_gain: float,
 ) -> NDArray:
-    """The command of eq. (6.23) (unsaturated), from the measured position and the observer's estimates.
+    """The command of eq. (6.23) of the ankle thesis (unsaturated), from the measured position and the ESO's estimates.
 
     Parameters
     ----------
@@ -54,6 +54,8 @@ def backstepping_voltage(
 
     Examples
     --------
+    At rest 1 mm behind a still reference the command is ``(k1 k2 + 1) (r - x1) / g``:
+
     >>> float(backstepping_voltage(0.0, 0.0, 0.0, 0.001, 0.0, 0.0, 600.0, 580.0, 1.0))
     348.001
     """
@@ -64,7 +66,18 @@ def backstepping_voltage(
 
 
 def saturate(value: ArrayLike, limit: float) -> NDArray:
-    """``value`` clamped to ``[-limit, limit]``.
+    """``value`` clamped to ``[-limit, limit]`` (the supply voltage of the actuators).
+
+    Parameters
+    ----------
+    value : array_like
+        Commands.
+    limit : float
+        The largest magnitude (>= 0).
+
+    Returns
+    -------
+    ndarray
 
     Examples
     --------

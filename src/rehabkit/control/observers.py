@@ -8,7 +8,7 @@ g = beta/J_eq, the fourth-order observer
 estimates x2 by y2 and the lumped disturbance Phi by eta1. Its error
 polynomial is ``(s^2 + 2 zeta wn s + wn^2)^2`` (6.28), which gives (6.29):
 ``l0 = wn^4, l1 = 4 zeta wn^3, l2 = 4 zeta^2 wn^2 + 2 wn^2, l3 = 4 zeta wn``.
-Table 6.1 uses zeta = 1 (the thesis's text asks for 0 < zeta < 1, spec I26;
+Table 6.1 uses zeta = 1 (the text of §6.3 asks for 0 < zeta < 1;
 zeta = 1 is a critically damped double pair and is allowed).
 
 The observer runs at the controller's rate. It is discretised exactly for
@@ -30,7 +30,32 @@ __all__ = ["eso_gains", "eso_matrices", "discretize_eso", "eso_step"]
 
 
 def eso_gains(zeta: float, omega_n: float) -> tuple[float, float, float, float]:
-    """``(l0, l1, l2, l3)`` of eq. (6.29)."""
+    """The observer gains ``(l0, l1, l2, l3)`` of eq. (6.29) of the ankle thesis.
+
+    They place the four poles of the error dynamics at the roots of ``(s^2 + 2 zeta wn s + wn^2)^2`` (6.28).
+
+    Parameters
+    ----------
+    zeta : float
+        Damping of the double pair (> 0; Table 6.1: 1).
+    omega_n : float
+        Its natural frequency, rad/s (Table 6.1: 40).
+
+    Returns
+    -------
+    tuple of float
+        ``(wn^4, 4 zeta wn^3, 4 zeta^2 wn^2 + 2 wn^2, 4 zeta wn)``.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``zeta`` or ``omega_n`` is not a positive finite number.
+
+    Examples
+    --------
+    >>> eso_gains(1.0, 40.0)
+    (2560000.0, 256000.0, 9600.0, 160.0)
+    """
     if not (math.isfinite(zeta) and zeta > 0):
         raise InvalidParameterError(f"observer damping zeta must be positive, got {zeta}")
     if not (math.isfinite(omega_n) and omega_n > 0):
@@ -40,7 +65,36 @@ def eso_gains(zeta: float, omega_n: float) -> tuple[float, float, float, float]:
 
 
 def eso_matrices(zeta: float, omega_n: float, input_gain: float) -> tuple[np.ndarray, np.ndarray]:
-    """Continuous ``(A, B)`` of ``z' = A z + B [x1, u]`` for ``z = (y1, y2, eta1, eta2)``."""
+    """The ESO (6.27) of the ankle thesis as ``z' = A z + B [x1, u]``, ``z = (y1, y2, eta1, eta2)``: ``(A, B)``.
+
+    Parameters
+    ----------
+    zeta, omega_n : float
+        The pole placement of :func:`eso_gains`.
+    input_gain : float
+        The known input gain ``g = beta / J_eq`` (m/s^2 per volt).
+
+    Returns
+    -------
+    A : ndarray, shape (4, 4)
+    B : ndarray, shape (4, 2)
+        Columns for the measured position ``x1`` and the command ``u``.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``zeta`` or ``omega_n`` is not a positive finite number.
+
+    Examples
+    --------
+    The characteristic polynomial of A is ``(s + 40)^4`` for Table 6.1's zeta = 1, wn = 40 rad/s:
+
+    >>> a, b = eso_matrices(1.0, 40.0, 0.126)
+    >>> np.poly(a).round(3).tolist()
+    [1.0, 160.0, 9600.0, 256000.0, 2560000.0]
+    >>> b[:, 1].tolist()
+    [0.0, 0.126, 0.0, 0.0]
+    """
     l0, l1, l2, l3 = eso_gains(zeta, omega_n)
     a = np.array([[-l3, 1, 0, 0], [-l2, 0, 1, 0], [-l1, 0, 0, 1], [-l0, 0, 0, 0]], dtype=float)
     b = np.array([[l3, 0], [l2, input_gain], [l1, 0], [l0, 0]], dtype=float)
@@ -48,7 +102,37 @@ def eso_matrices(zeta: float, omega_n: float, input_gain: float) -> tuple[np.nda
 
 
 def discretize_eso(zeta: float, omega_n: float, input_gain: float, period: float) -> tuple[np.ndarray, np.ndarray]:
-    """Exact zero-order-hold discretisation ``z[k+1] = Ad z[k] + Bd [x1[k], u[k]]``."""
+    """Exact zero-order-hold discretisation ``z[k+1] = Ad z[k] + Bd [x1[k], u[k]]`` of :func:`eso_matrices`.
+
+    The inputs are held over each period, so the poles map to ``exp(s T)`` whatever the period.
+
+    Parameters
+    ----------
+    zeta, omega_n : float
+        The pole placement of :func:`eso_gains`.
+    input_gain : float
+        ``g = beta / J_eq`` (m/s^2 per volt).
+    period : float
+        The controller's period ``T`` (s).
+
+    Returns
+    -------
+    Ad : ndarray, shape (4, 4)
+    Bd : ndarray, shape (4, 2)
+
+    Raises
+    ------
+    InvalidParameterError
+        ``period`` is not positive, or ``zeta``, ``omega_n`` are not positive finite numbers.
+
+    Examples
+    --------
+    The four poles land at ``exp(-40 rad/s x 1 ms)``:
+
+    >>> ad, bd = discretize_eso(1.0, 40.0, 0.126, 1e-3)
+    >>> bool(np.allclose(np.poly(ad), np.poly([np.exp(-0.04)] * 4)))
+    True
+    """
     if not (math.isfinite(period) and period > 0):
         raise InvalidParameterError(f"observer period must be positive, got {period} s")
     a, b = eso_matrices(zeta, omega_n, input_gain)
@@ -76,5 +160,13 @@ def eso_step(z: ArrayLike, ad: NDArray, bd: NDArray, x1: float, u: float) -> NDA
     ndarray, shape (4,)
         The state at the end of the period. The loop runs the compiled, in-place twin
         :func:`rehabkit.control._kernels.eso_step`.
+
+    Examples
+    --------
+    From rest, one period after the position reads 1 mm:
+
+    >>> ad, bd = discretize_eso(1.0, 40.0, 0.126, 1e-3)
+    >>> eso_step(np.zeros(4), ad, bd, 0.001, 0.0).round(6).tolist()
+    [0.000152, 0.008979, 0.237403, 2.361892]
     """
     return ad @ np.asarray(z, dtype=float) + bd @ np.array([x1, u], dtype=float)

@@ -24,13 +24,47 @@ __all__ = ["PDLaw", "TABLE_4_4", "pd_gravity_torque"]
 
 
 class PDLaw(enum.IntEnum):
-    """Which printed PD + gravity law: damping on the velocity error (2.79) or on the velocity (4.3)."""
+    """Which printed PD + gravity law: damping on the velocity error (2.79) or on the velocity (4.3).
+
+    ``ERROR_DAMPING`` (0) is eq. (2.79) / (4.11) of the biped thesis, ``VELOCITY_DAMPING`` (1) eq. (4.3).
+
+    Examples
+    --------
+    >>> PDLaw.parse("4.3"), PDLaw.parse("2.79") is PDLaw.ERROR_DAMPING
+    (<PDLaw.VELOCITY_DAMPING: 1>, True)
+    """
 
     ERROR_DAMPING = 0  # eq. (2.79) / (4.11)
     VELOCITY_DAMPING = 1  # eq. (4.3)
 
     @classmethod
-    def parse(cls, value) -> PDLaw:
+    def parse(cls, value: PDLaw | str) -> PDLaw:
+        """The law named by its equation (``"2.79"``, ``"4.11"``, ``"4.3"``), ``"error"``, ``"velocity"`` or itself.
+
+        Parameters
+        ----------
+        value : PDLaw or str
+            The law, or one of its names (case and surrounding spaces ignored).
+
+        Returns
+        -------
+        PDLaw
+
+        Raises
+        ------
+        InvalidParameterError
+            ``value`` names no law.
+
+        Examples
+        --------
+        >>> PDLaw.parse(" Velocity ")
+        <PDLaw.VELOCITY_DAMPING: 1>
+        >>> PDLaw.parse("2.80")
+        Traceback (most recent call last):
+        ...
+        rehabkit.errors.InvalidParameterError: PD law must be one of ['2.79', '4.11', '4.3', 'error', 'velocity'],
+        got '2.80'
+        """
         if isinstance(value, PDLaw):
             return value
         names = {"2.79": cls.ERROR_DAMPING, "4.11": cls.ERROR_DAMPING, "error": cls.ERROR_DAMPING,
@@ -58,7 +92,7 @@ def pd_gravity_torque(
     law: PDLaw | int,
     gravity: ArrayLike,
 ) -> NDArray:
-    """Joint torques of the PD + gravity law (2.79) or (4.3) (readable form).
+    """Joint torques of the PD + gravity law, eq. (2.79) or (4.3) of the biped thesis (readable form).
 
     Parameters
     ----------
@@ -82,6 +116,8 @@ def pd_gravity_torque(
     --------
     >>> pd_gravity_torque([0.1], [0.0], [0.2], [1.0], [90.0], [12.0], PDLaw.ERROR_DAMPING, [0.5]).round(6).tolist()
     [21.5]
+    >>> pd_gravity_torque([0.1], [0.0], [0.2], [1.0], [90.0], [12.0], PDLaw.VELOCITY_DAMPING, [0.5]).round(6).tolist()
+    [9.5]
     """
     q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
     damping = (np.asarray(qd_ref, dtype=float) - qd) if PDLaw(law) is PDLaw.ERROR_DAMPING else -qd
