@@ -3,7 +3,7 @@
 The ankle thesis selects a Pololu 37D metal gearmotor 19:1 with encoder
 (Table 5.1, ref. [70], product 2822) but prints none of its numbers. The
 values below are the manufacturer's published figures for that product
-(12 V version), as collected in spec ``ankle.md`` §8.4; they agree with the
+(12 V version), not the thesis's; they agree with the
 thesis's Table 6.1 (R_a = 12 V / 5 A, k_m = stall torque / stall current) and
 with its 150 counts/mm encoder scaling.
 """
@@ -18,7 +18,33 @@ __all__ = ["GearMotor", "POLOLU_37D_19"]
 
 @dataclass(frozen=True)
 class GearMotor:
-    """A DC gear motor's output-shaft ratings (SI)."""
+    """A DC gear motor's output-shaft ratings (SI), as a datasheet gives them.
+
+    Parameters
+    ----------
+    name : str
+        The product.
+    nominal_voltage : float
+        V.
+    free_speed : float
+        No-load speed at the nominal voltage, output shaft (rad/s).
+    free_current : float
+        No-load current (A).
+    stall_torque : float
+        At the nominal voltage, output shaft (N m).
+    stall_current : float
+        A.
+    gear_ratio : float
+        Motor revolutions per output revolution.
+    encoder_counts_per_motor_rev : int
+        Counts of the motor-shaft encoder per motor revolution (all edges).
+
+    Examples
+    --------
+    >>> m = POLOLU_37D_19
+    >>> round(m.free_speed_rpm, 3), m.armature_resistance, round(m.torque_constant, 4), m.counts_per_output_rev
+    (500.0, 2.4, 0.1186, 1200.0)
+    """
 
     name: str
     nominal_voltage: float  # V
@@ -31,6 +57,7 @@ class GearMotor:
 
     @property
     def free_speed_rpm(self) -> float:
+        """The free speed in rev/min."""
         return self.free_speed * 60.0 / (2.0 * math.pi)
 
     @property
@@ -50,16 +77,35 @@ class GearMotor:
 
     @property
     def counts_per_output_rev(self) -> float:
+        """Encoder counts per output revolution: motor counts times the gear ratio."""
         return self.encoder_counts_per_motor_rev * self.gear_ratio
 
     def torque_at_speed(self, speed: float, voltage: float | None = None) -> float:
-        """Available output torque (N m) at ``speed`` (rad/s) on the linear torque-speed line."""
+        """Available output torque (N m) at ``speed`` (rad/s) on the linear torque-speed line.
+
+        Parameters
+        ----------
+        speed : float
+            Output speed (rad/s).
+        voltage : float, optional
+            The supply (V); the nominal voltage by default. Stall torque and free speed scale with it.
+
+        Returns
+        -------
+        float
+            ``tau_stall (V/V_n) (1 - speed / (omega_free V/V_n))``; negative beyond the free speed.
+
+        Examples
+        --------
+        >>> m = POLOLU_37D_19
+        >>> round(m.torque_at_speed(m.free_speed / 2), 4), round(m.torque_at_speed(0.0, voltage=6.0), 4)
+        (0.2965, 0.2965)
+        """
         v = self.nominal_voltage if voltage is None else voltage
         scale = v / self.nominal_voltage
         return self.stall_torque * scale * (1.0 - speed / (self.free_speed * scale))
 
 
-#: Pololu 37D 19:1 (18.75:1) metal gearmotor, 12 V, 64 CPR encoder (product 2822).
 POLOLU_37D_19 = GearMotor(
     name="Pololu 37D 19:1 with 64 CPR encoder",
     nominal_voltage=12.0,
@@ -70,19 +116,19 @@ POLOLU_37D_19 = GearMotor(
     gear_ratio=18.75,
     encoder_counts_per_motor_rev=64,
 )
+"""Pololu 37D 19:1 (18.75:1) metal gearmotor, 12 V, 64 CPR encoder (product 2822): the ankle prototype's motor."""
 
 
-# --- the biped's joint motors (biped thesis App. D, Figs. D.1-D.2; spec biped §4.4) ---------------
+# --- the biped's joint motors (biped thesis App. D, Figs. D.1-D.2) --------------------------------
 #
 # f_m is not on the datasheets: K_t I_nl / omega_nl, the friction that explains the no-load current
-# at the no-load speed (spec §4.4, a placeholder). K_b = K_t for the Crouzet motors (B.19); the
+# at the no-load speed (an estimate, a placeholder). K_b = K_t for the Crouzet motors (B.19); the
 # ME1003's K_b is its voltage constant, 0.02 V/rpm.
 
 from rehabkit.actuators.gearbox import DCMotor  # noqa: E402
 
 _RPM = 2.0 * math.pi / 60.0
 
-#: Crouzet 82 850 002, 24 V, 52 W (ankles): no-load 4050 rpm at 0.31 A, start 490 mN m at 9.6 A.
 CROUZET_82_850_002 = DCMotor(
     name="Crouzet 82 850 002 (52 W)",
     voltage_limit=24.0,
@@ -95,8 +141,8 @@ CROUZET_82_850_002 = DCMotor(
     continuous_current=2.15,  # nominal absorbed current
     peak_current=9.6,  # starting current
 )
+"""Crouzet 82 850 002, 24 V, 52 W (the biped's ankles): no-load 4050 rpm at 0.31 A, start 490 mN m at 9.6 A."""
 
-#: Crouzet 82 830 502, 24 V, 67 W (knees): no-load 3660 rpm at 0.5 A, start 700 mN m at 11.8 A.
 CROUZET_82_830_502 = DCMotor(
     name="Crouzet 82 830 502 (67 W)",
     voltage_limit=24.0,
@@ -109,9 +155,8 @@ CROUZET_82_830_502 = DCMotor(
     continuous_current=3.0,
     peak_current=11.8,
 )
+"""Crouzet 82 830 502, 24 V, 67 W (the biped's knees): no-load 3660 rpm at 0.5 A, start 700 mN m at 11.8 A."""
 
-#: Motenergy ME1003 (hips): 0-96 V, 0.2 N m/A, 0.02 V/rpm, 0.01 Ohm, 268 kg cm^2, 200 A continuous,
-#: 500 A peak (10 s), no-load current 6 A; 3000 rpm rated at 72 V.
 MOTENERGY_ME1003 = DCMotor(
     name="Motenergy ME1003",
     voltage_limit=96.0,
@@ -124,5 +169,7 @@ MOTENERGY_ME1003 = DCMotor(
     continuous_current=200.0,
     peak_current=500.0,
 )
+"""Motenergy ME1003 (the biped's hips): 0-96 V, 0.2 N m/A, 0.02 V/rpm, 0.01 Ohm, 268 kg cm^2, 200 A continuous,
+500 A peak (10 s), no-load current 6 A; 3000 rpm rated at 72 V."""
 
 __all__ += ["CROUZET_82_850_002", "CROUZET_82_830_502", "MOTENERGY_ME1003"]

@@ -28,16 +28,55 @@ __all__ = ["ScrewActuator", "TABLE_6_1", "encoder_counts_per_metre"]
 
 @dataclass(frozen=True)
 class ScrewActuator:
-    """Parameters of one linear actuator (SI).
+    """Parameters of one linear actuator (SI), eqs. (6.1)-(6.9) of the ankle thesis.
 
     ``lead`` is the screw lead per revolution (8 mm); ``transmission`` selects
-    ``p``: ``"physical"`` (L/2 pi) or ``"thesis"`` (p = lead, Table 6.1).
-    Defaults not given by the thesis (spec I25) are documented assumptions:
+    ``p``: ``"physical"`` (L/2 pi) or ``"thesis"`` (p = lead, Table 6.1; deviation D14).
+    Table 6.1 gives neither k_e, b_m, b_q nor the supply voltage; the defaults are documented
+    assumptions (``docs/therapy.md``, "Actuators and sizing"):
     ``back_emf`` = 0.2154 V s/rad from the motor's free-running point
     (12 V - 0.3 A x 2.4 Ohm at 500 RPM), so that the simulated motor cannot run
     faster than its datasheet allows (with k_e = k_m = 0.1186 it would reach
     965 RPM at 12 V); no viscous friction; +-12 V supply.
     :data:`TABLE_6_1` is the thesis's set with the literal p and k_e = k_m.
+
+    Parameters
+    ----------
+    carriage_mass : float
+        ``m``, the carriage's moving mass (kg), Table 6.1.
+    armature_resistance : float
+        ``R_a`` (Ohm), Table 6.1.
+    torque_constant : float
+        ``k_m`` at the output shaft (N m/A), Table 6.1.
+    back_emf : float
+        ``k_e`` at the output shaft (V s/rad).
+    rotor_inertia : float
+        ``J_m`` at the output shaft (kg m^2), Table 6.1.
+    motor_friction : float
+        ``b_m``, the rotor's viscous friction (N m s/rad), >= 0.
+    guide_friction : float
+        ``b_q``, the carriage's viscous friction (N s/m), >= 0.
+    lead : float
+        The screw's lead per revolution (m): ACME 8 mm with 4 starts of 2 mm.
+    transmission : {"physical", "thesis"}
+        Which transmission constant ``p`` of (6.6) to use.
+    voltage_limit : float
+        The supply (V): commands are saturated at +-``voltage_limit``.
+    encoder_counts_per_rev : float
+        Encoder counts per output revolution (64 CPR x 18.75).
+
+    Raises
+    ------
+    InvalidParameterError
+        A parameter is not finite, not positive (frictions: negative), or ``transmission`` is unknown.
+
+    Examples
+    --------
+    >>> act = ScrewActuator()
+    >>> round(act.p, 9), round(act.j_eq, 4), round(act.input_gain, 4)
+    (0.00127324, 0.3931, 0.1257)
+    >>> round(TABLE_6_1.j_eq, 4), round(TABLE_6_1.input_gain, 4)  # the thesis's literal p = 0.008
+    (0.0648, 0.7631)
     """
 
     carriage_mass: float = 0.2824474643  # m, Table 6.1
@@ -67,62 +106,177 @@ class ScrewActuator:
 
     @property
     def p(self) -> float:
-        """Transmission constant of (6.6), m/rad."""
+        """Transmission constant ``p`` of (6.6), m/rad: ``lead / 2 pi`` (physical) or ``lead`` (thesis)."""
         return self.lead / (2.0 * math.pi) if self.transmission == "physical" else self.lead
 
     @property
     def j_eq(self) -> float:
-        """``J_eq = J_m/p + m p`` (6.7)."""
+        """``J_eq = J_m/p + m p``, eq. (6.7) (kg m)."""
         return self.rotor_inertia / self.p + self.carriage_mass * self.p
 
     @property
     def alpha(self) -> float:
-        """``alpha = k_m k_e/(R_a p) + b_m/p + b_q p`` (6.7)."""
+        """``alpha = k_m k_e/(R_a p) + b_m/p + b_q p``, eq. (6.7) (kg m/s)."""
         p = self.p
         return (self.torque_constant * self.back_emf / (self.armature_resistance * p) + self.motor_friction / p
                 + self.guide_friction * p)  # fmt: skip
 
     @property
     def beta(self) -> float:
-        """``beta = k_m / R_a`` (6.7)."""
+        """``beta = k_m / R_a``, eq. (6.7) (N m/V)."""
         return self.torque_constant / self.armature_resistance
 
     @property
     def input_gain(self) -> float:
-        """``beta / J_eq``, the known input gain of (6.9) that the observer uses."""
+        """``beta / J_eq``, the known input gain of (6.9) that the observer uses (m/s^2 per V)."""
         return self.beta / self.j_eq
 
-    def with_(self, **changes) -> ScrewActuator:
+    def with_(self, **changes: object) -> ScrewActuator:
+        """A copy with some parameters changed (validated again).
+
+        Parameters
+        ----------
+        **changes
+            Field names and their new values.
+
+        Returns
+        -------
+        ScrewActuator
+
+        Raises
+        ------
+        InvalidParameterError
+            A new value is out of its domain.
+
+        Examples
+        --------
+        >>> ScrewActuator().with_(transmission="thesis").p
+        0.008
+        """
         return replace(self, **changes)
 
     def acceleration(self, speed: ArrayLike, voltage: ArrayLike, load: ArrayLike) -> NDArray:
-        """``q'' = -(alpha/J_eq) q' - (p/J_eq) xi + (beta/J_eq) u`` (6.8); ``load`` is xi (N)."""
+        """Carriage acceleration, eq. (6.8) of the ankle thesis: ``q'' = (-alpha q' - p xi + beta u) / J_eq``.
+
+        Parameters
+        ----------
+        speed : array_like
+            ``q'`` (m/s).
+        voltage : array_like
+            ``u`` (V).
+        load : array_like
+            ``xi``, the axial load opposing the carriage (N).
+
+        Returns
+        -------
+        ndarray
+            ``q''`` (m/s^2), the arguments broadcast together.
+
+        Examples
+        --------
+        >>> round(float(ScrewActuator().acceleration(0.0, 12.0, 0.0)), 3)
+        1.509
+        """
         return (-self.alpha * np.asarray(speed, float) - self.p * np.asarray(load, float)
                 + self.beta * np.asarray(voltage, float)) / self.j_eq  # fmt: skip
 
     def voltage_for(self, speed: ArrayLike, accel: ArrayLike, load: ArrayLike) -> NDArray:
-        """Voltage that produces ``accel`` at ``speed`` against ``load`` (6.7 solved for u)."""
+        """Voltage that produces ``accel`` at ``speed`` against ``load``: eq. (6.7) of the ankle thesis solved for u.
+
+        Parameters
+        ----------
+        speed, accel : array_like
+            ``q'`` (m/s) and ``q''`` (m/s^2).
+        load : array_like
+            ``xi`` (N).
+
+        Returns
+        -------
+        ndarray
+            ``u`` (V), unsaturated.
+
+        Examples
+        --------
+        Holding 100 N at rest:
+
+        >>> round(float(ScrewActuator().voltage_for(0.0, 0.0, 100.0)), 4)
+        2.5765
+        """
         return (self.j_eq * np.asarray(accel, float) + self.alpha * np.asarray(speed, float)
                 + self.p * np.asarray(load, float)) / self.beta  # fmt: skip
 
     def current(self, speed: ArrayLike, voltage: ArrayLike) -> NDArray:
-        """Armature current (6.4) with ``theta' = q'/p``."""
+        """Armature current, eq. (6.4) of the ankle thesis with ``theta' = q'/p``: ``(u - k_e q'/p) / R_a``.
+
+        Parameters
+        ----------
+        speed : array_like
+            ``q'`` (m/s).
+        voltage : array_like
+            ``u`` (V).
+
+        Returns
+        -------
+        ndarray
+            The current (A).
+
+        Examples
+        --------
+        Stalled, and at the motor's free speed of 500 RPM (its datasheet's 0.3 A):
+
+        >>> act = ScrewActuator()
+        >>> round(float(act.current(0.0, 12.0)), 4), round(float(act.current(500 * act.lead / 60, 12.0)), 4)
+        (5.0, 0.3007)
+        """
         return (
             np.asarray(voltage, float) - self.back_emf * np.asarray(speed, float) / self.p
         ) / self.armature_resistance
 
     def shaft_torque(self, speed: ArrayLike, accel: ArrayLike, voltage: ArrayLike) -> NDArray:
-        """Torque delivered to the screw, eq. (6.32): ``(k_m/R_a) u - (J_m/p) q'' - (k_m k_e/(R_a p) + b_m/p) q'``."""
+        """Torque delivered to the screw, eq. (6.32): ``(k_m/R_a) u - (J_m/p) q'' - (k_m k_e/(R_a p) + b_m/p) q'``.
+
+        Parameters
+        ----------
+        speed, accel : array_like
+            ``q'`` (m/s) and ``q''`` (m/s^2).
+        voltage : array_like
+            ``u`` (V).
+
+        Returns
+        -------
+        ndarray
+            ``tau_L`` (N m).
+
+        Examples
+        --------
+        >>> round(float(ScrewActuator().shaft_torque(0.0, 0.0, 12.0)), 4)  # the stall torque
+        0.593
+        """
         p = self.p
         return (self.beta * np.asarray(voltage, float) - self.rotor_inertia / p * np.asarray(accel, float)
                 - (self.torque_constant * self.back_emf / (self.armature_resistance * p) + self.motor_friction / p)
                 * np.asarray(speed, float))  # fmt: skip
 
 
-#: Table 6.1 with the thesis's literal p = 0.008 m and k_e = k_m (an ideal SI motor).
 TABLE_6_1 = ScrewActuator(transmission="thesis", back_emf=0.1186)
+"""Table 6.1 of the ankle thesis with its literal p = 0.008 m and k_e = k_m (an ideal SI motor)."""
 
 
 def encoder_counts_per_metre(actuator: ScrewActuator) -> float:
-    """Carriage encoder resolution: counts per output revolution / lead (150 counts/mm for the prototype)."""
+    """Carriage encoder resolution: counts per output revolution / lead (150 counts/mm for the prototype).
+
+    Parameters
+    ----------
+    actuator : ScrewActuator
+
+    Returns
+    -------
+    float
+        Counts per metre of carriage travel.
+
+    Examples
+    --------
+    >>> encoder_counts_per_metre(ScrewActuator())
+    150000.0
+    """
     return actuator.encoder_counts_per_rev / actuator.lead

@@ -12,13 +12,13 @@ so the joint sees (2.33)/(2.35), per joint,
 
 the reflected rotor inertia ``r^2 J_m``, the reflected damping ``r^2 B`` and the
 input gain ``r K_a / R_a`` (N m per volt). :class:`GearedJoint` gives both uses
-of the model in the thesis (spec biped §4.3): the motor signals that a joint
+of the model in the thesis (§4.3.3, §5.2.1): the motor signals that a joint
 motion and torque need (option M1, "supplementary" outputs) and the voltage
 that makes the motor deliver a commanded torque (option M2, an actuated
 plant).
 
-The gear ratios are not in the thesis; the defaults (hip 10, knee 50, ankle
-20) are the documented placeholders of spec §4.3.
+The gear ratios are not in the thesis; the defaults of the biped (hip 10, knee 50, ankle
+20) are placeholders, documented in ``docs/biped.md``.
 """
 
 from __future__ import annotations
@@ -43,10 +43,45 @@ def _positive(name: str, value: float, unit: str, allow_zero: bool = False) -> N
 
 @dataclass(frozen=True)
 class DCMotor:
-    """An armature-controlled permanent-magnet DC motor's datasheet constants (SI, motor side).
+    """An armature-controlled permanent-magnet DC motor's datasheet constants (SI, motor side), biped thesis App. B.
 
     ``viscous_friction`` f_m (N m s/rad) is rarely on a datasheet; the catalog
-    estimates it from the no-load current, ``K_t I_nl / omega_nl`` (spec biped §4.4).
+    estimates it from the no-load current, ``K_t I_nl / omega_nl`` (the friction that explains the
+    no-load current at the no-load speed).
+
+    Parameters
+    ----------
+    name : str
+        The product.
+    voltage_limit : float
+        The largest supply voltage (V).
+    torque_constant : float
+        ``K_a = K_t`` (N m/A).
+    back_emf_constant : float
+        ``K_b`` (V s/rad).
+    resistance : float
+        ``R_a`` (Ohm).
+    inductance : float
+        ``L_a`` (H), >= 0: neglected by the model (B.38), kept for the time constant.
+    rotor_inertia : float
+        ``J_m`` (kg m^2).
+    viscous_friction : float
+        ``f_m`` (N m s/rad), >= 0.
+    continuous_current : float
+        The current the motor carries indefinitely (A).
+    peak_current : float
+        The largest current it tolerates briefly (A).
+
+    Raises
+    ------
+    InvalidParameterError
+        A constant is not finite or not positive (inductance and friction: negative).
+
+    Examples
+    --------
+    >>> from rehabkit.actuators.catalog import CROUZET_82_850_002 as motor
+    >>> round(motor.stall_torque, 4), motor.stall_current, round(motor.mechanical_time_constant, 4)
+    (0.4992, 9.6, 0.0129)
     """
 
     name: str
@@ -90,6 +125,7 @@ class DCMotor:
 
     @property
     def electrical_time_constant(self) -> float:
+        """``L_a / R_a`` (s)."""
         return self.inductance / self.resistance
 
     @property
@@ -100,7 +136,30 @@ class DCMotor:
 
 @dataclass(frozen=True)
 class MotorSignals:
-    """What a motor does while its joint follows a motion (arrays of one shape)."""
+    """What a motor does while its joint follows a motion (arrays of one shape), :meth:`GearedJoint.signals`.
+
+    Attributes
+    ----------
+    voltage : ndarray
+        Armature voltage (V).
+    current : ndarray
+        Armature current (A).
+    motor_torque : ndarray
+        ``K_a i_a`` at the rotor (N m).
+    motor_speed : ndarray
+        ``r q'`` at the rotor (rad/s).
+    electrical_power : ndarray
+        ``v i_a`` (W).
+    mechanical_power : ndarray
+        Motor torque times rotor speed (W).
+
+    Examples
+    --------
+    >>> from rehabkit.actuators.catalog import CROUZET_82_850_002
+    >>> signals = GearedJoint(CROUZET_82_850_002, 20.0).signals(1.0, 0.0, 2.0)
+    >>> round(float(signals.voltage), 4), round(float(signals.current), 4), float(signals.motor_speed)
+    (5.8842, 1.9377, 20.0)
+    """
 
     voltage: NDArray  # V
     current: NDArray  # A
@@ -112,7 +171,26 @@ class MotorSignals:
 
 @dataclass(frozen=True)
 class GearedJoint:
-    """A :class:`DCMotor` behind a gear train of ratio ``ratio`` (r >= 1) on one joint."""
+    """A :class:`DCMotor` behind a gear train of ratio ``ratio`` (r >= 1) on one joint, eqs. (2.27)-(2.35), (B.41).
+
+    Parameters
+    ----------
+    motor : DCMotor
+    ratio : float
+        ``r``, motor angle over joint angle (B.28), >= 1.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``ratio`` is not finite or below 1.
+
+    Examples
+    --------
+    >>> from rehabkit.actuators.catalog import CROUZET_82_850_002
+    >>> joint = GearedJoint(CROUZET_82_850_002, 20.0)
+    >>> round(joint.reflected_inertia, 6), round(joint.reflected_damping, 5), round(joint.torque_per_volt, 4)
+    (0.0056, 0.44784, 0.416)
+    """
 
     motor: DCMotor
     ratio: float
@@ -139,7 +217,24 @@ class GearedJoint:
         return self.ratio * self.motor.torque_constant / self.motor.resistance
 
     def voltage_for_torque(self, torque: ArrayLike) -> NDArray:
-        """Option M2: the voltage whose ``K v = R tau`` (2.33) makes the motor deliver ``torque`` (N m)."""
+        """Option M2: the voltage with ``K v = R tau``, eq. (2.33) of the biped thesis: the motor delivers ``torque``.
+
+        Parameters
+        ----------
+        torque : array_like
+            The joint torque to deliver (N m).
+
+        Returns
+        -------
+        ndarray
+            ``tau / (r K_a / R_a)`` (V), unsaturated.
+
+        Examples
+        --------
+        >>> from rehabkit.actuators.catalog import CROUZET_82_850_002
+        >>> round(float(GearedJoint(CROUZET_82_850_002, 20.0).voltage_for_torque(1.0)), 4)
+        2.4038
+        """
         return np.asarray(torque, dtype=float) / self.torque_per_volt
 
     def signals(self, speed: ArrayLike, accel: ArrayLike, torque: ArrayLike) -> MotorSignals:
@@ -147,6 +242,25 @@ class GearedJoint:
 
         (B.41): ``v = (r R_a / K_a) [J_m q'' + B q' + tau / r^2]``; ``i_a = (v - K_b r q') / R_a``;
         motor torque ``K_a i_a``; electrical power ``v i_a``; mechanical power ``K_a i_a r q'``.
+
+        Parameters
+        ----------
+        speed, accel : array_like
+            The joint's ``q'`` (rad/s) and ``q''`` (rad/s^2).
+        torque : array_like
+            The load-side joint torque ``tau`` (N m).
+
+        Returns
+        -------
+        MotorSignals
+            The arguments broadcast together.
+
+        Examples
+        --------
+        >>> from rehabkit.actuators.catalog import CROUZET_82_850_002
+        >>> signals = GearedJoint(CROUZET_82_850_002, 20.0).signals([0.0, 1.0], [0.0, 0.0], [2.0, 2.0])
+        >>> signals.voltage.round(4).tolist(), signals.motor_speed.tolist()
+        ([4.8077, 5.8842], [0.0, 20.0])
         """
         m, r = self.motor, self.ratio
         qd, qdd, tau = (np.asarray(a, dtype=float) for a in (speed, accel, torque))
@@ -157,7 +271,25 @@ class GearedJoint:
                             mechanical_power=tm * r * qd)  # fmt: skip
 
     def violations(self, signals: MotorSignals) -> list[str]:
-        """The motor's limits that ``signals`` break: supply voltage, peak current, no-load speed."""
+        """The motor's limits that ``signals`` break: supply voltage, peak current, no-load speed.
+
+        Parameters
+        ----------
+        signals : MotorSignals
+
+        Returns
+        -------
+        list of str
+            One message per broken limit, naming the motor, the peak and the limit; empty if none.
+
+        Examples
+        --------
+        >>> from rehabkit.actuators.catalog import CROUZET_82_850_002
+        >>> joint = GearedJoint(CROUZET_82_850_002, 20.0)
+        >>> joint.violations(joint.signals(30.0, 0.0, 0.0))
+        ['Crouzet 82 850 002 (52 W): voltage 32.3 V beyond its 24 V supply',
+         'Crouzet 82 850 002 (52 W): speed 5730 RPM beyond its 4407 RPM no-load speed']
+        """
         m = self.motor
         out = []
         peak_v = float(np.max(np.abs(signals.voltage))) if signals.voltage.size else 0.0
