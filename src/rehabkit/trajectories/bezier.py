@@ -23,12 +23,32 @@ from rehabkit.errors import InvalidParameterError
 
 __all__ = ["SIGMA", "bezier_profile", "RestToRest", "PiecewiseProfile"]
 
-#: sigma_0..sigma_5 of (6.30), the gamma_1..gamma_6 of (4.92).
 SIGMA = (252.0, 1050.0, 1800.0, 1575.0, 700.0, 126.0)
+"""sigma_0..sigma_5 of eq. (6.30) of the ankle thesis, the gamma_1..gamma_6 of (4.92)."""
 
 
 def bezier_profile(rho: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
-    """``(phi, dphi/drho, d2phi/drho2)`` at ``rho``, clamped to the rest values outside [0, 1]."""
+    """``(phi, dphi/drho, d2phi/drho2)`` at ``rho``, eqs. (4.92)-(4.94) and (6.30) of the ankle thesis.
+
+    ``rho`` is clamped to [0, 1], so outside it the profile rests (0 or 1, zero derivatives).
+
+    Parameters
+    ----------
+    rho : array_like
+        Normalised time ``(t - t0) / (tf - t0)``.
+
+    Returns
+    -------
+    phi, dphi, ddphi : ndarray
+        The profile and its first and second derivatives with respect to ``rho``.
+
+    Examples
+    --------
+    >>> [round(float(v), 6) for v in bezier_profile(0.5)]
+    [0.623047, 2.460938, -4.921875]
+    >>> bezier_profile([0.0, 1.0, 1.5])[0].tolist()
+    [0.0, 1.0, 1.0]
+    """
     r = np.clip(np.asarray(rho, dtype=float), 0.0, 1.0)
     poly = sum(((-1) ** i) * s * r**i for i, s in enumerate(SIGMA))
     phi = r**5 * poly
@@ -46,7 +66,28 @@ def _finite(name: str, value: float) -> float:
 
 @dataclass(frozen=True)
 class RestToRest:
-    """One rest-to-rest segment from ``start`` at ``t0`` to ``end`` at ``tf`` (SI units of the quantity)."""
+    """One rest-to-rest segment from ``start`` at ``t0`` to ``end`` at ``tf`` (SI units of the quantity), eq. (6.30).
+
+    Parameters
+    ----------
+    start, end : float
+        The values at rest before and after the motion (rad for an angle).
+    t0, tf : float
+        When the motion starts and ends (s), ``tf > t0``.
+
+    Raises
+    ------
+    InvalidParameterError
+        A value is not finite, or ``tf <= t0``.
+
+    Examples
+    --------
+    >>> seg = RestToRest(0.0, 0.5, 1.0, 3.0)
+    >>> [round(float(v), 6) for v in seg.evaluate(2.0)]  # half way: value, rate, acceleration
+    [0.311523, 0.615234, -0.615234]
+    >>> seg.evaluate([0.0, 4.0])[0].tolist()
+    [0.0, 0.5]
+    """
 
     start: float
     end: float
@@ -61,10 +102,22 @@ class RestToRest:
 
     @property
     def duration(self) -> float:
+        """``tf - t0`` (s)."""
         return self.tf - self.t0
 
     def evaluate(self, t: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
-        """Value, first and second time derivatives at ``t`` (held at the ends outside [t0, tf])."""
+        """Value, first and second time derivatives at ``t`` (held at the ends outside [t0, tf]).
+
+        Parameters
+        ----------
+        t : array_like
+            Times (s).
+
+        Returns
+        -------
+        value, rate, acceleration : ndarray
+            ``start + (end - start) phi(rho)`` and its time derivatives, shaped like ``t``.
+        """
         tt = np.asarray(t, dtype=float)
         rho_dot = 1.0 / self.duration
         phi, dphi, ddphi = bezier_profile((tt - self.t0) * rho_dot)
@@ -72,7 +125,18 @@ class RestToRest:
         return self.start + span * phi, span * dphi * rho_dot, span * ddphi * rho_dot**2
 
     def peak_rate(self) -> float:
-        """Largest |first derivative|: ``|end - start| * 2.60182419 / duration`` (at rho = 4/9)."""
+        """Largest |first derivative|: ``|end - start| * 2.60182419 / duration`` (at rho = 4/9).
+
+        Returns
+        -------
+        float
+            In the quantity's unit per second.
+
+        Examples
+        --------
+        >>> round(RestToRest(0.0, 0.5, 1.0, 3.0).peak_rate(), 6)
+        0.650456
+        """
         return abs(self.end - self.start) * float(bezier_profile(4.0 / 9.0)[1]) / self.duration
 
 
@@ -81,6 +145,26 @@ class PiecewiseProfile:
     """Consecutive rest-to-rest segments of one quantity, held constant between and after them.
 
     Segments must not overlap; each one starts from where the previous ended.
+
+    Parameters
+    ----------
+    segments : tuple of RestToRest
+        In time order.
+
+    Raises
+    ------
+    InvalidParameterError
+        No segment, overlapping segments, or a segment that does not start where the previous ended.
+
+    Examples
+    --------
+    Flexion to 0.8 rad in 1 s, then to -0.5 rad in the next (the thesis's co-simulation shape):
+
+    >>> prof = PiecewiseProfile.through([0.0, 0.8, -0.5], [0.0, 1.0, 2.0])
+    >>> prof.start_time, prof.end_time
+    (0.0, 2.0)
+    >>> prof.evaluate([0.5, 1.0, 1.5, 3.0])[0].round(6).tolist()
+    [0.498438, 0.8, -0.009961, -0.5]
     """
 
     segments: tuple[RestToRest, ...]
@@ -100,22 +184,53 @@ class PiecewiseProfile:
 
     @classmethod
     def through(cls, values: list[float], times: list[float]) -> PiecewiseProfile:
-        """Segments between consecutive ``values`` over consecutive ``times`` (len(times) = len(values))."""
+        """Segments between consecutive ``values`` over consecutive ``times`` (len(times) = len(values)).
+
+        Parameters
+        ----------
+        values : list of float
+            At least two values, reached one after the other.
+        times : list of float
+            The time (s) at which each value is reached, increasing.
+
+        Returns
+        -------
+        PiecewiseProfile
+
+        Raises
+        ------
+        InvalidParameterError
+            Fewer than two values, or not one time per value, or times that do not increase.
+        """
         if len(values) != len(times) or len(values) < 2:
             raise InvalidParameterError("give at least two values and one time per value")
         return cls(tuple(RestToRest(values[i], values[i + 1], times[i], times[i + 1]) for i in range(len(values) - 1)))
 
     @property
     def start_time(self) -> float:
+        """When the first segment starts (s)."""
         return self.segments[0].t0
 
     @property
     def end_time(self) -> float:
+        """When the last segment ends (s)."""
         return self.segments[-1].tf
 
     def evaluate(self, t: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
-        """Value and derivatives at ``t``: the last segment started (held at its end until the next), zero rates
-        outside the segments. One pass over the samples whatever the number of segments."""
+        """Value and derivatives at ``t``: the last segment started (held at its end until the next).
+
+        Rates are zero outside the segments. One pass over the samples whatever the number of segments.
+
+        Parameters
+        ----------
+        t : array_like
+            Times (s).
+
+        Returns
+        -------
+        value, rate, acceleration : ndarray
+            Shaped like ``t``; before the first segment the value is its start.
+        """
         tt = np.asarray(t, dtype=float)
         segs = self.segments
         starts = np.array([s.t0 for s in segs])

@@ -14,12 +14,12 @@ hip {0: 25, 50: -15, 80: 32, 100: 25}, knee {0: 10, 10: 21, 40: 8, 70: 65,
 100: 10}, ankle {0: -5, 20: 7, 40: 15, 60: -16, 80: 8, 100: -5} (deg), the
 reading that reproduces every entry of Table 4.7 (deviation G4).
 
-Conventions (spec §7.6):
+Conventions (deviations G5 and G6 of ``docs/deviations.md``):
 
 * Via-point angles are *anatomical*: hip flexion, knee flexion, ankle
   dorsiflexion positive (as in Tables 4.5-4.7).
 * Robot joint angles ``q = [theta1 .. theta6]`` (right hip, knee, ankle, left
-  hip, knee, ankle; spec §0) follow the DH frames of §1.4: positive swings the
+  hip, knee, ankle) follow the DH frames of the thesis's §3.2: positive swings the
   distal link forward, so anatomical knee flexion is a *negative* theta2 /
   theta5. The robot angle is ``sign * anatomical`` with signs (+1, -1, +1)
   (deviation G5; Table 5.2 allows the knee only in [-90, 0] deg).
@@ -58,31 +58,34 @@ __all__ = [
     "gait_reference",
 ]
 
-#: The joints of one leg, in the order of q (spec §0).
 JOINTS = ("hip", "knee", "ankle")
+"""The joints of one leg, in the order of q (each leg's three angles: hip, knee, ankle)."""
 
-#: Duration of one gait cycle (s): "% de ciclo de marcha (12 segundos)", Table 4.6; 10 % = 1.2 s, Table 4.7.
 GAIT_CYCLE_S = 12.0
+"""Duration of one gait cycle (s): "% de ciclo de marcha (12 segundos)", Table 4.6; 10 % = 1.2 s, Table 4.7."""
 
-#: Fraction of the cycle by which the left leg's pattern is shifted (§4.3.5: the other leg starts at 50 %).
 LEFT_LEG_PHASE = 0.5
+"""Fraction of the cycle by which the left leg's pattern is shifted (§4.3.5: the other leg starts at 50 %)."""
 
-#: Anatomical -> robot sign of (hip, knee, ankle), spec §7.6 [A].
 ROBOT_SIGN = (1, -1, 1)
+"""Anatomical -> robot sign of (hip, knee, ankle): knee flexion is a negative robot angle (deviation G5)."""
 
-#: Table 4.5, proposed angles (deg) at 0, 10, ..., 100 % of the cycle.
 TABLE_4_5_DEG = {
     "hip": (25.0, 20.0, 8.0, -2.0, -10.0, -15.0, 0.0, 20.0, 32.0, 23.0, 25.0),
     "knee": (10.0, 21.0, 14.0, 7.0, 8.0, 19.0, 50.0, 65.0, 40.0, 0.0, 10.0),
     "ankle": (-5.0, 4.0, 7.0, 9.0, 15.0, 5.0, -16.0, 0.0, 8.0, 1.0, -5.0),
 }
+"""Table 4.5 of the biped thesis, proposed angles (deg) at 0, 10, ..., 100 % of the cycle."""
 
-#: Table 4.6, the via points used: (% of cycle, anatomical angle in deg), columns recovered from the tab layout.
 TABLE_4_6_DEG = {
     "hip": ((0.0, 25.0), (50.0, -15.0), (80.0, 32.0), (100.0, 25.0)),
     "knee": ((0.0, 10.0), (10.0, 21.0), (40.0, 8.0), (70.0, 65.0), (100.0, 10.0)),
     "ankle": ((0.0, -5.0), (20.0, 7.0), (40.0, 15.0), (60.0, -16.0), (80.0, 8.0), (100.0, -5.0)),
 }
+"""Table 4.6 of the biped thesis, the via points used: (% of cycle, anatomical angle in deg).
+
+The columns are recovered from the tab layout (deviation G4).
+"""
 
 # A pattern must close on itself for the gait to repeat; via-point angles are
 # typed in degrees and converted, so 1e-12 rad only absorbs that rounding.
@@ -106,6 +109,33 @@ class JointViaPoints:
     The percentages start at 0, end at 100 and increase strictly; the angle at
     100 % equals the one at 0 %, so that the pattern repeats (§4.3.5: "the
     100 % column is the 0 % column").
+
+    Parameters
+    ----------
+    joint : str
+        The joint's name, for messages.
+    percent : tuple of float
+        Percentages of the cycle, from 0 to 100, increasing.
+    angle : tuple of float
+        The anatomical angle (rad) at each percentage.
+
+    Raises
+    ------
+    InvalidParameterError
+        Fewer than two points, not one angle per percentage, a value that is not finite,
+        percentages that do not run from 0 to 100 increasing, or an angle at 100 % that differs
+        from the one at 0 %.
+
+    Examples
+    --------
+    >>> hip = JointViaPoints.from_degrees("hip", TABLE_4_6_DEG["hip"])
+    >>> hip.percent, np.degrees(hip.angle).round(6).tolist()
+    ((0.0, 50.0, 80.0, 100.0), [25.0, -15.0, 32.0, 25.0])
+    >>> JointViaPoints.from_degrees("hip", [(0, 25), (100, 20)])
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.InvalidParameterError: hip via-point angle at 100 % (20 deg) must equal the angle at 0 %
+    (25 deg) for the cycle to repeat
     """
 
     joint: str
@@ -150,20 +180,49 @@ class JointViaPoints:
 
     @classmethod
     def from_degrees(cls, joint: str, points: ArrayLike) -> JointViaPoints:
-        """From ``[(percent, angle_deg), ...]`` as in Table 4.6."""
+        """From ``[(percent, angle_deg), ...]`` as in Table 4.6.
+
+        Parameters
+        ----------
+        joint : str
+            The joint's name.
+        points : array_like, shape (n, 2)
+            ``(percent, angle in degrees)`` pairs.
+
+        Returns
+        -------
+        JointViaPoints
+
+        Raises
+        ------
+        InvalidParameterError
+            ``points`` are not pairs, or the via points are not valid (see the class).
+        """
         pts = np.asarray(points, dtype=float)
         if pts.ndim != 2 or pts.shape[1] != 2:
             raise InvalidParameterError(f"{joint} via points must be (percent, angle_deg) pairs, got {points!r}")
         return cls(joint, tuple(pts[:, 0]), tuple(np.radians(pts[:, 1])))
 
     def blend(self) -> PointToPoint:
-        """The quintic rest-to-rest blends of (4.4)-(4.10) with zero via-point rates, over percent of the cycle."""
+        """The quintic rest-to-rest blends of (4.4)-(4.10) with zero via-point rates, over percent of the cycle.
+
+        Returns
+        -------
+        PointToPoint
+            Set-points at the via-point percentages (the time axis is % of the cycle).
+
+        Examples
+        --------
+        >>> blend = JointViaPoints.from_degrees("knee", TABLE_4_6_DEG["knee"]).blend()
+        >>> blend.kind, round(float(np.degrees(blend.evaluate(20.0)[0])), 3)  # Table 4.7: 18.2
+        ('quintic', 18.272)
+        """
         return PointToPoint(np.asarray(self.angle), np.asarray(self.percent), "quintic")
 
 
 @dataclass(frozen=True, eq=False)
 class GaitPattern:
-    """Reference angles of both legs over the gait cycle (thesis §4.3.5, spec §7.5-7.7).
+    """Reference angles of both legs over the gait cycle (biped thesis §4.3.5, Tables 4.5-4.7).
 
     Parameters
     ----------
@@ -175,6 +234,21 @@ class GaitPattern:
         Fraction of the cycle the left leg is shifted by: ``q_left(t) = q_right(t + left_phase * cycle_s)``.
     robot_sign : tuple of int
         Anatomical -> robot sign of hip, knee, ankle (+1 or -1 each).
+
+    Raises
+    ------
+    InvalidParameterError
+        A joint's via points are not :class:`JointViaPoints`, the cycle is not a time > 0, the
+        phase is not in [0, 1), or a sign is not +1 or -1.
+
+    Examples
+    --------
+    >>> gait = GaitPattern.thesis()
+    >>> q, qd, qdd = gait.anatomical_at_percent(30.0)  # Table 4.7 at 30 %: -2.3, 10.7, 11
+    >>> np.degrees(q).round(3).tolist()
+    [-2.302, 10.728, 11.0]
+    >>> np.degrees(gait.angles_at_percent(0.0)).round(3).tolist()  # right leg at 0 %, left at 50 %
+    [25.0, -10.0, -5.0, -15.0, -19.963, -0.5]
     """
 
     hip: JointViaPoints
@@ -205,7 +279,33 @@ class GaitPattern:
 
     @classmethod
     def from_degrees(cls, hip: ArrayLike, knee: ArrayLike, ankle: ArrayLike, **kwargs: Any) -> GaitPattern:
-        """From ``[(percent, angle_deg), ...]`` lists per joint (Table 4.6 form)."""
+        """From ``[(percent, angle_deg), ...]`` lists per joint (Table 4.6 form).
+
+        Parameters
+        ----------
+        hip, knee, ankle : array_like, shape (n, 2)
+            Each joint's ``(percent, angle in degrees)`` pairs.
+        **kwargs
+            ``cycle_s``, ``left_phase``, ``robot_sign``.
+
+        Returns
+        -------
+        GaitPattern
+
+        Raises
+        ------
+        InvalidParameterError
+            Invalid via points or settings (see the class).
+
+        Examples
+        --------
+        The thesis's gait played in a 6-s cycle:
+
+        >>> fast = GaitPattern.from_degrees(TABLE_4_6_DEG["hip"], TABLE_4_6_DEG["knee"], TABLE_4_6_DEG["ankle"],
+        ...                                 cycle_s=6.0)
+        >>> np.degrees(fast.reference(3.0)[0]).round(3).tolist()
+        [-15.0, -19.963, -0.5, 25.0, -10.0, -5.0]
+        """
         return cls(
             JointViaPoints.from_degrees("hip", hip),
             JointViaPoints.from_degrees("knee", knee),
@@ -215,7 +315,13 @@ class GaitPattern:
 
     @classmethod
     def thesis(cls) -> GaitPattern:
-        """The via points of Table 4.6, 12-s cycle, left leg at 50 %, knee sign -1."""
+        """The via points of Table 4.6, 12-s cycle, left leg at 50 %, knee sign -1.
+
+        Returns
+        -------
+        GaitPattern
+            The same pattern as :data:`THESIS_GAIT`.
+        """
         return cls.from_degrees(TABLE_4_6_DEG["hip"], TABLE_4_6_DEG["knee"], TABLE_4_6_DEG["ankle"])
 
     def anatomical_at_percent(self, percent: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
@@ -226,10 +332,20 @@ class GaitPattern:
         units, so values at integer percentages are exact to rounding (the
         Table 4.7 entries).
 
+        Parameters
+        ----------
+        percent : array_like
+            Percentages of the cycle, in [0, 100].
+
         Returns
         -------
         q, dq_dt, d2q_dt2 : ndarray, shape ``percent.shape + (3,)``
             Angles (rad) and their time derivatives (rad/s, rad/s^2).
+
+        Raises
+        ------
+        InvalidParameterError
+            A percentage is not finite or outside [0, 100].
         """
         p = _check_percent(percent)
         rate = 100.0 / self.cycle_s  # d(percent)/dt
@@ -252,16 +368,44 @@ class GaitPattern:
     def angles_at_percent(self, percent: ArrayLike) -> NDArray:
         """Robot joint angles ``[theta1 .. theta6]`` (rad) when the right leg is at ``percent`` of its cycle.
 
-        The left leg is at ``(percent + 100 * left_phase) mod 100``; the knee
-        sign mapping of §7.6 is applied. Shape ``percent.shape + (6,)``.
+        The left leg is at ``(percent + 100 * left_phase) mod 100``; the anatomical -> robot
+        signs are applied (knee flexion negative, deviation G5).
+
+        Parameters
+        ----------
+        percent : array_like
+            Percentages of the cycle, in [0, 100].
+
+        Returns
+        -------
+        ndarray, shape ``percent.shape + (6,)``
+
+        Raises
+        ------
+        InvalidParameterError
+            A percentage is not finite or outside [0, 100].
         """
         return self._both_legs(_check_percent(percent))[0]
 
     def reference(self, t: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
         """Desired ``q_d, qd_d, qdd_d`` of all six joints at times ``t`` (s), periodic with ``cycle_s``.
 
-        ``t = 0`` is heel contact of the right leg (0 % of its cycle). Shapes
-        ``t.shape + (6,)``; rad, rad/s, rad/s^2.
+        ``t = 0`` is heel contact of the right leg (0 % of its cycle).
+
+        Parameters
+        ----------
+        t : array_like
+            Times (s), any real values.
+
+        Returns
+        -------
+        q, qd, qdd : ndarray, shape ``t.shape + (6,)``
+            rad, rad/s, rad/s^2.
+
+        Raises
+        ------
+        InvalidParameterError
+            A time is not finite.
         """
         tt = np.asarray(t, dtype=float)
         if not np.all(np.isfinite(tt)):
@@ -270,14 +414,35 @@ class GaitPattern:
         return self._both_legs(p)
 
 
-#: The gait of the thesis (Table 4.6 via points, 12-s cycle, left leg at 50 %, knee sign -1).
 THESIS_GAIT = GaitPattern.thesis()
+"""The gait of the biped thesis (Table 4.6 via points, 12-s cycle, left leg at 50 %, knee sign -1)."""
 
 
 def anatomical_angles_at_percent(percent: ArrayLike, pattern: GaitPattern | None = None) -> NDArray:
     """Anatomical hip, knee, ankle angles (rad) of one leg at ``percent`` of its cycle: Table 4.7 in radians.
 
-    Shape ``percent.shape + (3,)``; ``pattern`` defaults to :data:`THESIS_GAIT`.
+    Parameters
+    ----------
+    percent : array_like
+        Percentages of the cycle, in [0, 100].
+    pattern : GaitPattern, optional
+        :data:`THESIS_GAIT` by default.
+
+    Returns
+    -------
+    ndarray, shape ``percent.shape + (3,)``
+
+    Raises
+    ------
+    InvalidParameterError
+        A percentage is not finite or outside [0, 100].
+
+    Examples
+    --------
+    Table 4.7 at 0, 10 and 20 % (it truncates to 0.1 deg: 22.6, 12.3, 18.2):
+
+    >>> np.degrees(anatomical_angles_at_percent([0, 10, 20])).round(3).tolist()
+    [[25.0, 10.0, -5.0], [22.683, 21.0, 1.0], [12.302, 18.272, 7.0]]
     """
     return (pattern or THESIS_GAIT).anatomical_at_percent(percent)[0]
 
@@ -291,6 +456,29 @@ def gait_angles_at_percent(percent: ArrayLike, pattern: GaitPattern | None = Non
     ``percent`` must lie in [0, 100]. ``np.degrees`` of the result carries
     rad/deg rounding of order 1e-14 deg (-14.999999999999998 for -15); round
     for display.
+
+    Parameters
+    ----------
+    percent : array_like
+        The right leg's percentage of its cycle, in [0, 100].
+    pattern : GaitPattern, optional
+        :data:`THESIS_GAIT` by default.
+
+    Returns
+    -------
+    ndarray, shape ``percent.shape + (6,)``
+
+    Raises
+    ------
+    InvalidParameterError
+        A percentage is not finite or outside [0, 100].
+
+    Examples
+    --------
+    At 70 % the right knee is at its 65 deg of flexion, a robot angle of -65 deg:
+
+    >>> np.degrees(gait_angles_at_percent(70)).round(3).tolist()
+    [22.136, -65.0, -4.0, 12.302, -18.272, 7.0]
     """
     return (pattern or THESIS_GAIT).angles_at_percent(percent)
 
@@ -300,7 +488,29 @@ def gait_reference(t: ArrayLike, pattern: GaitPattern | None = None) -> tuple[ND
 
     The gait reference of §4.3.5 (quintic blends (4.4)-(4.10) through Table
     4.6, 12-s cycle), periodic in ``t``, with the right leg at 0 % at ``t = 0``
-    and the left leg half a cycle apart, robot sign convention. Shapes
-    ``t.shape + (6,)``; rad, rad/s, rad/s^2.
+    and the left leg half a cycle apart, robot sign convention.
+
+    Parameters
+    ----------
+    t : array_like
+        Times (s).
+    pattern : GaitPattern, optional
+        :data:`THESIS_GAIT` by default.
+
+    Returns
+    -------
+    q, qd, qdd : ndarray, shape ``t.shape + (6,)``
+        rad, rad/s, rad/s^2.
+
+    Raises
+    ------
+    InvalidParameterError
+        A time is not finite.
+
+    Examples
+    --------
+    >>> q, qd, qdd = gait_reference([0.0, 8.4])  # 0 % and 70 % of the right leg's cycle
+    >>> q.shape, np.degrees(q[1]).round(3).tolist()
+    ((2, 6), [22.136, -65.0, -4.0, 12.302, -18.272, 7.0])
     """
     return (pattern or THESIS_GAIT).reference(t)

@@ -57,13 +57,15 @@ __all__ = [
     "rest_to_rest_profile",
 ]
 
-#: Rest-to-rest profiles offered by :class:`PointToPoint`.
 KINDS = ("cubic", "quintic")
+"""Rest-to-rest profiles offered by :class:`PointToPoint`."""
 
-#: Slack (s, relative to max(1, |t|)) on a segment's time window. Times built by
-#: summing sampled steps carry rounding of order 1e-15 relative; 1e-9 is far
-#: below any control period and far above that rounding.
 TIME_TOLERANCE = 1e-9
+"""Slack (s, relative to max(1, |t|)) on a segment's time window.
+
+Times built by summing sampled steps carry rounding of order 1e-15 relative; 1e-9 is far below any
+control period and far above that rounding.
+"""
 
 
 def _finite_array(name: str, value: ArrayLike) -> NDArray:
@@ -127,6 +129,18 @@ def polynomial_derivatives(coefficients: ArrayLike, tau: ArrayLike) -> tuple[NDA
     Returns
     -------
     q, qd, qdd : ndarray, shape ``tau.shape + coefficients.shape[1:]``
+
+    Raises
+    ------
+    InvalidParameterError
+        No coefficient.
+
+    Examples
+    --------
+    ``q = 1 + 2 tau + 3 tau^2`` at tau = 0 and 1:
+
+    >>> [v.tolist() for v in polynomial_derivatives([1.0, 2.0, 3.0], [0.0, 1.0])]
+    [[1.0, 6.0], [2.0, 8.0], [6.0, 6.0]]
     """
     c = np.asarray(coefficients, dtype=float)
     if c.ndim == 0 or c.shape[0] == 0:
@@ -169,6 +183,18 @@ def cubic_coefficients(
     -------
     ndarray, shape (4, ...)
         ``a0 .. a3`` in ascending powers of ``t - t0``.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``duration`` is not a finite time > 0, or a boundary value is not finite.
+
+    Examples
+    --------
+    >>> cubic_coefficients(0.0, 1.0, 2.0).tolist()
+    [0.0, 0.0, 0.75, -0.25]
+    >>> cubic_coefficients(0.0, 1.0, 2.0, v0=0.5).tolist()
+    [0.0, 0.5, 0.25, -0.125]
     """
     T = _duration("cubic duration tf - t0", duration)
     q0, qf, v0, vf = np.broadcast_arrays(
@@ -202,10 +228,33 @@ def quintic_coefficients(
     These equal (2.118)-(2.123). The chapter-4 restatement (4.5)-(4.10) swaps
     the accelerations in a3 and a4 (deviation G2); it is not used.
 
+    Parameters
+    ----------
+    q0, qf : array_like
+        Start and end positions (broadcast together with the other boundary values).
+    duration : float
+        ``T = tf - t0 > 0`` (s).
+    v0, vf : array_like
+        Start and end velocities.
+    alpha0, alphaf : array_like
+        Start and end accelerations.
+
     Returns
     -------
     ndarray, shape (6, ...)
         ``a0 .. a5`` in ascending powers of ``t - t0``.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``duration`` is not a finite time > 0, or a boundary value is not finite.
+
+    Examples
+    --------
+    The rest-to-rest quintic over 1 s is ``10 t^3 - 15 t^4 + 6 t^5``:
+
+    >>> quintic_coefficients(0.0, 1.0, 1.0).tolist()
+    [0.0, 0.0, 0.0, 10.0, -15.0, 6.0]
     """
     T = _duration("quintic duration tf - t0", duration)
     q0, qf, v0, vf, al0, alf = np.broadcast_arrays(
@@ -260,6 +309,17 @@ def cubic_via_coefficients(
     (ndarray, ndarray), each shape (4, ...)
         Coefficients of segment 1 (local time ``t - t0``) and of segment 2
         (local time ``t - t0 - tf1``).
+
+    Raises
+    ------
+    InvalidParameterError
+        A duration is not a finite time > 0, or a position is not finite.
+
+    Examples
+    --------
+    >>> first, second = cubic_via_coefficients(0.0, 1.0, 0.5, 1.0)
+    >>> first.tolist(), second.tolist()
+    ([0.0, 0.0, 2.625, -1.625], [1.0, 0.375, -2.25, 1.375])
     """
     t1 = _duration("first segment duration tf1", tf1)
     t2 = t1 if tf2 is None else _duration("second segment duration tf2", tf2)
@@ -299,6 +359,27 @@ def boundary_value_matrix(t0: float, tf: float, order: int) -> NDArray:
     *absolute* time ``t``. For example, ``order = 2`` gives
     ``[[1, t0, t0^2, t0^3], [0, 1, 2 t0, 3 t0^2], [1, tf, tf^2, tf^3], [0, 1, 2 tf, 3 tf^2]]``.
     The system has a unique solution when ``tf != t0``.
+
+    Parameters
+    ----------
+    t0, tf : float
+        Start and end times (s).
+    order : int
+        How many derivatives are given at each end, 1 to 4 (2: cubic, 3: quintic).
+
+    Returns
+    -------
+    ndarray, shape (2 order, 2 order)
+
+    Raises
+    ------
+    InvalidParameterError
+        ``order`` is not 1..4, a time is not finite, or ``tf == t0``.
+
+    Examples
+    --------
+    >>> boundary_value_matrix(1.0, 2.0, 2).tolist()
+    [[1.0, 1.0, 1.0, 1.0], [0.0, 1.0, 2.0, 3.0], [1.0, 2.0, 4.0, 8.0], [0.0, 1.0, 4.0, 12.0]]
     """
     if order not in (1, 2, 3, 4):
         raise InvalidParameterError(f"boundary-condition order must be 1..4, got {order!r}")
@@ -332,6 +413,19 @@ def boundary_value_coefficients(t0: float, tf: float, start: tuple[float, ...], 
         Coefficients in ascending powers of ``t`` (not ``t - t0``). Far from
         ``t = 0`` this basis is ill-conditioned; the closed forms in local time
         (:func:`cubic_coefficients`, :func:`quintic_coefficients`) are preferred.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``start`` and ``end`` differ in length or are empty, a value is not finite, or the times
+        are not valid (:func:`boundary_value_matrix`).
+
+    Examples
+    --------
+    The rest-to-rest cubic from 0 at t = 1 s to 1 at t = 2 s, in absolute time, ``5 - 12 t + 9 t^2 - 2 t^3``:
+
+    >>> boundary_value_coefficients(1.0, 2.0, (0.0, 0.0), (1.0, 0.0)).round(9).tolist()
+    [5.0, -12.0, 9.0, -2.0]
     """
     if len(start) != len(end) or len(start) == 0:
         raise InvalidParameterError(
@@ -345,7 +439,24 @@ def boundary_value_coefficients(t0: float, tf: float, start: tuple[float, ...], 
 class PolynomialSegment:
     """A polynomial ``q(t) = sum_k a_k (t - t0)^k`` valid on ``[t0, tf]``.
 
-    ``coefficients`` has shape ``(k + 1, ...)``; trailing axes are value axes.
+    Parameters
+    ----------
+    coefficients : ndarray, shape (k + 1, ...)
+        ``a_0 .. a_k`` in ascending powers of ``t - t0``; trailing axes are value axes (joints).
+        Copied and made read-only.
+    t0, tf : float
+        The window (s), ``tf > t0``.
+
+    Raises
+    ------
+    InvalidParameterError
+        A coefficient or time is not finite, there is no power axis, or ``tf <= t0``.
+
+    Examples
+    --------
+    >>> seg = PolynomialSegment(np.array([0.0, 0.0, 0.75, -0.25]), 1.0, 3.0)
+    >>> seg.degree, seg.duration, [float(v) for v in seg.evaluate(2.0)]
+    (3, 2.0, [0.5, 0.75, 0.0])
     """
 
     coefficients: NDArray
@@ -365,10 +476,12 @@ class PolynomialSegment:
 
     @property
     def duration(self) -> float:
+        """``tf - t0`` (s)."""
         return self.tf - self.t0
 
     @property
     def degree(self) -> int:
+        """The polynomial's degree k."""
         return self.coefficients.shape[0] - 1
 
     def evaluate(self, t: ArrayLike, *, extrapolate: bool = False) -> tuple[NDArray, NDArray, NDArray]:
@@ -376,6 +489,33 @@ class PolynomialSegment:
 
         Times outside ``[t0, tf]`` (beyond :data:`TIME_TOLERANCE`) raise
         :class:`~rehabkit.errors.InvalidParameterError` unless ``extrapolate``.
+
+        Parameters
+        ----------
+        t : array_like
+            Times (s).
+        extrapolate : bool
+            Evaluate the polynomial outside its window too.
+
+        Returns
+        -------
+        q, qd, qdd : ndarray
+
+        Raises
+        ------
+        InvalidParameterError
+            A time is not finite, or outside the window without ``extrapolate``.
+
+        Examples
+        --------
+        >>> seg = cubic_segment(0.0, 1.0, 3.0, t0=1.0)
+        >>> seg.evaluate(4.0)
+        Traceback (most recent call last):
+        ...
+        rehabkit.errors.InvalidParameterError: time t = 4.0 s is outside the trajectory's interval [1.0, 3.0] s
+        (pass extrapolate=True)
+        >>> [float(v) for v in seg.evaluate(4.0, extrapolate=True)]
+        [0.0, -2.25, -3.0]
         """
         tt = _finite_array("time t", t)
         if not extrapolate:
@@ -386,7 +526,35 @@ class PolynomialSegment:
 def cubic_segment(
     q0: ArrayLike, qf: ArrayLike, tf: float, *, v0: ArrayLike = 0.0, vf: ArrayLike = 0.0, t0: float = 0.0
 ) -> PolynomialSegment:
-    """The cubic of eqs. (2.124)-(2.127), (2.147)-(2.150) from ``(q0, v0)`` at ``t0`` to ``(qf, vf)`` at ``tf``."""
+    """The cubic of eqs. (2.124)-(2.127), (2.147)-(2.150) from ``(q0, v0)`` at ``t0`` to ``(qf, vf)`` at ``tf``.
+
+    Parameters
+    ----------
+    q0, qf : array_like
+        Positions at ``t0`` and ``tf``.
+    tf : float
+        End time (s), after ``t0``.
+    v0, vf : array_like
+        Velocities at ``t0`` and ``tf``.
+    t0 : float
+        Start time (s).
+
+    Returns
+    -------
+    PolynomialSegment
+        Degree 3, on ``[t0, tf]``.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``tf <= t0``, or a value is not finite.
+
+    Examples
+    --------
+    >>> seg = cubic_segment(0.0, 1.0, 3.0, t0=1.0)
+    >>> seg.coefficients.tolist(), (seg.t0, seg.tf)
+    ([0.0, 0.0, 0.75, -0.25], (1.0, 3.0))
+    """
     t0 = _time("t0", t0)
     tf = _time("tf", tf)
     return PolynomialSegment(cubic_coefficients(q0, qf, tf - t0, v0=v0, vf=vf), t0, tf)
@@ -420,6 +588,16 @@ def cubic(
     Returns
     -------
     q, qd, qdd : ndarray, shape ``t.shape + broadcast(q0, qf, v0, vf).shape``
+
+    Raises
+    ------
+    InvalidParameterError
+        ``tf <= t0``, a value is not finite, or a time is outside ``[t0, tf]``.
+
+    Examples
+    --------
+    >>> [v.round(6).tolist() for v in cubic([0.0, 1.0, 2.0], 0.0, 1.0, 2.0)]
+    [[0.0, 0.5, 1.0], [0.0, 0.75, 0.0], [1.5, 0.0, -1.5]]
     """
     return cubic_segment(q0, qf, tf, v0=v0, vf=vf, t0=t0).evaluate(t)
 
@@ -435,7 +613,34 @@ def quintic_segment(
     alphaf: ArrayLike = 0.0,
     t0: float = 0.0,
 ) -> PolynomialSegment:
-    """The quintic of eqs. (2.124)-(2.129), (2.183)-(2.188) between ``t0`` and ``tf``."""
+    """The quintic of eqs. (2.124)-(2.129), (2.183)-(2.188) between ``t0`` and ``tf``.
+
+    Parameters
+    ----------
+    q0, qf : array_like
+        Positions at ``t0`` and ``tf``.
+    tf : float
+        End time (s), after ``t0``.
+    v0, vf, alpha0, alphaf : array_like
+        End velocities and accelerations.
+    t0 : float
+        Start time (s).
+
+    Returns
+    -------
+    PolynomialSegment
+        Degree 5, on ``[t0, tf]``.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``tf <= t0``, or a value is not finite.
+
+    Examples
+    --------
+    >>> quintic_segment(0.0, 1.0, 1.0).coefficients.tolist()
+    [0.0, 0.0, 0.0, 10.0, -15.0, 6.0]
+    """
     t0 = _time("t0", t0)
     tf = _time("tf", tf)
     coeffs = quintic_coefficients(q0, qf, tf - t0, v0=v0, vf=vf, alpha0=alpha0, alphaf=alphaf)
@@ -473,6 +678,16 @@ def quintic(
     Returns
     -------
     q, qd, qdd : ndarray, shape ``t.shape + value shape``
+
+    Raises
+    ------
+    InvalidParameterError
+        ``tf <= t0``, a value is not finite, or a time is outside ``[t0, tf]``.
+
+    Examples
+    --------
+    >>> [(v.round(6) + 0.0).tolist() for v in quintic([0.0, 0.5, 1.0], 0.0, 1.0, 1.0)]
+    [[0.0, 0.5, 1.0], [0.0, 1.875, 0.0], [0.0, 0.0, 0.0]]
     """
     return quintic_segment(q0, qf, tf, v0=v0, vf=vf, alpha0=alpha0, alphaf=alphaf, t0=t0).evaluate(t)
 
@@ -480,7 +695,33 @@ def quintic(
 def cubic_via_segments(
     q0: ArrayLike, qv: ArrayLike, qf: ArrayLike, tf1: float, tf2: float | None = None, *, t0: float = 0.0
 ) -> tuple[PolynomialSegment, PolynomialSegment]:
-    """The two segments of (2.151)-(2.152) on ``[t0, t0 + tf1]`` and ``[t0 + tf1, t0 + tf1 + tf2]``."""
+    """The two segments of (2.151)-(2.152) on ``[t0, t0 + tf1]`` and ``[t0 + tf1, t0 + tf1 + tf2]``.
+
+    Parameters
+    ----------
+    q0, qv, qf : array_like
+        Start, via and end positions.
+    tf1, tf2 : float
+        Segment durations (s); ``tf2`` defaults to ``tf1``.
+    t0 : float
+        Start time (s).
+
+    Returns
+    -------
+    (PolynomialSegment, PolynomialSegment)
+        The coefficients of :func:`cubic_via_coefficients` on their windows.
+
+    Raises
+    ------
+    InvalidParameterError
+        A duration is not a finite time > 0, or a value is not finite.
+
+    Examples
+    --------
+    >>> first, second = cubic_via_segments(0.0, 1.0, 0.5, 1.0, t0=2.0)
+    >>> (first.t0, first.tf), (second.t0, second.tf)
+    ((2.0, 3.0), (3.0, 4.0))
+    """
     t0 = _time("t0", t0)
     c1, c2 = cubic_via_coefficients(q0, qv, qf, tf1, tf2)
     t1 = t0 + float(tf1)
@@ -516,6 +757,16 @@ def cubic_via(
     q, qd, qdd : ndarray, shape ``t.shape + value shape``
         The via point (``t = t0 + tf1``) belongs to the second segment; both
         give the same q, qd and qdd there.
+
+    Raises
+    ------
+    InvalidParameterError
+        A duration is not a finite time > 0, a value is not finite, or a time is outside the two segments.
+
+    Examples
+    --------
+    >>> [v.round(6).tolist() for v in cubic_via([0.0, 1.0, 2.0], 0.0, 1.0, 0.5, 1.0)]
+    [[0.0, 1.0, 0.5], [0.0, 0.375, 0.0], [5.25, -4.5, 3.75]]
     """
     s1, s2 = cubic_via_segments(q0, qv, qf, tf1, tf2, t0=t0)
     tt = _finite_array("time t", t)
@@ -536,6 +787,29 @@ def rest_to_rest_profile(u: ArrayLike, kind: str = "quintic") -> tuple[NDArray, 
       consecutive gait via points (§4.3.5).
 
     ``u`` is clamped to [0, 1].
+
+    Parameters
+    ----------
+    u : array_like
+        Normalised time.
+    kind : {"quintic", "cubic"}
+
+    Returns
+    -------
+    s, ds, dds : ndarray
+        Shaped like ``u``.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``kind`` is not one of :data:`KINDS`.
+
+    Examples
+    --------
+    >>> [(v + 0.0).tolist() for v in rest_to_rest_profile([0.0, 0.5, 1.0])]
+    [[0.0, 0.5, 1.0], [0.0, 1.875, 0.0], [0.0, 0.0, 0.0]]
+    >>> [v.tolist() for v in rest_to_rest_profile([0.5], "cubic")]
+    [[0.5], [1.5], [0.0]]
     """
     if kind not in KINDS:
         raise InvalidParameterError(f"trajectory kind must be one of {KINDS}, got {kind!r}")
@@ -567,6 +841,18 @@ class PointToPoint:
         Strictly increasing times (s) at which the set-points are reached. Any
         monotonic parameter works (the gait generator uses % of the cycle).
     kind : {"quintic", "cubic"}
+
+    Raises
+    ------
+    InvalidParameterError
+        An unknown ``kind``, fewer than two set-points, not one time per set-point, times that do
+        not increase strictly, or a value that is not finite.
+
+    Examples
+    --------
+    >>> motion = PointToPoint(np.array([0.0, 1.0, 0.5]), np.array([0.0, 1.0, 3.0]))
+    >>> [(v.round(6) + 0.0).tolist() for v in motion.evaluate([0.5, 1.0, 2.0, 4.0])]
+    [[0.5, 1.0, 0.75, 0.5], [1.875, 0.0, -0.46875, 0.0], [0.0, 0.0, 0.0, 0.0]]
     """
 
     setpoints: NDArray
@@ -599,7 +885,33 @@ class PointToPoint:
     def from_durations(
         cls, setpoints: ArrayLike, durations: ArrayLike, *, kind: str = "quintic", t_start: float = 0.0
     ) -> PointToPoint:
-        """Set-points reached one after the other, ``durations[i]`` seconds from set-point i to i + 1."""
+        """Set-points reached one after the other, ``durations[i]`` seconds from set-point i to i + 1.
+
+        Parameters
+        ----------
+        setpoints : array_like, shape (n, ...)
+            The set-points.
+        durations : array_like, shape (n - 1,)
+            Seconds (> 0) from each set-point to the next.
+        kind : {"quintic", "cubic"}
+        t_start : float
+            When the first set-point is left (s).
+
+        Returns
+        -------
+        PointToPoint
+
+        Raises
+        ------
+        InvalidParameterError
+            A duration is not positive, or the set-points are not valid (see the class).
+
+        Examples
+        --------
+        >>> motion = PointToPoint.from_durations([[0.0, 0.0], [1.0, -1.0]], [2.0], kind="cubic", t_start=1.0)
+        >>> motion.times.tolist(), motion.evaluate(2.0)[0].tolist()
+        ([1.0, 3.0], [0.5, -0.5])
+        """
         d = _finite_array("durations", durations)
         if d.ndim != 1 or np.any(d <= 0.0):
             raise InvalidParameterError(f"durations must be a sequence of times > 0 s, got {durations!r}")
@@ -608,10 +920,12 @@ class PointToPoint:
 
     @property
     def start_time(self) -> float:
+        """When the first set-point is left (s)."""
         return float(self.times[0])
 
     @property
     def end_time(self) -> float:
+        """When the last set-point is reached (s)."""
         return float(self.times[-1])
 
     def evaluate(self, t: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
@@ -619,6 +933,20 @@ class PointToPoint:
 
         A set-point time belongs to the segment that starts there (the last one
         to the segment that ends there).
+
+        Parameters
+        ----------
+        t : array_like
+            Times (s); before the first and after the last the motion rests.
+
+        Returns
+        -------
+        q, qd, qdd : ndarray
+
+        Raises
+        ------
+        InvalidParameterError
+            A time is not finite.
         """
         tt = _finite_array("time t", t)
         times, q = self.times, self.setpoints
@@ -654,9 +982,31 @@ def point_to_point(
     velocities and accelerations; the motion rests at ``q_start`` before
     ``t_start`` and at ``q_end`` after ``t_start + duration``.
 
+    Parameters
+    ----------
+    t : array_like
+        Times (s).
+    q_start, q_end : array_like
+        The two set-points, broadcast together.
+    duration : float
+        Seconds (> 0) from one to the other.
+    kind : {"quintic", "cubic"}
+    t_start : float
+        When the motion starts (s).
+
     Returns
     -------
     q, qd, qdd : ndarray, shape ``t.shape + broadcast(q_start, q_end).shape``
+
+    Raises
+    ------
+    InvalidParameterError
+        ``duration`` is not a finite time > 0, or a value is not finite.
+
+    Examples
+    --------
+    >>> [(v.round(6) + 0.0).tolist() for v in point_to_point([0.0, 1.0, 2.0], 0.0, 0.3, 2.0)]
+    [[0.0, 0.15, 0.3], [0.0, 0.28125, 0.0], [0.0, 0.0, 0.0]]
     """
     T = _duration("point-to-point duration", duration)
     a, b = np.broadcast_arrays(_finite_array("q_start", q_start), _finite_array("q_end", q_end))

@@ -4,9 +4,9 @@ A repetition of a movement goes ``0 -> +A -> -B -> 0`` (or ``0 -> +A -> 0``
 when it has one direction) in equal rest-to-rest segments of the degree-10
 profile (:mod:`rehabkit.trajectories.bezier`); its period is ``60 / rate``
 seconds; ``pause`` seconds of rest follow each repetition. Two movements of
-the same operating mode run together with the same timing (thesis §11.3: the
-console takes the operating mode, the movement, the angles, the duration, the
-number of repetitions and their speed).
+the same operating mode run together with the same timing (ankle thesis §5.5:
+its console takes the operating mode, the movement, the angles, the duration,
+the number of repetitions and their speed).
 
 Angles are radians here; programme files (TOML) use degrees with ``_deg``
 keys. The requirement of the thesis is 20-30 repetitions per minute (Table 3.1).
@@ -46,17 +46,37 @@ __all__ = [
     "degrees_text",
 ]
 
-#: movement name -> (angle index, name of the + direction, name of the - direction)
 MOVEMENTS: dict[str, tuple[int, str, str]] = {
     "flexion-extension": (0, "flexion", "extension"),
     "abduction-adduction": (1, "adduction", "abduction"),
     "inversion-eversion": (2, "eversion", "inversion"),
 }
+"""Movement name -> (index of its angle in (psi_x, psi_y, psi_z), name of the + direction, of the - direction)."""
 
 
+def parse_mode(value: int | str) -> int:
+    """A device's operating mode number, 1 or 2, from 1, 2, "1", "2", "mode-1" or an ``IntEnum`` member.
 
-def parse_mode(value: Any) -> int:
-    """A device's operating mode number, 1 or 2, from 1, 2, "1", "2", "mode-1" or an ``IntEnum`` member."""
+    Parameters
+    ----------
+    value : int or str
+        The mode (an ``OperatingMode`` is an int).
+
+    Returns
+    -------
+    int
+        1 or 2.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``value`` is not mode 1 or 2.
+
+    Examples
+    --------
+    >>> parse_mode("mode-2"), parse_mode(1)
+    (2, 1)
+    """
     text = str(int(value)) if isinstance(value, int) and not isinstance(value, bool) else str(value)
     text = text.strip().lower().removeprefix("mode").strip("-_ ")
     if text not in ("1", "2"):
@@ -66,7 +86,28 @@ def parse_mode(value: Any) -> int:
 
 @dataclass(frozen=True)
 class Movement:
-    """One movement with its amplitudes (rad, >= 0) in the + and - directions."""
+    """One movement with its amplitudes (rad, >= 0) in the + and - directions.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`MOVEMENTS`.
+    positive : float
+        Amplitude in the + direction (flexion, adduction, eversion), rad.
+    negative : float
+        Amplitude in the - direction (extension, abduction, inversion), rad.
+
+    Raises
+    ------
+    InvalidParameterError
+        An unknown movement, an amplitude that is negative or not finite, or both zero.
+
+    Examples
+    --------
+    >>> mv = Movement("flexion-extension", math.radians(30.0), math.radians(20.0))
+    >>> mv.axis, [round(math.degrees(w), 6) for w in mv.waypoints()]
+    (0, [0.0, 30.0, -20.0, 0.0])
+    """
 
     name: str
     positive: float
@@ -85,9 +126,16 @@ class Movement:
 
     @property
     def axis(self) -> int:
+        """Index of the angle it moves in ``(psi_x, psi_y, psi_z)``."""
         return MOVEMENTS[self.name][0]
 
     def waypoints(self) -> list[float]:
+        """One repetition's angles: ``0, +positive, -negative, 0`` (rad), without a zero amplitude.
+
+        Returns
+        -------
+        list of float
+        """
         pts = [0.0]
         if self.positive > 0:
             pts.append(self.positive)
@@ -99,7 +147,21 @@ class Movement:
 
 @dataclass(frozen=True)
 class AngleReference:
-    """Platform angle references on a time grid: ``angles``, ``rates``, ``accels`` are (n, 3)."""
+    """Platform angle references on a time grid: ``angles``, ``rates``, ``accels`` are (n, 3).
+
+    Attributes
+    ----------
+    time : ndarray, shape (n,)
+        s, one row per control period.
+    angles, rates, accels : ndarray, shape (n, 3)
+        ``(psi_x, psi_y, psi_z)`` (rad), their rates (rad/s) and accelerations (rad/s^2).
+
+    Examples
+    --------
+    >>> mode, ref = named_profile("co-simulation")
+    >>> ref.time.shape, ref.angles.shape, round(float(np.degrees(ref.angles[1000, 0])), 4)
+    ((2500,), (2500, 3), 46.0)
+    """
 
     time: NDArray
     angles: NDArray
@@ -107,8 +169,8 @@ class AngleReference:
     accels: NDArray
 
 
-#: The longest session a programme may describe (s): two hours, 7.2 million 1-kHz samples.
 MAX_SESSION_S = 7200.0
+"""The longest session a programme may describe (s): two hours, 7.2 million 1-kHz samples."""
 
 
 def _reference_from_profiles(profiles: dict[int, PiecewiseProfile], duration: float, dt: float) -> AngleReference:
@@ -122,11 +184,54 @@ def _reference_from_profiles(profiles: dict[int, PiecewiseProfile], duration: fl
 
 @dataclass(frozen=True)
 class TherapyProgramme:
-    """A passive-mobilisation programme.
+    """A passive-mobilisation programme: movements, amplitudes, repetitions, rate, pauses.
 
     ``rate`` is in repetitions per minute, ``pause`` and ``start_delay`` in
     seconds; ``duration`` (s), when given, is the session length (it must hold
     every repetition; the robot rests at home for the remainder).
+
+    Parameters
+    ----------
+    mode : int
+        The operating mode, 1 or 2 (see :func:`parse_mode`).
+    movements : tuple of Movement
+        One or more movements, each at most once; they run together.
+    repetitions : int
+        1 to 10000.
+    rate : float
+        Repetitions per minute, in (0, 60].
+    pause : float
+        Rest after each repetition (s), in [0, 3600].
+    start_delay : float
+        Rest before the first repetition (s), in [0, 3600].
+    duration : float, optional
+        The session length (s); by default the repetitions and pauses plus 0.5 s.
+    name : str
+        A label.
+    allow_mode2_abduction : bool
+        Let abduction/adduction run in mode 2 (the mechanism refuses it otherwise, deviation D10).
+    extra : dict
+        Anything else the caller keeps with the programme.
+
+    Raises
+    ------
+    InvalidParameterError
+        A value out of its domain, no movement, or a movement listed twice.
+    LimitExceededError
+        Too many repetitions, a ``duration`` shorter than the repetitions need, or a session
+        longer than :data:`MAX_SESSION_S`.
+
+    Examples
+    --------
+    >>> mv = Movement("flexion-extension", math.radians(30.0), math.radians(20.0))
+    >>> programme = TherapyProgramme(mode=1, movements=(mv,), repetitions=3, rate=5.0)
+    >>> programme.period, programme.active_time, programme.total_duration
+    (12.0, 37.0, 37.5)
+    >>> TherapyProgramme(mode=1, movements=(mv,), repetitions=3, rate=5.0, duration=10.0)
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.LimitExceededError: duration 10 s is shorter than the 37 s the repetitions need
+    (3 x 12 s + pauses + start delay)
     """
 
     mode: int
@@ -182,14 +287,25 @@ class TherapyProgramme:
 
     @property
     def active_time(self) -> float:
+        """Seconds until the last repetition and its pause end: start delay + repetitions x (period + pause)."""
         return self.start_delay + self.repetitions * (self.period + self.pause)
 
     @property
     def total_duration(self) -> float:
+        """The session length (s): ``duration``, or the active time plus 0.5 s at rest."""
         return self.duration if self.duration is not None else self.active_time + 0.5
 
     def profiles(self) -> dict[int, PiecewiseProfile]:
-        """One piecewise rest-to-rest profile per moving axis."""
+        """One piecewise rest-to-rest profile per moving axis.
+
+        Each repetition of a movement is its :meth:`Movement.waypoints` in equal segments of the
+        period, eq. (6.30) of the ankle thesis.
+
+        Returns
+        -------
+        dict of int to PiecewiseProfile
+            Angle index -> its profile.
+        """
         out = {}
         for mv in self.movements:
             pts = mv.waypoints()
@@ -203,13 +319,60 @@ class TherapyProgramme:
         return out
 
     def reference(self, dt: float = 1e-3) -> AngleReference:
+        """The platform references sampled at ``dt`` over :attr:`total_duration`.
+
+        Parameters
+        ----------
+        dt : float
+            The sampling period (s), the control period of the loop that will run it.
+
+        Returns
+        -------
+        AngleReference
+            Angles that do not move are zero.
+
+        Examples
+        --------
+        >>> mv = Movement("flexion-extension", math.radians(30.0), math.radians(20.0))
+        >>> ref = TherapyProgramme(mode=1, movements=(mv,), repetitions=3, rate=5.0).reference()
+        >>> ref.angles.shape, round(float(np.degrees(ref.angles[:, 0].max())), 6)
+        ((37500, 3), 30.0)
+        """
         return _reference_from_profiles(self.profiles(), self.total_duration, dt)
 
     # -- I/O -------------------------------------------------------------
 
     @classmethod
     def from_mapping(cls, data: dict[str, Any], source: str = "programme") -> TherapyProgramme:
-        """Read the TOML layout documented in ``docs/therapy.md``."""
+        """Read the TOML layout documented in ``docs/therapy.md`` ("Programme files"), already parsed.
+
+        Parameters
+        ----------
+        data : dict
+            The document: ``mode``, ``repetitions``, ``rate_rep_per_min``, optional ``pause_s``,
+            ``start_delay_s``, ``duration_s``, ``name``, ``allow_mode2_abduction`` and a list of
+            ``movement`` tables with ``name``, ``positive_deg``, ``negative_deg``.
+        source : str
+            Where it came from, for messages (and the default name).
+
+        Returns
+        -------
+        TherapyProgramme
+
+        Raises
+        ------
+        InvalidParameterError
+            An unknown or missing key, a value of the wrong type, or an invalid programme.
+        LimitExceededError
+            See the class.
+
+        Examples
+        --------
+        >>> programme = TherapyProgramme.from_mapping({"mode": 1, "repetitions": 2, "rate_rep_per_min": 10,
+        ...     "movement": [{"name": "flexion-extension", "positive_deg": 20}]})
+        >>> programme.name, programme.period, round(math.degrees(programme.movements[0].positive), 6)
+        ('programme', 6.0, 20.0)
+        """
         known = {"name", "mode", "repetitions", "rate_rep_per_min", "pause_s", "start_delay_s", "duration_s",
                  "allow_mode2_abduction", "movement"}  # fmt: skip
         unknown = set(data) - known
@@ -248,6 +411,24 @@ class TherapyProgramme:
 
     @classmethod
     def from_toml(cls, path: str | Path) -> TherapyProgramme:
+        """Load and validate a programme file (the layout of :meth:`from_mapping`).
+
+        Parameters
+        ----------
+        path : str or Path
+
+        Returns
+        -------
+        TherapyProgramme
+            Named after the file unless it gives a ``name``.
+
+        Raises
+        ------
+        InvalidParameterError
+            The file cannot be read, is not valid TOML, or is not a valid programme.
+        LimitExceededError
+            See the class.
+        """
         p = Path(path)
         try:
             data = tomllib.loads(p.read_text(encoding="utf-8"))
@@ -262,6 +443,26 @@ class TherapyProgramme:
 
         Angles are written as the shortest decimal number of degrees that converts back to the same
         radians, so a programme given in whole degrees is saved in whole degrees.
+
+        Returns
+        -------
+        str
+
+        Examples
+        --------
+        >>> mv = Movement("flexion-extension", math.radians(30.0), math.radians(20.0))
+        >>> print(TherapyProgramme(mode=1, movements=(mv,), repetitions=3, rate=5.0).to_toml(), end="")
+        name = "programme"
+        mode = 1
+        repetitions = 3
+        rate_rep_per_min = 5.0
+        pause_s = 0.0
+        start_delay_s = 1.0
+        <BLANKLINE>
+        [[movement]]
+        name = "flexion-extension"
+        positive_deg = 30.0
+        negative_deg = 20.0
         """
         lines = [f"name = {_toml_string(self.name)}", f"mode = {int(self.mode)}", f"repetitions = {self.repetitions}",
                  f"rate_rep_per_min = {self.rate!r}", f"pause_s = {self.pause!r}",
@@ -276,12 +477,21 @@ class TherapyProgramme:
         return "\n".join(lines) + "\n"
 
 
-#: The example programmes shipped with rehabkit (``rehabkit/data/programmes/NAME.toml``).
 BUILTIN_PROGRAMMES = ("flexion-extension", "inversion-eversion", "flexion-and-abduction")
+"""The example programmes shipped with rehabkit (``rehabkit/data/programmes/NAME.toml``)."""
 
 
 def load_programme(spec: str | Path) -> TherapyProgramme:
     """An example programme by name (:data:`BUILTIN_PROGRAMMES`) or a programme TOML file.
+
+    Parameters
+    ----------
+    spec : str or Path
+        A name of :data:`BUILTIN_PROGRAMMES`, or the path of a ``.toml`` file.
+
+    Returns
+    -------
+    TherapyProgramme
 
     Raises
     ------
@@ -306,6 +516,15 @@ def load_programme(spec: str | Path) -> TherapyProgramme:
 def degrees_text(radians: float) -> str:
     """The shortest decimal number of degrees whose conversion to radians gives ``radians`` exactly.
 
+    Parameters
+    ----------
+    radians : float
+
+    Returns
+    -------
+    str
+        ``repr`` of that number of degrees.
+
     Examples
     --------
     >>> degrees_text(math.radians(30.0)), repr(math.degrees(math.radians(30.0)))
@@ -325,7 +544,7 @@ def _toml_string(text: str) -> str:
 
 
 def _co_simulation(s: float = 1.0) -> tuple[int, dict[int, PiecewiseProfile], float]:
-    """Spec §10.5 (thesis §6.5): psi_x 0 -> 46 -> -30 deg over [0, 1, 2] s; psi_y 0 -> 15 deg over [0, 2] s."""
+    """Ankle thesis §6.5 (Fig. 6.6): psi_x 0 -> 46 -> -30 deg over [0, 1, 2] s; psi_y 0 -> 15 deg over [0, 2] s."""
     d = math.radians
     flexion = PiecewiseProfile.through([0.0, d(46), d(-30)], [0.0, 1.0 * s, 2.0 * s])
     abduction = PiecewiseProfile.through([0.0, d(15)], [0.0, 2.0 * s])
@@ -333,19 +552,48 @@ def _co_simulation(s: float = 1.0) -> tuple[int, dict[int, PiecewiseProfile], fl
 
 
 def _flexion_test(s: float = 1.0) -> tuple[int, dict[int, PiecewiseProfile], float]:
-    """Spec §10.5 (thesis §6.6): psi_x 0 -> 30 deg on [1.25, 4.25] s, then back to 0 on [4.25, 7.25] s."""
+    """Ankle thesis §6.6: psi_x 0 -> 30 deg on [1.25, 4.25] s, then back to 0 on [4.25, 7.25] s."""
     times = [1.25, 1.25 + 3.0 * s, 1.25 + 6.0 * s]
     return 1, {0: PiecewiseProfile.through([0.0, math.radians(30), 0.0], times)}, times[-1] + 0.75
 
 
 PROFILES = {"co-simulation": _co_simulation, "flexion-test": _flexion_test}
+"""The ankle thesis's reference motions by name (see :func:`named_profile`)."""
 
 
 def named_profile(name: str, dt: float = 1e-3, time_scale: float = 1.0) -> tuple[int, AngleReference]:
     """One of the ankle thesis's reference motions, ``co-simulation`` or ``flexion-test``, and its mode (1).
 
-    ``time_scale`` > 1 plays the motion that many times slower (the same angles; rates divided by it,
-    accelerations by its square).
+    ``co-simulation`` is the profile of the thesis's co-simulation (§6.5, Fig. 6.6): psi_x 0 -> 46 ->
+    -30 deg over [0, 1, 2] s with psi_y 0 -> 15 deg over [0, 2] s. ``flexion-test`` is its physical
+    test (§6.6): psi_x 0 -> 30 deg on [1.25, 4.25] s and back on [4.25, 7.25] s. Both are degree-10
+    rest-to-rest segments (6.30).
+
+    Parameters
+    ----------
+    name : {"co-simulation", "flexion-test"}
+    dt : float
+        The sampling period (s).
+    time_scale : float
+        > 1 plays the motion that many times slower (the same angles; rates divided by it,
+        accelerations by its square); in [0.001, 1000].
+
+    Returns
+    -------
+    mode : int
+        The operating mode, 1 for both.
+    reference : AngleReference
+
+    Raises
+    ------
+    InvalidParameterError
+        An unknown name, or ``time_scale`` out of range.
+
+    Examples
+    --------
+    >>> mode, ref = named_profile("flexion-test", time_scale=2.0)
+    >>> mode, round(float(ref.time[-1]), 3), round(float(np.degrees(ref.angles[:, 0].max())), 6)
+    (1, 13.999, 30.0)
     """
     if not (math.isfinite(time_scale) and 1e-3 <= time_scale <= 1e3):
         raise InvalidParameterError(f"time_scale must be in [0.001, 1000], got {time_scale!r}")
