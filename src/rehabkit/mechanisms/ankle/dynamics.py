@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from rehabkit.core.rotations import angular_velocity_map, angular_velocity_map_dot, rotation_from_angles
 from rehabkit.core.screws import lie_acceleration_screw
-from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, check_mode, check_pose
+from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode, check_mode, check_pose
 from rehabkit.mechanisms.ankle.kinematics import ROTATION_ORDER
 from rehabkit.mechanisms.ankle.statics import MASSLESS, AnkleLoads, AnkleMassModel, JointForces, solve_joint_forces
 from rehabkit.mechanisms.ankle.velocity import inverse_acceleration, passive_joint_rates, screw_state
@@ -50,7 +50,7 @@ class LinkMotion:
 
 def link_motion(
     geometry: AnkleGeometry,
-    mode,
+    mode: OperatingMode | int,
     angles: ArrayLike,
     rates: ArrayLike,
     accels: ArrayLike,
@@ -105,7 +105,7 @@ def link_motion(
 
 def solve_inverse_dynamics(
     geometry: AnkleGeometry,
-    mode,
+    mode: OperatingMode | int,
     angles: ArrayLike,
     rates: ArrayLike,
     accels: ArrayLike,

@@ -119,7 +119,7 @@ def _eliminant_method(name: str) -> bool:
 
 def fk_polynomial(
     geometry: AnkleGeometry,
-    mode,
+    mode: OperatingMode | int,
     q: ArrayLike,
     variant: str = "thesis",
     printed_typo: bool = False,
@@ -151,7 +151,7 @@ def fk_polynomial(
     return FKPolynomial(coefficients=coefficients, roots=np.sort_complex(roots * ell))
 
 
-def angles_from_platform_points(points: ArrayLike, mode) -> NDArray:
+def angles_from_platform_points(points: ArrayLike, mode: OperatingMode | int) -> NDArray:
     """Platform angles ``(psi_x, psi_y, psi_z)`` (rad) from ``(..., 2, 3)`` points B1, B2.
 
     Spec ``ankle.md`` §2.6, with ``m = (B1 + B2)/2`` and ``n = B2 - B1`` (unit):
@@ -349,7 +349,9 @@ def _sign(value: float, zero: float) -> int:
     return 0 if abs(value) <= zero else (1 if value > 0 else -1)
 
 
-def assembly_branch(geometry: AnkleGeometry, mode, q: ArrayLike, points: ArrayLike) -> AssemblyBranch:
+def assembly_branch(
+    geometry: AnkleGeometry, mode: OperatingMode | int, q: ArrayLike, points: ArrayLike
+) -> AssemblyBranch:
     """The branch invariants of one configuration: leg signs and the aspect (sign of det A).
 
     Parameters
@@ -377,7 +379,7 @@ def assembly_branch(geometry: AnkleGeometry, mode, q: ArrayLike, points: ArrayLi
                           det_a=det)  # fmt: skip
 
 
-def home_aspects(geometry: AnkleGeometry, mode) -> tuple[int, ...]:
+def home_aspects(geometry: AnkleGeometry, mode: OperatingMode | int) -> tuple[int, ...]:
     """The signs of ``det A`` of the aspects that adjoin the home pose.
 
     ``(sign det A(home),)`` when home is not type-2 singular (mode 1); both
@@ -531,7 +533,7 @@ def _assemble(geometry, mode, qq, sols, resid, count) -> FKSolutions:
 
 def solve_forward_displacement(
     geometry: AnkleGeometry,
-    mode,
+    mode: OperatingMode | int,
     q: ArrayLike,
     variant: str = "x-first",
     refine_steps: int = 20,
@@ -585,7 +587,7 @@ def _snake_order(q: NDArray) -> NDArray:
 
 def solve_forward_displacement_batch(
     geometry: AnkleGeometry,
-    mode,
+    mode: OperatingMode | int,
     q: ArrayLike,
     variant: str = "x-first",
     refine_steps: int = 20,

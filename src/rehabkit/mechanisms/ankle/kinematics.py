@@ -34,6 +34,7 @@ from rehabkit.errors import ConvergenceError, InvalidParameterError, Unreachable
 from rehabkit.mechanisms.ankle.geometry import (
     ANGLE_NAMES,
     AnkleGeometry,
+    OperatingMode,
     check_mode,
     check_pose,
 )
@@ -111,7 +112,7 @@ def _check_reachable(radicand: NDArray, angles: NDArray) -> None:
 
 
 def solve_inverse_kinematics(
-    geometry: AnkleGeometry, mode, angles: ArrayLike, allow_beyond_range: bool = False
+    geometry: AnkleGeometry, mode: OperatingMode | int, angles: ArrayLike, allow_beyond_range: bool = False
 ) -> NDArray:
     """Slider positions ``q = (q1, q2)`` (m) for platform angles ``(..., 3)`` (rad), eqs. (4.48)-(4.52).
 
@@ -136,7 +137,11 @@ def _point_rates(geometry: AnkleGeometry, angles: NDArray, rates: NDArray) -> ND
 
 
 def inverse_velocity_by_derivative(
-    geometry: AnkleGeometry, mode, angles: ArrayLike, rates: ArrayLike, allow_beyond_range: bool = False
+    geometry: AnkleGeometry,
+    mode: OperatingMode | int,
+    angles: ArrayLike,
+    rates: ArrayLike,
+    allow_beyond_range: bool = False,
 ) -> NDArray:
     """Slider rates ``q'`` (m/s) by differentiating the closed-form IK, eqs. (4.54)-(4.58)."""
     m = check_mode(geometry, mode)
@@ -152,7 +157,7 @@ def inverse_velocity_by_derivative(
 
 def inverse_acceleration_by_derivative(
     geometry: AnkleGeometry,
-    mode,
+    mode: OperatingMode | int,
     angles: ArrayLike,
     rates: ArrayLike,
     accels: ArrayLike,
@@ -180,7 +185,7 @@ def inverse_acceleration_by_derivative(
     return acc[..., :, 2] + second / root + first**2 / root**3
 
 
-def actuation_jacobian(geometry: AnkleGeometry, mode, angles: ArrayLike) -> NDArray:
+def actuation_jacobian(geometry: AnkleGeometry, mode: OperatingMode | int, angles: ArrayLike) -> NDArray:
     """``(..., 2, 2)`` Jacobian ``dq/dpsi`` over the mode's two active angles (m/rad).
 
     Column k is ``q'`` for a unit rate of the k-th active angle. Its
@@ -213,7 +218,7 @@ class ForwardKinematicsResult:
 
 def solve_forward_kinematics(
     geometry: AnkleGeometry,
-    mode,
+    mode: OperatingMode | int,
     q: ArrayLike,
     seed: ArrayLike | None = None,
     tolerance: float = NEWTON_TOLERANCE,
@@ -249,7 +254,9 @@ def solve_forward_kinematics(
     return _polynomial_fallback(geometry, m, qq, psi)
 
 
-def slider_motion(geometry: AnkleGeometry, mode, angles: ArrayLike, rates: ArrayLike, accels: ArrayLike) -> NDArray:
+def slider_motion(
+    geometry: AnkleGeometry, mode: OperatingMode | int, angles: ArrayLike, rates: ArrayLike, accels: ArrayLike
+) -> NDArray:
     """``(n, 6)``: q1, q2, q1', q2', q1'', q2'' for angle samples ``(n, 3)`` (compiled derivative route).
 
     Raises the named :class:`UnreachablePoseError` of the first unreachable sample.

@@ -193,7 +193,11 @@ def platform_load_params(geometry: AnkleGeometry, masses: AnkleMassModel, passiv
 
 
 def carriage_loads(
-    geometry: AnkleGeometry, mode, angles: ArrayLike, masses: AnkleMassModel, passive_torque: bool = True
+    geometry: AnkleGeometry,
+    mode: OperatingMode | int,
+    angles: ArrayLike,
+    masses: AnkleMassModel,
+    passive_torque: bool = True,
 ) -> tuple[NDArray, float]:
     """The carriage loads xi (2,) (N) and det A (m^3) at platform ``angles``: the readable form of the plant's balance.
 

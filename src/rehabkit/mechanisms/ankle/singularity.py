@@ -58,7 +58,9 @@ def _det_a_scale(geometry: AnkleGeometry) -> float:
     return geometry.e13 * geometry.e23 * geometry.c
 
 
-def jacobian_determinants(geometry: AnkleGeometry, mode, angles: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
+def jacobian_determinants(
+    geometry: AnkleGeometry, mode: OperatingMode | int, angles: ArrayLike
+) -> tuple[NDArray, NDArray, NDArray]:
     """``(det A [m^3], det B, reachable)`` at platform angles ``(..., 3)`` (rad).
 
     Unreachable poses (a negative radicand) get ``det A = det B = nan`` and
@@ -177,7 +179,7 @@ def _crossings(det_a: NDArray, a1: NDArray, a2: NDArray) -> NDArray:
 
 def singularity_map(
     geometry: AnkleGeometry,
-    mode,
+    mode: OperatingMode | int,
     points: int | tuple[int, int] = 153,
     range_1: tuple[float, float] | None = None,
     range_2: tuple[float, float] | None = None,
@@ -268,7 +270,7 @@ def det_a_zero_curve(
     return np.array(out)
 
 
-def uncontrolled_motion(geometry: AnkleGeometry, mode, angles: ArrayLike) -> tuple[NDArray, float]:
+def uncontrolled_motion(geometry: AnkleGeometry, mode: OperatingMode | int, angles: ArrayLike) -> tuple[NDArray, float]:
     """The platform motion that the locked actuators resist least.
 
     Returns ``(direction, stiffness)``: the unit vector of active-angle rates

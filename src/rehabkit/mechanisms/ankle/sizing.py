@@ -72,7 +72,7 @@ class SizingReport:
 
 def size_actuators(
     geometry: AnkleGeometry,
-    mode,
+    mode: OperatingMode | int,
     reference: AngleReference,
     actuator: ScrewActuator | None = None,
     screw: LeadScrew = ACME_8MM,

@@ -286,7 +286,7 @@ def _rod_inertia_world(u: NDArray, transverse: float) -> NDArray:
 
 def solve_joint_forces(
     geometry: AnkleGeometry,
-    mode,
+    mode: OperatingMode | int,
     angles: ArrayLike,
     masses: AnkleMassModel = MASSLESS,
     loads: AnkleLoads | None = None,

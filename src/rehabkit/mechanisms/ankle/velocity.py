@@ -57,7 +57,7 @@ def _line(axis: NDArray, point: NDArray) -> NDArray:
     return np.concatenate([axis, -np.cross(axis, point)], axis=-1)
 
 
-def second_rr_axis(points: ArrayLike, mode) -> NDArray:
+def second_rr_axis(points: ArrayLike, mode: OperatingMode | int) -> NDArray:
     """Second axis of the RR joint: ``(B2 - B1)/e12`` (mode 1) or ``(B1 + B2)/|B1 + B2|`` (mode 2)."""
     pts = np.asarray(points, dtype=float)
     if OperatingMode.parse(mode) is OperatingMode.MODE_1:
@@ -81,7 +81,9 @@ class ScrewState:
     mode_screw: NDArray
 
 
-def screw_state(geometry: AnkleGeometry, mode, angles: ArrayLike, allow_beyond_range: bool = False) -> ScrewState:
+def screw_state(
+    geometry: AnkleGeometry, mode: OperatingMode | int, angles: ArrayLike, allow_beyond_range: bool = False
+) -> ScrewState:
     """Joint screws of both legs and of the RR chain at platform angles ``angles`` (rad), §4.2.2."""
     m = check_mode(geometry, mode)
     a = check_pose(geometry, m, angles, allow_beyond_range)
@@ -137,7 +139,11 @@ def _twist(geometry: AnkleGeometry, mode: OperatingMode, angles: NDArray, rates:
 
 
 def inverse_velocity(
-    geometry: AnkleGeometry, mode, angles: ArrayLike, rates: ArrayLike, allow_beyond_range: bool = False
+    geometry: AnkleGeometry,
+    mode: OperatingMode | int,
+    angles: ArrayLike,
+    rates: ArrayLike,
+    allow_beyond_range: bool = False,
 ) -> NDArray:
     """Slider rates ``q'`` (m/s) from angle rates (rad/s): ``Q' = B^-1 A V_O``, eq. (4.53).
 
@@ -151,7 +157,9 @@ def inverse_velocity(
     return av[..., :2] / np.stack([b[..., 0, 0], b[..., 1, 1]], axis=-1)
 
 
-def forward_velocity(geometry: AnkleGeometry, mode, angles: ArrayLike, q_rates: ArrayLike) -> tuple[NDArray, NDArray]:
+def forward_velocity(
+    geometry: AnkleGeometry, mode: OperatingMode | int, angles: ArrayLike, q_rates: ArrayLike
+) -> tuple[NDArray, NDArray]:
     """Platform twist and angle rates from slider rates: ``V_O = A^-1 B Q'`` (forward velocity).
 
     Returns ``(twist (..., 6), angle_rates (..., 3))``.
@@ -228,7 +236,7 @@ def _acceleration_state(geometry, m, angles, rates, accels):
 
 def inverse_acceleration(
     geometry: AnkleGeometry,
-    mode,
+    mode: OperatingMode | int,
     angles: ArrayLike,
     rates: ArrayLike,
     accels: ArrayLike,
@@ -248,7 +256,7 @@ def inverse_acceleration(
 
 
 def forward_acceleration(
-    geometry: AnkleGeometry, mode, angles: ArrayLike, rates: ArrayLike, q_accels: ArrayLike
+    geometry: AnkleGeometry, mode: OperatingMode | int, angles: ArrayLike, rates: ArrayLike, q_accels: ArrayLike
 ) -> NDArray:
     """Platform angular acceleration from slider accelerations: ``A_O = A^-1 (B Q'' + C_a)``.
 
