@@ -1,6 +1,6 @@
 """Geometry, operating modes and range of motion of the 2-PUS+RR ankle robot.
 
-Frames and points follow §4.1-4.2 of the ankle thesis (spec ``ankle.md`` §1):
+Frames and points follow §4.1-4.2 of the ankle thesis (Figs. 4.1, 4.5):
 O is the centre of the RR joint on top of the central post, Y points up along
 the post, Z along the guides, X laterally. The platform points are
 ``B1, B2`` (``B3 = O``); the carriages carry the universal-joint centres
@@ -35,9 +35,11 @@ __all__ = [
     "LOCK_TOLERANCE",
 ]
 
-#: Relative tolerance for "equal" lengths (e13 = e23 in mode 2). The thesis
-#: prints the prototype's lengths to 8 decimals of a millimetre.
 LENGTH_RTOL = 1e-9
+"""Relative tolerance for "equal" lengths (e13 = e23 in mode 2).
+
+The thesis prints the prototype's lengths to 8 decimals of a millimetre.
+"""
 
 
 class OperatingMode(enum.IntEnum):
@@ -47,6 +49,13 @@ class OperatingMode(enum.IntEnum):
     abduction/adduction ``psi_y``; closure ``Y2 = Y1``; ``R = R_y R_x``.
     Mode 2: second axis along ``B1 + B2``: inversion/eversion ``psi_z`` and
     abduction/adduction ``psi_y``; closure ``Y2 = -Y1``; ``R = R_y R_z``.
+
+    The functions of the package take a mode as ``OperatingMode | int`` (1 or 2) and parse it.
+
+    Examples
+    --------
+    >>> OperatingMode.MODE_1.active_axes, OperatingMode.MODE_2.locked_axis, OperatingMode.MODE_2.sigma
+    ((0, 1), 0, -1.0)
     """
 
     MODE_1 = 1
@@ -69,7 +78,30 @@ class OperatingMode(enum.IntEnum):
 
     @classmethod
     def parse(cls, value: Any) -> OperatingMode:
-        """Accept 1, 2, "1", "2", "mode-1" or an :class:`OperatingMode`."""
+        """Accept 1, 2, "1", "2", "mode-1" or an :class:`OperatingMode`.
+
+        Parameters
+        ----------
+        value : OperatingMode, int or str
+
+        Returns
+        -------
+        OperatingMode
+
+        Raises
+        ------
+        InvalidParameterError
+            ``value`` is not mode 1 or 2.
+
+        Examples
+        --------
+        >>> OperatingMode.parse("mode-2")
+        <OperatingMode.MODE_2: 2>
+        >>> OperatingMode.parse(3)
+        Traceback (most recent call last):
+        ...
+        rehabkit.errors.InvalidParameterError: operating mode must be 1 or 2, got 3
+        """
         if isinstance(value, OperatingMode):
             return value
         text = str(value).strip().lower().removeprefix("mode").strip("-_ ")
@@ -80,17 +112,36 @@ class OperatingMode(enum.IntEnum):
 
 
 ANGLE_NAMES = ("psi_x", "psi_y", "psi_z")
+"""The names of the platform angles, in the order of every angle vector."""
 
 
 @dataclass(frozen=True)
 class RangeOfMotion:
     """Allowed platform angles, one limit per anatomical direction (radians, all >= 0).
 
-    Signs (thesis §5.4, spec §9.1): flexion is +psi_x and extension -psi_x;
-    adduction +psi_y and abduction -psi_y; eversion +psi_z and inversion -psi_z.
+    Signs (the movements of thesis §2.2 on the robot's axes, §5.4): flexion is +psi_x and
+    extension -psi_x; adduction +psi_y and abduction -psi_y; eversion +psi_z and inversion -psi_z.
     The default is the design range of the thesis's singularity study (§4.5):
     psi_x in [-29.8, 45.8] deg, psi_y in [-36, 36] deg, psi_z in [-22, 22] deg,
-    which covers the largest values of Table 2.1 in every direction.
+    which covers the largest values of Table 2.1 in every direction (deviation D12).
+
+    Parameters
+    ----------
+    flexion, extension, adduction, abduction, eversion, inversion : float
+        The largest angle in each direction (rad), in [0, 90) deg.
+
+    Raises
+    ------
+    InvalidParameterError
+        A limit is not finite or outside [0, 90) deg.
+
+    Examples
+    --------
+    >>> rom = RangeOfMotion()
+    >>> np.degrees(rom.lower).round(6).tolist(), np.degrees(rom.upper).round(6).tolist()
+    ([-29.8, -36.0, -22.0], [45.8, 36.0, 22.0])
+    >>> rom.contains(np.radians([[30.0, 0.0, 0.0], [50.0, 0.0, 0.0]])).tolist()
+    [True, False]
     """
 
     flexion: float = math.radians(45.8)
@@ -110,13 +161,44 @@ class RangeOfMotion:
 
     @classmethod
     def table_2_1(cls) -> RangeOfMotion:
-        """The largest anatomical values of Table 2.1 (Chen, Siegler & Schneck 1988)."""
+        """The largest anatomical values of Table 2.1 (Chen, Siegler & Schneck 1988), deviation D12.
+
+        Returns
+        -------
+        RangeOfMotion
+            Flexion 45.8, extension 29.8, adduction 36, abduction 25.9, eversion 17, inversion 22 deg.
+
+        Examples
+        --------
+        >>> np.degrees(RangeOfMotion.table_2_1().lower).round(6).tolist()
+        [-29.8, -25.9, -22.0]
+        """
         deg = math.radians
         return cls(deg(45.8), deg(29.8), deg(36.0), deg(25.9), deg(17.0), deg(22.0))
 
     @classmethod
     def from_degrees(cls, **limits_deg: float) -> RangeOfMotion:
-        """Build from limits in degrees, e.g. ``from_degrees(flexion=40)``."""
+        """Build from limits in degrees, e.g. ``from_degrees(flexion=40)``; the others keep their defaults.
+
+        Parameters
+        ----------
+        **limits_deg : float
+            Field names and their limits in degrees.
+
+        Returns
+        -------
+        RangeOfMotion
+
+        Raises
+        ------
+        InvalidParameterError
+            A limit outside [0, 90) deg.
+
+        Examples
+        --------
+        >>> round(math.degrees(RangeOfMotion.from_degrees(flexion=40).flexion), 6)
+        40.0
+        """
         return cls(**{k: math.radians(v) for k, v in limits_deg.items()})
 
     @property
@@ -130,7 +212,17 @@ class RangeOfMotion:
         return np.array([self.flexion, self.adduction, self.eversion])
 
     def contains(self, angles: ArrayLike) -> NDArray:
-        """True where every angle of ``angles`` (..., 3) is within the range."""
+        """True where every angle of ``angles`` (..., 3) is within the range (to 1e-12 rad).
+
+        Parameters
+        ----------
+        angles : array_like, shape (..., 3)
+            ``(psi_x, psi_y, psi_z)`` (rad).
+
+        Returns
+        -------
+        ndarray of bool, shape (...)
+        """
         a = np.asarray(angles, dtype=float)
         return np.all((a >= self.lower - 1e-12) & (a <= self.upper + 1e-12), axis=-1)
 
@@ -235,6 +327,7 @@ class AnkleGeometry:
 
     @property
     def rod_lengths(self) -> NDArray:
+        """``(d1, d2)`` (m)."""
         return np.array([self.d1, self.d2])
 
     @property
@@ -253,7 +346,23 @@ class AnkleGeometry:
         return math.isclose(self.e13, self.e23, rel_tol=LENGTH_RTOL)
 
     def guide_points(self, q: ArrayLike) -> NDArray:
-        """``(..., 2, 3)`` universal-joint centres A1, A2 for slider positions ``q`` (..., 2), eq. (4.3)."""
+        """``(..., 2, 3)`` universal-joint centres A1, A2 for slider positions ``q`` (..., 2), eq. (4.3).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., 2)
+            Slider positions (m).
+
+        Returns
+        -------
+        ndarray, shape (..., 2, 3)
+            ``A1 = (-b, -c, q1)``, ``A2 = (b, -c, q2)``.
+
+        Examples
+        --------
+        >>> (load_ankle("prototype").guide_points([-0.01, 0.02]) * 1e3).round(6).tolist()
+        [[-115.37158, -100.450085, -10.0], [115.37158, -100.450085, 20.0]]
+        """
         qq = np.asarray(q, dtype=float)
         out = np.empty(qq.shape[:-1] + (2, 3))
         out[..., 0, 0], out[..., 1, 0] = -self.b, self.b
@@ -262,12 +371,42 @@ class AnkleGeometry:
         return out
 
     def kinematic_params(self, mode: OperatingMode | int) -> KinematicParams:
-        """The geometry as the compiled kernels take it, for operating ``mode``."""
+        """The geometry as the compiled kernels take it, for operating ``mode``.
+
+        Parameters
+        ----------
+        mode : OperatingMode or int
+
+        Returns
+        -------
+        KinematicParams
+
+        Raises
+        ------
+        InvalidParameterError
+            ``mode`` is not 1 or 2.
+        """
         m = OperatingMode.parse(mode)
         k1, k2 = m.active_axes
         return KinematicParams(self.home_points, self.guide_x, self.c, self.rod_lengths, k1, k2, int(m))
 
     def with_range_of_motion(self, rom: RangeOfMotion) -> AnkleGeometry:
+        """The same lengths with another range of motion.
+
+        Parameters
+        ----------
+        rom : RangeOfMotion
+
+        Returns
+        -------
+        AnkleGeometry
+
+        Examples
+        --------
+        >>> g = load_ankle("prototype").with_range_of_motion(RangeOfMotion.table_2_1())
+        >>> g.name, round(math.degrees(g.range_of_motion.abduction), 6)
+        ('prototype', 25.9)
+        """
         return replace(self, range_of_motion=rom)
 
     # -- I/O ----------------------------------------------------------------
@@ -278,6 +417,29 @@ class AnkleGeometry:
 
         Lengths live in ``[lengths]`` with a unit suffix, ``_mm`` or ``_m``; an
         optional ``[range_of_motion]`` table gives ``flexion_deg``, ... .
+
+        Parameters
+        ----------
+        data : dict
+            The parsed document.
+        source : str
+            Where it came from, for messages (and the default name).
+
+        Returns
+        -------
+        AnkleGeometry
+
+        Raises
+        ------
+        InvalidParameterError
+            A missing, duplicated or unknown key, a value that is not a number, or an invalid geometry.
+
+        Examples
+        --------
+        >>> g = AnkleGeometry.from_mapping({"name": "table", "lengths": {"b_mm": 85, "c_mm": 135, "d1_mm": 207.5,
+        ...     "d2_mm": 207.5, "e12_mm": 100, "e13_mm": 100, "e23_mm": 100}, "range_of_motion": {"flexion_deg": 40}})
+        >>> g.name, g.b, round(math.degrees(g.range_of_motion.flexion), 6)
+        ('table', 0.085, 40.0)
         """
         lengths = data.get("lengths")
         if not isinstance(lengths, dict):
@@ -307,7 +469,21 @@ class AnkleGeometry:
 
     @classmethod
     def from_toml(cls, path: str | Path) -> AnkleGeometry:
-        """Load and validate a geometry TOML file."""
+        """Load and validate a geometry TOML file (the layout of :meth:`from_mapping`).
+
+        Parameters
+        ----------
+        path : str or Path
+
+        Returns
+        -------
+        AnkleGeometry
+
+        Raises
+        ------
+        InvalidParameterError
+            The file cannot be read, is not valid TOML, or is not a valid geometry.
+        """
         p = Path(path)
         try:
             text = p.read_text(encoding="utf-8")
@@ -320,7 +496,24 @@ class AnkleGeometry:
         return cls.from_mapping(data, source=str(p))
 
     def to_toml(self) -> str:
-        """The geometry as a TOML document that :meth:`from_toml` reads back."""
+        """The geometry as a TOML document that :meth:`from_toml` reads back (lengths in mm, limits in degrees).
+
+        The values are ``repr`` of the converted floats, so reading the document back gives the same
+        lengths and limits to rounding (the mm and degree conversions can move the last bit).
+
+        Returns
+        -------
+        str
+
+        Examples
+        --------
+        >>> g = load_ankle("table-4.1")
+        >>> print(g.to_toml().splitlines()[3])
+        b_mm = 85.0
+        >>> back = AnkleGeometry.from_mapping(tomllib.loads(g.to_toml()))
+        >>> back.name, abs(back.d1 - g.d1) < 1e-15
+        ('table-4.1', True)
+        """
         lines = [f'name = "{self.name}"', "", "[lengths]"]
         for key in ("b", "c", "d1", "d2", "e12", "e13", "e23"):
             lines.append(f"{key}_mm = {getattr(self, key) * 1e3!r}")
@@ -335,6 +528,27 @@ class KinematicParams(NamedTuple):
 
     ``k1, k2`` are the indices in ``(psi_x, psi_y, psi_z)`` of the mode's two angles and ``mode`` is 1 or 2
     (the second RR axis).
+
+    Attributes
+    ----------
+    home_points : ndarray, shape (2, 3)
+        B1, B2 at home (m).
+    guide_x : ndarray, shape (2,)
+        X of the guides (m).
+    c : float
+        Depth of the guides below O (m).
+    rod_lengths : ndarray, shape (2,)
+        d1, d2 (m).
+    k1, k2 : int
+        The mode's two angles.
+    mode : int
+        1 or 2.
+
+    Examples
+    --------
+    >>> k = load_ankle("prototype").kinematic_params(2)
+    >>> k.k1, k.k2, k.mode
+    (1, 2, 2)
     """
 
     home_points: NDArray  # (2, 3) B1, B2 at home (m)
@@ -351,12 +565,38 @@ def _builtin(name: str) -> AnkleGeometry:
     return AnkleGeometry.from_mapping(tomllib.loads(text), source=name)
 
 
-#: The thesis's two parameter sets, by name.
 BUILTIN_GEOMETRIES: dict[str, AnkleGeometry] = {n: _builtin(n) for n in ("table-4.1", "prototype")}
+"""The thesis's two parameter sets by name: ``"table-4.1"`` (the worked examples) and ``"prototype"`` (as built)."""
 
 
 def load_ankle(spec: str | Path | AnkleGeometry) -> AnkleGeometry:
-    """A built-in geometry by name (``table-4.1``, ``prototype``) or one loaded from a TOML file."""
+    """A built-in geometry by name (``table-4.1``, ``prototype``) or one loaded from a TOML file.
+
+    Parameters
+    ----------
+    spec : str, Path or AnkleGeometry
+        A name of :data:`BUILTIN_GEOMETRIES` (case-insensitive), a ``.toml`` path, or a geometry
+        (returned as it is).
+
+    Returns
+    -------
+    AnkleGeometry
+
+    Raises
+    ------
+    InvalidParameterError
+        Neither a known name nor a readable, valid geometry file.
+
+    Examples
+    --------
+    >>> g = load_ankle("prototype")
+    >>> (g.home_points * 1e3).round(6).tolist()
+    [[-59.090977, 0.0, 162.579836], [59.090977, 0.0, 162.579836]]
+    >>> load_ankle("nope")
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.InvalidParameterError: geometry must be one of ['prototype', 'table-4.1'] or a TOML file, got 'nope'
+    """
     if isinstance(spec, AnkleGeometry):
         return spec
     key = str(spec).strip().lower()
@@ -374,6 +614,30 @@ def check_mode(geometry: AnkleGeometry, mode: Any) -> OperatingMode:
 
     Mode 2 rotates the platform about ``B1 + B2``, which must be the Z axis at
     home; with ``e13 != e23`` it is not, and the closure ``Y2 = -Y1`` fails.
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+    mode : OperatingMode, int or str
+        See :meth:`OperatingMode.parse`.
+
+    Returns
+    -------
+    OperatingMode
+
+    Raises
+    ------
+    InvalidParameterError
+        ``mode`` is not 1 or 2, or mode 2 on a platform with e13 != e23.
+
+    Examples
+    --------
+    >>> check_mode(load_ankle("prototype"), "2")
+    <OperatingMode.MODE_2: 2>
+    >>> check_mode(AnkleGeometry(0.085, 0.135, 0.2075, 0.2075, 0.1, 0.1, 0.11), 2)
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.InvalidParameterError: mode 2 needs a symmetric platform, e13 = e23; got e13=0.1 m, e23=0.11 m
     """
     m = OperatingMode.parse(mode)
     if m is OperatingMode.MODE_2 and not geometry.is_symmetric:
@@ -383,11 +647,38 @@ def check_mode(geometry: AnkleGeometry, mode: Any) -> OperatingMode:
     return m
 
 
-def check_locked_pose(mode: OperatingMode, angles: ArrayLike) -> NDArray:
+def check_locked_pose(mode: OperatingMode | int, angles: ArrayLike) -> NDArray:
     """Check angles ``(..., 3)`` for mode 2 with psi_y locked, the robot as built (thesis §5.4).
 
     The locking piece blocks the RR joint's first axis (Y), so only psi_z
     (inversion/eversion) moves: psi_y must be 0, and there is no psi_y lock in mode 1.
+
+    Parameters
+    ----------
+    mode : OperatingMode or int
+        Must be 2.
+    angles : array_like, shape (..., 3)
+        ``(psi_x, psi_y, psi_z)`` (rad).
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        ``angles`` as floats.
+
+    Raises
+    ------
+    InvalidParameterError
+        Mode 1, angles that do not end in 3, or ``|psi_y|`` above :data:`LOCK_TOLERANCE`.
+
+    Examples
+    --------
+    >>> check_locked_pose(2, [0.0, 0.0, 0.2]).tolist()
+    [0.0, 0.0, 0.2]
+    >>> check_locked_pose(2, [0.0, 0.1, 0.2])
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.InvalidParameterError: psi_y is locked in mode 2 (the built robot, thesis §5.4): it must stay 0,
+    got |psi_y| up to 5.73 deg (abduction/adduction cannot run in mode 2)
     """
     if OperatingMode.parse(mode) is not OperatingMode.MODE_2:
         raise InvalidParameterError("the psi_y lock belongs to mode 2 (the built robot's inversion/eversion mode)")
@@ -403,8 +694,8 @@ def check_locked_pose(mode: OperatingMode, angles: ArrayLike) -> NDArray:
     return a
 
 
-#: |psi_y| (rad) still counted as locked: rounding of a reference that should be exactly 0.
 LOCK_TOLERANCE = 1e-9
+"""|psi_y| (rad) still counted as locked: rounding of a reference that should be exactly 0."""
 
 
 def check_pose(
@@ -414,6 +705,40 @@ def check_pose(
 
     The angle a mode does not move must be zero; angles must be finite; and,
     unless ``allow_beyond_range``, within the geometry's range of motion.
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+    mode : OperatingMode
+        A parsed mode (:func:`check_mode`).
+    angles : array_like, shape (..., 3)
+        ``(psi_x, psi_y, psi_z)`` (rad).
+    allow_beyond_range : bool
+        Skip the range-of-motion check.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+
+    Raises
+    ------
+    InvalidParameterError
+        Angles that do not end in 3, a non-finite angle, or a non-zero angle the mode does not move.
+    LimitExceededError
+        An angle beyond the range of motion (unless ``allow_beyond_range``).
+
+    Examples
+    --------
+    >>> g = load_ankle("prototype")
+    >>> check_pose(g, OperatingMode.MODE_1, np.radians([50.0, 0.0, 0.0]))
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.LimitExceededError: psi_x = 50 deg is beyond the range of motion (limit 45.8 deg); allow it
+    explicitly (--allow-beyond-range)
+    >>> check_pose(g, OperatingMode.MODE_1, np.radians([30.0, 10.0, 5.0]))
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.InvalidParameterError: mode 1 does not move psi_z; it must be 0, got 5 deg
     """
     a = np.asarray(angles, dtype=float)
     if a.shape[-1:] != (3,):
