@@ -1,6 +1,6 @@
 """Forward displacement of the ankle robot by Sylvester dialytic elimination.
 
-This is the thesis's own method (§4.2.1, eqs. 4.4-4.33; spec ``ankle.md`` §2):
+This is the ankle thesis's own method (§4.2.1, eqs. 4.4-4.33):
 
 1. The rod equations minus the platform-distance equations are linear in
    ``Z1`` and ``Z2`` (4.9)-(4.12); substituting them, multiplied through by
@@ -33,7 +33,13 @@ Which real solution is the robot's (the working assembly mode) is decided by
 (:func:`assembly_branch`: the sign of each rod's cosine to its guide and the
 sign of det A), the aspects adjoining home (:func:`home_aspects`), the range of
 motion and, for mode 2 as built, the psi_y lock. In mode 2 without the lock two
-poses of the working branch share almost every q, and the decision says so.
+poses of the working branch share almost every q, and the decision says so
+(``docs/ankle-kinematics.md``, "Which solution is the working one").
+
+A solution counts as real when the imaginary parts of its coordinates are below
+``REAL_TOLERANCE`` (1e-7) times the mean rod length; Newton refinement stops when every closure
+residual is below ``REFINE_TOLERANCE`` (1e-12) times its square. Both are defined, with their
+reasons, in the compiled kernels.
 """
 
 from __future__ import annotations
@@ -92,7 +98,22 @@ def _check_q(q: ArrayLike) -> NDArray:
 
 @dataclass(frozen=True)
 class FKPolynomial:
-    """The eliminant (4.28) for one input: ``coefficients[k]`` multiplies ``Y1**k`` (Y1 in metres)."""
+    """The eliminant (4.28) for one input: ``coefficients[k]`` multiplies ``Y1**k`` (Y1 in metres).
+
+    Attributes
+    ----------
+    coefficients : ndarray, shape (9,)
+        Ascending powers of Y1, defined up to a constant factor.
+    roots : ndarray of complex, shape (8,)
+        Its roots (m), sorted.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> p = fk_polynomial(load_ankle("table-4.1"), 1, [-67.0407e-3, -67.0407e-3])
+    >>> p.coefficients.shape, p.roots.shape
+    ((9,), (8,))
+    """
 
     coefficients: NDArray
     roots: NDArray
@@ -134,6 +155,42 @@ def fk_polynomial(
     same polynomial by reducing (4.22) modulo (4.23)
     (:func:`rehabkit.core._polynomial_kernels.resultant_with_quadratic_into`). The
     polynomial is defined up to a constant factor.
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+    mode : OperatingMode or int
+        Mode 2 uses the signs of (4.29)-(4.33).
+    q : array_like, shape (2,)
+        Slider positions (m). With ``variant="thesis"``, ``|q_i|`` below 1e-7 of the mean rod
+        length is moved to that offset (deviation D8).
+    variant : {"thesis", "x-first"}
+        Which pair of coordinates the linear closure equations are solved for.
+    printed_typo : bool
+        Use the printed ``P9 P14`` term of (4.26) (deviation D1).
+    eliminant : {"dialytic", "reduced"}
+        How the degree-8 polynomial is computed.
+
+    Returns
+    -------
+    FKPolynomial
+
+    Raises
+    ------
+    InvalidParameterError
+        An invalid mode, ``q`` that is not two finite numbers, or an unknown variant or eliminant.
+
+    Examples
+    --------
+    Table 4.1, q1 = q2 = -67.0407 mm: the home root Y1 = 0 is there, and the printed typo of (4.26)
+    loses it (D1):
+
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> t, q = load_ankle("table-4.1"), [-67.0407e-3, -67.0407e-3]
+    >>> round(float(np.min(np.abs(fk_polynomial(t, 1, q).roots))) * 1e3, 4)  # mm
+    0.0
+    >>> round(float(np.min(np.abs(fk_polynomial(t, 1, q, printed_typo=True).roots))) * 1e3, 4)
+    0.9894
     """
     m = check_mode(geometry, mode)
     qq = _check_q(q).reshape(2)
@@ -154,11 +211,39 @@ def fk_polynomial(
 def angles_from_platform_points(points: ArrayLike, mode: OperatingMode | int) -> NDArray:
     """Platform angles ``(psi_x, psi_y, psi_z)`` (rad) from ``(..., 2, 3)`` points B1, B2.
 
-    Spec ``ankle.md`` §2.6, with ``m = (B1 + B2)/2`` and ``n = B2 - B1`` (unit):
+    The thesis prints the angles of each solution (Tables 4.3, 4.5) but not how it extracts them;
+    with ``m = (B1 + B2)/2`` and ``n = B2 - B1`` (unit):
     mode 1 (``R = R_y R_x``): ``psi_y = atan2(-n_z, n_x)``,
     ``psi_x = atan2(-m_y, m_x sin psi_y + m_z cos psi_y)``;
     mode 2 (``R = R_y R_z``): ``psi_y = atan2(m_x, m_z)``,
-    ``psi_z = atan2(n_y, n_x cos psi_y - n_z sin psi_y)``.
+    ``psi_z = atan2(n_y, n_x cos psi_y - n_z sin psi_y)``. This reproduces Tables 4.3 and 4.5 up to
+    the 360 deg wrap (``docs/deviations.md``, notes of the ankle).
+
+    Parameters
+    ----------
+    points : array_like, shape (..., 2, 3)
+        B1, B2 (m) of a pose of ``mode``.
+    mode : OperatingMode or int
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        The mode's locked angle is zero.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``mode`` is not 1 or 2.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.mechanisms.ankle.kinematics import platform_points
+    >>> g = load_ankle("prototype")
+    >>> np.degrees(angles_from_platform_points(platform_points(g, np.radians([20.0, 10.0, 0.0])), 1)).round(9).tolist()
+    [20.0, 10.0, 0.0]
+    >>> np.degrees(angles_from_platform_points(platform_points(g, np.radians([0.0, 10.0, -5.0])), 2)).round(9).tolist()
+    [0.0, 10.0, -5.0]
     """
     pts = np.asarray(points, dtype=float)
     mid = 0.5 * (pts[..., 0, :] + pts[..., 1, :])
@@ -176,29 +261,32 @@ def angles_from_platform_points(points: ArrayLike, mode: OperatingMode | int) ->
     return out
 
 
-#: A solution lies on the type-2 singular surface when |det A| is below this
-#: fraction of ``e13 e23 c`` (the scale of :mod:`.singularity`). The mode-2
-#: home of the symmetric design is singular analytically and evaluates to
-#: 1e-17 of the scale; in mode 2 of the prototype the fraction grows by 4e-3
-#: per degree away from the singular curve, so this band is 4e-9 rad wide.
 DET_A_ZERO_TOLERANCE = 1e-9
+"""A solution lies on the type-2 singular surface when |det A| is below this fraction of ``e13 e23 c``.
 
-#: Two working candidates whose angles differ by less than this (rad, in every
-#: angle) are one pose: the two branches meet on the type-2 singular curve, and
-#: the elimination leaves a double root there split by about 1e-8 rad. 1e-5 rad
-#: (2 arc seconds) is a sixth of the rotation one encoder count (1/150 mm) gives
-#: at the prototype's stiffest lever (0.11 m/rad). The same margin is allowed
-#: at the edges of the range of motion.
+That is the scale of :mod:`.singularity`. The mode-2 home of the symmetric design is singular
+analytically and evaluates to 1e-17 of the scale; in mode 2 of the prototype the fraction grows by
+4e-3 per degree away from the singular curve, so this band is 4e-9 rad wide.
+"""
+
 SAME_POSE_TOLERANCE = 1e-5
+"""Two working candidates whose angles differ by less than this (rad, in every angle) are one pose.
 
-#: With psi_y locked (mode 2 as built), a candidate keeps the lock when
-#: |psi_y| is below this (rad): 100 times the forward solver's error at the
-#: singular home (1e-8 rad). The pose across the singular curve from a locked
-#: pose differs from it along the uncontrolled direction psi_y' : psi_z' =
-#: a c : K (spec §6.3); if it passed the lock too it would lie within
-#: sqrt(1 + (K / a c)^2) x 1e-6 rad of the locked pose (3.4e-6 rad for the
-#: prototype, 1.9e-6 for Table 4.1), below SAME_POSE_TOLERANCE: the same pose.
+The two branches meet on the type-2 singular curve, and the elimination leaves a double root there
+split by about 1e-8 rad. 1e-5 rad (2 arc seconds) is a sixth of the rotation one encoder count
+(1/150 mm) gives at the prototype's stiffest lever (0.11 m/rad). The same margin is allowed at the
+edges of the range of motion.
+"""
+
 LOCKED_PSI_Y_TOLERANCE = 1e-6
+"""With psi_y locked (mode 2 as built), a candidate keeps the lock when |psi_y| is below this (rad).
+
+That is 100 times the forward solver's error at the singular home (1e-8 rad). The pose across the
+singular curve from a locked pose differs from it along the uncontrolled direction psi_y' : psi_z' =
+a c : K (deviation D10, :func:`~rehabkit.mechanisms.ankle.singularity.uncontrolled_motion`); if it
+passed the lock too it would lie within sqrt(1 + (K / a c)^2) x 1e-6 rad of the locked pose
+(3.4e-6 rad for the prototype, 1.9e-6 for Table 4.1), below SAME_POSE_TOLERANCE: the same pose.
+"""
 
 
 @dataclass(frozen=True)
@@ -219,6 +307,15 @@ class AssemblyBranch:
         0 when ``|det A| <= DET_A_ZERO_TOLERANCE e13 e23 c``.
     det_a : float
         ``det A`` (m^3).
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.mechanisms.ankle import solve_inverse_kinematics
+    >>> g = load_ankle("prototype")
+    >>> branch = assembly_branch(g, 1, solve_inverse_kinematics(g, 1, [0.0, 0.0, 0.0]), g.home_points)
+    >>> branch.leg_signs, branch.det_a_sign, round(branch.det_a * 1e9, 2)  # det A in mm^3
+    ((1, 1), 1, 1487831.64)
     """
 
     leg_signs: tuple[int, int]
@@ -228,7 +325,31 @@ class AssemblyBranch:
 
 @dataclass(frozen=True)
 class AssemblyMode:
-    """One real solution of the forward displacement problem (SI)."""
+    """One real solution of the forward displacement problem (SI).
+
+    Attributes
+    ----------
+    points : ndarray, shape (2, 3)
+        B1, B2 (m).
+    angles : ndarray, shape (3,)
+        ``(psi_x, psi_y, psi_z)`` (rad), :func:`angles_from_platform_points`.
+    residual : float
+        Largest closure residual (m^2).
+    branch : AssemblyBranch or None
+        Its invariants (None if built without a geometry).
+
+    Examples
+    --------
+    The four real solutions of Table 4.3 (Table 4.1 geometry, q1 = q2 = -67.0407 mm, mode 1); only
+    home is on the working sheet:
+
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> solutions = solve_forward_displacement(load_ankle("table-4.1"), 1, [-67.0407e-3, -67.0407e-3])
+    >>> [(np.degrees(a.angles).round(4) + 0.0).tolist() for a in solutions.assembly_modes]
+    [[141.6803, -180.0, 0.0], [-127.1822, 0.0, 0.0], [0.0, 0.0, 0.0], [-14.4981, -180.0, 0.0]]
+    >>> [a.is_working_mode for a in solutions.assembly_modes]
+    [False, False, True, False]
+    """
 
     points: NDArray  # (2, 3): B1, B2
     angles: NDArray  # (3,): psi_x, psi_y, psi_z
@@ -268,6 +389,19 @@ class WorkingDecision:
         ``"range of motion"`` (only one candidate within the geometry's range),
         ``"psi_y lock"`` (only one keeps psi_y = 0), ``"reference"`` (nearest
         the given previous pose), ``"ambiguous"`` or ``"none"`` (no candidate).
+
+    Examples
+    --------
+    The pair of the defect report in ``docs/ankle-kinematics.md``: mode 2 of the prototype, psi_y
+    free, two poses for the same q, mirror images across the singular curve:
+
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> solutions = solve_forward_displacement(load_ankle("prototype"), 2, [-32.50401e-3, 17.61777e-3])
+    >>> decision = solutions.working_decision()
+    >>> decision.working, decision.ambiguous, decision.reason
+    (None, True, 'ambiguous')
+    >>> [np.degrees(c.angles).round(2).tolist() for c in decision.candidates]
+    [[0.0, -13.55, -3.37], [0.0, -11.83, 2.31]]
     """
 
     working: AssemblyMode | None
@@ -285,6 +419,28 @@ class FKSolutions:
     vanishes). ``assembly_modes`` lists the real ones. ``geometry`` is the
     robot they were solved for (its range of motion and home aspect enter
     :func:`decide_working_mode`).
+
+    Attributes
+    ----------
+    q : ndarray, shape (2,)
+        The input (m).
+    mode : OperatingMode
+    solutions : ndarray of complex, shape (n, 5)
+        ``X1, X2, Y1, Z1, Z2`` (m).
+    residuals : ndarray, shape (n,)
+        Largest closure residual of each (m^2).
+    assembly_modes : tuple of AssemblyMode
+        The real solutions.
+    geometry : AnkleGeometry or None
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> solutions = solve_forward_displacement(load_ankle("table-4.1"), 1, [-67.0407e-3, -67.0407e-3])
+    >>> solutions.solutions.shape, len(solutions.assembly_modes)
+    ((8, 5), 4)
+    >>> (np.degrees(solutions.working_mode().angles).round(4) + 0.0).tolist()  # home, q rounded to 0.1 um
+    [0.0, 0.0, 0.0]
     """
 
     q: NDArray
@@ -315,7 +471,19 @@ class FKSolutions:
         return decide_working_mode(self, reference, lock_psi_y=lock_psi_y).working
 
     def working_decision(self, reference: ArrayLike | None = None, *, lock_psi_y: bool = False) -> WorkingDecision:
-        """The full :class:`WorkingDecision` (candidates, ambiguity, reason); see :func:`decide_working_mode`."""
+        """The full :class:`WorkingDecision` (candidates, ambiguity, reason); see :func:`decide_working_mode`.
+
+        Parameters
+        ----------
+        reference : array_like, optional
+            A previous pose ``(psi_x, psi_y, psi_z)`` (rad).
+        lock_psi_y : bool
+            Mode 2 as built, psi_y locked (thesis §5.4).
+
+        Returns
+        -------
+        WorkingDecision
+        """
         return decide_working_mode(self, reference, lock_psi_y=lock_psi_y)
 
 
@@ -369,6 +537,19 @@ def assembly_branch(
     AssemblyBranch
         ``sign(Z_i - q_i)`` per leg (type-1 invariant) and the sign of
         ``det A`` of (4.44) (type-2 invariant).
+
+    Raises
+    ------
+    InvalidParameterError
+        ``mode`` is not 1 or 2.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.mechanisms.ankle import solve_inverse_kinematics
+    >>> g = load_ankle("prototype")
+    >>> assembly_branch(g, 1, solve_inverse_kinematics(g, 1, [0.0, 0.0, 0.0]), g.home_points).leg_signs
+    (1, 1)
     """
     m = OperatingMode.parse(mode)
     qq = np.asarray(q, dtype=float).reshape(2)
@@ -386,6 +567,27 @@ def home_aspects(geometry: AnkleGeometry, mode: OperatingMode | int) -> tuple[in
     ``(-1, 1)`` when it is (mode 2 of a symmetric design, det A = 0 at home,
     deviation D10): the singular curve passes through home, and the robot
     leaves home into either side without crossing it.
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+    mode : OperatingMode or int
+
+    Returns
+    -------
+    tuple of int
+
+    Raises
+    ------
+    InvalidParameterError
+        An invalid mode, or mode 2 on a platform with e13 != e23.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> g = load_ankle("prototype")
+    >>> home_aspects(g, 1), home_aspects(g, 2)
+    ((1,), (-1, 1))
     """
     m = check_mode(geometry, mode)
     home = geometry.home_points
@@ -467,7 +669,7 @@ def decide_working_mode(
     In mode 2 without the lock the last case is the rule, not the exception:
     the actuation map folds along the singular curve, so each q has one pose
     on either side of it (mirror images along the uncontrolled direction
-    ``psi_y' : psi_z' = a c : K``, spec §6.3) and both lie in the range of
+    ``psi_y' : psi_z' = a c : K``, deviation D10) and both lie in the range of
     motion except near its corners (docs ``ankle-kinematics.md``).
 
     Parameters
@@ -487,6 +689,23 @@ def decide_working_mode(
     ------
     InvalidParameterError
         ``lock_psi_y`` in mode 1.
+
+    Examples
+    --------
+    Mode 2 as built: with psi_y locked the positions decide the pose, and a previous pose decides
+    between the two mirror poses of the unlocked robot:
+
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.mechanisms.ankle import solve_inverse_kinematics
+    >>> g = load_ankle("prototype")
+    >>> locked = solve_forward_displacement(g, 2, solve_inverse_kinematics(g, 2, np.radians([0.0, 0.0, 10.0])))
+    >>> decision = decide_working_mode(locked, lock_psi_y=True)
+    >>> decision.reason, (np.degrees(decision.working.angles).round(6) + 0.0).tolist()
+    ('psi_y lock', [0.0, 0.0, 10.0])
+    >>> free = solve_forward_displacement(g, 2, [-32.50401e-3, 17.61777e-3])
+    >>> decision = decide_working_mode(free, reference=np.radians([0.0, -13.0, -3.0]))
+    >>> decision.reason, np.degrees(decision.working.angles).round(2).tolist()
+    ('reference', [0.0, -13.55, -3.37])
     """
     mode = solutions.mode
     if lock_psi_y and mode is not OperatingMode.MODE_2:
@@ -549,6 +768,37 @@ def solve_forward_displacement(
     polish each solution (at most; they stop at REFINE_TOLERANCE).
     ``eliminant`` is ``"dialytic"`` (det M2 of (4.27), the thesis's) or
     ``"reduced"`` (the same polynomial, see :func:`fk_polynomial`).
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+    mode : OperatingMode or int
+    q : array_like, shape (2,)
+        Slider positions (m).
+    variant : {"x-first", "thesis"}
+    refine_steps : int
+        Most Newton steps per solution.
+    printed_typo : bool
+        Eliminate with the printed ``P9 P14`` term of (4.26) (deviation D1).
+    eliminant : {"dialytic", "reduced"}
+
+    Returns
+    -------
+    FKSolutions
+
+    Raises
+    ------
+    InvalidParameterError
+        An invalid mode, ``q`` that is not two finite numbers, or an unknown variant or eliminant.
+
+    Examples
+    --------
+    Table 4.2/4.3: four real solutions of eight, for q1 = q2 = -67.0407 mm on the Table 4.1 geometry:
+
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> solutions = solve_forward_displacement(load_ankle("table-4.1"), 1, [-67.0407e-3, -67.0407e-3])
+    >>> sorted(round(float(a.points[0, 1]) * 1e3, 4) + 0.0 for a in solutions.assembly_modes)  # Y1 (mm)
+    [-53.6978, 0.0, 21.6808, 68.9978]
     """
     m = check_mode(geometry, mode)
     qq = _check_q(q).reshape(2)
@@ -607,6 +857,40 @@ def solve_forward_displacement_batch(
     test holds them together) and come in the input order. The eliminant is
     computed by the reduction of (4.22) modulo (4.23) unless
     ``eliminant="dialytic"``; it is the same polynomial as det M2.
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+    mode : OperatingMode or int
+    q : array_like, shape (n, 2)
+        Slider positions (m).
+    variant : {"x-first", "thesis"}
+    refine_steps : int
+        Most Newton steps per solution.
+    continuation : bool
+        Start each input's root finder from a neighbour's roots.
+    eliminant : {"reduced", "dialytic"}
+
+    Returns
+    -------
+    solutions : ndarray of complex, shape (n, 8, 5)
+    residuals : ndarray, shape (n, 8)
+    counts : ndarray of int, shape (n,)
+
+    Raises
+    ------
+    InvalidParameterError
+        An invalid mode, ``q`` that is not pairs of finite numbers, or an unknown variant or eliminant.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.mechanisms.ankle import solve_inverse_kinematics
+    >>> g = load_ankle("prototype")
+    >>> q = solve_inverse_kinematics(g, 1, np.radians([[0.0, 0.0, 0.0], [20.0, 10.0, 0.0]]))
+    >>> solutions, residuals, counts = solve_forward_displacement_batch(g, 1, q)
+    >>> solutions.shape, counts.tolist(), bool(residuals.max() < 1e-12)
+    ((2, 8, 5), [8, 8], True)
     """
     m = check_mode(geometry, mode)
     qq = np.ascontiguousarray(_check_q(q).reshape(-1, 2))
