@@ -1,4 +1,4 @@
-"""Singularities of the ankle robot (thesis §4.5; spec ``ankle.md`` §6).
+"""Singularities of the ankle robot (thesis §4.5; the re-computation in ``docs/ankle-kinematics.md``).
 
 Merlet's classification applied to ``A V_O = B Q'`` (4.44):
 
@@ -44,14 +44,15 @@ __all__ = [
     "uncontrolled_motion",
 ]
 
-#: A leg is type-1 singular when |u_iz| (cosine of the rod's angle to its
-#: guide) is below this: within 2.9 deg of perpendicular, where the actuator
-#: force needed for a given platform load grows 20-fold over its axial value.
 TYPE1_TOLERANCE = 0.05
+"""A leg is type-1 singular when |u_iz| (cosine of the rod's angle to its guide) is below this.
 
-#: Type-2 singular when |det A| / (e13 e23 c) is below this: 1 % of the
-#: largest magnitude det A can take for the geometry.
+That is within 2.9 deg of perpendicular, where the actuator force needed for a given platform load
+grows 20-fold over its axial value.
+"""
+
 TYPE2_TOLERANCE = 1e-2
+"""Type-2 singular when |det A| / (e13 e23 c) is below this: 1 % of the largest magnitude det A can take."""
 
 
 def _det_a_scale(geometry: AnkleGeometry) -> float:
@@ -63,8 +64,39 @@ def jacobian_determinants(
 ) -> tuple[NDArray, NDArray, NDArray]:
     """``(det A [m^3], det B, reachable)`` at platform angles ``(..., 3)`` (rad).
 
+    ``A`` and ``B`` are the matrices of the input-output equation (4.44) of the ankle thesis.
     Unreachable poses (a negative radicand) get ``det A = det B = nan`` and
     ``reachable = False``; callers must use the mask.
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+    mode : OperatingMode or int
+    angles : array_like, shape (..., 3)
+        ``(psi_x, psi_y, psi_z)`` (rad); not checked against the range of motion.
+
+    Returns
+    -------
+    det_a : ndarray, shape (...)
+        m^3.
+    det_b : ndarray, shape (...)
+        ``u_1z u_2z``, dimensionless.
+    reachable : ndarray of bool, shape (...)
+
+    Raises
+    ------
+    InvalidParameterError
+        An invalid mode, or mode 2 on a platform with e13 != e23.
+
+    Examples
+    --------
+    The prototype's home (the values of ``docs/ankle-kinematics.md``) and an unreachable corner:
+
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> g = load_ankle("prototype")
+    >>> det_a, det_b, reachable = jacobian_determinants(g, 1, [[0.0, 0.0, 0.0], np.radians([-29.8, 36.0, 0.0])])
+    >>> (det_a * 1e9).round(2).tolist(), det_b.round(6).tolist(), reachable.tolist()  # det A in mm^3
+    ([1487831.64, nan], [0.687583, nan], [True, False])
     """
     m = check_mode(geometry, mode)
     a = np.asarray(angles, dtype=float)
@@ -86,7 +118,37 @@ class SingularityMap:
     """``det A`` and ``det B`` over a grid of the mode's two active angles.
 
     Arrays are indexed ``[i2, i1]`` (rows: second angle, columns: first),
-    angles in radians, ``det_a`` in m^3, ``nan`` where unreachable.
+    angles in radians, ``det_a`` in m^3, ``nan`` where unreachable. :func:`singularity_map` builds it.
+
+    Attributes
+    ----------
+    geometry : AnkleGeometry
+    mode : OperatingMode
+    axis_names : tuple of str
+        The names of the two angles, e.g. ``("psi_y", "psi_z")``.
+    angles_1, angles_2 : ndarray
+        The grid of each angle (rad).
+    det_a : ndarray, shape (n2, n1)
+        m^3.
+    det_b : ndarray, shape (n2, n1)
+    reachable : ndarray of bool, shape (n2, n1)
+    leg_cosines : ndarray, shape (n2, n1, 2)
+        ``u_1z, u_2z``, each rod's cosine to its guide.
+    type1_tolerance, type2_tolerance : float
+        See :data:`TYPE1_TOLERANCE`, :data:`TYPE2_TOLERANCE`.
+    det_a_crossings : ndarray, shape (k, 2)
+        Points (rad) where det A changes sign between grid neighbours, or is zero on a node.
+
+    Examples
+    --------
+    Mode 2 of the prototype on a coarse grid: the type-2 points lie along psi_z = 0 (deviation D10):
+
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> smap = singularity_map(load_ankle("prototype"), 2, points=21)
+    >>> smap.axis_names, smap.det_a.shape, int(smap.type2.sum()), int(smap.type1.sum())
+    (('psi_y', 'psi_z'), (21, 21), 43, 0)
+    >>> sorted(set(np.degrees(smap.angles_2[np.nonzero(smap.type2)[0]]).round(1).tolist()))
+    [-2.2, 0.0, 2.2]
     """
 
     geometry: AnkleGeometry
@@ -104,6 +166,7 @@ class SingularityMap:
 
     @property
     def normalized_det_a(self) -> NDArray:
+        """``det A / (e13 e23 c)``, dimensionless, at most 1 in magnitude."""
         return self.det_a / _det_a_scale(self.geometry)
 
     @property
@@ -114,11 +177,13 @@ class SingularityMap:
 
     @property
     def type2(self) -> NDArray:
+        """Grid points where ``|det A| / (e13 e23 c)`` is below the type-2 tolerance."""
         with np.errstate(invalid="ignore"):
             return self.reachable & (np.abs(self.normalized_det_a) < self.type2_tolerance)
 
     @property
     def type3(self) -> NDArray:
+        """Grid points that are type-1 and type-2 singular at once."""
         return self.type1 & self.type2
 
     def _extreme(self, values: NDArray, pick) -> tuple[float, float, float]:
@@ -127,7 +192,22 @@ class SingularityMap:
         return float(v[idx]), float(self.angles_1[idx[1]]), float(self.angles_2[idx[0]])
 
     def summary(self) -> dict:
-        """Grid statistics in human units (mm^3, degrees), with unit-suffixed keys."""
+        """Grid statistics in human units (mm^3, degrees), with unit-suffixed keys.
+
+        Returns
+        -------
+        dict
+            The grid, the reachable fraction, the smallest and largest ``|det A|`` and ``|det B|``
+            with where they are, the counts of type-1/2/3 points and of det A sign changes, the
+            first 50 crossings and the tolerances (the JSON of ``rehabkit ankle singularity``).
+
+        Examples
+        --------
+        >>> from rehabkit.mechanisms.ankle import load_ankle
+        >>> s = singularity_map(load_ankle("prototype"), 1, points=21).summary()
+        >>> s["type2_points"], round(s["min_abs_det_A_mm3"]), [round(a, 6) for a in s["min_abs_det_A_at_deg"]]
+        (0, 1145892, [-29.8, 0.0])
+        """
         n1, n2 = self.axis_names
         out: dict = {
             "geometry": self.geometry.name,
@@ -191,7 +271,35 @@ def singularity_map(
     The default ranges are the geometry's range of motion for the mode's two
     angles: for the default range, psi_x in [-29.8, 45.8] x psi_y in [-36, 36]
     deg (mode 1) and psi_y in [-36, 36] x psi_z in [-22, 22] deg (mode 2), as in
-    the thesis. ``points`` is the grid size per axis (153 in spec §6.3).
+    the thesis. ``points`` is the grid size per axis (153 in the re-computation of
+    ``docs/ankle-kinematics.md``; the figures of the thesis are lost).
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+    mode : OperatingMode or int
+    points : int or (int, int)
+        Grid points per axis, 2 to 2000 (at most 4 million in all).
+    range_1, range_2 : (float, float), optional
+        The ranges (rad) of the mode's first and second angles.
+    type1_tolerance, type2_tolerance : float
+        In (0, 1).
+
+    Returns
+    -------
+    SingularityMap
+
+    Raises
+    ------
+    InvalidParameterError
+        An invalid mode, grid or tolerance.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> smap = singularity_map(load_ankle("prototype"), 1, points=21)
+    >>> round(smap.summary()["reachable_fraction"], 4), int(smap.type2.sum())
+    (0.9138, 0)
     """
     m = check_mode(geometry, mode)
     n1, n2 = (points, points) if isinstance(points, int) else points
@@ -245,7 +353,37 @@ def det_a_zero_curve(
     """For each psi_y, the psi_z nearest 0 where det A vanishes in mode 2 (rad).
 
     The zero is bracketed on a scan of ``psi_z_window`` and refined with
-    Brent's method. Returns ``nan`` for a psi_y with no sign change in the window.
+    Brent's method (deviation D10).
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+        A symmetric platform (mode 2).
+    psi_y : array_like
+        Abduction/adduction angles (rad).
+    psi_z_window : (float, float)
+        The window of psi_z (rad) to scan.
+    scan_points : int
+        Scan points in the window.
+
+    Returns
+    -------
+    ndarray, shape (len(psi_y),)
+        psi_z (rad), ``nan`` for a psi_y with no sign change in the window.
+
+    Raises
+    ------
+    InvalidParameterError
+        The platform has e13 != e23.
+
+    Examples
+    --------
+    The singular curve of the prototype's mode 2 (``docs/ankle-kinematics.md``):
+
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> curve = det_a_zero_curve(load_ankle("prototype"), np.radians([-36.0, -10.0, 0.0, 10.0, 36.0]))
+    >>> (np.degrees(curve).round(4) + 0.0).tolist()
+    [0.6332, -0.4464, 0.0, 0.4464, -0.6332]
     """
     m = check_mode(geometry, OperatingMode.MODE_2)
     zs = np.linspace(psi_z_window[0], psi_z_window[1], scan_points)
@@ -273,12 +411,38 @@ def det_a_zero_curve(
 def uncontrolled_motion(geometry: AnkleGeometry, mode: OperatingMode | int, angles: ArrayLike) -> tuple[NDArray, float]:
     """The platform motion that the locked actuators resist least.
 
-    Returns ``(direction, stiffness)``: the unit vector of active-angle rates
-    (the mode's two angles) along the smallest singular value of
-    ``dq/dpsi``, and that singular value (m/rad). At a type-2 singularity the
-    value is zero and the direction moves the platform with both actuators
-    locked: at the mode-2 home, ``psi_y' : psi_z' = a c : K`` with
-    ``a = e12/2``, ``K = (b - a) h + (h - q) a`` (spec §6.3).
+    At a type-2 singularity the stiffness is zero and the direction moves the platform with both
+    actuators locked: at the mode-2 home, ``psi_y' : psi_z' = a c : K`` with ``a = e12/2``,
+    ``K = (b - a) h + (h - q) a`` (deviation D10).
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+    mode : OperatingMode or int
+    angles : array_like, shape (3,)
+        One pose (rad).
+
+    Returns
+    -------
+    direction : ndarray, shape (2,)
+        The unit vector of active-angle rates (the mode's two angles) along the smallest singular
+        value of ``dq/dpsi``, first component >= 0.
+    stiffness : float
+        That singular value (m/rad).
+
+    Raises
+    ------
+    InvalidParameterError, UnreachablePoseError
+        As :func:`~rehabkit.mechanisms.ankle.kinematics.actuation_jacobian`.
+
+    Examples
+    --------
+    At the mode-2 home of the prototype, ``a c / K = 0.3084``:
+
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> direction, stiffness = uncontrolled_motion(load_ankle("prototype"), 2, [0.0, 0.0, 0.0])
+    >>> direction.round(6).tolist(), round(float(direction[0] / direction[1]), 4), stiffness < 1e-12
+    ([0.294745, 0.955576], 0.3084, True)
     """
     jac = actuation_jacobian(geometry, mode, angles)
     _, s, vt = np.linalg.svd(jac)
