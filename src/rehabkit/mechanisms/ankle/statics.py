@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -35,6 +35,9 @@ from rehabkit.errors import InvalidParameterError, SingularConfigurationError
 from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode, check_locked_pose, check_mode, check_pose
 from rehabkit.mechanisms.ankle.kinematics import ROTATION_ORDER, platform_points, solve_inverse_kinematics
 from rehabkit.mechanisms.ankle.velocity import second_rr_axis
+
+if TYPE_CHECKING:  # dynamics imports this module
+    from rehabkit.mechanisms.ankle.dynamics import LinkMotion
 
 __all__ = [
     "GRAVITY",
@@ -49,22 +52,36 @@ __all__ = [
     "solve_joint_forces",
 ]
 
-#: g = [0, -9.81, 0] m/s^2 (thesis §4.6: Y is up along the post).
 GRAVITY = np.array([0.0, -9.81, 0.0])
+"""g = [0, -9.81, 0] m/s^2 (thesis §4.6: Y is up along the post)."""
 
-#: F_P, the weight of an average leg (Plagenhoef et al. 1983), along -Y through O.
 LEG_LOAD = np.array([0.0, -157.0, 0.0])
+"""F_P, the weight of an average leg (Plagenhoef et al. 1983), along -Y through O (N), thesis §4.6."""
 
-#: M_P(psi_x) of eq. (4.79)/(6.31), psi_x in degrees, N m: 4th-order fit of
-#: Andrade et al. 2016, highest power first.
 PASSIVE_TORQUE_COEFFICIENTS = (4.2614e-6, -6.4331e-4, 0.0212, -0.4632, 4.9973)
+"""M_P(psi_x) of eq. (4.79)/(6.31), psi_x in degrees, N m: 4th-order fit of Andrade et al. 2016, highest power first."""
 
 
 def passive_ankle_torque(psi_x: ArrayLike) -> NDArray:
     """Passive ankle flexion/extension torque M_P (N m) at ``psi_x`` (rad), eq. (6.31).
 
-    The polynomial takes degrees (spec I22: only degrees give the 30-65 N m
-    scale and the 315 N / 70 N forces the thesis reports).
+    The polynomial takes degrees (the thesis does not give the unit of psi_x; only degrees give the
+    30-65 N m scale of Fig. 4.11 and the 315 N / 70 N forces the thesis reports).
+
+    Parameters
+    ----------
+    psi_x : array_like
+        Flexion (+) / extension (-) angle (rad).
+
+    Returns
+    -------
+    ndarray
+        M_P (N m), positive about +X.
+
+    Examples
+    --------
+    >>> passive_ankle_torque(np.radians([-30.0, 0.0, 46.0])).round(3).tolist()
+    [58.794, 4.997, -14.988]
     """
     return np.polyval(PASSIVE_TORQUE_COEFFICIENTS, np.degrees(np.asarray(psi_x, dtype=float)))
 
@@ -73,9 +90,29 @@ def passive_ankle_torque(psi_x: ArrayLike) -> NDArray:
 class AnkleLoads:
     """External loads on the platform.
 
-    ``passive_axis``: the thesis applies M_P about the global X axis even when
-    psi_y != 0 (spec I21, ``"global-x"``, the default); ``"flexion-axis"``
-    applies it about the rotated flexion axis ``R_y x``.
+    Parameters
+    ----------
+    leg_load : ndarray, shape (3,)
+        F_P through O (N), :data:`LEG_LOAD` by default.
+    passive_torque : bool
+        Apply the passive ankle torque M_P(psi_x), eq. (4.79).
+    passive_axis : {"global-x", "flexion-axis"}
+        The thesis applies M_P about the global X axis even when psi_y != 0 (eq. (4.79),
+        ``"global-x"``, the default); ``"flexion-axis"`` applies it about the rotated flexion axis
+        ``R_y x``.
+    gravity : ndarray, shape (3,)
+        m/s^2, :data:`GRAVITY` by default; zero removes the weights (D17).
+
+    Raises
+    ------
+    InvalidParameterError
+        A load or gravity that is not a finite 3-vector, or an unknown ``passive_axis``.
+
+    Examples
+    --------
+    >>> loads = AnkleLoads()
+    >>> loads.leg_load.tolist(), loads.passive_axis, loads.gravity.tolist()
+    ([0.0, -157.0, 0.0], 'global-x', [0.0, -9.81, 0.0])
     """
 
     leg_load: NDArray = field(default_factory=lambda: LEG_LOAD.copy())
@@ -107,11 +144,39 @@ def _inertia_ok(name: str, tensor: NDArray) -> NDArray:
 class AnkleMassModel:
     """Masses and inertias of the five bodies (SI).
 
-    ``rod_cog_fraction``: l_G / d, the centre of gravity of each rod from its
-    U joint. ``platform_cog``: G5 in platform coordinates (the frame that
-    coincides with the global one at home). Inertia tensors are about the
-    centres of gravity, in body coordinates; rods are slender along their
-    axis (the axial component is ignored, see :func:`_rod_inertia_world`).
+    Inertia tensors are about the centres of gravity, in body coordinates; rods are slender along
+    their axis (the axial component is ignored).
+
+    Parameters
+    ----------
+    carriage_mass : float
+        Each carriage (kg).
+    rod_mass : float
+        Each rod (kg).
+    rod_cog_fraction : float
+        l_G / d, the centre of gravity of each rod from its U joint, in [0, 1].
+    rod_transverse_inertia : float
+        Each rod's moment of inertia about a transverse axis through its centre of gravity (kg m^2).
+    platform_mass : float
+        kg.
+    platform_cog : ndarray, shape (3,)
+        G5 in platform coordinates (the frame that coincides with the global one at home), m.
+    platform_inertia : ndarray, shape (3, 3)
+        About G5, symmetric and physical (kg m^2).
+    name : str
+        A label.
+
+    Raises
+    ------
+    InvalidParameterError
+        A negative or non-finite mass or inertia, a fraction outside [0, 1], or an inertia tensor
+        that is not symmetric or violates the triangle inequality of principal moments.
+
+    Examples
+    --------
+    >>> m = PROTOTYPE_MASSES
+    >>> m.name, round(m.platform_mass, 5), (m.platform_cog * 1e3).round(2).tolist()
+    ('prototype-estimate', 0.3449, [0.0, 0.0, 108.39])
     """
 
     carriage_mass: float
@@ -137,15 +202,15 @@ class AnkleMassModel:
         object.__setattr__(self, "platform_inertia", _inertia_ok("platform_inertia", self.platform_inertia))
 
 
-#: Massless links: the thesis's static re-computation (spec §7.5).
 MASSLESS = AnkleMassModel(0.0, 0.0, 0.5, 0.0, 0.0, np.zeros(3), np.zeros((3, 3)), name="massless")
+"""Massless links: the static re-computation of the thesis's 315 N and 70 N (``docs/therapy.md``, "Forces")."""
 
 
 def _prototype_masses() -> AnkleMassModel:
     """Documented estimates for the prototype (the thesis gives only the carriage mass).
 
     * carriage: 0.2824474643 kg (Table 6.1);
-    * rod: 5.22 g, the "Varilla" drawing (spec §1.6), centre of gravity at
+    * rod: 5.22 g, the "Varilla" drawing of the thesis's Annex A, centre of gravity at
       mid-length, slender-rod inertia m d^2 / 12 with d = 206 mm;
     * platform: 344.9 g = "Base Movil" 302.88 g + "BR" 37.67 g + "BP2" 4.35 g;
       its centre of gravity assumed at the centroid of the triangle O, B1, B2
@@ -169,6 +234,13 @@ def _prototype_masses() -> AnkleMassModel:
 
 
 PROTOTYPE_MASSES = _prototype_masses()
+"""Documented estimates for the prototype: the thesis gives only the carriage mass (Table 6.1).
+
+Carriage 0.2824474643 kg; rod 5.22 g (the "Varilla" drawing of Annex A), centre of gravity at
+mid-length, slender-rod inertia m d^2 / 12; platform 344.9 g ("Base Movil" 302.88 g + "BR" 37.67 g +
+"BP2" 4.35 g), centre of gravity at the centroid of O, B1, B2, inertia of a uniform 120 x 10 x 200 mm
+plate.
+"""
 
 
 @dataclass(frozen=True)
@@ -180,6 +252,30 @@ class JointForces:
     ``rod_forces``: axial force of each rod, compression positive (N);
     ``actuator_forces``: the Z component of 0F1, 0F2, the force each actuator
     applies to its carriage along its guide (N); ``residual``: max |A F - B|.
+
+    Attributes
+    ----------
+    forces : ndarray, shape (..., 7, 3)
+        The seven joint forces in the order of :attr:`NAMES` (N).
+    couple : ndarray, shape (...)
+        The RR joint's couple tau_c about :attr:`couple_axis` (N m), deviation D16.
+    couple_axis : ndarray, shape (..., 3)
+        ``n = j x s / |j x s|``.
+    rod_forces : ndarray, shape (..., 2)
+        Axial force of each rod on the platform, compression positive (N).
+    actuator_forces : ndarray, shape (..., 2)
+        Along each guide (N).
+    residual : ndarray, shape (...)
+        Largest residual of the 24 stacked equations (N or N m).
+    lock_couple : ndarray or None
+        The psi_y lock's couple about Y on the platform (N m), when locked.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> forces = solve_joint_forces(load_ankle("prototype"), 1, np.radians([-30.0, 0.0, 0.0]), allow_beyond_range=True)
+    >>> forces.force("0F5").round(2).tolist()  # the reaction at O (N)
+    [0.0, -400.46, -242.28]
     """
 
     forces: NDArray
@@ -193,6 +289,22 @@ class JointForces:
     NAMES = ("0F1", "0F2", "1F3", "2F4", "3F5", "4F5", "0F5")
 
     def force(self, name: str) -> NDArray:
+        """One joint force by its name in :attr:`NAMES`, e.g. ``"1F3"`` (the force body 1 exerts on body 3).
+
+        Parameters
+        ----------
+        name : str
+
+        Returns
+        -------
+        ndarray, shape (..., 3)
+            N.
+
+        Raises
+        ------
+        ValueError
+            ``name`` is not one of :attr:`NAMES`.
+        """
         return self.forces[..., self.NAMES.index(name), :]
 
 
@@ -290,7 +402,7 @@ def solve_joint_forces(
     angles: ArrayLike,
     masses: AnkleMassModel = MASSLESS,
     loads: AnkleLoads | None = None,
-    motion=None,
+    motion: LinkMotion | None = None,
     allow_beyond_range: bool = False,
     lock_psi_y: bool = False,
     method: Literal["structured", "stacked"] = "structured",
@@ -320,11 +432,59 @@ def solve_joint_forces(
     plus the lock's couple when locked). Both give the same forces to rounding (a test holds them
     together).
 
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+    mode : OperatingMode or int
+    angles : array_like, shape (..., 3)
+        Platform angles (rad).
+    masses : AnkleMassModel
+        :data:`MASSLESS` by default (the thesis's static case); :data:`PROTOTYPE_MASSES` for the
+        prototype's estimates.
+    loads : AnkleLoads, optional
+        ``AnkleLoads()`` by default: gravity, the 157 N leg load and M_P.
+    motion : LinkMotion, optional
+        The link accelerations of :func:`rehabkit.mechanisms.ankle.dynamics.link_motion`.
+    allow_beyond_range : bool
+        Skip the range-of-motion check.
+    lock_psi_y : bool
+        Mode 2 as built (deviation D21).
+    method : {"structured", "stacked"}
+
+    Returns
+    -------
+    JointForces
+
     Raises
     ------
+    InvalidParameterError
+        An invalid mode, pose or method; ``lock_psi_y`` in mode 1 or with psi_y != 0.
+    LimitExceededError, UnreachablePoseError
+        As :func:`~rehabkit.mechanisms.ankle.kinematics.solve_inverse_kinematics`.
     SingularConfigurationError
         The stacked system has rank below 22 (a rod perpendicular to its guide,
         or a type-2 singular pose, where no finite forces balance the load).
+
+    Examples
+    --------
+    The thesis's 315 N (at -30 deg) and ~70 N (at 46 deg, in tension) rod forces, massless links
+    (``docs/therapy.md``):
+
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> g = load_ankle("prototype")
+    >>> forces = solve_joint_forces(g, 1, np.radians([[-30.0, 0.0, 0.0], [46.0, 0.0, 0.0]]), allow_beyond_range=True)
+    >>> forces.rod_forces.round(2).tolist(), forces.actuator_forces.round(2).tolist()
+    ([[315.94, 315.94], [-72.71, -72.71]], [[121.14, 121.14], [-69.7, -69.7]])
+
+    With the prototype's masses at an asymmetric pose the RR couple is needed (D16); both methods agree:
+
+    >>> pose = np.radians([10.0, 15.0, 0.0])
+    >>> structured = solve_joint_forces(g, 1, pose, masses=PROTOTYPE_MASSES)
+    >>> stacked = solve_joint_forces(g, 1, pose, masses=PROTOTYPE_MASSES, method="stacked")
+    >>> structured.rod_forces.round(3).tolist(), round(float(structured.couple), 4)
+    ([14.042, 12.886], 0.4504)
+    >>> bool(np.abs(structured.forces - stacked.forces).max() < 1e-9)
+    True
     """
     loads = AnkleLoads() if loads is None else loads
     if method not in ("structured", "stacked"):
