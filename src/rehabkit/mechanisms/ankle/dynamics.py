@@ -1,4 +1,4 @@
-"""Link motion and inverse dynamics of the ankle robot (thesis §4.7, spec §7.3).
+"""Link motion and inverse dynamics of the ankle robot (thesis §4.7).
 
 The joint rates of each leg come from ``Omega_i = J_i^-1 V_O`` (4.46) and the
 joint accelerations from ``J_i^-1 (A_O - $_L_i)`` (from 4.45). A rod is moved
@@ -9,8 +9,8 @@ universal joint), so its twist and reduced acceleration state are
 
 and a point r of the rod accelerates at
 ``a = D(A_rod) + omega x D(V_rod) + alpha x r + omega x (omega x r)``
-(spec §7.3, the clean formulation: the printed a_G3 uses omega where alpha
-belongs and drops half of the Lie product, D20). The platform rotates about
+(the printed a_G3 under (4.90) uses omega where alpha belongs and drops half of the Lie product,
+deviation D20). The platform rotates about
 the fixed point O with ``omega = T^omega psi'`` and
 ``alpha = T^alpha psi' + T^omega psi''``.
 """
@@ -34,7 +34,30 @@ __all__ = ["LinkMotion", "link_motion", "solve_inverse_dynamics"]
 
 @dataclass(frozen=True)
 class LinkMotion:
-    """Velocities and accelerations of the five bodies at a batch of states (SI, global frame)."""
+    """Velocities and accelerations of the five bodies at a batch of states (SI, global frame).
+
+    Attributes
+    ----------
+    carriage_velocity, carriage_acceleration : ndarray, shape (..., 2, 3)
+        Of carriages 1 and 2, along Z (m/s, m/s^2).
+    rod_angular_velocity, rod_angular_acceleration : ndarray, shape (..., 2, 3)
+        Of rods 3 and 4 (rad/s, rad/s^2).
+    rod_cog_velocity, rod_cog_acceleration : ndarray, shape (..., 2, 3)
+        Of the rods' centres of gravity (m/s, m/s^2).
+    platform_angular_velocity, platform_angular_acceleration : ndarray, shape (..., 3)
+        Of the platform (rad/s, rad/s^2).
+    platform_cog_velocity, platform_cog_acceleration : ndarray, shape (..., 3)
+        Of G5 (m/s, m/s^2).
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES
+    >>> motion = link_motion(load_ankle("prototype"), 1, np.radians([20.0, 10.0, 0.0]), np.radians([60.0, -30.0, 0.0]),
+    ...                      np.radians([200.0, 100.0, 0.0]), PROTOTYPE_MASSES)
+    >>> (motion.carriage_acceleration[:, 2] * 1e3).round(4).tolist()  # q'' (mm/s^2), as inverse_acceleration
+    [-114.4614, -526.7345]
+    """
 
     carriage_velocity: NDArray  # (..., 2, 3)
     carriage_acceleration: NDArray  # (..., 2, 3)
@@ -57,7 +80,39 @@ def link_motion(
     masses: AnkleMassModel = MASSLESS,
     allow_beyond_range: bool = False,
 ) -> LinkMotion:
-    """The motion of every body for platform angles, rates and accelerations ``(..., 3)`` (rad, rad/s, rad/s^2)."""
+    """The motion of every body for platform angles, rates and accelerations ``(..., 3)`` (rad, rad/s, rad/s^2).
+
+    The joint rates of each leg from (4.46), the joint accelerations from (4.45), the rods moved by
+    their first three joint screws with the Lie products of (2.10) (deviation D20).
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+    mode : OperatingMode or int
+    angles, rates, accels : array_like, shape (..., 3)
+        Platform angles (rad), rates (rad/s) and accelerations (rad/s^2).
+    masses : AnkleMassModel
+        Where the centres of gravity are (``rod_cog_fraction``, ``platform_cog``).
+    allow_beyond_range : bool
+        Skip the range-of-motion check of ``angles``.
+
+    Returns
+    -------
+    LinkMotion
+
+    Raises
+    ------
+    InvalidParameterError, LimitExceededError, UnreachablePoseError
+        As :func:`~rehabkit.mechanisms.ankle.kinematics.solve_inverse_kinematics`.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> motion = link_motion(load_ankle("prototype"), 1, np.radians([20.0, 10.0, 0.0]), np.radians([60.0, -30.0, 0.0]),
+    ...                      np.zeros(3))
+    >>> (motion.carriage_velocity[:, 2] * 1e3).round(4).tolist()  # q' (mm/s)
+    [-156.3339, -36.2085]
+    """
     m = check_mode(geometry, mode)
     a = check_pose(geometry, m, angles, allow_beyond_range)
     ad = check_pose(geometry, m, rates, allow_beyond_range=True)
@@ -114,9 +169,47 @@ def solve_inverse_dynamics(
     allow_beyond_range: bool = False,
     lock_psi_y: bool = False,
 ) -> JointForces:
-    """Joint forces for a motion (Newton-Euler, eqs. 4.83-4.90 with gravity): the stacked system of
-    :func:`rehabkit.mechanisms.ankle.statics.solve_joint_forces` with the link accelerations on its right
-    (``lock_psi_y``: mode 2 as built, see there).
+    """Joint forces for a motion (Newton-Euler, eqs. (4.83)-(4.90) of the ankle thesis with gravity, D17).
+
+    The stacked system of :func:`rehabkit.mechanisms.ankle.statics.solve_joint_forces` with the link
+    accelerations of :func:`link_motion` on its right (``lock_psi_y``: mode 2 as built, see there).
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+    mode : OperatingMode or int
+    angles, rates, accels : array_like, shape (..., 3)
+        Platform angles (rad), rates (rad/s) and accelerations (rad/s^2).
+    masses : AnkleMassModel
+        :data:`~rehabkit.mechanisms.ankle.statics.MASSLESS` by default.
+    loads : AnkleLoads, optional
+        ``AnkleLoads()`` by default.
+    allow_beyond_range : bool
+        Skip the range-of-motion check of ``angles``.
+    lock_psi_y : bool
+        Mode 2 as built (deviation D21).
+
+    Returns
+    -------
+    JointForces
+
+    Raises
+    ------
+    InvalidParameterError, LimitExceededError, UnreachablePoseError, SingularConfigurationError
+        As :func:`~rehabkit.mechanisms.ankle.statics.solve_joint_forces`.
+
+    Examples
+    --------
+    The prototype's actuator forces while accelerating, and at rest at the same pose (the statics):
+
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES
+    >>> g, psi = load_ankle("prototype"), np.radians([20.0, 10.0, 0.0])
+    >>> moving = solve_inverse_dynamics(g, 1, psi, np.radians([60.0, -30.0, 0.0]), np.radians([200.0, 100.0, 0.0]),
+    ...                                 PROTOTYPE_MASSES)
+    >>> at_rest = solve_inverse_dynamics(g, 1, psi, np.zeros(3), np.zeros(3), PROTOTYPE_MASSES)
+    >>> moving.actuator_forces.round(4).tolist(), at_rest.actuator_forces.round(4).tolist()
+    ([0.4839, 0.2597], [0.5716, 0.5657])
     """
     motion = link_motion(geometry, mode, angles, rates, accels, masses, allow_beyond_range)
     return solve_joint_forces(geometry, mode, angles, masses, loads, motion, allow_beyond_range, lock_psi_y)
