@@ -1,4 +1,4 @@
-"""Actuator sizing for a trajectory (thesis §5.3, spec §8).
+"""Actuator sizing for a trajectory (ankle thesis §5.3; ``docs/therapy.md``, "Actuators and sizing").
 
 For every sample of a platform trajectory: slider speed and acceleration
 (derivative route), the axial load on each carriage from the stacked
@@ -26,13 +26,42 @@ from rehabkit.trajectories.therapy import AngleReference
 
 __all__ = ["TRAVEL", "ActuatorDemand", "SizingReport", "size_actuators"]
 
-#: Usable carriage travel (m): about -150 to +160 mm on the prototype (spec §2.2 note).
 TRAVEL = (-0.150, 0.160)
+"""Usable carriage travel (m): about -150 to +160 mm on the prototype.
+
+An estimate: the thesis gives the 400-mm screw of Table 5.1, not the travel its carriages can use.
+"""
 
 
 @dataclass(frozen=True)
 class ActuatorDemand:
-    """Peaks one actuator needs over the trajectory and the datasheet limits they break."""
+    """Peaks one actuator needs over the trajectory and the datasheet limits they break (human units).
+
+    Attributes
+    ----------
+    travel_mm : (float, float)
+        The slider's smallest and largest position (mm).
+    peak_speed_mm_s : float
+    peak_motor_speed_rpm : float
+        ``60 q' / L``, eq. (5.2) corrected (D15).
+    peak_force_N : float
+        The axial force the screw delivers: the carriage's inertia and friction plus the load.
+    peak_screw_torque_Nm : float
+        Shigley's (5.1) for that force.
+    peak_voltage_V : float
+        The voltage the actuator model (6.7) needs.
+    violations : tuple of str
+        One message per broken limit (travel, free speed, torque-speed line, voltage).
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.trajectories.therapy import named_profile
+    >>> mode, reference = named_profile("flexion-test")
+    >>> demand = size_actuators(load_ankle("prototype"), mode, reference).actuators[0]
+    >>> round(demand.peak_speed_mm_s, 1), round(demand.peak_motor_speed_rpm), demand.ok
+    (41.1, 308, True)
+    """
 
     travel_mm: tuple[float, float]
     peak_speed_mm_s: float
@@ -44,24 +73,58 @@ class ActuatorDemand:
 
     @property
     def ok(self) -> bool:
+        """True when no limit is broken."""
         return not self.violations
 
 
 @dataclass(frozen=True)
 class SizingReport:
+    """Both actuators' demands for a trajectory against a motor: :func:`size_actuators`' verdict.
+
+    Attributes
+    ----------
+    motor : str
+        The gear motor's name.
+    actuators : (ActuatorDemand, ActuatorDemand)
+    notes : tuple of str
+        Remarks for the reader.
+
+    Examples
+    --------
+    The thesis's co-simulation profile is beyond the Pololu 37D (``docs/therapy.md``):
+
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.trajectories.therapy import named_profile
+    >>> mode, reference = named_profile("co-simulation")
+    >>> report = size_actuators(load_ankle("prototype"), mode, reference)
+    >>> report.ok, report.violations[0]
+    (False, "actuator 1: speed 2796 RPM beyond the motor's 500 RPM free speed")
+    >>> list(report.as_dict())
+    ['motor', 'ok', 'actuators', 'violations']
+    """
+
     motor: str
     actuators: tuple[ActuatorDemand, ActuatorDemand]
     notes: tuple[str, ...] = field(default_factory=tuple)
 
     @property
     def ok(self) -> bool:
+        """True when neither actuator breaks a limit."""
         return all(a.ok for a in self.actuators)
 
     @property
     def violations(self) -> list[str]:
+        """Every broken limit, prefixed with its actuator (``"actuator 1: ..."``)."""
         return [f"actuator {i + 1}: {v}" for i, a in enumerate(self.actuators) for v in a.violations]
 
     def as_dict(self) -> dict:
+        """The report as JSON-ready data (the ``--json`` output of ``rehabkit ankle sizing``).
+
+        Returns
+        -------
+        dict
+            ``motor``, ``ok``, ``actuators`` (each demand's fields and ``ok``) and ``violations``.
+        """
         return {
             "motor": self.motor,
             "ok": self.ok,
@@ -85,11 +148,58 @@ def size_actuators(
 ) -> SizingReport:
     """Speed, force, torque and voltage each actuator needs for ``reference``, against ``motor``.
 
-    The inverse dynamics is evaluated on at most ``max_samples`` evenly spaced
-    samples (the slider speeds on all of them). ``lock_psi_y``: mode 2 with the
-    built robot's psi_y lock (see :func:`rehabkit.mechanisms.ankle.statics.solve_joint_forces`);
-    by default, mode-2 references without abduction/adduction (psi_y = 0 throughout) are sized
-    as built, locked, and others as the thesis's 2-DOF design.
+    For every sample: slider speed and acceleration (derivative route, (4.54)-(4.64)), the axial
+    load on each carriage from the stacked Newton-Euler inverse dynamics ((4.83)-(4.90)), the screw
+    torque by Shigley's (5.1), the motor speed ``60 q'/L`` ((5.2) corrected, D15) and the voltage
+    of the actuator model (6.7); then the datasheet's free speed, linear torque-speed line and the
+    voltage limit. The inverse dynamics is evaluated on at most ``max_samples`` evenly spaced
+    samples (the slider speeds on all of them).
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+    mode : OperatingMode or int
+    reference : AngleReference
+        The platform trajectory.
+    actuator : ScrewActuator, optional
+        ``ScrewActuator()`` by default.
+    screw : LeadScrew
+        For the torque (5.1).
+    motor : GearMotor
+        The datasheet to compare with.
+    masses : AnkleMassModel
+        The prototype's estimates by default.
+    loads : AnkleLoads, optional
+        ``AnkleLoads()`` by default.
+    travel : (float, float)
+        The usable carriage travel (m).
+    max_samples : int
+        Samples of the inverse dynamics at most.
+    lock_psi_y : bool, optional
+        Mode 2 with the built robot's psi_y lock (see
+        :func:`rehabkit.mechanisms.ankle.statics.solve_joint_forces`); by default, mode-2
+        references without abduction/adduction (psi_y = 0 throughout) are sized as built, locked,
+        and others as the thesis's 2-DOF design.
+
+    Returns
+    -------
+    SizingReport
+
+    Raises
+    ------
+    InvalidParameterError, UnreachablePoseError, SingularConfigurationError
+        An invalid mode, an unreachable reference pose, or a singular one.
+
+    Examples
+    --------
+    The physical flexion test needs 308 RPM of the motor's 500:
+
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.trajectories.therapy import named_profile
+    >>> mode, reference = named_profile("flexion-test")
+    >>> report = size_actuators(load_ankle("prototype"), mode, reference)
+    >>> report.ok, round(report.actuators[0].peak_motor_speed_rpm, 1)
+    (True, 308.2)
     """
     act = ScrewActuator() if actuator is None else actuator
     m = check_mode(geometry, mode)
