@@ -73,7 +73,29 @@ __all__ = [
 
 
 class PlatformLoad(NamedTuple):
-    """What loads the platform besides the rods: the passive ankle torque and the platform's weight (SI)."""
+    """What loads the platform besides the rods: the passive ankle torque and the platform's weight (SI).
+
+    Attributes
+    ----------
+    mp_coeffs : ndarray, shape (5,)
+        The M_P(psi_x) polynomial of eq. (4.79), highest power first, degrees -> N m.
+    passive : float
+        1.0 to apply M_P, 0.0 not to.
+    g5_local : ndarray, shape (3,)
+        The platform's centre of gravity in the basis of :func:`cog_coordinates`.
+    m5 : float
+        Platform mass (kg).
+    gravity : ndarray, shape (3,)
+        m/s^2.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES
+    >>> load = platform_load_params(load_ankle("prototype"), PROTOTYPE_MASSES)
+    >>> load.passive, round(load.m5, 4), load.g5_local.round(6).tolist()
+    (1.0, 0.3449, [0.333333, 0.333333, 0.0])
+    """
 
     mp_coeffs: NDArray  # M_P(psi_x) polynomial, eq. (4.79), highest power first, in degrees -> N m
     passive: float  # 1.0 to apply M_P, 0.0 not to
@@ -83,7 +105,29 @@ class PlatformLoad(NamedTuple):
 
 
 class PlantParams(NamedTuple):
-    """The analytic plant of mode 1 (and unlocked mode 2)."""
+    """The analytic plant of mode 1 (and unlocked mode 2): its parameters in the loop (:func:`make_plant`).
+
+    Attributes
+    ----------
+    kin : KinematicParams
+        The geometry for the compiled forward kinematics.
+    load : PlatformLoad
+    zoh : ndarray, shape (2, 3)
+        :func:`zoh_coefficients` per actuator for its ``alpha/J_eq`` and the period.
+    gain_u : ndarray, shape (2,)
+        ``beta/J_eq`` (m/s^2 per V).
+    gain_xi : ndarray, shape (2,)
+        ``p/J_eq`` (m/s^2 per N).
+    stall_time : ndarray, shape (2,)
+        When each actuator seizes (s; inf: never), an injected fault.
+    det_scale : float
+        ``e13 e23 c`` (m^3): det A is reported relative to it.
+
+    Examples
+    --------
+    >>> PlantParams._fields
+    ('kin', 'load', 'zoh', 'gain_u', 'gain_xi', 'stall_time', 'det_scale')
+    """
 
     kin: KinematicParams
     load: PlatformLoad
@@ -95,7 +139,24 @@ class PlantParams(NamedTuple):
 
 
 class PlantWork(NamedTuple):
-    """The analytic plant's mutable arrays."""
+    """The analytic plant's mutable arrays.
+
+    Attributes
+    ----------
+    history : ndarray, shape (3, 3)
+        :func:`pose_history` of the forward kinematics along the run.
+    pts : ndarray, shape (2, 3)
+        Platform points of the current pose (m).
+    psi : ndarray, shape (3,)
+        The current pose (rad).
+    xi : ndarray, shape (2,)
+        Carriage loads held over the next period (N).
+
+    Examples
+    --------
+    >>> PlantWork._fields
+    ('history', 'pts', 'psi', 'xi')
+    """
 
     history: NDArray  # (3, 3) pose_history of the forward kinematics along the run
     pts: NDArray  # (2, 3) platform points of the current pose
@@ -104,7 +165,29 @@ class PlantWork(NamedTuple):
 
 
 class LockedPlantParams(NamedTuple):
-    """The one-DOF plant of mode 2 with psi_y locked."""
+    """The one-DOF plant of mode 2 with psi_y locked (deviation D21): its parameters (:func:`make_locked_plant`).
+
+    Attributes
+    ----------
+    kin : KinematicParams
+    cog : ndarray, shape (3,)
+        Platform centre of gravity in the home platform frame (m).
+    m5 : float
+        Platform mass (kg).
+    gravity : ndarray, shape (3,)
+    gain_u, gain_xi : ndarray, shape (2,)
+        As :class:`PlantParams`.
+    rate : ndarray, shape (2,)
+        ``alpha/J_eq`` (1/s).
+    stall_time : ndarray, shape (2,)
+    trans_scale : float
+        ``|dq/dpsi_z|`` at home (m/rad): the transmission is reported relative to it.
+
+    Examples
+    --------
+    >>> LockedPlantParams._fields[-3:]
+    ('rate', 'stall_time', 'trans_scale')
+    """
 
     kin: KinematicParams
     cog: NDArray  # (3,) platform centre of gravity in the home platform frame (m)
@@ -118,6 +201,25 @@ class LockedPlantParams(NamedTuple):
 
 
 class LockedPlantWork(NamedTuple):
+    """The locked plant's mutable arrays.
+
+    Attributes
+    ----------
+    motion : ndarray, shape (2,)
+        ``(psi_z, psi_z')`` (rad, rad/s).
+    d : ndarray, shape (6, 3)
+        Scratch of the compiled slider motion.
+    qs : ndarray, shape (6,)
+        Sliders and their first two derivatives with respect to psi_z.
+    xi : ndarray, shape (2,)
+        Carriage loads (N).
+
+    Examples
+    --------
+    >>> LockedPlantWork._fields
+    ('motion', 'd', 'qs', 'xi')
+    """
+
     motion: NDArray  # (theta, theta') = (psi_z, psi_z')
     d: NDArray  # (6, 3) scratch of locked_slider_motion
     qs: NDArray  # (6,) sliders and their derivatives with respect to psi_z
@@ -125,7 +227,41 @@ class LockedPlantWork(NamedTuple):
 
 
 class PlantStart(NamedTuple):
-    """What a closed loop tells its plant factory: the mechanism, the run's period, faults and first pose."""
+    """What a closed loop tells its plant factory: the mechanism, the run's period, faults and first pose.
+
+    Attributes
+    ----------
+    geometry : AnkleGeometry
+    mode : OperatingMode
+    masses : AnkleMassModel
+    actuator : ScrewActuator
+    dt : float
+        The control period (s).
+    first_pose : ndarray, shape (3,)
+        Platform angles of the reference's first row (rad).
+    stall_time : ndarray, shape (2,)
+        When each actuator seizes (s; inf: never).
+    passive_torque : bool
+        Apply M_P.
+    det_scale : float
+        The singularity measure's unit (see :attr:`PlantParams.det_scale`,
+        :attr:`LockedPlantParams.trans_scale`).
+    first_sliders : ndarray, shape (2,)
+        Slider positions of the reference's first row (m).
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.actuators.dc_motor import ScrewActuator
+    >>> from rehabkit.mechanisms.ankle import solve_inverse_kinematics
+    >>> from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES
+    >>> g = load_ankle("prototype")
+    >>> start = PlantStart(geometry=g, mode=OperatingMode.MODE_1, masses=PROTOTYPE_MASSES, actuator=ScrewActuator(),
+    ...                    dt=1e-3, first_pose=np.zeros(3), stall_time=np.full(2, np.inf), passive_torque=True,
+    ...                    det_scale=g.e13 * g.e23 * g.c, first_sliders=solve_inverse_kinematics(g, 1, [0.0, 0.0, 0.0]))
+    >>> start.mode, start.first_sliders.round(7).tolist()
+    (<OperatingMode.MODE_1: 1>, [-0.0082367, -0.0082367])
+    """
 
     geometry: AnkleGeometry
     mode: OperatingMode
@@ -141,7 +277,35 @@ class PlantStart(NamedTuple):
 
 @dataclass
 class PlantBuild:
-    """A plant ready for the loop: its component, the loop kernel for it and the mode, the initial signals."""
+    """A plant ready for the loop: its component, the loop kernel for it and the mode, the initial signals.
+
+    Attributes
+    ----------
+    name : str
+        ``"model"`` or ``"mujoco"``, kept in the record's metrics.
+    kernel : object
+        The compiled loop kernel for this plant and mode.
+    component : Component
+        The plant's parameters and work.
+    x0, aux0 : ndarray
+        The initial state and auxiliary signals.
+    keepalive : tuple
+        Objects whose memory the kernel reads (MuJoCo's model and data).
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.actuators.dc_motor import ScrewActuator
+    >>> from rehabkit.mechanisms.ankle import solve_inverse_kinematics
+    >>> from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES
+    >>> g = load_ankle("prototype")
+    >>> start = PlantStart(geometry=g, mode=OperatingMode.MODE_1, masses=PROTOTYPE_MASSES, actuator=ScrewActuator(),
+    ...                    dt=1e-3, first_pose=np.zeros(3), stall_time=np.full(2, np.inf), passive_torque=True,
+    ...                    det_scale=g.e13 * g.e23 * g.c, first_sliders=solve_inverse_kinematics(g, 1, [0.0, 0.0, 0.0]))
+    >>> build = ModelPlant().build(start)
+    >>> build.name, build.x0.shape, build.aux0.shape
+    ('model', (4,), (12,))
+    """
 
     name: str
     kernel: object
@@ -154,6 +318,20 @@ class PlantBuild:
 def zoh_coefficients(rate: float, dt: float) -> NDArray:
     """``(e, f, g)`` such that ``q'' = -rate q' + drive`` held over ``dt`` gives ``q+ = q + f v + g drive`` and
     ``v+ = e v + f drive`` exactly.
+
+    The exact discretisation of the actuator model (6.8) with the voltage and the load held.
+
+    Parameters
+    ----------
+    rate : float
+        ``alpha / J_eq`` (1/s), >= 0.
+    dt : float
+        The period (s).
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        ``(e, f, g)``; below ``rate dt = 1e-9`` the limits ``(1, dt, dt^2/2)``.
 
     Examples
     --------
@@ -168,21 +346,80 @@ def zoh_coefficients(rate: float, dt: float) -> NDArray:
 
 
 def cog_coordinates(home_points: NDArray, cog: NDArray) -> NDArray:
-    """Coordinates of ``cog`` in the basis (b1, b2, b1 x b2) of the home points, for the compiled load balance."""
+    """Coordinates of ``cog`` in the basis (b1, b2, b1 x b2) of the home points, for the compiled load balance.
+
+    Parameters
+    ----------
+    home_points : ndarray, shape (2, 3)
+        B1, B2 at home (m).
+    cog : ndarray, shape (3,)
+        A point in the home platform frame (m).
+
+    Returns
+    -------
+    ndarray, shape (3,)
+
+    Examples
+    --------
+    The prototype's G5, the centroid of O, B1, B2:
+
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES
+    >>> g = load_ankle("prototype")
+    >>> cog_coordinates(g.home_points, PROTOTYPE_MASSES.platform_cog).round(6).tolist()
+    [0.333333, 0.333333, 0.0]
+    """
     b1, b2 = home_points
     basis = np.column_stack([b1, b2, np.cross(b1, b2)])
     return np.linalg.solve(basis, cog)
 
 
 def pose_history(start: ArrayLike) -> NDArray:
-    """History array for tracking the pose along a run, starting at the pose ``start`` (3,)."""
+    """History array for tracking the pose along a run, starting at the pose ``start`` (3,).
+
+    The compiled forward kinematics extrapolates its seed from the last poses kept here.
+
+    Parameters
+    ----------
+    start : array_like, shape (3,)
+        The first pose (rad).
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        ``start`` in the middle row, NaN elsewhere.
+
+    Examples
+    --------
+    >>> pose_history([0.1, 0.0, 0.0]).tolist()
+    [[nan, nan, nan], [0.1, 0.0, 0.0], [nan, nan, nan]]
+    """
     h = np.full((3, 3), np.nan)
     h[1] = start
     return h
 
 
 def platform_load_params(geometry: AnkleGeometry, masses: AnkleMassModel, passive_torque: bool = True) -> PlatformLoad:
-    """The platform's loads for the compiled balance: M_P, the platform's weight (eq. (4.79), Table 6.2)."""
+    """The platform's loads for the compiled balance: M_P and the platform's weight, eq. (4.79) of the ankle thesis.
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+    masses : AnkleMassModel
+    passive_torque : bool
+        Apply M_P.
+
+    Returns
+    -------
+    PlatformLoad
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.mechanisms.ankle.statics import MASSLESS
+    >>> platform_load_params(load_ankle("prototype"), MASSLESS, passive_torque=False).passive
+    0.0
+    """
     return PlatformLoad(
         mp_coeffs=np.array(PASSIVE_TORQUE_COEFFICIENTS),
         passive=1.0 if passive_torque else 0.0,
@@ -204,7 +441,43 @@ def carriage_loads(
     Builds ``A = [B1 x u1 | B2 x u2 | n]`` and solves ``A (f1, f2, tau_c) = -(M_P x_hat + G5 x W5)`` with
     :func:`numpy.linalg.solve`; ``xi_i = f_i u_iz``. The compiled plant solves the same balance by
     Cramer's rule (:func:`rehabkit.mechanisms.ankle._loop_kernels.platform_load`); a test holds the two
-    together.
+    together. It is the massless-rod form of the platform's moment equation (4.79), with the RR
+    couple (D16).
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+    mode : OperatingMode or int
+    angles : array_like, shape (3,)
+        One pose (rad).
+    masses : AnkleMassModel
+        The platform's mass and centre of gravity (the rods are taken as massless).
+    passive_torque : bool
+        Apply M_P.
+
+    Returns
+    -------
+    xi : ndarray, shape (2,)
+        The carriage loads (N).
+    det_a : float
+        ``det A`` of (4.44) (m^3).
+
+    Raises
+    ------
+    InvalidParameterError, UnreachablePoseError
+        As :func:`~rehabkit.mechanisms.ankle.kinematics.solve_inverse_kinematics`.
+    numpy.linalg.LinAlgError
+        The balance is singular at the pose.
+
+    Examples
+    --------
+    The statics's 121.14 N at full extension (massless links):
+
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.mechanisms.ankle.statics import MASSLESS
+    >>> xi, det_a = carriage_loads(load_ankle("prototype"), 1, np.radians([-30.0, 0.0, 0.0]), MASSLESS)
+    >>> xi.round(2).tolist(), round(det_a * 1e9, 1)  # det A in mm^3
+    ([121.14, 121.14], 1142617.7)
     """
     m = check_mode(geometry, mode)
     psi = np.asarray(angles, dtype=float)
@@ -227,14 +500,56 @@ def carriage_loads(
 
 
 def locked_transmission_scale(geometry: AnkleGeometry) -> float:
-    """|dq/dpsi_z| (m/rad) at the home pose of mode 2 with psi_y locked: the unit of its transmission ratio."""
+    """|dq/dpsi_z| (m/rad) at the home pose of mode 2 with psi_y locked: the unit of its transmission ratio.
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+        A symmetric platform.
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> round(locked_transmission_scale(load_ankle("prototype")) * 1e3, 5)  # mm/rad
+    49.14244
+    """
     qs = np.zeros(6)
     _kin_kernels.locked_slider_motion(geometry.kinematic_params(OperatingMode.MODE_2), 0.0, np.zeros((6, 3)), qs)
     return float(math.hypot(qs[2], qs[3]))
 
 
 def make_plant(start: PlantStart) -> Component:
-    """The analytic plant of mode 1 at ``start``: parameters and work, the loads of the first pose computed."""
+    """The analytic plant of mode 1 at ``start``: its parameters and work.
+
+    The loads and the pose are computed by :func:`analytic_start`, which every plant starts from.
+
+    Parameters
+    ----------
+    start : PlantStart
+
+    Returns
+    -------
+    Component
+        :class:`PlantParams` and :class:`PlantWork`.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.actuators.dc_motor import ScrewActuator
+    >>> from rehabkit.mechanisms.ankle import solve_inverse_kinematics
+    >>> from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES
+    >>> g = load_ankle("prototype")
+    >>> start = PlantStart(geometry=g, mode=OperatingMode.MODE_1, masses=PROTOTYPE_MASSES, actuator=ScrewActuator(),
+    ...                    dt=1e-3, first_pose=np.zeros(3), stall_time=np.full(2, np.inf), passive_torque=True,
+    ...                    det_scale=g.e13 * g.e23 * g.c, first_sliders=solve_inverse_kinematics(g, 1, [0.0, 0.0, 0.0]))
+    >>> plant = make_plant(start)
+    >>> type(plant.params).__name__, plant.params.gain_u.round(4).tolist()
+    ('PlantParams', [0.1257, 0.1257])
+    """
     act, dt = start.actuator, start.dt
     params = PlantParams(
         kin=start.geometry.kinematic_params(start.mode),
@@ -250,7 +565,33 @@ def make_plant(start: PlantStart) -> Component:
 
 
 def make_locked_plant(start: PlantStart) -> Component:
-    """The one-DOF plant of mode 2 with psi_y locked, at rest at ``start.first_pose``."""
+    """The one-DOF plant of mode 2 with psi_y locked, at rest at ``start.first_pose`` (deviation D21).
+
+    Parameters
+    ----------
+    start : PlantStart
+        Of mode 2; ``det_scale`` is :func:`locked_transmission_scale`.
+
+    Returns
+    -------
+    Component
+        :class:`LockedPlantParams` and :class:`LockedPlantWork`.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.actuators.dc_motor import ScrewActuator
+    >>> from rehabkit.mechanisms.ankle import solve_inverse_kinematics
+    >>> from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES
+    >>> g = load_ankle("prototype")
+    >>> q0 = solve_inverse_kinematics(g, 2, [0.0, 0.0, 0.0])
+    >>> start = PlantStart(geometry=g, mode=OperatingMode.MODE_2, masses=PROTOTYPE_MASSES, actuator=ScrewActuator(),
+    ...                    dt=1e-3, first_pose=np.zeros(3), stall_time=np.full(2, np.inf), passive_torque=True,
+    ...                    det_scale=locked_transmission_scale(g), first_sliders=q0)
+    >>> plant = make_locked_plant(start)
+    >>> type(plant.params).__name__, plant.work.motion.tolist()
+    ('LockedPlantParams', [0.0, 0.0])
+    """
     act = start.actuator
     params = LockedPlantParams(
         kin=start.geometry.kinematic_params(OperatingMode.MODE_2),
@@ -272,6 +613,33 @@ def analytic_start(start: PlantStart) -> tuple[Component, NDArray, NDArray]:
 
     The sliders start at the reference's first row; the plant's outputs (pose, loads, det A) are
     computed here. Every plant starts from these signals (the MuJoCo plant too).
+
+    Parameters
+    ----------
+    start : PlantStart
+
+    Returns
+    -------
+    component : Component
+        The plant of the mode (:func:`make_plant` or :func:`make_locked_plant`).
+    x : ndarray, shape (4,)
+        ``(q1, q2, q1', q2')``.
+    aux : ndarray, shape (12,)
+        :class:`~rehabkit.mechanisms.ankle.signals.Aux`.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.actuators.dc_motor import ScrewActuator
+    >>> from rehabkit.mechanisms.ankle import solve_inverse_kinematics
+    >>> from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES
+    >>> g = load_ankle("prototype")
+    >>> start = PlantStart(geometry=g, mode=OperatingMode.MODE_1, masses=PROTOTYPE_MASSES, actuator=ScrewActuator(),
+    ...                    dt=1e-3, first_pose=np.zeros(3), stall_time=np.full(2, np.inf), passive_torque=True,
+    ...                    det_scale=g.e13 * g.e23 * g.c, first_sliders=solve_inverse_kinematics(g, 1, [0.0, 0.0, 0.0]))
+    >>> component, x, aux = analytic_start(start)
+    >>> (x * 1e3).round(4).tolist(), aux[3:5].round(4).tolist()  # sliders (mm), carriage loads (N)
+    ([-8.2367, -8.2367, 0.0, 0.0], [28.0526, 28.0526])
     """
     x = np.zeros(4)
     x[:2] = start.first_sliders
@@ -286,12 +654,37 @@ def analytic_start(start: PlantStart) -> tuple[Component, NDArray, NDArray]:
 
 
 class ModelPlant:
-    """rehabkit's analytic plant (this module): the factory a closed loop is handed by default."""
+    """rehabkit's analytic plant (this module): the factory a closed loop is handed by default.
+
+    It satisfies :class:`~rehabkit.mechanisms.ankle.closed_loop.AnklePlant`.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.actuators.dc_motor import ScrewActuator
+    >>> from rehabkit.mechanisms.ankle import solve_inverse_kinematics
+    >>> from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES
+    >>> g = load_ankle("prototype")
+    >>> start = PlantStart(geometry=g, mode=OperatingMode.MODE_1, masses=PROTOTYPE_MASSES, actuator=ScrewActuator(),
+    ...                    dt=1e-3, first_pose=np.zeros(3), stall_time=np.full(2, np.inf), passive_torque=True,
+    ...                    det_scale=g.e13 * g.e23 * g.c, first_sliders=solve_inverse_kinematics(g, 1, [0.0, 0.0, 0.0]))
+    >>> ModelPlant().build(start).name
+    'model'
+    """
 
     name = "model"
 
     def build(self, start: PlantStart) -> PlantBuild:
-        """The analytic plant and the loop kernel of its mode, starting at ``start``."""
+        """The analytic plant and the loop kernel of its mode, starting at ``start``.
+
+        Parameters
+        ----------
+        start : PlantStart
+
+        Returns
+        -------
+        PlantBuild
+        """
         component, x0, aux0 = analytic_start(start)
         kernel = _kernels.advance_mode_2_locked if start.mode is OperatingMode.MODE_2 else _kernels.advance_mode_1
         return PlantBuild(self.name, kernel, component, x0, aux0)
