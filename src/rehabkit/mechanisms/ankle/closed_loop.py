@@ -71,12 +71,37 @@ __all__ = [
     "OperatingMode",
 ]
 
-SPIKE_SIZE = 0.05  # m: the absurd jump of a "sensor-spike" fault
+SPIKE_SIZE = 0.05
+"""The absurd jump of a "sensor-spike" fault (m)."""
 
 
 @dataclass(frozen=True)
 class ControllerGains:
-    """Backstepping and observer gains (Table 6.1) and the control period."""
+    """Backstepping and observer gains (Table 6.1 of the ankle thesis) and the control period.
+
+    Parameters
+    ----------
+    k1, k2 : float
+        Backstepping gains of (6.23) (1/s).
+    zeta, omega_n : float
+        The observer's pole placement (6.28)-(6.29): damping and natural frequency (rad/s).
+    period : float
+        The control period (s), at most 50 ms; the thesis does not give it (1 ms assumed).
+
+    Raises
+    ------
+    InvalidParameterError
+        A gain or the period is not positive and finite, or the period exceeds 50 ms.
+
+    Examples
+    --------
+    >>> ControllerGains()
+    ControllerGains(k1=600.0, k2=580.0, zeta=1.0, omega_n=40.0, period=0.001)
+    >>> ControllerGains(period=0.1)
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.InvalidParameterError: control period 0.1 s is longer than the 50 ms limit
+    """
 
     k1: float = 600.0
     k2: float = 580.0
@@ -97,8 +122,31 @@ class ControllerGains:
 class SupervisorLimits:
     """When the supervisor stops a run (SI).
 
-    ``det_a`` is the near-singularity limit: of |det A| / (e13 e23 c) in mode 1, of the transmission
-    |dq/dpsi_z| relative to home in mode 2 with psi_y locked; 0 disables that check.
+    The table of ``docs/therapy.md`` ("Closed loop") lists them with their defaults.
+
+    Parameters
+    ----------
+    tracking_error : float
+        Largest encoder - reference distance (m).
+    saturation_time : float
+        Longest time a command may stay at the voltage limit (s).
+    det_a : float
+        The near-singularity limit, in [0, 1): of |det A| / (e13 e23 c) in mode 1, of the transmission
+        |dq/dpsi_z| relative to home in mode 2 with psi_y locked; 0 disables that check.
+    sensor_jump : float
+        Largest credible change of a reading between ticks (m).
+    ramp_time : float
+        How long the command ramps to zero after a stop (s).
+
+    Raises
+    ------
+    InvalidParameterError
+        A limit is not positive and finite (``det_a``: outside [0, 1)).
+
+    Examples
+    --------
+    >>> SupervisorLimits()
+    SupervisorLimits(tracking_error=0.005, saturation_time=0.5, det_a=0.01, sensor_jump=0.005, ramp_time=0.2)
     """
 
     tracking_error: float = 5e-3
@@ -120,9 +168,30 @@ class SupervisorLimits:
 class ClosedLoopOptions:
     """How a closed loop is set up, besides the geometry, mode, reference and plant.
 
-    ``quantize=False`` reads the sliders exactly (no encoder counts); ``coordinate_locked=False``
-    runs mode 2's two actuators independently, as the thesis did, instead of projecting their
-    commands onto the one DOF (for comparison).
+    Parameters
+    ----------
+    actuator : ScrewActuator
+        Both actuators' model (the prototype's by default).
+    gains : ControllerGains
+    limits : SupervisorLimits
+    masses : AnkleMassModel
+        The plant's masses (the prototype's estimates by default).
+    passive_torque : bool
+        Load the platform with the passive ankle torque M_P.
+    quantize : bool
+        ``False`` reads the sliders exactly (no encoder counts).
+    faults : tuple of Fault
+        Faults to inject (:mod:`rehabkit.sim.safety`).
+    coordinate_locked : bool
+        ``False`` runs mode 2's two actuators independently, as the thesis did, instead of
+        projecting their commands onto the one DOF (for comparison, deviation D21).
+
+    Examples
+    --------
+    >>> from rehabkit.sim.safety import parse_fault
+    >>> options = ClosedLoopOptions(faults=(parse_fault("encoder-dropout@2"),))
+    >>> options.gains.period, options.actuator.voltage_limit, options.faults[0].time
+    (0.001, 12.0, 2.0)
     """
 
     actuator: ScrewActuator = field(default_factory=ScrewActuator)
@@ -136,18 +205,66 @@ class ClosedLoopOptions:
 
 
 class AnklePlant(Protocol):
-    """What a closed loop is handed as its plant: a factory of the plant component and its loop kernel."""
+    """What a closed loop is handed as its plant: a factory of the plant component and its loop kernel.
+
+    :class:`~rehabkit.mechanisms.ankle.plant.ModelPlant` (rehabkit's model) and
+    :class:`rehabkit.multibody.ankle.MujocoPlant` (MuJoCo) are the two.
+
+    Attributes
+    ----------
+    name : str
+        The plant's name, kept in the metrics (``"model"``, ``"mujoco"``).
+
+    Examples
+    --------
+    >>> plant: AnklePlant = ModelPlant()
+    >>> plant.name
+    'model'
+    """
 
     name: str
 
-    def build(self, start: PlantStart) -> PlantBuild: ...
+    def build(self, start: PlantStart) -> PlantBuild:
+        """The plant component for ``start``, the loop kernel that steps it, and its initial signals.
+
+        Parameters
+        ----------
+        start : PlantStart
+
+        Returns
+        -------
+        PlantBuild
+        """
+        ...
 
 
 # --- component types -----------------------------------------------------------------------------------
 
 
 class EncoderParams(NamedTuple):
-    """The two encoders and their injected faults."""
+    """The two encoders and their injected faults (the sensor's parameters).
+
+    Attributes
+    ----------
+    counts : float
+        Counts per metre of slider travel (1e15: effectively exact).
+    dropout_time : ndarray, shape (2,)
+        When each encoder stops answering (s; inf: never).
+    spike_time : ndarray, shape (2,)
+        When each encoder gives one absurd reading (s; inf: never).
+    spike_size : float
+        That reading's error (m).
+    dt : float
+        The control period (s).
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> encoder, estimate = make_encoder(load_ankle("prototype"), OperatingMode.MODE_1, ClosedLoopOptions(),
+    ...                                  np.zeros(3))
+    >>> encoder.params.counts, estimate is None
+    (150000.0, True)
+    """
 
     counts: float  # counts per metre of slider travel (1e15: effectively exact)
     dropout_time: NDArray  # (2,) when each encoder stops answering (s; inf: never)
@@ -157,7 +274,20 @@ class EncoderParams(NamedTuple):
 
 
 class LockedEncoderParams(NamedTuple):
-    """Mode 2 with psi_y locked: the encoders and the one-DOF projection of their readings."""
+    """Mode 2 with psi_y locked: the encoders and the one-DOF projection of their readings.
+
+    Attributes
+    ----------
+    encoder : EncoderParams
+    kin : KinematicParams
+    limit : float
+        Largest reading a psi_z may leave unexplained (m).
+
+    Examples
+    --------
+    >>> LockedEncoderParams._fields
+    ('encoder', 'kin', 'limit')
+    """
 
     encoder: EncoderParams
     kin: KinematicParams
@@ -165,13 +295,51 @@ class LockedEncoderParams(NamedTuple):
 
 
 class LockedEncoderWork(NamedTuple):
+    """The locked encoder sensor's mutable arrays.
+
+    Attributes
+    ----------
+    estimate : ndarray, shape (5,)
+        :class:`~rehabkit.mechanisms.ankle.signals.Estimate`, shared with the controller and the
+        supervisor.
+    d : ndarray, shape (6, 3)
+        Scratch.
+    qs : ndarray, shape (6,)
+        Scratch.
+
+    Examples
+    --------
+    >>> LockedEncoderWork._fields
+    ('estimate', 'd', 'qs')
+    """
+
     estimate: NDArray  # (5,) Estimate, shared with the controller and the supervisor
     d: NDArray  # (6, 3) scratch
     qs: NDArray  # (6,) scratch
 
 
 class ControllerParams(NamedTuple):
-    """Backstepping (6.23) with the ESO (6.27), per actuator."""
+    """Backstepping (6.23) with the ESO (6.27), per actuator: the controller's parameters.
+
+    Attributes
+    ----------
+    ad : ndarray, shape (4, 4)
+        The observer's discrete state matrix (:func:`rehabkit.control.observers.discretize_eso`).
+    bd : ndarray, shape (4, 2)
+        Its input matrix for ``(x1, u)``.
+    k1, k2 : float
+        Backstepping gains (1/s).
+    gain : float
+        ``beta/J_eq`` (m/s^2 per V).
+    vmax : float
+        Supply voltage limit (V).
+
+    Examples
+    --------
+    >>> controller = make_controller(ClosedLoopOptions())
+    >>> controller.params.k1, controller.params.vmax, controller.params.ad.shape
+    (600.0, 12.0, (4, 4))
+    """
 
     ad: NDArray  # (4, 4) the observer's discrete state matrix
     bd: NDArray  # (4, 2) its input matrix for (x1, u)
@@ -182,18 +350,78 @@ class ControllerParams(NamedTuple):
 
 
 class ObserverWork(NamedTuple):
+    """The controller's mutable arrays: the observers' states.
+
+    Attributes
+    ----------
+    z : ndarray, shape (2, 4)
+        Each actuator's observer state ``(y1, y2, eta1, eta2)``.
+    started : ndarray, shape (1,)
+        1.0 once the observers have been initialised.
+
+    Examples
+    --------
+    >>> make_controller(ClosedLoopOptions()).work.z.shape
+    (2, 4)
+    """
+
     z: NDArray  # (2, 4) each actuator's observer state (y1, y2, eta1, eta2)
     started: NDArray  # (1,) 1.0 once the observers have been initialised
 
 
 class LockedControllerParams(NamedTuple):
+    """Mode 2 with psi_y locked: the per-actuator law and the projection of its commands onto the DOF (D21).
+
+    Attributes
+    ----------
+    law : ControllerParams
+    estimate : ndarray, shape (5,)
+        The sensor's :class:`~rehabkit.mechanisms.ankle.signals.Estimate` (read here).
+    project : float
+        1.0 to project the commands onto the DOF, 0.0 not to.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> _, estimate = make_encoder(load_ankle("prototype"), OperatingMode.MODE_2, ClosedLoopOptions(), np.zeros(3))
+    >>> make_controller(ClosedLoopOptions(), estimate).params.project
+    1.0
+    """
+
     law: ControllerParams
     estimate: NDArray  # the sensor's Estimate (read here)
     project: float  # 1.0 to project the commands onto the DOF, 0.0 not to
 
 
 class SupervisorParams(NamedTuple):
-    """The supervisor's limits (SI) and what it needs to estimate the pose."""
+    """The supervisor's limits (SI) and what it needs to estimate the pose.
+
+    Attributes
+    ----------
+    tracking_error : float
+        m.
+    vmax : float
+        V.
+    saturation_time : float
+        Longest time at the voltage limit (s).
+    det_limit : float
+        Singularity measure below which the run stops.
+    sensor_jump : float
+        Largest credible change of a reading between ticks (m).
+    dt : float
+        The control period (s).
+    kin : KinematicParams
+    det_scale : float
+        The singularity measure's unit.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> g = load_ankle("prototype")
+    >>> supervisor = make_supervisor(g, OperatingMode.MODE_1, ClosedLoopOptions(), g.e13 * g.e23 * g.c, np.zeros(3))
+    >>> supervisor.params.tracking_error, supervisor.params.det_limit
+    (0.005, 0.01)
+    """
 
     tracking_error: float  # m
     vmax: float  # V
@@ -206,6 +434,29 @@ class SupervisorParams(NamedTuple):
 
 
 class SupervisorWork(NamedTuple):
+    """The supervisor's mutable arrays (mode 1).
+
+    Attributes
+    ----------
+    prev : ndarray, shape (2,)
+        The last valid readings.
+    sat_time : ndarray, shape (1,)
+        Time at the voltage limit so far (s).
+    history : ndarray, shape (3, 3)
+        :func:`~rehabkit.mechanisms.ankle.plant.pose_history` of the estimated pose.
+    pts : ndarray, shape (2, 3)
+        Scratch.
+    psi : ndarray, shape (3,)
+        The estimated pose (rad).
+    started : ndarray, shape (1,)
+        1.0 after the first valid reading.
+
+    Examples
+    --------
+    >>> SupervisorWork._fields
+    ('prev', 'sat_time', 'history', 'pts', 'psi', 'started')
+    """
+
     prev: NDArray  # (2,) the last valid readings
     sat_time: NDArray  # (1,) time at the voltage limit so far
     history: NDArray  # (3, 3) pose_history of the estimated pose
@@ -215,6 +466,25 @@ class SupervisorWork(NamedTuple):
 
 
 class LockedSupervisorWork(NamedTuple):
+    """The supervisor's mutable arrays in mode 2 with psi_y locked.
+
+    Attributes
+    ----------
+    prev : ndarray, shape (2,)
+        The last valid readings.
+    sat_time : ndarray, shape (1,)
+        Time at the voltage limit so far (s).
+    estimate : ndarray, shape (5,)
+        The sensor's :class:`~rehabkit.mechanisms.ankle.signals.Estimate` (read here).
+    started : ndarray, shape (1,)
+        1.0 after the first valid reading.
+
+    Examples
+    --------
+    >>> LockedSupervisorWork._fields
+    ('prev', 'sat_time', 'estimate', 'started')
+    """
+
     prev: NDArray
     sat_time: NDArray
     estimate: NDArray  # the sensor's Estimate (read here)
@@ -234,7 +504,33 @@ def _fault_times(faults: tuple[Fault, ...]) -> dict[FaultKind, NDArray]:
 def make_encoder(
     geometry: AnkleGeometry, mode: OperatingMode, options: ClosedLoopOptions, first_pose: NDArray
 ) -> tuple[Component, NDArray | None]:
-    """The encoder sensor; in mode 2 locked also the shared one-DOF estimate (else None)."""
+    """The encoder sensor; in mode 2 locked also the shared one-DOF estimate (else None).
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+    mode : OperatingMode
+        A parsed mode.
+    options : ClosedLoopOptions
+        The actuator (encoder resolution), the period, the faults, ``quantize``.
+    first_pose : ndarray, shape (3,)
+        The first pose (rad).
+
+    Returns
+    -------
+    sensor : Component
+        :class:`EncoderParams` (mode 1) or :class:`LockedEncoderParams` with their work.
+    estimate : ndarray or None
+        Mode 2: the :class:`~rehabkit.mechanisms.ankle.signals.Estimate` array that the controller
+        and the supervisor read.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> sensor, estimate = make_encoder(load_ankle("prototype"), OperatingMode.MODE_2, ClosedLoopOptions(), np.zeros(3))
+    >>> type(sensor.params).__name__, estimate.round(6).tolist()
+    ('LockedEncoderParams', [nan, 0.0, 0.049142, -0.034749, 0.034749])
+    """
     times = _fault_times(options.faults)
     dt = options.gains.period
     counts = encoder_counts_per_metre(options.actuator) if options.quantize else 1e15
@@ -250,7 +546,25 @@ def make_encoder(
 
 
 def make_controller(options: ClosedLoopOptions, estimate: NDArray | None = None) -> Component:
-    """Backstepping + ESO for both actuators; with mode 2's ``estimate``, the locked (projecting) form."""
+    """Backstepping (6.23) + ESO (6.27) for both actuators; with mode 2's ``estimate``, the locked form.
+
+    Parameters
+    ----------
+    options : ClosedLoopOptions
+        The gains and the actuator (its input gain and voltage limit).
+    estimate : ndarray, optional
+        Mode 2's shared estimate (:func:`make_encoder`).
+
+    Returns
+    -------
+    Component
+        :class:`ControllerParams` or :class:`LockedControllerParams`, with :class:`ObserverWork`.
+
+    Examples
+    --------
+    >>> type(make_controller(ClosedLoopOptions()).params).__name__
+    'ControllerParams'
+    """
     act, gains = options.actuator, options.gains
     ad, bd = discretize_eso(gains.zeta, gains.omega_n, act.input_gain, gains.period)
     law = ControllerParams(ad, bd, gains.k1, gains.k2, act.input_gain, act.voltage_limit)
@@ -268,7 +582,36 @@ def make_supervisor(
     first_pose: NDArray,
     estimate: NDArray | None = None,
 ) -> Component:
-    """The supervisor of ``options.limits``; with mode 2's ``estimate``, the locked form."""
+    """The supervisor of ``options.limits``; with mode 2's ``estimate``, the locked form.
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+    mode : OperatingMode
+        A parsed mode.
+    options : ClosedLoopOptions
+    det_scale : float
+        The singularity measure's unit: ``e13 e23 c`` (mode 1) or
+        :func:`~rehabkit.mechanisms.ankle.plant.locked_transmission_scale` (mode 2).
+    first_pose : ndarray, shape (3,)
+        The first pose (rad).
+    estimate : ndarray, optional
+        Mode 2's shared estimate (:func:`make_encoder`).
+
+    Returns
+    -------
+    Component
+        :class:`SupervisorParams` with :class:`SupervisorWork` or :class:`LockedSupervisorWork`.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> g = load_ankle("prototype")
+    >>> _, estimate = make_encoder(g, OperatingMode.MODE_2, ClosedLoopOptions(), np.zeros(3))
+    >>> supervisor = make_supervisor(g, OperatingMode.MODE_2, ClosedLoopOptions(), 0.049, np.zeros(3), estimate)
+    >>> type(supervisor.work).__name__
+    'LockedSupervisorWork'
+    """
     lim = options.limits
     params = SupervisorParams(
         tracking_error=lim.tracking_error,
@@ -327,8 +670,21 @@ def build_closed_loop(
     Raises
     ------
     InvalidParameterError
-        If the time grid is not at the control period; ``LimitExceededError`` if a mode-2 reference
-        moves psi_y; ``UnreachablePoseError`` if a reference pose cannot be assembled.
+        The time grid is not at the control period, or a mode-2 reference moves psi_y.
+    UnreachablePoseError
+        A reference pose cannot be assembled.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.trajectories.therapy import Movement, TherapyProgramme
+    >>> programme = TherapyProgramme(mode=1, movements=(Movement("flexion-extension", 0.3),), repetitions=1, rate=10.0)
+    >>> loop = build_closed_loop(load_ankle("prototype"), 1, programme.reference())
+    >>> loop.advance(3000), loop.finished
+    (3000, False)
+    >>> result = result_from_record(loop)  # the first 3 s
+    >>> len(result.record), result.metrics["duration_s"]
+    (3000, 3.0)
     """
     m = check_mode(geometry, mode)
     opts = ClosedLoopOptions() if options is None else options
@@ -389,6 +745,26 @@ def run_closed_loop(
 
     The plant starts at rest at the reference's first pose.
 
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+    mode : OperatingMode or int
+        1, or 2 (the robot as built: psi_y locked).
+    reference : AngleReference
+        One row per control period.
+    options : ClosedLoopOptions, optional
+    plant : AnklePlant, optional
+        :class:`~rehabkit.mechanisms.ankle.plant.ModelPlant` by default.
+
+    Returns
+    -------
+    ClosedLoopResult
+
+    Raises
+    ------
+    InvalidParameterError, UnreachablePoseError
+        As :func:`build_closed_loop`.
+
     Examples
     --------
     >>> from rehabkit.mechanisms.ankle import load_ankle
@@ -398,6 +774,14 @@ def run_closed_loop(
     >>> result = run_closed_loop(load_ankle("prototype"), 1, prog.reference())
     >>> result.stop_reason.label, round(result.metrics["max_actuator_error_mm"], 3) < 0.1
     ('none', True)
+
+    An encoder that stops answering at 2 s stops the run, and the command ramps down over 0.2 s:
+
+    >>> from rehabkit.sim.safety import parse_fault
+    >>> faulty = ClosedLoopOptions(faults=(parse_fault("encoder-dropout@2"),))
+    >>> result = run_closed_loop(load_ankle("prototype"), 1, prog.reference(), faulty)
+    >>> result.stop_reason.label, result.stop_time, len(result.record)
+    ('sensor-missing', 2.0, 2201)
     """
     loop = build_closed_loop(geometry, mode, reference, options, plant)
     loop.run()
@@ -406,7 +790,34 @@ def run_closed_loop(
 
 @dataclass
 class ClosedLoopResult:
-    """Everything a run recorded (SI; columns by name in :attr:`record`) and its metrics (human units)."""
+    """Everything a run recorded (SI; columns by name in :attr:`record`) and its metrics (human units).
+
+    Attributes
+    ----------
+    record : Record
+        Every signal of every tick (:data:`~rehabkit.mechanisms.ankle.signals.ANKLE_SIGNALS`).
+    metrics : dict
+        ``duration_s``, ``max_actuator_error_mm``, ``rms_actuator_error_mm``,
+        ``max_true_actuator_error_mm``, ``max_platform_error_deg`` (forward kinematics of the
+        encoders, thesis Fig. 6.10c), ``max_voltage_V``, ``max_load_N``, ``time_at_voltage_limit_s``,
+        ``max_speed_mm_s``, ``max_motor_speed_rpm``, ``stopped``, ``stop_reason``, ``stop_time_s``,
+        ``plant``, and ``max_constraint_violation_m`` on the MuJoCo plant.
+    plant : str
+        The plant's name.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.trajectories.therapy import Movement, TherapyProgramme
+    >>> programme = TherapyProgramme(mode=2, movements=(Movement("inversion-eversion", 0.2, 0.2),), repetitions=1,
+    ...                              rate=10.0)
+    >>> result = run_closed_loop(load_ankle("prototype"), 2, programme.reference())  # mode 2 as built
+    >>> result.stop_reason.label, result.state.shape, result.voltage.shape, result.platform_angles.shape
+    ('none', (7500, 4), (7500, 2), (7500, 3))
+    >>> metrics = result.metrics
+    >>> round(metrics["max_actuator_error_mm"], 3) < 0.01, round(metrics["max_platform_error_deg"], 3)
+    (True, 0.01)
+    """
 
     record: Record
     metrics: dict = field(default_factory=dict)
@@ -414,6 +825,7 @@ class ClosedLoopResult:
 
     @property
     def time(self) -> NDArray:
+        """(n,): the time of each tick (s)."""
         return self.record.time
 
     @property
@@ -443,14 +855,17 @@ class ClosedLoopResult:
 
     @property
     def status(self) -> NDArray:
+        """(n,): the sensor's status per tick (0: valid)."""
         return self.record.status
 
     @property
     def stop_reason(self) -> StopReason:
+        """Why the supervisor stopped the run (``StopReason.NONE`` if it did not)."""
         return self.record.stop_reason
 
     @property
     def stop_time(self) -> float | None:
+        """When the supervisor stopped the run (s), or None."""
         return self.record.stop_time
 
     @property
@@ -475,7 +890,17 @@ class ClosedLoopResult:
 
 
 def result_from_record(loop: Loop) -> ClosedLoopResult:
-    """The record of a loop built by :func:`build_closed_loop`, as far as it has run, and its metrics."""
+    """The record of a loop built by :func:`build_closed_loop`, as far as it has run, and its metrics.
+
+    Parameters
+    ----------
+    loop : Loop
+        Built by :func:`build_closed_loop` (its ``meta`` names the plant and the actuator).
+
+    Returns
+    -------
+    ClosedLoopResult
+    """
     result = ClosedLoopResult(record=loop.record(), plant=loop.meta.get("plant", "model"))
     result.metrics = _metrics(result, loop.meta.get("actuator") or ScrewActuator(), float(loop.model.dt))
     return result

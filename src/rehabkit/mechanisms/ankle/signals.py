@@ -21,7 +21,21 @@ __all__ = ["Aux", "Ref", "Estimate", "AUX_SIZE", "ANKLE_SIGNALS"]
 
 
 class Aux(enum.IntEnum):
-    """Columns of the ankle loop's auxiliary signals (SI)."""
+    """Columns of the ankle loop's auxiliary signals (SI); the record names them in lower case.
+
+    ``PSI_X``, ``PSI_Y``, ``PSI_Z``: the true platform angles (rad), from the plant; ``LOAD_1``,
+    ``LOAD_2``: the carriage loads xi_i (N) held over the period; ``DET_A``: det A / (e13 e23 c) of
+    the true pose (mode 2 locked: |dq/dpsi_z| relative to home); ``FK_FAILED``: 1.0 when the true
+    sliders cannot be assembled; ``PSI_X_ESTIMATED`` ... ``PSI_Z_ESTIMATED``: the pose the supervisor
+    estimates from the encoder readings (rad); ``DET_A_ESTIMATED``: the supervisor's singularity
+    measure there; ``LOOP_CLOSURE_ERROR``: a multibody plant's largest loop-closure error (m), 0 for
+    the model.
+
+    Examples
+    --------
+    >>> int(Aux.DET_A), ANKLE_SIGNALS.aux[Aux.DET_A]
+    (5, 'det_a')
+    """
 
     PSI_X = 0  # true platform angles (rad), from the plant
     PSI_Y = 1
@@ -38,7 +52,13 @@ class Aux(enum.IntEnum):
 
 
 class Ref(enum.IntEnum):
-    """Columns of a reference row."""
+    """Columns of a reference row: the slider references, their rates and accelerations, and the platform angles.
+
+    Examples
+    --------
+    >>> ANKLE_SIGNALS.reference[Ref.PSI_X]
+    'psi_x_ref'
+    """
 
     Q1 = 0
     Q2 = 1
@@ -52,7 +72,17 @@ class Ref(enum.IntEnum):
 
 
 class Estimate(enum.IntEnum):
-    """Mode 2 with psi_y locked: the one-DOF estimate the encoder sensor shares with controller and supervisor."""
+    """Mode 2 with psi_y locked: the one-DOF estimate the encoder sensor shares with controller and supervisor.
+
+    ``PREVIOUS``: psi_z two readings ago (NaN before the second reading), rad; ``LAST``: psi_z at the
+    last reading, rad; ``TRANSMISSION``: |dq/dpsi_z| there, m/rad; ``SLOPE_1``, ``SLOPE_2``:
+    dq1/dpsi_z and dq2/dpsi_z, m/rad.
+
+    Examples
+    --------
+    >>> len(Estimate), int(Estimate.LAST)
+    (5, 1)
+    """
 
     PREVIOUS = 0  # psi_z two readings ago (NaN before the second reading), rad
     LAST = 1  # psi_z at the last reading, rad
@@ -62,8 +92,8 @@ class Estimate(enum.IntEnum):
 
 
 AUX_SIZE = len(Aux)
+"""The number of auxiliary signals (12)."""
 
-#: The column names of the ankle loop's record.
 ANKLE_SIGNALS = SignalNames(
     state=("q1", "q2", "q1_dot", "q2_dot"),
     measured=("q1_encoder", "q2_encoder"),
@@ -71,3 +101,4 @@ ANKLE_SIGNALS = SignalNames(
     aux=tuple(a.name.lower() for a in Aux),
     reference=tuple(f"{r.name.lower()}_ref" for r in Ref),
 )
+"""The column names of the ankle loop's record: ``q1``, ``q1_encoder``, ``u1``, ``det_a``, ``psi_x_ref``, ..."""
