@@ -1,9 +1,9 @@
 """A therapy session: check the programme against the robot, validate the reference, run the closed loop.
 
-Validation happens before anything runs (thesis §11.3): the movements against the operating mode,
-the amplitudes against the range of motion, the reference against the workspace (every pose
-reachable), the carriage travel, and the motor's speed, torque and voltage
-(:mod:`rehabkit.mechanisms.ankle.sizing`). A violation raises
+Validation happens before anything runs (the inputs of the thesis's console, §5.5, checked): the
+movements against the operating mode, the amplitudes against the range of motion, the reference
+against the workspace (every pose reachable), the carriage travel, and the motor's speed, torque
+and voltage (:mod:`rehabkit.mechanisms.ankle.sizing`). A violation raises
 :class:`rehabkit.errors.LimitExceededError` (or ``InvalidParameterError``) naming the limit; the
 motor checks can be waived explicitly (``ignore_motor_limits``), the travel cannot.
 
@@ -32,15 +32,27 @@ __all__ = [
     "fastest_feasible_profile",
 ]
 
-#: The movements each operating mode of the robot can perform (thesis §3.3, Fig. 3.5).
 MODE_MOVEMENTS = {
     OperatingMode.MODE_1: ("flexion-extension", "abduction-adduction"),
     OperatingMode.MODE_2: ("inversion-eversion", "abduction-adduction"),
 }
+"""The movements each operating mode of the robot can perform (thesis §3.3, Fig. 3.5)."""
 
 
 def check_programme(geometry: AnkleGeometry, programme: TherapyProgramme, allow_beyond_range: bool = False) -> None:
     """Can this robot perform ``programme``: its movements in the programme's mode, within the range of motion?
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+    programme : TherapyProgramme
+    allow_beyond_range : bool
+        Skip the range-of-motion check of the amplitudes.
+
+    Returns
+    -------
+    None
+        It returns only when the robot can.
 
     Raises
     ------
@@ -49,6 +61,23 @@ def check_programme(geometry: AnkleGeometry, programme: TherapyProgramme, allow_
         type-2 singularity at psi_z = 0) unless the programme allows it.
     LimitExceededError
         An amplitude beyond the geometry's range of motion (unless ``allow_beyond_range``).
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.trajectories.therapy import Movement, TherapyProgramme
+    >>> g = load_ankle("prototype")
+    >>> check_programme(g, TherapyProgramme(mode=1, movements=(Movement("inversion-eversion", 0.2),), repetitions=1,
+    ...                                     rate=5.0))
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.InvalidParameterError: mode 1 cannot perform inversion-eversion; it allows ['flexion-extension',
+    'abduction-adduction']
+    >>> check_programme(g, TherapyProgramme(mode=1, movements=(Movement("flexion-extension", math.radians(60)),),
+    ...                                     repetitions=1, rate=5.0))
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.LimitExceededError: flexion amplitude 60 deg is beyond the range of motion (limit 45.8 deg)
     """
     mode = check_mode(geometry, programme.mode)
     allowed = MODE_MOVEMENTS[mode]
@@ -76,7 +105,28 @@ def check_programme(geometry: AnkleGeometry, programme: TherapyProgramme, allow_
 
 @dataclass
 class Session:
-    """A validated and simulated session: the reference, the sizing verdict and the closed-loop result."""
+    """A validated and simulated session: the reference, the sizing verdict and the closed-loop result.
+
+    Attributes
+    ----------
+    mode : OperatingMode
+    reference : AngleReference
+    sizing : SizingReport
+    result : ClosedLoopResult or None
+        None before the run.
+    programme : TherapyProgramme or None
+    geometry : AnkleGeometry or None
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.trajectories.therapy import Movement, TherapyProgramme
+    >>> flexion = Movement("flexion-extension", math.radians(30), math.radians(20))
+    >>> programme = TherapyProgramme(mode=1, movements=(flexion,), repetitions=1, rate=5.0)
+    >>> session = run_session(load_ankle("prototype"), 1, programme.reference(), programme=programme)
+    >>> session.mode, session.result.stop_reason.label, session.sizing.ok
+    (<OperatingMode.MODE_1: 1>, 'none', True)
+    """
 
     mode: OperatingMode
     reference: AngleReference
@@ -86,6 +136,13 @@ class Session:
     geometry: AnkleGeometry | None = None
 
     def summary(self) -> dict:
+        """The run's metrics with the motor verdict (``motor_limits_ok``, ``motor_limit_violations``).
+
+        Returns
+        -------
+        dict
+            :attr:`ClosedLoopResult.metrics` (empty before the run) and the two motor keys.
+        """
         out = dict(self.result.metrics) if self.result is not None else {}
         out["motor_limits_ok"] = self.sizing.ok
         out["motor_limit_violations"] = self.sizing.violations
@@ -102,7 +159,52 @@ def validate_session(
     ignore_motor_limits: bool = False,
     allow_beyond_range: bool = False,
 ) -> SizingReport:
-    """Check everything before a run; returns the sizing report (raises on a violation)."""
+    """Check everything before a run; returns the sizing report (raises on a violation).
+
+    In mode 2 the session runs the robot as built, psi_y locked (thesis §5.4, D21). The programme's
+    movements and amplitudes, the reference's poses and the actuators' travel, speed, torque and
+    voltage (:func:`~rehabkit.mechanisms.ankle.sizing.size_actuators`) are checked.
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+    mode : OperatingMode or int
+    reference : AngleReference
+    programme : TherapyProgramme, optional
+        Checked with :func:`check_programme` when given.
+    actuator : ScrewActuator, optional
+    ignore_motor_limits : bool
+        Waive the speed, torque and voltage checks (never the travel).
+    allow_beyond_range : bool
+        Skip the range-of-motion checks.
+
+    Returns
+    -------
+    SizingReport
+
+    Raises
+    ------
+    InvalidParameterError
+        An invalid mode or programme, or psi_y moving in mode 2.
+    LimitExceededError
+        A pose beyond the range of motion, the actuator travel left, or a motor limit broken.
+    UnreachablePoseError
+        A reference pose cannot be assembled.
+
+    Examples
+    --------
+    Twenty repetitions per minute at full amplitude are beyond the Pololu 37D (``docs/therapy.md``):
+
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.trajectories.therapy import Movement, TherapyProgramme
+    >>> fast = TherapyProgramme(mode=1, movements=(Movement("flexion-extension", math.radians(30), math.radians(20)),),
+    ...                         repetitions=1, rate=20.0)
+    >>> validate_session(load_ankle("prototype"), 1, fast.reference(), programme=fast)
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.LimitExceededError: the programme is beyond the motor: actuator 1: speed 1578 RPM beyond the
+    motor's 500 RPM free speed (and 5 more); slow it down or pass ignore_motor_limits (--ignore-motor-limits)
+    """
     m = check_mode(geometry, mode)
     if m is OperatingMode.MODE_2:  # sessions run the robot as built: psi_y locked (thesis §5.4, D21)
         check_locked_pose(m, reference.angles)
@@ -132,8 +234,39 @@ def run_session(
     allow_beyond_range: bool = False,
     plant: AnklePlant | None = None,
 ) -> Session:
-    """Validate (:func:`validate_session`), then simulate the closed loop over ``reference`` on ``plant``
-    (the analytic model by default)."""
+    """Validate (:func:`validate_session`), then simulate the closed loop over ``reference`` on ``plant``.
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+    mode : OperatingMode or int
+    reference : AngleReference
+    programme : TherapyProgramme, optional
+    options : ClosedLoopOptions, optional
+    ignore_motor_limits, allow_beyond_range : bool
+        As :func:`validate_session`.
+    plant : AnklePlant, optional
+        The analytic model by default.
+
+    Returns
+    -------
+    Session
+
+    Raises
+    ------
+    InvalidParameterError, LimitExceededError, UnreachablePoseError
+        As :func:`validate_session`.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.trajectories.therapy import Movement, TherapyProgramme
+    >>> flexion = Movement("flexion-extension", math.radians(30), math.radians(20))
+    >>> programme = TherapyProgramme(mode=1, movements=(flexion,), repetitions=1, rate=5.0)
+    >>> session = run_session(load_ankle("prototype"), 1, programme.reference(), programme=programme)
+    >>> session.summary()["motor_limits_ok"], round(session.summary()["max_actuator_error_mm"], 3) < 0.1
+    (True, True)
+    """
     opts = ClosedLoopOptions() if options is None else options
     report = validate_session(
         geometry,
@@ -155,13 +288,47 @@ def fastest_feasible_profile(
     actuator: ScrewActuator | None = None,
     dt: float = 1e-3,
     max_scale: float = 50.0,
-) -> tuple[float, OperatingMode, AngleReference, SizingReport]:
+) -> tuple[float, int, AngleReference, SizingReport]:
     """The fastest playback of the thesis profile ``name`` that the motor can follow.
 
-    Returns ``(time_scale, mode, reference, sizing)`` with the smallest ``time_scale`` >= 1 (to 1 %) at
-    which :func:`rehabkit.mechanisms.ankle.sizing.size_actuators` finds no violated motor limit (speed,
-    torque, voltage): the same angles, played ``time_scale`` times slower. Raises
-    :class:`~rehabkit.errors.LimitExceededError` if even ``max_scale`` is too fast.
+    The smallest ``time_scale`` >= 1 (to 1 %) at which :func:`rehabkit.mechanisms.ankle.sizing.size_actuators`
+    finds no violated motor limit (speed, torque, voltage): the same angles, played ``time_scale``
+    times slower (:func:`~rehabkit.trajectories.therapy.named_profile`).
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+    name : {"co-simulation", "flexion-test"}
+    actuator : ScrewActuator, optional
+    dt : float
+        The sampling period (s).
+    max_scale : float
+        The slowest playback tried.
+
+    Returns
+    -------
+    time_scale : float
+        Rounded up to 0.01.
+    mode : int
+        The profile's operating mode (1), as :func:`~rehabkit.trajectories.therapy.named_profile` gives it.
+    reference : AngleReference
+    sizing : SizingReport
+
+    Raises
+    ------
+    InvalidParameterError
+        An unknown profile.
+    LimitExceededError
+        Even ``max_scale`` is too fast.
+
+    Examples
+    --------
+    The co-simulation profile on the prototype's motor, 7.18 times slower (``docs/multibody.md``):
+
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> scale, mode, reference, sizing = fastest_feasible_profile(load_ankle("prototype"), "co-simulation")
+    >>> scale, mode, sizing.ok
+    (7.18, 1, True)
     """
     def sized(scale):
         mode, ref = named_profile(name, dt, scale)
