@@ -69,11 +69,13 @@ def atomic_write_with(path: str | Path, write: Callable[[str], None]) -> Path:
     Examples
     --------
     >>> import tempfile, pathlib
-    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> folder = pathlib.Path(tmp.name)
     >>> atomic_write_with(folder / "b.txt", lambda tmp: pathlib.Path(tmp).write_text("ok")).read_text()
     'ok'
     >>> sorted(p.name for p in folder.iterdir())  # no temporary file is left behind
     ['b.txt']
+    >>> tmp.cleanup()
     """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -113,9 +115,11 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
     Examples
     --------
     >>> import tempfile, pathlib
-    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> folder = pathlib.Path(tmp.name)
     >>> atomic_write_bytes(folder / "sub" / "a.bin", b"abc").read_bytes()
     b'abc'
+    >>> tmp.cleanup()
     """
 
     def write(tmp: str) -> None:
@@ -150,9 +154,11 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
     Examples
     --------
     >>> import tempfile, pathlib
-    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> folder = pathlib.Path(tmp.name)
     >>> atomic_write_text(folder / "a.txt", "hello\\n").read_text()
     'hello\\n'
+    >>> tmp.cleanup()
     """
     return atomic_write_bytes(path, text.encode("utf-8"))
 
@@ -185,11 +191,13 @@ def write_csv(path: str | Path, columns: Mapping[str, ArrayLike]) -> Path:
     Examples
     --------
     >>> import tempfile, pathlib
-    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> folder = pathlib.Path(tmp.name)
     >>> print(write_csv(folder / "run.csv", {"time_s": [0.0, 0.001], "q1_m": [1 / 3, 0.5]}).read_text(), end="")
     time_s,q1_m
     0,0.333333333
     0.001,0.5
+    >>> tmp.cleanup()
     """
     names = list(columns)
     data = np.column_stack([np.asarray(columns[n], dtype=float) for n in names])
@@ -226,8 +234,10 @@ def save_figure(fig: Figure, path: str | Path, dpi: int = 130) -> Path:
     >>> from matplotlib.figure import Figure
     >>> fig = Figure(figsize=(2, 1))
     >>> _ = fig.add_subplot().plot([0, 1], [0, 1])
-    >>> save_figure(fig, pathlib.Path(tempfile.mkdtemp()) / "line.png").read_bytes()[1:4]
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> save_figure(fig, pathlib.Path(tmp.name) / "line.png").read_bytes()[1:4]
     b'PNG'
+    >>> tmp.cleanup()
     """
     fmt = Path(path).suffix.lstrip(".") or "png"
     return atomic_write_with(path, lambda tmp: fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format=fmt))

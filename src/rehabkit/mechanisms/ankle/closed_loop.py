@@ -900,6 +900,15 @@ def result_from_record(loop: Loop) -> ClosedLoopResult:
     Returns
     -------
     ClosedLoopResult
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.trajectories.therapy import named_profile
+    >>> mode, reference = named_profile("flexion-test")
+    >>> loop = build_closed_loop(load_ankle("prototype"), mode, reference)
+    >>> loop.advance(2000), result_from_record(loop).metrics["duration_s"]  # the first 2 s of the physical test
+    (2000, 2.0)
     """
     result = ClosedLoopResult(record=loop.record(), plant=loop.meta.get("plant", "model"))
     result.metrics = _metrics(result, loop.meta.get("actuator") or ScrewActuator(), float(loop.model.dt))
