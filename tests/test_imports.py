@@ -100,7 +100,7 @@ def violations() -> list[str]:
         is_kernel = path.stem.endswith("kernels") or path.stem == "_generated"
         for line, target in _imports(path):
             where = f"{path.relative_to(PACKAGE.parent)}:{line}"
-            if target == "numba" or target.startswith("numba.") or target == "llvmlite" or target.startswith("llvmlite."):
+            if target in ("numba", "llvmlite") or target.startswith(("numba.", "llvmlite.")):
                 if not is_kernel and not (me == "rehabkit.cli.main" or me == "rehabkit.sim.loop"):
                     out.append(f"{where}: {me} imports {target}; compiled code belongs in a _*kernels module")
                 continue

@@ -47,7 +47,9 @@ def _ankle_columns(spec: dict) -> tuple[dict[str, str], dict, int]:
     else:
         prog = TherapyProgramme(
             mode=spec["mode"],
-            movements=(Movement(spec["movement"], math.radians(spec["positive_deg"]), math.radians(spec["negative_deg"])),),
+            movements=(
+                Movement(spec["movement"], math.radians(spec["positive_deg"]), math.radians(spec["negative_deg"])),
+            ),
             repetitions=spec["repetitions"],
             rate=spec["rate"],
             name="golden",

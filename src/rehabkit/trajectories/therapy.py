@@ -473,7 +473,8 @@ class TherapyProgramme:
             lines.append("allow_mode2_abduction = true")
         for mv in self.movements:
             lines += ["", "[[movement]]", f"name = {_toml_string(mv.name)}",
-                      f"positive_deg = {degrees_text(mv.positive)}", f"negative_deg = {degrees_text(mv.negative)}"]  # fmt: skip
+                      f"positive_deg = {degrees_text(mv.positive)}",
+                      f"negative_deg = {degrees_text(mv.negative)}"]  # fmt: skip
         return "\n".join(lines) + "\n"
 
 

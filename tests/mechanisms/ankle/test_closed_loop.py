@@ -217,5 +217,6 @@ def test_mode_2_sessions_refuse_abduction_adduction(prototype):
     with pytest.raises(InvalidParameterError, match="psi_y is locked in mode 2"):
         validate_session(prototype, 2, prog.reference(), programme=prog)
     prog = TherapyProgramme(mode=2, movements=(Movement("inversion-eversion", 0.2, 0.2),), repetitions=1, rate=5.0)
-    report = validate_session(prototype, 2, prog.reference(), programme=prog)  # sized as built, through the singular home
+    # sized as built, through the singular home
+    report = validate_session(prototype, 2, prog.reference(), programme=prog)
     assert report.ok
