@@ -111,24 +111,24 @@ class ScrewActuator:
 
     @property
     def j_eq(self) -> float:
-        """``J_eq = J_m/p + m p``, eq. (6.7) (kg m)."""
+        """``J_eq = J_m/p + m p``, eq. (6.7) of the ankle thesis (kg m)."""
         return self.rotor_inertia / self.p + self.carriage_mass * self.p
 
     @property
     def alpha(self) -> float:
-        """``alpha = k_m k_e/(R_a p) + b_m/p + b_q p``, eq. (6.7) (kg m/s)."""
+        """``alpha = k_m k_e/(R_a p) + b_m/p + b_q p``, eq. (6.7) of the ankle thesis (kg m/s)."""
         p = self.p
         return (self.torque_constant * self.back_emf / (self.armature_resistance * p) + self.motor_friction / p
                 + self.guide_friction * p)  # fmt: skip
 
     @property
     def beta(self) -> float:
-        """``beta = k_m / R_a``, eq. (6.7) (N m/V)."""
+        """``beta = k_m / R_a``, eq. (6.7) of the ankle thesis (N m/V)."""
         return self.torque_constant / self.armature_resistance
 
     @property
     def input_gain(self) -> float:
-        """``beta / J_eq``, the known input gain of (6.9) that the observer uses (m/s^2 per V)."""
+        """``beta / J_eq`` (m/s^2 per V), the known input gain of eq. (6.9) of the ankle thesis (the observer's)."""
         return self.beta / self.j_eq
 
     def with_(self, **changes: object) -> ScrewActuator:
@@ -233,7 +233,9 @@ class ScrewActuator:
         ) / self.armature_resistance
 
     def shaft_torque(self, speed: ArrayLike, accel: ArrayLike, voltage: ArrayLike) -> NDArray:
-        """Torque delivered to the screw, eq. (6.32): ``(k_m/R_a) u - (J_m/p) q'' - (k_m k_e/(R_a p) + b_m/p) q'``.
+        """Torque delivered to the screw, eq. (6.32) of the ankle thesis.
+
+        ``tau_L = (k_m/R_a) u - (J_m/p) q'' - (k_m k_e/(R_a p) + b_m/p) q'``.
 
         Parameters
         ----------

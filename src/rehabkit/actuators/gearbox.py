@@ -105,12 +105,12 @@ class DCMotor:
 
     @property
     def damping(self) -> float:
-        """``B = f_m + K_a K_b / R_a`` (N m s/rad), eq. (2.30)."""
+        """``B = f_m + K_a K_b / R_a`` (N m s/rad), eq. (2.30) of the biped thesis."""
         return self.viscous_friction + self.torque_constant * self.back_emf_constant / self.resistance
 
     @property
     def stall_torque(self) -> float:
-        """``K_t V / R_a`` (N m) at the voltage limit, eq. (B.23)."""
+        """``K_t V / R_a`` (N m) at the voltage limit, eq. (B.23) of the biped thesis."""
         return self.torque_constant * self.voltage_limit / self.resistance
 
     @property
@@ -120,7 +120,7 @@ class DCMotor:
 
     @property
     def no_load_speed(self) -> float:
-        """``V / K_b`` (rad/s), eq. (B.24), friction neglected."""
+        """``V / K_b`` (rad/s), eq. (B.24) of the biped thesis, friction neglected."""
         return self.voltage_limit / self.back_emf_constant
 
     @property
@@ -171,7 +171,9 @@ class MotorSignals:
 
 @dataclass(frozen=True)
 class GearedJoint:
-    """A :class:`DCMotor` behind a gear train of ratio ``ratio`` (r >= 1) on one joint, eqs. (2.27)-(2.35), (B.41).
+    """A :class:`DCMotor` behind a gear train of ratio ``ratio`` (r >= 1) on one joint.
+
+    Eqs. (2.27)-(2.35) and (B.41) of the biped thesis.
 
     Parameters
     ----------
@@ -203,17 +205,17 @@ class GearedJoint:
 
     @property
     def reflected_inertia(self) -> float:
-        """``r^2 J_m`` (kg m^2) added to the joint's diagonal of M, eq. (2.35)."""
+        """``r^2 J_m`` (kg m^2) added to the joint's diagonal of M, eq. (2.35) of the biped thesis."""
         return self.ratio**2 * self.motor.rotor_inertia
 
     @property
     def reflected_damping(self) -> float:
-        """``r^2 (f_m + K_a K_b/R_a)`` (N m s/rad), eq. (2.35)."""
+        """``r^2 (f_m + K_a K_b/R_a)`` (N m s/rad), eq. (2.35) of the biped thesis."""
         return self.ratio**2 * self.motor.damping
 
     @property
     def torque_per_volt(self) -> float:
-        """``r K_a / R_a`` (N m/V), the joint torque per armature volt at rest, eq. (2.35)."""
+        """``r K_a / R_a`` (N m/V), the joint torque per armature volt at rest, eq. (2.35) of the biped thesis."""
         return self.ratio * self.motor.torque_constant / self.motor.resistance
 
     def voltage_for_torque(self, torque: ArrayLike) -> NDArray:
@@ -240,7 +242,7 @@ class GearedJoint:
     def signals(self, speed: ArrayLike, accel: ArrayLike, torque: ArrayLike) -> MotorSignals:
         """Option M1: motor signals for a joint moving at ``speed``, ``accel`` under the load torque ``torque``.
 
-        (B.41): ``v = (r R_a / K_a) [J_m q'' + B q' + tau / r^2]``; ``i_a = (v - K_b r q') / R_a``;
+        (B.41) of the biped thesis: ``v = (r R_a / K_a) [J_m q'' + B q' + tau / r^2]``; ``i_a = (v - K_b r q') / R_a``;
         motor torque ``K_a i_a``; electrical power ``v i_a``; mechanical power ``K_a i_a r q'``.
 
         Parameters

@@ -66,7 +66,9 @@ def _finite(name: str, value: float) -> float:
 
 @dataclass(frozen=True)
 class RestToRest:
-    """One rest-to-rest segment from ``start`` at ``t0`` to ``end`` at ``tf`` (SI units of the quantity), eq. (6.30).
+    """One rest-to-rest segment from ``start`` at ``t0`` to ``end`` at ``tf``, eq. (6.30) of the ankle thesis.
+
+    Values are in the SI unit of the quantity (rad for an angle).
 
     Parameters
     ----------

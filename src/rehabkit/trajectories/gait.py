@@ -204,7 +204,7 @@ class JointViaPoints:
         return cls(joint, tuple(pts[:, 0]), tuple(np.radians(pts[:, 1])))
 
     def blend(self) -> PointToPoint:
-        """The quintic rest-to-rest blends of (4.4)-(4.10) with zero via-point rates, over percent of the cycle.
+        """The quintic blends (4.4)-(4.10) of the biped thesis with zero via-point rates, over % of the cycle.
 
         Returns
         -------
@@ -327,7 +327,7 @@ class GaitPattern:
     def anatomical_at_percent(self, percent: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
         """Anatomical hip, knee, ankle angles of one leg at ``percent`` of its own cycle, with rates.
 
-        Each joint follows the quintic blends (4.4)-(4.10) with zero velocity
+        Each joint follows the quintic blends (4.4)-(4.10) of the biped thesis with zero velocity
         and acceleration at the via points; the blend is evaluated in percent
         units, so values at integer percentages are exact to rounding (the
         Table 4.7 entries).
@@ -452,7 +452,7 @@ def gait_angles_at_percent(percent: ArrayLike, pattern: GaitPattern | None = Non
 
     ``[right hip, right knee, right ankle, left hip, left knee, left ankle]``,
     robot sign convention (knee flexion negative), left leg half a cycle
-    apart; quintic blends (4.4)-(4.10) through the via points of Table 4.6.
+    apart; quintic blends (4.4)-(4.10) of the biped thesis through the via points of Table 4.6.
     ``percent`` must lie in [0, 100]. ``np.degrees`` of the result carries
     rad/deg rounding of order 1e-14 deg (-14.999999999999998 for -15); round
     for display.
@@ -486,7 +486,7 @@ def gait_angles_at_percent(percent: ArrayLike, pattern: GaitPattern | None = Non
 def gait_reference(t: ArrayLike, pattern: GaitPattern | None = None) -> tuple[NDArray, NDArray, NDArray]:
     """Desired joint angles, rates and accelerations ``(q, qd, qdd)`` of the six joints at times ``t`` (s).
 
-    The gait reference of §4.3.5 (quintic blends (4.4)-(4.10) through Table
+    The gait reference of §4.3.5 of the biped thesis (quintic blends (4.4)-(4.10) through Table
     4.6, 12-s cycle), periodic in ``t``, with the right leg at 0 % at ``t = 0``
     and the left leg half a cycle apart, robot sign convention.
 

@@ -116,7 +116,7 @@ def _horner(c: NDArray, x: NDArray, shape: tuple[int, ...]) -> NDArray:
 def polynomial_derivatives(coefficients: ArrayLike, tau: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
     """Value and first two derivatives of ``q(tau) = sum_k a_k tau^k``.
 
-    The cubic and its derivatives are eqs. (2.100)-(2.102) / (2.130)-(2.131);
+    The cubic and its derivatives are eqs. (2.100)-(2.102) / (2.130)-(2.131) of the biped thesis;
     the quintic is (2.111) / (2.169) / (4.4).
 
     Parameters
@@ -163,7 +163,7 @@ def polynomial_derivatives(coefficients: ArrayLike, tau: ArrayLike) -> tuple[NDA
 def cubic_coefficients(
     q0: ArrayLike, qf: ArrayLike, duration: float, *, v0: ArrayLike = 0.0, vf: ArrayLike = 0.0
 ) -> NDArray:
-    """Coefficients of the cubic with given end positions and velocities, eqs. (2.147)-(2.150).
+    """Coefficients of the cubic with given end positions and velocities, eqs. (2.147)-(2.150) of the biped thesis.
 
     ``a0 = q0``, ``a1 = v0``, ``a2 = 3(qf - q0)/T^2 - 2 v0/T - vf/T``,
     ``a3 = -2(qf - q0)/T^3 + (vf + v0)/T^2``, the same as (2.107)-(2.110) with
@@ -216,7 +216,9 @@ def quintic_coefficients(
     alpha0: ArrayLike = 0.0,
     alphaf: ArrayLike = 0.0,
 ) -> NDArray:
-    """Coefficients of the quintic with given end positions, velocities and accelerations, eqs. (2.183)-(2.188).
+    """Coefficients of the quintic with given end positions, velocities and accelerations.
+
+    Eqs. (2.183)-(2.188) of the biped thesis.
 
     With ``T = tf - t0``::
 
@@ -274,7 +276,9 @@ def quintic_coefficients(
 def cubic_via_coefficients(
     q0: ArrayLike, qv: ArrayLike, qf: ArrayLike, tf1: float, tf2: float | None = None
 ) -> tuple[NDArray, NDArray]:
-    """Two cubic segments ``q0 -> qv -> qf``, at rest at both ends, C2 at the via point, eqs. (2.151)-(2.168).
+    """Two cubic segments ``q0 -> qv -> qf``, at rest at both ends, C2 at the via point.
+
+    Eqs. (2.151)-(2.168) of the biped thesis.
 
     Conditions (2.153)-(2.160): positions at the three points, zero velocity at
     the start and the end, equal velocity and equal acceleration at the via
@@ -352,7 +356,7 @@ def cubic_via_coefficients(
 
 
 def boundary_value_matrix(t0: float, tf: float, order: int) -> NDArray:
-    """The boundary-condition matrix of (2.136) (``order = 2``: cubic) or (2.176) (``order = 3``: quintic).
+    """The boundary-condition matrix of (2.136) (``order = 2``, cubic) or (2.176) (``order = 3``) of the biped thesis.
 
     Rows: derivatives ``0 .. order-1`` at ``t0``, then the same at ``tf``;
     columns: the coefficients ``a_0 .. a_{2 order - 1}`` of the polynomial in
@@ -398,7 +402,7 @@ def boundary_value_matrix(t0: float, tf: float, order: int) -> NDArray:
 
 
 def boundary_value_coefficients(t0: float, tf: float, start: tuple[float, ...], end: tuple[float, ...]) -> NDArray:
-    """Solve (2.136) / (2.176) for the polynomial in absolute time that meets the boundary values.
+    """Solve (2.136) / (2.176) of the biped thesis for the polynomial in absolute time that meets the boundary values.
 
     Parameters
     ----------
@@ -526,7 +530,7 @@ class PolynomialSegment:
 def cubic_segment(
     q0: ArrayLike, qf: ArrayLike, tf: float, *, v0: ArrayLike = 0.0, vf: ArrayLike = 0.0, t0: float = 0.0
 ) -> PolynomialSegment:
-    """The cubic of eqs. (2.124)-(2.127), (2.147)-(2.150) from ``(q0, v0)`` at ``t0`` to ``(qf, vf)`` at ``tf``.
+    """The cubic (2.124)-(2.127), (2.147)-(2.150) of the biped thesis from ``(q0, v0)`` at t0 to ``(qf, vf)`` at tf.
 
     Parameters
     ----------
@@ -570,7 +574,7 @@ def cubic(
     vf: ArrayLike = 0.0,
     t0: float = 0.0,
 ) -> tuple[NDArray, NDArray, NDArray]:
-    """Position, velocity and acceleration of the cubic (2.130)-(2.131), (2.147)-(2.150) at times ``t``.
+    """Position, velocity and acceleration at times ``t`` of the cubic (2.130)-(2.131), (2.147)-(2.150), biped thesis.
 
     Parameters
     ----------
@@ -613,7 +617,7 @@ def quintic_segment(
     alphaf: ArrayLike = 0.0,
     t0: float = 0.0,
 ) -> PolynomialSegment:
-    """The quintic of eqs. (2.124)-(2.129), (2.183)-(2.188) between ``t0`` and ``tf``.
+    """The quintic of eqs. (2.124)-(2.129), (2.183)-(2.188) of the biped thesis between ``t0`` and ``tf``.
 
     Parameters
     ----------
@@ -695,7 +699,7 @@ def quintic(
 def cubic_via_segments(
     q0: ArrayLike, qv: ArrayLike, qf: ArrayLike, tf1: float, tf2: float | None = None, *, t0: float = 0.0
 ) -> tuple[PolynomialSegment, PolynomialSegment]:
-    """The two segments of (2.151)-(2.152) on ``[t0, t0 + tf1]`` and ``[t0 + tf1, t0 + tf1 + tf2]``.
+    """The two segments of (2.151)-(2.152) of the biped thesis on ``[t0, t0 + tf1]`` and ``[t0 + tf1, t0 + tf1 + tf2]``.
 
     Parameters
     ----------
@@ -978,7 +982,7 @@ def point_to_point(
 ) -> tuple[NDArray, NDArray, NDArray]:
     """Rest-to-rest motion from ``q_start`` to ``q_end`` over ``duration`` seconds starting at ``t_start``.
 
-    The cubic (2.141)-(2.144) or the quintic (2.183)-(2.188) with zero end
+    The cubic (2.141)-(2.144) or the quintic (2.183)-(2.188) of the biped thesis with zero end
     velocities and accelerations; the motion rests at ``q_start`` before
     ``t_start`` and at ``q_end`` after ``t_start + duration``.
 

@@ -319,7 +319,7 @@ class LockedEncoderWork(NamedTuple):
 
 
 class ControllerParams(NamedTuple):
-    """Backstepping (6.23) with the ESO (6.27), per actuator: the controller's parameters.
+    """Backstepping (6.23) with the ESO (6.27) of the ankle thesis, per actuator: the controller's parameters.
 
     Attributes
     ----------
@@ -546,7 +546,7 @@ def make_encoder(
 
 
 def make_controller(options: ClosedLoopOptions, estimate: NDArray | None = None) -> Component:
-    """Backstepping (6.23) + ESO (6.27) for both actuators; with mode 2's ``estimate``, the locked form.
+    """Backstepping (6.23) + ESO (6.27) of the ankle thesis for both actuators; with mode 2's estimate, locked.
 
     Parameters
     ----------

@@ -98,7 +98,7 @@ def _check_q(q: ArrayLike) -> NDArray:
 
 @dataclass(frozen=True)
 class FKPolynomial:
-    """The eliminant (4.28) for one input: ``coefficients[k]`` multiplies ``Y1**k`` (Y1 in metres).
+    """The eliminant (4.28) of the ankle thesis for one input: ``coefficients[k]`` multiplies ``Y1**k`` (Y1 in metres).
 
     Attributes
     ----------

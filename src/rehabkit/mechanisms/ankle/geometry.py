@@ -346,7 +346,7 @@ class AnkleGeometry:
         return math.isclose(self.e13, self.e23, rel_tol=LENGTH_RTOL)
 
     def guide_points(self, q: ArrayLike) -> NDArray:
-        """``(..., 2, 3)`` universal-joint centres A1, A2 for slider positions ``q`` (..., 2), eq. (4.3).
+        """Universal-joint centres A1, A2 ``(..., 2, 3)`` for slider positions ``q``, eq. (4.3) of the ankle thesis.
 
         Parameters
         ----------

@@ -129,7 +129,7 @@ def _offsets(geometry: AnkleGeometry, points: NDArray) -> tuple[NDArray, NDArray
 
 
 def leg_radicands(geometry: AnkleGeometry, points: ArrayLike) -> NDArray:
-    """``d_i^2 - (X_i - X_Ai)^2 - (Y_i + c)^2`` for both legs (m^2), eqs. (4.48)-(4.49).
+    """``d_i^2 - (X_i - X_Ai)^2 - (Y_i + c)^2`` for both legs (m^2), eqs. (4.48)-(4.49) of the ankle thesis.
 
     Negative: leg i cannot reach B_i. Zero: the rod is perpendicular to its
     guide, a type-1 singularity.
@@ -174,7 +174,7 @@ def _check_reachable(radicand: NDArray, angles: NDArray) -> None:
 def solve_inverse_kinematics(
     geometry: AnkleGeometry, mode: OperatingMode | int, angles: ArrayLike, allow_beyond_range: bool = False
 ) -> NDArray:
-    """Slider positions ``q = (q1, q2)`` (m) for platform angles ``(..., 3)`` (rad), eqs. (4.48)-(4.52).
+    """Slider positions ``q = (q1, q2)`` (m) for platform angles (rad), eqs. (4.48)-(4.52) of the ankle thesis.
 
     ``q_i = Z_i - sqrt(radicand_i)``: the minus branch of (4.48)-(4.49), the carriage behind its
     platform point (deviation D2).
@@ -287,7 +287,7 @@ def inverse_acceleration_by_derivative(
     accels: ArrayLike,
     allow_beyond_range: bool = False,
 ) -> NDArray:
-    """Slider accelerations ``q''`` (m/s^2) by differentiating twice, eqs. (4.60)-(4.64).
+    """Slider accelerations ``q''`` (m/s^2) by differentiating twice, eqs. (4.60)-(4.64) of the ankle thesis.
 
     Uses the rod lengths d_i where (4.60)-(4.61) print "d" (D4) and the
     corrected second-derivative matrices (4.64) (D3).

@@ -334,7 +334,7 @@ def _check_nonsingular(a: NDArray) -> None:
 
 
 def passive_joint_rates(state: ScrewState, twist: ArrayLike) -> tuple[NDArray, NDArray]:
-    """Joint rates of each chain: ``Omega_i = J_i^-1 V_O`` (4.46).
+    """Joint rates of each chain: ``Omega_i = J_i^-1 V_O``, eq. (4.46) of the ankle thesis.
 
     Parameters
     ----------
