@@ -82,7 +82,7 @@ class ScrewActuator:
     carriage_mass: float = 0.2824474643  # m, Table 6.1
     armature_resistance: float = 2.4  # R_a, Table 6.1
     torque_constant: float = 0.1186  # k_m, Table 6.1 (output shaft)
-    back_emf: float = 0.2154  # k_e, from the Pololu free-running point (spec I25)
+    back_emf: float = 0.2154  # k_e, from the Pololu free-running point (not in Table 6.1)
     rotor_inertia: float = 0.0005  # J_m, Table 6.1 (output shaft)
     motor_friction: float = 0.0  # b_m, assumption
     guide_friction: float = 0.0  # b_q, assumption
