@@ -42,6 +42,7 @@ plugins:
 
 nav:
   - Home: index.md
+  - How rehabkit is put together: architecture.md
   - Ankle robot:
       - Kinematics: ankle-kinematics.md
       - Statics, actuators, control, therapy: therapy.md
