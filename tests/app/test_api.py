@@ -50,7 +50,8 @@ def test_validation_messages_are_the_command_lines(client, capsys):
                                                                          "abduction-adduction"])):  # fmt: skip
         api = client.post("/api/ankle/validate", json=body).json()
         assert main(["ankle", "therapy", *args, "--json"]) == 2
-        cli = capsys.readouterr().err.strip().removeprefix("error: ")
+        err = [line for line in capsys.readouterr().err.splitlines() if not line.startswith("compiling kernels")]
+        cli = "\n".join(err).strip().removeprefix("error: ")  # (the first-compile notice is not the error)
         assert not api["ok"] and api["error"] == cli
 
 

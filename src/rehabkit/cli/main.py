@@ -101,8 +101,13 @@ class _FirstCompileNotice:
 
     def __init__(self) -> None:
         self.said = False
+        self.installed = False
 
     def install(self) -> None:
+        """Watch numba's compilations from now on (once per process, however often the CLI runs in it)."""
+        if self.installed:
+            return
+        self.installed = True
         if "numba" in sys.modules:
             self._register()
             return
@@ -154,9 +159,12 @@ class _ImportHook:
         return spec
 
 
+_NOTICE = _FirstCompileNotice()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; every error becomes one line on stderr and exit status 2."""
-    _FirstCompileNotice().install()
+    _NOTICE.install()
     try:
         rv = app(args=argv, standalone_mode=False)
     except Exit as exc:

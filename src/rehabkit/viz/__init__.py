@@ -10,6 +10,6 @@ Examples
 --------
 >>> import pkgutil
 >>> import rehabkit.viz
->>> sorted(m.name for m in pkgutil.iter_modules(rehabkit.viz.__path__))
+>>> sorted(m.name for m in pkgutil.iter_modules(rehabkit.viz.__path__) if not m.name.startswith('_'))
 ['biped', 'multibody', 'shoulder', 'singularity', 'therapy']
 """
