@@ -170,6 +170,7 @@ def ankle_mjcf(
     mode: OperatingMode | int = 1,
     masses: AnkleMassModel = PROTOTYPE_MASSES,
     actuator: ScrewActuator | None = None,
+    *,
     lock_psi_y: bool | None = None,
     timestep: float = TIMESTEP,
     solref: tuple[float, float] | None = None,

@@ -10,7 +10,7 @@ from numpy.typing import NDArray
 from rehabkit.errors import InvalidParameterError
 from rehabkit.sim.safety import StopReason
 
-__all__ = ["SignalNames", "Record"]
+__all__ = ["SignalNames", "Record", "RecordedRun"]
 
 _GROUPS = ("state", "measured", "command", "aux", "reference")
 
@@ -189,3 +189,74 @@ class Record:
             out[name] = self[name]
         out["sensor_status"] = self.status
         return out
+
+
+class RecordedRun:
+    """The columns of a run's :class:`Record` as attributes, for the result types built around one.
+
+    A subclass has a ``record`` attribute; its class docstring says what each array holds for its
+    mechanism (the ankle's :class:`~rehabkit.mechanisms.ankle.closed_loop.ClosedLoopResult`, the
+    biped's :class:`~rehabkit.mechanisms.biped.simulation.BipedRun`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from dataclasses import dataclass
+    >>> names = SignalNames(state=("x",), measured=("x_read",), command=("u",), aux=(), reference=("x_ref",))
+    >>> column = np.zeros((3, 1))
+    >>> record = Record(time=np.arange(3) * 0.1, state=column, measured=column, command=column,
+    ...                 aux=np.zeros((3, 0)), reference=column, status=np.zeros(3, dtype=int), names=names,
+    ...                 stop_reason=StopReason.NONE, stop_tick=None, dt=0.1)
+    >>> @dataclass
+    ... class Run(RecordedRun):
+    ...     record: Record
+    >>> Run(record).time.tolist(), Run(record).stop_time
+    ([0.0, 0.1, 0.2], None)
+    """
+
+    record: Record
+
+    @property
+    def time(self) -> NDArray:
+        """(n,): the time of each tick (s)."""
+        return self.record.time
+
+    @property
+    def reference(self) -> NDArray:
+        """(n, r): the reference rows."""
+        return self.record.reference
+
+    @property
+    def state(self) -> NDArray:
+        """(n, s): the plant's state."""
+        return self.record.state
+
+    @property
+    def measured(self) -> NDArray:
+        """(n, m): the sensor's readings."""
+        return self.record.measured
+
+    @property
+    def command(self) -> NDArray:
+        """(n, c): the commands."""
+        return self.record.command
+
+    @property
+    def aux(self) -> NDArray:
+        """(n, a): the auxiliary signals."""
+        return self.record.aux
+
+    @property
+    def status(self) -> NDArray:
+        """(n,): the sensor's status per tick (0: valid)."""
+        return self.record.status
+
+    @property
+    def stop_reason(self) -> StopReason:
+        """Why the supervisor stopped the run (``StopReason.NONE`` if it did not)."""
+        return self.record.stop_reason
+
+    @property
+    def stop_time(self) -> float | None:
+        """When the supervisor stopped the run (s), or None."""
+        return self.record.stop_time

@@ -41,7 +41,7 @@ from rehabkit.mechanisms.ankle.signals import ANKLE_SIGNALS, Aux, Ref
 from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES, AnkleMassModel
 from rehabkit.sim.loop import Component, Loop, NoWork, make_loop
 from rehabkit.sim.metrics import max_abs, rms, time_at_limit
-from rehabkit.sim.record import Record
+from rehabkit.sim.record import Record, RecordedRun
 from rehabkit.sim.safety import Fault, FaultKind, StopReason
 from rehabkit.trajectories.therapy import AngleReference
 
@@ -789,8 +789,13 @@ def run_closed_loop(
 
 
 @dataclass
-class ClosedLoopResult:
+class ClosedLoopResult(RecordedRun):
     """Everything a run recorded (SI; columns by name in :attr:`record`) and its metrics (human units).
+
+    The arrays (:class:`~rehabkit.sim.record.RecordedRun`): ``time`` (n,); ``reference`` (n, 9), the slider
+    references q*, q*', q*'' (two each) and the desired angles (:class:`~rehabkit.mechanisms.ankle.signals.Ref`);
+    ``state`` (n, 4) q1, q2, q1', q2'; ``measured`` (n, 2) the encoder readings; ``command`` = ``voltage``
+    (n, 2) the motor voltages; ``aux`` (n, 12) (:class:`~rehabkit.mechanisms.ankle.signals.Aux`); ``status``.
 
     Attributes
     ----------
@@ -823,50 +828,18 @@ class ClosedLoopResult:
     metrics: dict = field(default_factory=dict)
     plant: str = "model"
 
-    @property
-    def time(self) -> NDArray:
-        """(n,): the time of each tick (s)."""
-        return self.record.time
 
-    @property
-    def reference(self) -> NDArray:
-        """(n, 9): q*, q*', q*'' (2 each), desired angles (3); :class:`~rehabkit.mechanisms.ankle.signals.Ref`."""
-        return self.record.reference
 
-    @property
-    def state(self) -> NDArray:
-        """(n, 4): q1, q2, q1', q2'."""
-        return self.record.state
 
-    @property
-    def measured(self) -> NDArray:
-        """(n, 2): the encoder readings."""
-        return self.record.measured
 
     @property
     def voltage(self) -> NDArray:
         """(n, 2): the motor voltages."""
         return self.record.command
 
-    @property
-    def aux(self) -> NDArray:
-        """(n, 12): :class:`~rehabkit.mechanisms.ankle.signals.Aux`."""
-        return self.record.aux
 
-    @property
-    def status(self) -> NDArray:
-        """(n,): the sensor's status per tick (0: valid)."""
-        return self.record.status
 
-    @property
-    def stop_reason(self) -> StopReason:
-        """Why the supervisor stopped the run (``StopReason.NONE`` if it did not)."""
-        return self.record.stop_reason
 
-    @property
-    def stop_time(self) -> float | None:
-        """When the supervisor stopped the run (s), or None."""
-        return self.record.stop_time
 
     @property
     def platform_angles(self) -> NDArray:

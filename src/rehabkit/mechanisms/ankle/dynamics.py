@@ -166,6 +166,7 @@ def solve_inverse_dynamics(
     accels: ArrayLike,
     masses: AnkleMassModel = MASSLESS,
     loads: AnkleLoads | None = None,
+    *,
     allow_beyond_range: bool = False,
     lock_psi_y: bool = False,
 ) -> JointForces:
@@ -212,4 +213,5 @@ def solve_inverse_dynamics(
     ([0.4839, 0.2597], [0.5716, 0.5657])
     """
     motion = link_motion(geometry, mode, angles, rates, accels, masses, allow_beyond_range)
-    return solve_joint_forces(geometry, mode, angles, masses, loads, motion, allow_beyond_range, lock_psi_y)
+    return solve_joint_forces(geometry, mode, angles, masses, loads, motion=motion,
+                              allow_beyond_range=allow_beyond_range, lock_psi_y=lock_psi_y)  # fmt: skip

@@ -138,6 +138,7 @@ def size_actuators(
     mode: OperatingMode | int,
     reference: AngleReference,
     actuator: ScrewActuator | None = None,
+    *,
     screw: LeadScrew = ACME_8MM,
     motor: GearMotor = POLOLU_37D_19,
     masses: AnkleMassModel = PROTOTYPE_MASSES,

@@ -332,13 +332,8 @@ def _solve_stacked(mat: NDArray, rhs: NDArray, col: dict, lock_psi_y: bool, hint
 
 
 def _solve_structured(
-    pts: NDArray,
-    guide: NDArray,
-    u: NDArray,
-    rods: NDArray,
-    n: NDArray,
-    mat: NDArray,
-    rhs: NDArray,
+    pose: tuple[NDArray, NDArray, NDArray, NDArray, NDArray],
+    system: tuple[NDArray, NDArray],
     masses: AnkleMassModel,
     lock_psi_y: bool,
     hint: str,
@@ -350,6 +345,8 @@ def _solve_structured(
     the axial force f free. The platform's moments about O then read
     ``f1 (B1 x u1) + f2 (B2 x u2) + tau n [+ lambda y] = m_O - B1 x P1 - B2 x P2``.
     """
+    pts, guide, u, rods, n = pose  # platform points, guide points, rod directions and lengths, RR axis
+    mat, rhs = system
     # the right-hand sides as the stacked system holds them: carriage (rows 0-5), rods (6-17), platform (18-23)
     carriage = [rhs[..., 3 * i : 3 * i + 3] for i in range(2)]  # m_c (a_c - g)
     c = [rhs[..., 6 + 6 * i : 9 + 6 * i] for i in range(2)]  # m_r (a_G - g)
@@ -402,6 +399,7 @@ def solve_joint_forces(
     angles: ArrayLike,
     masses: AnkleMassModel = MASSLESS,
     loads: AnkleLoads | None = None,
+    *,
     motion: LinkMotion | None = None,
     allow_beyond_range: bool = False,
     lock_psi_y: bool = False,
@@ -569,7 +567,7 @@ def solve_joint_forces(
     if method == "stacked":
         sol = _solve_stacked(mat, rhs, col, lock_psi_y, hint)
     else:
-        sol = _solve_structured(pts, guide, u, geometry.rod_lengths, n, mat, rhs, masses, lock_psi_y, hint)
+        sol = _solve_structured((pts, guide, u, geometry.rod_lengths, n), (mat, rhs), masses, lock_psi_y, hint)
     residual = np.max(np.abs(np.einsum("...ij,...j->...i", mat, sol) - rhs), axis=-1)
     forces = sol[..., :21].reshape(shape + (7, 3))
     rod_forces = np.stack(

@@ -50,7 +50,7 @@ from rehabkit.core.lazy import lazy_import
 from rehabkit.errors import InvalidParameterError
 from rehabkit.mechanisms.biped.model import JOINT_NAMES, BipedModel, check_joint_angles, load_biped
 from rehabkit.sim.loop import Component, NoWork, make_loop
-from rehabkit.sim.record import Record, SignalNames
+from rehabkit.sim.record import Record, RecordedRun, SignalNames
 from rehabkit.sim.safety import StopReason
 from rehabkit.trajectories.gait import gait_reference
 
@@ -508,8 +508,12 @@ class JointReference(NamedTuple):
 
 
 @dataclass
-class BipedRun:
+class BipedRun(RecordedRun):
     """A recorded run (SI; columns by name in :attr:`record`) and its metrics (human units, unit-suffixed keys).
+
+    The arrays (:class:`~rehabkit.sim.record.RecordedRun`): ``time`` (n,); ``reference`` (n, 18), q_d, q_d',
+    q_d''; ``state`` (n, 12), q and q'; ``command`` (n, 6), joint torques (N m) or, with actuated motors,
+    motor voltages (V).
 
     Parameters
     ----------
@@ -546,35 +550,11 @@ class BipedRun:
     plant: str = "model"
     metrics: dict = field(default_factory=dict)
 
-    @property
-    def time(self) -> NDArray:
-        """(n,): the tick times (s)."""
-        return self.record.time
 
-    @property
-    def reference(self) -> NDArray:
-        """(n, 18): q_d, q_d', q_d''."""
-        return self.record.reference
 
-    @property
-    def state(self) -> NDArray:
-        """(n, 12): q, q'."""
-        return self.record.state
 
-    @property
-    def command(self) -> NDArray:
-        """(n, 6): joint torque (N m), or motor voltage (V) with actuated motors."""
-        return self.record.command
 
-    @property
-    def stop_reason(self) -> StopReason:
-        """Why the supervisor stopped the run (``StopReason.NONE`` if it ran to the end)."""
-        return self.record.stop_reason
 
-    @property
-    def stop_time(self) -> float | None:
-        """When the supervisor stopped the run (s), or None."""
-        return self.record.stop_time
 
     @property
     def q(self) -> NDArray:

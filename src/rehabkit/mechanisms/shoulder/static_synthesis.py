@@ -714,7 +714,7 @@ def _finish_corrected(x, data: _CorrectedData, motor_torque, load_si) -> StaticS
 
 
 def _synthesize_corrected(
-    rng, n_starts, a0, pts, loaded, load, min_cone, arc_limits, tolerance, motor_torque, max_iterations
+    rng, n_starts, a0, pts, loaded, load, *, min_cone, arc_limits, tolerance, motor_torque, max_iterations
 ):
     data = _CorrectedData(
         a0=a0, pts=pts, loaded=loaded, weight=load.weight, lever=load.lever, min_cone=min_cone, arc_limits=arc_limits
@@ -848,8 +848,9 @@ def synthesize_static(
                 f" deg, arcs ({math.degrees(lo):.4g}, {math.degrees(hi):.4g}) deg"
             )
         sols, best, done = _synthesize_corrected(
-            rng, total, a0, pts, loaded, load, float(min_cone), (lo, hi), tolerance, motor_torque, max_iterations
-        )
+            rng, total, a0, pts, loaded, load, min_cone=float(min_cone), arc_limits=(lo, hi), tolerance=tolerance,
+            motor_torque=motor_torque, max_iterations=max_iterations,
+        )  # fmt: skip
     else:
         raise InvalidParameterError(f"formulation must be 'corrected' or 'thesis', got {formulation!r}")
     if not sols:
