@@ -13,6 +13,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from rehabkit.actuators.gearbox import DCMotor
+
 __all__ = ["GearMotor", "POLOLU_37D_19"]
 
 
@@ -124,8 +126,6 @@ POLOLU_37D_19 = GearMotor(
 # f_m is not on the datasheets: K_t I_nl / omega_nl, the friction that explains the no-load current
 # at the no-load speed (an estimate, a placeholder). K_b = K_t for the Crouzet motors (B.19); the
 # ME1003's K_b is its voltage constant, 0.02 V/rpm.
-
-from rehabkit.actuators.gearbox import DCMotor  # noqa: E402
 
 _RPM = 2.0 * math.pi / 60.0
 

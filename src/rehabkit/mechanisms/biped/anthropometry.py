@@ -60,15 +60,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from rehabkit.errors import InvalidParameterError, LimitExceededError
-
-if TYPE_CHECKING:
-    from rehabkit.mechanisms.biped.model import BipedModel, JointLimits
+from rehabkit.mechanisms.biped.model import BipedModel, JointLimits
 
 __all__ = [
     "DE_LEVA_1996",
@@ -415,8 +412,6 @@ def model_from_person(
     >>> model.name, round(model.right.foot.com, 4), round(model.left.shank.inertia, 5)
     ('person 1.62 m 58 kg (female)', 0.0856, 0.0324)
     """
-    from rehabkit.mechanisms.biped.model import BipedModel
-
     segs = segments_from_person(height_m, mass_kg, sex)
     parts = [(s.length_m, s.mass_kg, s.com_from_proximal_m, s.inertia_mediolateral)
              for s in (segs["thigh"], segs["shank"], segs["foot"])]  # fmt: skip
