@@ -152,7 +152,7 @@ def actuator_zoh_step(q, v, coeffs, drive):
 # --- mode 1 (and unlocked mode 2): the two actuators with the platform's loads held over a period ---
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def plant_output(x, params, work, aux):
     """Platform pose and carriage loads of the state ``x``: fills ``aux`` (pose, loads, det A, FK flag) and
     the held load in ``work.xi``."""
