@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from rehabkit.core.numbers import shortest_text
 from rehabkit.errors import InvalidParameterError, LimitExceededError
 from rehabkit.trajectories.bezier import PiecewiseProfile, RestToRest
 
@@ -517,26 +518,12 @@ def load_programme(spec: str | Path) -> TherapyProgramme:
 def degrees_text(radians: float) -> str:
     """The shortest decimal number of degrees whose conversion to radians gives ``radians`` exactly.
 
-    Parameters
-    ----------
-    radians : float
-
-    Returns
-    -------
-    str
-        ``repr`` of that number of degrees.
-
     Examples
     --------
     >>> degrees_text(math.radians(30.0)), repr(math.degrees(math.radians(30.0)))
     ('30.0', '29.999999999999996')
     """
-    exact = math.degrees(radians)
-    for digits in range(1, 18):
-        text = f"{exact:.{digits}g}"
-        if math.radians(float(text)) == radians:
-            return repr(float(text))
-    return repr(exact)
+    return shortest_text(radians, math.degrees, math.radians)
 
 
 def _toml_string(text: str) -> str:

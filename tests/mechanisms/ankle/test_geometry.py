@@ -132,3 +132,24 @@ def test_check_pose_refuses_locked_and_out_of_range_angles(prototype):
         check_pose(prototype, m1, [0, np.inf, 0])
     with pytest.raises(InvalidParameterError, match="operating mode must be 1 or 2"):
         check_mode(prototype, 3)
+
+
+@pytest.mark.parametrize("name", ["prototype", "table-4.1"])
+def test_geometry_files_read_back_to_the_same_geometry(name, tmp_path):
+    """Lengths in mm and limits in degrees as the shortest decimals that give the same SI values back."""
+    from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, load_ankle
+
+    g = load_ankle(name)
+    path = tmp_path / "g.toml"
+    path.write_text(g.to_toml())
+    back = AnkleGeometry.from_toml(path)
+    for key in ("b", "c", "d1", "d2", "e12", "e13", "e23"):
+        assert getattr(back, key) == getattr(g, key), key
+    assert back.range_of_motion == g.range_of_motion
+    assert "00000000" not in g.to_toml()  # no 206.00000000000003
+
+
+def test_check_pose_takes_the_mode_as_a_number():
+    from rehabkit.mechanisms.ankle.geometry import check_pose, load_ankle
+
+    np.testing.assert_array_equal(check_pose(load_ankle("prototype"), 1, [0.1, 0.05, 0.0]), [0.1, 0.05, 0.0])

@@ -10,6 +10,7 @@ the post, Z along the guides, X laterally. The platform points are
 from __future__ import annotations
 
 import enum
+import json
 import math
 import tomllib
 from dataclasses import dataclass, field, fields, replace
@@ -20,6 +21,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rehabkit.core.numbers import shortest_text
 from rehabkit.errors import InvalidParameterError, LimitExceededError
 
 __all__ = [
@@ -498,8 +500,8 @@ class AnkleGeometry:
     def to_toml(self) -> str:
         """The geometry as a TOML document that :meth:`from_toml` reads back (lengths in mm, limits in degrees).
 
-        The values are ``repr`` of the converted floats, so reading the document back gives the same
-        lengths and limits to rounding (the mm and degree conversions can move the last bit).
+        Each value is the shortest decimal (mm, degrees) that reads back to the same metres and radians, so
+        reading the document back gives the same geometry exactly.
 
         Returns
         -------
@@ -511,15 +513,16 @@ class AnkleGeometry:
         >>> print(g.to_toml().splitlines()[3])
         b_mm = 85.0
         >>> back = AnkleGeometry.from_mapping(tomllib.loads(g.to_toml()))
-        >>> back.name, abs(back.d1 - g.d1) < 1e-15
-        ('table-4.1', True)
+        >>> back.name, back.d1 == g.d1, back.range_of_motion == g.range_of_motion
+        ('table-4.1', True, True)
         """
-        lines = [f'name = "{self.name}"', "", "[lengths]"]
+        lines = [f"name = {json.dumps(self.name, ensure_ascii=False)}", "", "[lengths]"]
         for key in ("b", "c", "d1", "d2", "e12", "e13", "e23"):
-            lines.append(f"{key}_mm = {getattr(self, key) * 1e3!r}")
+            lines.append(f"{key}_mm = {shortest_text(getattr(self, key), _to_mm, _from_mm)}")
         lines += ["", "[range_of_motion]"]
         for f in fields(RangeOfMotion):
-            lines.append(f"{f.name}_deg = {math.degrees(getattr(self.range_of_motion, f.name))!r}")
+            limit = getattr(self.range_of_motion, f.name)
+            lines.append(f"{f.name}_deg = {shortest_text(limit, math.degrees, math.radians)}")
         return "\n".join(lines) + "\n"
 
 
@@ -558,6 +561,14 @@ class KinematicParams(NamedTuple):
     k1: int
     k2: int
     mode: int
+
+
+def _to_mm(metres: float) -> float:
+    return metres * 1e3
+
+
+def _from_mm(millimetres: float) -> float:
+    return millimetres * 1e-3  # as from_mapping reads a ``_mm`` length
 
 
 def _builtin(name: str) -> AnkleGeometry:
@@ -682,6 +693,7 @@ def check_locked_pose(mode: OperatingMode | int, angles: ArrayLike) -> NDArray:
     """
     if OperatingMode.parse(mode) is not OperatingMode.MODE_2:
         raise InvalidParameterError("the psi_y lock belongs to mode 2 (the built robot's inversion/eversion mode)")
+    mode = OperatingMode.parse(mode)
     a = np.asarray(angles, dtype=float)
     if a.shape[-1:] != (3,):
         raise InvalidParameterError(f"angles must be (psi_x, psi_y, psi_z), got shape {a.shape}")
@@ -699,7 +711,7 @@ LOCK_TOLERANCE = 1e-9
 
 
 def check_pose(
-    geometry: AnkleGeometry, mode: OperatingMode, angles: ArrayLike, allow_beyond_range: bool = False
+    geometry: AnkleGeometry, mode: OperatingMode | int, angles: ArrayLike, allow_beyond_range: bool = False
 ) -> NDArray:
     """Validate platform angles ``(..., 3)`` (rad) for ``mode`` and return them as an array.
 
@@ -709,8 +721,8 @@ def check_pose(
     Parameters
     ----------
     geometry : AnkleGeometry
-    mode : OperatingMode
-        A parsed mode (:func:`check_mode`).
+    mode : OperatingMode or int
+        1 or 2.
     angles : array_like, shape (..., 3)
         ``(psi_x, psi_y, psi_z)`` (rad).
     allow_beyond_range : bool
@@ -740,6 +752,7 @@ def check_pose(
     ...
     rehabkit.errors.InvalidParameterError: mode 1 does not move psi_z; it must be 0, got 5 deg
     """
+    mode = OperatingMode.parse(mode)
     a = np.asarray(angles, dtype=float)
     if a.shape[-1:] != (3,):
         raise InvalidParameterError(f"angles must be (psi_x, psi_y, psi_z), got shape {a.shape}")
