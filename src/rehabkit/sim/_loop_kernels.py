@@ -18,15 +18,10 @@ from __future__ import annotations
 
 from numba import njit
 
+from rehabkit.sim.loop import Counter
 from rehabkit.sim.safety import StopReason
 
-__all__ = ["advance", "TICK", "STOP_REASON", "STOP_TICK", "FINISHED"]
-
-# slots of LoopData.counters
-TICK = 0  # the next tick to run
-STOP_REASON = 1  # a StopReason value, 0 while running normally
-STOP_TICK = 2  # the tick at which the supervisor stopped the run, -1 before
-FINISHED = 3  # 1 once the run has ended (all ticks run, or the stop's ramp completed)
+__all__ = ["advance"]
 
 
 @njit(_nrt=False, inline="always")
@@ -58,24 +53,24 @@ def advance(plant_step, sensor_read, controller_update, supervisor_check, model,
     counters = data.counters
     n_ticks = model.references.shape[0]
     done = 0
-    while done < ticks and counters[FINISHED] == 0:
-        k = counters[TICK]
+    while done < ticks and counters[Counter.FINISHED] == 0:
+        k = counters[Counter.TICK]
         if k >= n_ticks:
-            counters[FINISHED] = 1
+            counters[Counter.FINISHED] = 1
             break
         t = k * model.dt
         ref = model.references[k]
         status = sensor_read(t, data.x, model.sensor, data.sensor, data.y)
-        if counters[STOP_REASON] == 0:
+        if counters[Counter.STOP_REASON] == 0:
             controller_update(t, data.y, ref, model.controller, data.controller, data.u)
             reason = supervisor_check(t, data.y, status, data.u, ref, data.aux, model.supervisor, data.supervisor)
             if reason != StopReason.NONE:
-                counters[STOP_REASON] = reason
-                counters[STOP_TICK] = k
+                counters[Counter.STOP_REASON] = reason
+                counters[Counter.STOP_TICK] = k
                 for i in range(data.u.shape[0]):
                     data.u_stop[i] = data.u[i]
-        if counters[STOP_REASON] != 0:
-            elapsed = k - counters[STOP_TICK]
+        if counters[Counter.STOP_REASON] != 0:
+            elapsed = k - counters[Counter.STOP_TICK]
             scale = 1.0 - elapsed / model.ramp_ticks if model.ramp_ticks > 0 else 0.0
             if scale < 0.0:
                 scale = 0.0
@@ -83,11 +78,11 @@ def advance(plant_step, sensor_read, controller_update, supervisor_check, model,
                 data.u[i] = data.u_stop[i] * scale
         _record_tick(data, k, status)
         done += 1
-        counters[TICK] = k + 1
-        if counters[STOP_REASON] != 0 and k - counters[STOP_TICK] >= model.ramp_ticks:
-            counters[FINISHED] = 1
+        counters[Counter.TICK] = k + 1
+        if counters[Counter.STOP_REASON] != 0 and k - counters[Counter.STOP_TICK] >= model.ramp_ticks:
+            counters[Counter.FINISHED] = 1
             break
         plant_step(t, model.dt, data.x, data.u, model.plant, data.plant, data.aux)
         if k + 1 >= n_ticks:
-            counters[FINISHED] = 1
+            counters[Counter.FINISHED] = 1
     return done

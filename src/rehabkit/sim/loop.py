@@ -35,6 +35,7 @@ cut into calls.
 
 from __future__ import annotations
 
+import enum
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
@@ -46,10 +47,16 @@ from rehabkit.errors import InvalidParameterError
 from rehabkit.sim.record import Record, SignalNames
 from rehabkit.sim.safety import StopReason
 
-__all__ = ["Component", "NoWork", "LoopModel", "LoopData", "Loop", "make_loop", "loop_kernel"]
+__all__ = ["Counter", "Component", "NoWork", "LoopModel", "LoopData", "Loop", "make_loop", "loop_kernel"]
 
-# slots of LoopData.counters (the same constants as rehabkit.sim._loop_kernels)
-_TICK, _STOP_REASON, _STOP_TICK, _FINISHED = 0, 1, 2, 3
+
+class Counter(enum.IntEnum):
+    """The slots of :attr:`LoopData.counters`, as the compiled loop and :class:`Loop` read them."""
+
+    TICK = 0  # the next tick to run
+    STOP_REASON = 1  # a StopReason value, 0 while running normally
+    STOP_TICK = 2  # the tick at which the supervisor stopped the run, -1 before
+    FINISHED = 3  # 1 once the run has ended (all ticks run, or the stop's ramp completed)
 
 
 class Component(NamedTuple):
@@ -228,22 +235,22 @@ class Loop:
     @property
     def tick(self) -> int:
         """How many ticks have run (and are recorded)."""
-        return int(self.data.counters[_TICK])
+        return int(self.data.counters[Counter.TICK])
 
     @property
     def finished(self) -> bool:
         """True once the run has ended: all its ticks ran, or a stop's ramp completed."""
-        return bool(self.data.counters[_FINISHED])
+        return bool(self.data.counters[Counter.FINISHED])
 
     @property
     def stop_reason(self) -> StopReason:
         """Why the supervisor stopped the run (``StopReason.NONE`` while it did not)."""
-        return StopReason(int(self.data.counters[_STOP_REASON]))
+        return StopReason(int(self.data.counters[Counter.STOP_REASON]))
 
     @property
     def stop_tick(self) -> int | None:
         """The tick at which the supervisor stopped the run, or None."""
-        k = int(self.data.counters[_STOP_TICK])
+        k = int(self.data.counters[Counter.STOP_TICK])
         return k if k >= 0 else None
 
     def advance(self, ticks: int) -> int:
