@@ -64,7 +64,7 @@ from rehabkit.core.lazy import lazy_import
 from rehabkit.errors import InvalidParameterError
 from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, KinematicParams, OperatingMode, check_mode, check_pose
 from rehabkit.mechanisms.ankle.kinematics import platform_points, slider_motion, solve_inverse_kinematics
-from rehabkit.mechanisms.ankle.plant import PlantBuild, PlantStart, analytic_start
+from rehabkit.mechanisms.ankle.plant import PlantStart, analytic_start
 from rehabkit.mechanisms.ankle.statics import GRAVITY, PASSIVE_TORQUE_COEFFICIENTS, PROTOTYPE_MASSES, AnkleMassModel
 from rehabkit.multibody.engine import (
     MujocoModel,
@@ -74,7 +74,7 @@ from rehabkit.multibody.engine import (
     mjcf_header,
     substeps_per_period,
 )
-from rehabkit.sim.loop import Component
+from rehabkit.sim.loop import Component, PlantBuild
 
 _kernels = lazy_import("rehabkit.multibody._ankle_kernels")
 

@@ -35,7 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from rehabkit.core.lazy import lazy_import
 from rehabkit.mechanisms.biped.model import BipedModel
-from rehabkit.mechanisms.biped.simulation import BipedPlantBuild, BipedPlantStart
+from rehabkit.mechanisms.biped.simulation import BipedPlantStart
 from rehabkit.multibody.engine import (
     MujocoModel,
     check_timestep,
@@ -44,7 +44,7 @@ from rehabkit.multibody.engine import (
     mjcf_header,
     substeps_per_period,
 )
-from rehabkit.sim.loop import Component, NoWork
+from rehabkit.sim.loop import Component, NoWork, PlantBuild
 
 _kernels = lazy_import("rehabkit.multibody._biped_kernels")
 
@@ -299,7 +299,7 @@ class MujocoBipedPlant:
 
     name = "mujoco"
 
-    def build(self, start: BipedPlantStart) -> BipedPlantBuild:
+    def build(self, start: BipedPlantStart) -> PlantBuild:
         """Compile the legs for ``start`` (step ``dt / substeps``), set the initial state, bind the loop kernel.
 
         Parameters
@@ -309,7 +309,7 @@ class MujocoBipedPlant:
 
         Returns
         -------
-        BipedPlantBuild
+        PlantBuild
             Keeps the MuJoCo model alive (``keepalive``).
 
         Examples
@@ -325,5 +325,5 @@ class MujocoBipedPlant:
         mm = build_biped(start.model, start.dt / start.substeps, armature=start.extra_inertia,
                          damping=start.extra_damping, gear=start.input_gain)  # fmt: skip
         set_biped_state(mm, start.x0[:6], start.x0[6:])
-        return BipedPlantBuild(self.name, _kernels.advance_mujoco_biped, mujoco_biped_component(mm, start.dt),
+        return PlantBuild(self.name, _kernels.advance_mujoco_biped, mujoco_biped_component(mm, start.dt),
                                keepalive=(mm,))  # fmt: skip

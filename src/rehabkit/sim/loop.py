@@ -47,11 +47,17 @@ from rehabkit.errors import InvalidParameterError
 from rehabkit.sim.record import Record, SignalNames
 from rehabkit.sim.safety import StopReason
 
-__all__ = ["Counter", "Component", "NoWork", "LoopModel", "LoopData", "Loop", "make_loop", "loop_kernel"]
+__all__ = ["Counter", "Component", "NoWork", "PlantBuild", "LoopModel", "LoopData", "Loop", "make_loop", "loop_kernel"]
 
 
 class Counter(enum.IntEnum):
-    """The slots of :attr:`LoopData.counters`, as the compiled loop and :class:`Loop` read them."""
+    """The slots of :attr:`LoopData.counters`, as the compiled loop and :class:`Loop` read them.
+
+    Examples
+    --------
+    >>> [c.name for c in Counter]
+    ['TICK', 'STOP_REASON', 'STOP_TICK', 'FINISHED']
+    """
 
     TICK = 0  # the next tick to run
     STOP_REASON = 1  # a StopReason value, 0 while running normally
@@ -92,6 +98,40 @@ class NoWork(NamedTuple):
     0
     """
 
+
+
+@dataclass
+class PlantBuild:
+    """A plant ready for a loop, as a plant factory's ``build`` returns it (the mechanisms' ``ModelPlant``,
+    :class:`rehabkit.multibody.ankle.MujocoPlant`, :class:`rehabkit.multibody.biped.MujocoBipedPlant`).
+
+    Attributes
+    ----------
+    name : str
+        ``"model"`` or ``"mujoco"``, kept with the run.
+    kernel : callable
+        The compiled loop kernel for this plant (and the mechanism's mode).
+    component : Component
+        The plant's parameters and work.
+    x0, aux0 : ndarray or None
+        The initial state and auxiliary signals, when the plant computes them (the ankle's plants);
+        None when the caller knows the start (the biped's :func:`~rehabkit.mechanisms.biped.simulation.simulate`).
+    keepalive : tuple
+        Objects whose memory the kernel reads (MuJoCo's model and data).
+
+    Examples
+    --------
+    >>> built = PlantBuild("model", kernel=None, component=Component(NoWork(), NoWork()))
+    >>> built.name, built.x0, built.keepalive
+    ('model', None, ())
+    """
+
+    name: str
+    kernel: Any
+    component: Component
+    x0: NDArray | None = None
+    aux0: NDArray | None = None
+    keepalive: tuple = ()
 
 class LoopModel(NamedTuple):
     """What a run is given: period (s), stop ramp (ticks), references ``(n_ticks, r)``, each component's params.

@@ -36,10 +36,10 @@ from rehabkit.mechanisms.ankle.geometry import (
     check_mode,
 )
 from rehabkit.mechanisms.ankle.kinematics import slider_motion
-from rehabkit.mechanisms.ankle.plant import ModelPlant, PlantBuild, PlantStart, locked_transmission_scale, pose_history
+from rehabkit.mechanisms.ankle.plant import ModelPlant, PlantStart, locked_transmission_scale, pose_history
 from rehabkit.mechanisms.ankle.signals import ANKLE_SIGNALS, Aux, Ref
 from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES, AnkleMassModel
-from rehabkit.sim.loop import Component, Loop, NoWork, make_loop
+from rehabkit.sim.loop import Component, Loop, NoWork, PlantBuild, make_loop
 from rehabkit.sim.metrics import max_abs, rms, time_at_limit
 from rehabkit.sim.record import Record, RecordedRun
 from rehabkit.sim.safety import Fault, FaultKind, StopReason

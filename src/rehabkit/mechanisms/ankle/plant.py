@@ -27,7 +27,6 @@ closed loop is handed (the MuJoCo plant, :class:`rehabkit.multibody.ankle.Mujoco
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -45,7 +44,7 @@ from rehabkit.mechanisms.ankle.statics import (
     AnkleMassModel,
     passive_ankle_torque,
 )
-from rehabkit.sim.loop import Component
+from rehabkit.sim.loop import Component, PlantBuild
 
 # compiled on first use (building a loop), so that importing this module needs no numba
 _kernels = lazy_import("rehabkit.mechanisms.ankle._loop_kernels")
@@ -58,7 +57,6 @@ __all__ = [
     "LockedPlantParams",
     "LockedPlantWork",
     "PlantStart",
-    "PlantBuild",
     "ModelPlant",
     "make_plant",
     "make_locked_plant",
@@ -273,46 +271,6 @@ class PlantStart(NamedTuple):
     passive_torque: bool
     det_scale: float  # the singularity measure's unit (see PlantParams.det_scale, LockedPlantParams.trans_scale)
     first_sliders: NDArray  # (2,) slider positions of the reference's first row (m)
-
-
-@dataclass
-class PlantBuild:
-    """A plant ready for the loop: its component, the loop kernel for it and the mode, the initial signals.
-
-    Attributes
-    ----------
-    name : str
-        ``"model"`` or ``"mujoco"``, kept in the record's metrics.
-    kernel : object
-        The compiled loop kernel for this plant and mode.
-    component : Component
-        The plant's parameters and work.
-    x0, aux0 : ndarray
-        The initial state and auxiliary signals.
-    keepalive : tuple
-        Objects whose memory the kernel reads (MuJoCo's model and data).
-
-    Examples
-    --------
-    >>> from rehabkit.mechanisms.ankle import load_ankle
-    >>> from rehabkit.actuators.dc_motor import ScrewActuator
-    >>> from rehabkit.mechanisms.ankle import solve_inverse_kinematics
-    >>> from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES
-    >>> g = load_ankle("prototype")
-    >>> start = PlantStart(geometry=g, mode=OperatingMode.MODE_1, masses=PROTOTYPE_MASSES, actuator=ScrewActuator(),
-    ...                    dt=1e-3, first_pose=np.zeros(3), stall_time=np.full(2, np.inf), passive_torque=True,
-    ...                    det_scale=g.e13 * g.e23 * g.c, first_sliders=solve_inverse_kinematics(g, 1, [0.0, 0.0, 0.0]))
-    >>> build = ModelPlant().build(start)
-    >>> build.name, build.x0.shape, build.aux0.shape
-    ('model', (4,), (12,))
-    """
-
-    name: str
-    kernel: object
-    component: Component
-    x0: NDArray
-    aux0: NDArray
-    keepalive: tuple = ()
 
 
 def zoh_coefficients(rate: float, dt: float) -> NDArray:

@@ -49,7 +49,7 @@ from rehabkit.control.pd import TABLE_4_4, PDLaw
 from rehabkit.core.lazy import lazy_import
 from rehabkit.errors import InvalidParameterError
 from rehabkit.mechanisms.biped.model import JOINT_NAMES, BipedModel, check_joint_angles, load_biped
-from rehabkit.sim.loop import Component, NoWork, make_loop
+from rehabkit.sim.loop import Component, NoWork, PlantBuild, make_loop
 from rehabkit.sim.record import Record, RecordedRun, SignalNames
 from rehabkit.sim.safety import StopReason
 from rehabkit.trajectories.gait import gait_reference
@@ -61,7 +61,6 @@ __all__ = [
     "JointReference",
     "BipedPlant",
     "BipedPlantStart",
-    "BipedPlantBuild",
     "ModelPlant",
     "BipedPlantParams",
     "BipedPlantWork",
@@ -347,37 +346,6 @@ class BipedPlantStart(NamedTuple):
     input_gain: NDArray
 
 
-@dataclass
-class BipedPlantBuild:
-    """A plant ready for the biped's loop: its name, loop kernel, component and what must stay alive.
-
-    Parameters
-    ----------
-    name : str
-        ``"model"`` or ``"mujoco"``, kept with the run.
-    kernel : object
-        The compiled loop kernel that advances this plant.
-    component : Component
-        The plant's parameters and work for the kernel.
-    keepalive : tuple, optional
-        Objects whose memory the kernel addresses (a MuJoCo model and data).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from rehabkit.mechanisms.biped import load_biped
-    >>> start = BipedPlantStart(load_biped(), 1e-3, np.zeros(12), 2, np.zeros(6), np.zeros(6), np.ones(6))
-    >>> built = ModelPlant().build(start)
-    >>> built.name, built.keepalive
-    ('model', ())
-    """
-
-    name: str
-    kernel: object
-    component: Component
-    keepalive: tuple = ()
-
-
 class BipedPlant(Protocol):
     """What :func:`simulate` is handed as its plant (:class:`ModelPlant`, or
     :class:`rehabkit.multibody.biped.MujocoBipedPlant`).
@@ -396,14 +364,14 @@ class BipedPlant(Protocol):
     ...     name = "renamed"
     ...     def build(self, start):
     ...         built = ModelPlant().build(start)
-    ...         return BipedPlantBuild(self.name, built.kernel, built.component)
+    ...         return PlantBuild(self.name, built.kernel, built.component)
     >>> position_experiment(duration=0.1, plant=RenamedPlant()).plant
     'renamed'
     """
 
     name: str
 
-    def build(self, start: BipedPlantStart) -> BipedPlantBuild:
+    def build(self, start: BipedPlantStart) -> PlantBuild:
         """Build the plant for one run.
 
         Parameters
@@ -413,7 +381,7 @@ class BipedPlant(Protocol):
 
         Returns
         -------
-        BipedPlantBuild
+        PlantBuild
 
         Examples
         --------
@@ -436,7 +404,7 @@ class ModelPlant:
 
     name = "model"
 
-    def build(self, start: BipedPlantStart) -> BipedPlantBuild:
+    def build(self, start: BipedPlantStart) -> PlantBuild:
         """The loop kernel and component of the equations plant for ``start``.
 
         Parameters
@@ -446,7 +414,7 @@ class ModelPlant:
 
         Returns
         -------
-        BipedPlantBuild
+        PlantBuild
 
         Examples
         --------
@@ -459,7 +427,7 @@ class ModelPlant:
         params = BipedPlantParams(np.ascontiguousarray(start.model.lumped_parameters), start.extra_inertia,
                                   start.extra_damping, start.input_gain, int(start.substeps))  # fmt: skip
         work = BipedPlantWork(_dynamics_work(), np.zeros(6), np.zeros((4, 12)), np.zeros(12))
-        return BipedPlantBuild(self.name, _kernels.advance_biped, Component(params, work))
+        return PlantBuild(self.name, _kernels.advance_biped, Component(params, work))
 
 
 def _dynamics_work() -> DynamicsWork:
