@@ -104,14 +104,13 @@ def fk(
     names = ("X1_mm", "X2_mm", "Y1_mm", "Z1_mm", "Z2_mm")
     solutions = [{n: [v.real * 1e3, v.imag * 1e3] for n, v in zip(names, sol)} for sol in res.solutions]
     decision = res.working_decision(lock_psi_y=lock_psi_y)
-    candidates = decision.candidates if decision.ambiguous else ()
     modes = [
         {
             "B1_mm": (a.points[0] * 1e3).tolist(),
             "B2_mm": (a.points[1] * 1e3).tolist(),
             "psi_deg": np.degrees(a.angles).tolist(),
             "working": a is decision.working,
-            "working_candidate": a is decision.working or any(a is c for c in candidates),
+            "working_candidate": a is decision.working or decision.undecided_between(a),
             "branch": {"leg_signs": list(a.branch.leg_signs), "det_A_sign": a.branch.det_a_sign,
                        "det_A_mm3": a.branch.det_a * 1e9},
         }

@@ -121,7 +121,7 @@ def _working_label(a, decision) -> str:
     """"yes" for the working pose, "either" for the candidates the sliders cannot tell apart."""
     if a is decision.working:
         return "yes"
-    return "either" if decision.ambiguous and any(a is c for c in decision.candidates) else ""
+    return "either" if decision.undecided_between(a) else ""
 
 
 def _vec(v) -> str:

@@ -402,12 +402,18 @@ class WorkingDecision:
     (None, True, 'ambiguous')
     >>> [np.degrees(c.angles).round(2).tolist() for c in decision.candidates]
     [[0.0, -13.55, -3.37], [0.0, -11.83, 2.31]]
+    >>> [decision.undecided_between(a) for a in decision.candidates]
+    [True, True]
     """
 
     working: AssemblyMode | None
     candidates: tuple[AssemblyMode, ...]
     ambiguous: bool
     reason: str
+
+    def undecided_between(self, mode: AssemblyMode) -> bool:
+        """True when ``mode`` is one of the poses the actuator positions cannot tell apart (``ambiguous``)."""
+        return self.ambiguous and any(mode is c for c in self.candidates)
 
 
 @dataclass(frozen=True)
