@@ -151,7 +151,7 @@ def test_design_endpoints(client):
     assert smap["summary"]["type2_points"] > 0  # mode 2 is singular along psi_z = 0 (D10)
     g["d1_mm"] = 1.0
     r = client.post("/api/ankle/fk", json={"geometry": g, "mode": 1, "q1_mm": 0, "q2_mm": 0})
-    assert r.status_code == 400
+    assert r.status_code == 422 and "d1" in r.json()["detail"]  # AnkleGeometry refuses it: at the request
 
 
 def test_biped_job(client):

@@ -6,11 +6,19 @@ progress through :meth:`Job.report`, writes its files only into ``job.folder``
 id) with :meth:`Job.file`, and returns a JSON-able result. Failures keep the
 message of a :class:`~rehabkit.errors.RehabkitError` (the user's input was
 wrong) and hide the details of anything else (a bug: logged, not shown).
+
+Result folders are pruned by age and total size, across server restarts: at start-up and after each job the
+manager scans its results folder for *job folders* (a name of 16 hex digits, as :func:`secrets.token_hex` makes
+them, holding the manager's marker file :data:`MARKER`), removes those older than ``max_age`` seconds (by the
+folder's modification time, i.e. its last written file) and then the oldest beyond ``max_bytes`` in total. It never
+removes the folder of a job queued or running in this process, and nothing that is not a job folder: the results
+folder may be a user's own folder.
 """
 
 from __future__ import annotations
 
 import logging
+import os
 import re
 import secrets
 import shutil
@@ -24,7 +32,7 @@ from typing import Any
 
 from rehabkit.errors import RehabkitError
 
-__all__ = ["Job", "JobManager", "ConsoleBusyError", "PLOT_LOCK"]
+__all__ = ["Job", "JobManager", "ConsoleBusyError", "PLOT_LOCK", "MARKER", "DEFAULT_MAX_AGE_S", "DEFAULT_MAX_BYTES"]
 
 log = logging.getLogger("rehabkit.app")
 
@@ -33,9 +41,35 @@ PLOT_LOCK = threading.Lock()
 
 _SAFE_NAME = re.compile(r"^[A-Za-z0-9_.-]{1,80}$")
 
+#: The name of a job folder: the job's id, 16 hex digits (``secrets.token_hex(8)``).
+_JOB_ID = re.compile(r"^[0-9a-f]{16}$")
+
+#: The marker file the manager writes into each job folder it makes; only folders holding it are ever pruned.
+MARKER = ".rehabkit-job"
+
+#: Job folders older than this are removed (7 days).
+DEFAULT_MAX_AGE_S = 7 * 24 * 3600.0
+
+#: Job folders beyond this total are removed, oldest first (1 GiB).
+DEFAULT_MAX_BYTES = 1 << 30
+
 
 class ConsoleBusyError(RehabkitError):
-    """More jobs are queued or running than the console accepts."""
+    """More jobs are queued or running than the console accepts (HTTP 429 with ``Retry-After``)."""
+
+    retry_after = 2
+
+
+def _folder_bytes(folder: Path) -> int:
+    """Bytes of the files under ``folder``, symbolic links not followed (a link counts as itself)."""
+    total = 0
+    for root, dirs, files in os.walk(folder, followlinks=False):
+        for name in files + dirs:
+            try:
+                total += os.lstat(os.path.join(root, name)).st_size
+            except OSError:
+                pass
+    return total
 
 
 @dataclass
@@ -79,16 +113,43 @@ class Job:
 
 
 class JobManager:
-    """Runs jobs in ``workers`` threads; at most ``max_active`` queued or running at once; keeps ``keep`` done."""
+    """Runs jobs in ``workers`` threads; at most ``max_active`` queued or running at once; keeps ``keep`` done.
 
-    def __init__(self, results: Path, workers: int = 2, max_active: int = 8, keep: int = 200) -> None:
+    Parameters
+    ----------
+    results : Path
+        The results folder; each job gets a folder in it.
+    workers : int
+        Jobs run at the same time.
+    max_active : int
+        Jobs queued or running at once; one more is refused with :class:`ConsoleBusyError`.
+    keep : int
+        Finished jobs this process remembers (older ones are forgotten and their folders removed).
+    max_age : float
+        Seconds after which a job folder is removed (default :data:`DEFAULT_MAX_AGE_S`).
+    max_bytes : int
+        Total bytes of the job folders beyond which the oldest are removed (default :data:`DEFAULT_MAX_BYTES`).
+    on_idle : callable, optional
+        Called in the worker thread when a job ends and no other job runs (the console gives memory back).
+    """
+
+    def __init__(self, results: Path, workers: int = 2, max_active: int = 8, keep: int = 200,
+                 max_age: float = DEFAULT_MAX_AGE_S, max_bytes: int = DEFAULT_MAX_BYTES,
+                 on_idle: Callable[[], Any] | None = None) -> None:  # fmt: skip
+        if not (max_age > 0 and max_bytes >= 0):
+            raise ValueError(f"max_age must be > 0 s and max_bytes >= 0, got {max_age!r} and {max_bytes!r}")
         self.results = Path(results).resolve()
         self.results.mkdir(parents=True, exist_ok=True)
         self.max_active = max_active
         self.keep = keep
+        self.max_age = float(max_age)
+        self.max_bytes = int(max_bytes)
+        self._on_idle = on_idle
         self._pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="rehabkit-job")
         self._jobs: dict[str, Job] = {}
         self._lock = threading.Lock()
+        self._prune_lock = threading.Lock()
+        self.prune_folders()
 
     def submit(self, kind: str, params: dict, fn: Callable[[Job], dict]) -> Job:
         with self._lock:
@@ -100,6 +161,7 @@ class JobManager:
             job_id = secrets.token_hex(8)
             folder = self.results / job_id
             folder.mkdir()
+            (folder / MARKER).write_text(f"rehabkit console job {job_id} ({kind})\n", encoding="utf-8")
             job = Job(id=job_id, kind=kind, folder=folder, params=params)
             self._jobs[job_id] = job
             self._prune()
@@ -127,13 +189,71 @@ class JobManager:
             job.status, job.progress, job.message = "done", 1.0, "done"
         except RehabkitError as exc:
             job.status, job.error, job.message = "failed", str(exc), "failed"
-        except ValueError as exc:
-            job.status, job.error, job.message = "failed", str(exc), "failed"
+        except (ValueError, ArithmeticError) as exc:  # numerics on accepted input: a library bug, shown short
+            log.warning("job %s (%s) failed in the numerics: %r", job.id, job.kind, exc)
+            job.status, job.error, job.message = "failed", f"the computation failed: {str(exc)[:200]}", "failed"
         except Exception:  # a bug: keep it in the log, tell the user only that it happened
             log.exception("job %s (%s) failed", job.id, job.kind)
             job.status, job.error, job.message = "failed", "internal error (see the server log)", "failed"
         finally:
             job.finished = time.time()
+        self.prune_folders()
+        if self._on_idle is not None and not self._running():
+            self._on_idle()
+
+    def _running(self) -> set[str]:
+        with self._lock:
+            return {j.id for j in self._jobs.values() if j.status in ("queued", "running")}
+
+    def prune_folders(self) -> list[str]:
+        """Remove job folders older than ``max_age``, then the oldest beyond ``max_bytes``; return their names.
+
+        Only folders named like a job id and holding :data:`MARKER` are candidates; a job queued or running in this
+        process is never removed. Folders of earlier processes count like this process's own.
+        """
+        with self._prune_lock:
+            busy = self._running()
+            now = time.time()
+            found = []  # (mtime, name, bytes)
+            try:
+                entries = list(os.scandir(self.results))
+            except OSError as exc:
+                log.warning("cannot scan the results folder %s: %s", self.results, exc)
+                return []
+            for entry in entries:
+                if not _JOB_ID.match(entry.name) or not entry.is_dir(follow_symlinks=False):
+                    continue
+                if not os.path.isfile(os.path.join(entry.path, MARKER)) or os.path.islink(
+                    os.path.join(entry.path, MARKER)
+                ):
+                    continue
+                try:
+                    mtime = entry.stat(follow_symlinks=False).st_mtime
+                except OSError:
+                    continue
+                found.append((mtime, entry.name, _folder_bytes(Path(entry.path))))
+            found.sort()
+            total = sum(size for _, _, size in found)
+            removed = []
+            for mtime, name, size in found:
+                if name in busy:
+                    continue
+                if now - mtime > self.max_age or total > self.max_bytes:
+                    shutil.rmtree(self.results / name, ignore_errors=True)
+                    if not (self.results / name).exists():
+                        total -= size
+                        removed.append(name)
+            if removed:
+                with self._lock:
+                    for name in removed:
+                        self._jobs.pop(name, None)
+                log.info("removed %d job folders from %s", len(removed), self.results)
+            return removed
+
+    def results_bytes(self) -> int:
+        """Total bytes of the job folders in the results folder."""
+        return sum(_folder_bytes(Path(e.path)) for e in os.scandir(self.results)
+                   if _JOB_ID.match(e.name) and e.is_dir(follow_symlinks=False))  # fmt: skip
 
     def _prune(self) -> None:
         done = sorted((j for j in self._jobs.values() if j.status in ("done", "failed")), key=lambda j: j.created)

@@ -3,34 +3,61 @@
 Every asset is in the package (``rehabkit/app/static``); plotly.js is served
 from the installed ``plotly`` package. Long computations run as background
 jobs (:mod:`rehabkit.app.jobs`); quick ones (validation, singularity maps,
-forward kinematics) answer directly.
+forward kinematics, shoulder analysis) answer directly, behind one admission
+limit (:mod:`rehabkit.app.compute`).
 
-Errors: a request that does not fit the schema gets 422 with the field and the
-reason; a job longer than the console's limits 413; a full queue 429; a wrong
-input that the library refuses (unreachable pose, beyond the motor, ...) 400
-with the library's message; an unknown job or file 404.
+Errors: one design, in :func:`_install_error_handlers`; no input ever gets a 5xx.
+
+======================================================  ======  ==========================================
+what                                                    status  body
+======================================================  ======  ==========================================
+does not fit the schema, or a library parameter         422     the field, the reason, the value (short)
+object refuses it (built in the request model)
+a body over :data:`~rehabkit.app.limits.MAX_BODY_BYTES` 413     the limit (the body is not read further)
+a job longer than the console's limits                  413     the limit; use the command line
+the console is busy (computations or the job queue)     429     ``Retry-After`` header
+the library refuses it (:class:`RehabkitError`)         400     the library's message
+a numerical failure on accepted input (``ValueError``,  400     a short message; logged as a warning: a
+``ArithmeticError``: a library bug to fix)                      library bug for the issue tracker
+anything else (a bug of the console)                    500     "internal error"; the traceback is logged
+======================================================  ======  ==========================================
+
+No message echoes more than :data:`~rehabkit.app.limits.MAX_ECHO_CHARS` characters of an input, and no
+response holds NaN or infinity (:class:`SafeJSONResponse` writes them as ``null`` and logs the path).
 """
 
 from __future__ import annotations
 
+import json
+import logging
+import math
 import os
 from contextlib import asynccontextmanager
 from pathlib import Path
+from typing import Any
 
 from fastapi import FastAPI, HTTPException, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, JSONResponse, RedirectResponse, Response
 from fastapi.staticfiles import StaticFiles
+from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from rehabkit import __version__
 from rehabkit.app import services
-from rehabkit.app.jobs import ConsoleBusyError, JobManager
-from rehabkit.errors import RehabkitError
+from rehabkit.app.compute import Admission, AdmissionBusyError, release_memory
+from rehabkit.app.jobs import DEFAULT_MAX_AGE_S, DEFAULT_MAX_BYTES, ConsoleBusyError, JobManager
+from rehabkit.app.limits import MAX_BODY_BYTES, MAX_ECHO_CHARS
+from rehabkit.errors import InvalidParameterError, RehabkitError
 
-__all__ = ["create_app", "plotly_js_path"]
+__all__ = ["create_app", "plotly_js_path", "SafeJSONResponse", "BodyLimitMiddleware", "short"]
+
+log = logging.getLogger("rehabkit.app")
 
 STATIC = Path(__file__).parent / "static"
 PAGES = ("therapy", "design", "biped", "shoulder")
+
+#: The longest message of an error response (a library message is one line; this only bounds a pathological one).
+MAX_MESSAGE_CHARS = 1000
 
 
 def plotly_js_path() -> Path:
@@ -43,45 +70,237 @@ def plotly_js_path() -> Path:
     return path
 
 
+def short(value: Any, limit: int = MAX_ECHO_CHARS) -> str:
+    """``repr(value)`` cut to ``limit`` characters, saying how long it was (an input echoed in a message)."""
+    text = repr(value)
+    if len(text) <= limit:
+        return text
+    size = len(value) if isinstance(value, (str, bytes, list, dict)) else len(text)
+    return f"{text[:limit]}... ({size} in all)"
+
+
+def _clip(message: str) -> str:
+    return message if len(message) <= MAX_MESSAGE_CHARS else message[:MAX_MESSAGE_CHARS] + "..."
+
+
 def _field_messages(exc: RequestValidationError) -> str:
     parts = []
     for err in exc.errors():
         where = ".".join(str(x) for x in err.get("loc", ()) if x != "body")
+        msg = str(err.get("msg", "invalid")).removeprefix("Value error, ")
         value = err.get("input")
-        shown = f" (got {value!r})" if value is not None and not isinstance(value, dict) else ""
-        parts.append(f"{where or 'request'}: {err.get('msg', 'invalid')}{shown}")
+        echo = value is not None and not isinstance(value, dict) and err.get("type") != "value_error"
+        shown = f" (got {short(value)})" if echo else ""  # (a library's message names the value itself)
+        parts.append(f"{where or 'request'}: {_clip(msg)}{shown}")
+        if len(parts) == 10:  # a list of a million bad items is not a million messages
+            parts.append(f"... {len(exc.errors()) - 10} more errors")
+            break
     return "; ".join(parts)
 
 
-def create_app(results: str | Path | None = None, workers: int = 2, max_active: int = 8) -> FastAPI:
-    """The console application; job files go under ``results`` (default: ``rehabkit-console`` in the cwd)."""
+def _finite(value: Any) -> tuple[Any, int]:
+    """``value`` with every non-finite float replaced by None, and how many were."""
+    if isinstance(value, float):
+        return (value, 0) if math.isfinite(value) else (None, 1)
+    if isinstance(value, dict):
+        out, n = {}, 0
+        for k, v in value.items():
+            out[k], m = _finite(v)
+            n += m
+        return out, n
+    if isinstance(value, (list, tuple)):
+        out, n = [], 0
+        for v in value:
+            w, m = _finite(v)
+            out.append(w)
+            n += m
+        return out, n
+    return value, 0
+
+
+class SafeJSONResponse(JSONResponse):
+    """JSON that never holds NaN or infinity (invalid JSON): they are written as ``null`` and the path is logged.
+
+    A NaN reaching here is a quantity the library could not compute (e.g. the singularity summary of a geometry that
+    assembles nowhere); it is reported in the log so that the library can say so itself.
+    """
+
+    def render(self, content: Any) -> bytes:
+        try:
+            return json.dumps(content, ensure_ascii=False, allow_nan=False, separators=(",", ":")).encode("utf-8")
+        except ValueError:
+            clean, count = _finite(content)
+            log.warning("%d non-finite numbers written as null in a response", count)
+            return json.dumps(clean, ensure_ascii=False, allow_nan=False, separators=(",", ":")).encode("utf-8")
+
+
+class BodyLimitMiddleware:
+    """Refuse a request body over ``max_bytes`` with 413 at once: by its Content-Length, or while it streams in.
+
+    At most ``max_bytes`` of a body are ever held; the rest is not read.
+    """
+
+    def __init__(self, app, max_bytes: int = MAX_BODY_BYTES) -> None:
+        self.app = app
+        self.max_bytes = max_bytes
+
+    async def _refuse(self, send, status: int, message: str) -> None:
+        body = json.dumps({"detail": message}).encode()
+        await send({"type": "http.response.start", "status": status,
+                    "headers": [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode()),
+                                (b"connection", b"close")]})  # fmt: skip
+        await send({"type": "http.response.body", "body": body})
+
+    async def __call__(self, scope, receive, send) -> None:
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        limit = self.max_bytes
+        too_large = f"the request body is larger than the console's limit of {limit} bytes"
+        for key, value in scope.get("headers", ()):
+            if key == b"content-length":
+                try:
+                    declared = int(value)
+                except ValueError:
+                    return await self._refuse(send, 400, f"bad Content-Length {short(value.decode('latin-1'))}")
+                if declared > limit:
+                    return await self._refuse(send, 413, too_large)
+        chunks, size = [], 0
+        while True:
+            message = await receive()
+            if message["type"] != "http.request":  # the client went away
+                return None
+            chunk = message.get("body", b"")
+            size += len(chunk)
+            if size > limit:
+                return await self._refuse(send, 413, too_large)
+            chunks.append(chunk)
+            if not message.get("more_body", False):
+                break
+        replayed = False
+
+        async def replay():
+            nonlocal replayed
+            if not replayed:
+                replayed = True
+                return {"type": "http.request", "body": b"".join(chunks), "more_body": False}
+            return await receive()
+
+        return await self.app(scope, replay, send)
+
+
+def _install_error_handlers(app: FastAPI) -> None:
+    def reply(status: int, message: str, headers: dict | None = None) -> SafeJSONResponse:
+        return SafeJSONResponse(status_code=status, content={"detail": _clip(message)}, headers=headers)
+
+    @app.exception_handler(RequestValidationError)
+    async def _invalid(request: Request, exc: RequestValidationError):
+        return reply(422, _field_messages(exc))
+
+    @app.exception_handler(StarletteHTTPException)
+    async def _http(request: Request, exc: StarletteHTTPException):
+        return reply(exc.status_code, str(exc.detail), getattr(exc, "headers", None))
+
+    @app.exception_handler(services.TooLongError)
+    async def _too_long(request: Request, exc: services.TooLongError):
+        return reply(413, str(exc))
+
+    @app.exception_handler(ConsoleBusyError)
+    async def _queue_full(request: Request, exc: ConsoleBusyError):
+        return reply(429, str(exc), {"Retry-After": str(exc.retry_after)})
+
+    @app.exception_handler(AdmissionBusyError)
+    async def _busy(request: Request, exc: AdmissionBusyError):
+        return reply(429, str(exc), {"Retry-After": str(exc.retry_after)})
+
+    @app.exception_handler(RehabkitError)
+    async def _refused(request: Request, exc: RehabkitError):
+        return reply(400, str(exc))
+
+    async def _numerics(request: Request, exc: Exception):
+        # Accepted input made the numerics fail: the input is refused, but this is a library bug (its validators
+        # should have refused the input with a message): logged for the issue tracker.
+        log.warning("numerical failure on %s %s: %s: %s", request.method, request.url.path, type(exc).__name__, exc)
+        return reply(400, f"the computation failed on this input ({type(exc).__name__}: {str(exc)[:200]})")
+
+    app.add_exception_handler(ValueError, _numerics)
+    app.add_exception_handler(ArithmeticError, _numerics)
+
+    @app.exception_handler(Exception)
+    async def _bug(request: Request, exc: Exception):
+        log.error("internal error on %s %s", request.method, request.url.path, exc_info=exc)
+        return reply(500, "internal error (see the server log)")
+
+
+def _env_number(name: str, default: float) -> float:
+    text = os.environ.get(name)
+    if text is None or text.strip() == "":
+        return default
+    try:
+        value = float(text)
+    except ValueError:
+        raise InvalidParameterError(f"environment variable {name} must be a number, got {short(text)}") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise InvalidParameterError(f"environment variable {name} must be a finite number >= 0, got {short(text)}")
+    return value
+
+
+def create_app(
+    results: str | Path | None = None,
+    workers: int = 2,
+    max_active: int = 8,
+    *,
+    max_computing: int | None = None,
+    keep_days: float | None = None,
+    max_results_mb: float | None = None,
+    max_body_bytes: int = MAX_BODY_BYTES,
+) -> FastAPI:
+    """The console application.
+
+    Parameters
+    ----------
+    results : path, optional
+        The folder of the jobs' files (default ``$REHABKIT_RESULTS`` or ``rehabkit-console`` in the cwd).
+    workers : int
+        Jobs run at the same time.
+    max_active : int
+        Jobs queued or running at once (one more: 429).
+    max_computing : int, optional
+        Expensive requests computing at once (one more: 429 with ``Retry-After``); default ``$REHABKIT_MAX_COMPUTING``
+        or ``workers``.
+    keep_days : float, optional
+        Job folders older than this are removed, at start-up and after each job (default ``$REHABKIT_KEEP_DAYS``
+        or 7).
+    max_results_mb : float, optional
+        The job folders' total size (MiB) beyond which the oldest are removed (default ``$REHABKIT_MAX_RESULTS_MB``
+        or 1024).
+    max_body_bytes : int
+        The largest request body read (a larger one: 413).
+    """
     folder = Path(results if results is not None else os.environ.get("REHABKIT_RESULTS", "rehabkit-console"))
-    jobs = JobManager(folder, workers=workers, max_active=max_active)
+    if max_computing is None:
+        max_computing = int(_env_number("REHABKIT_MAX_COMPUTING", workers))
+    if keep_days is None:
+        keep_days = _env_number("REHABKIT_KEEP_DAYS", DEFAULT_MAX_AGE_S / 86400.0)
+    if max_results_mb is None:
+        max_results_mb = _env_number("REHABKIT_MAX_RESULTS_MB", DEFAULT_MAX_BYTES / 2**20)
+    if not keep_days > 0:
+        raise InvalidParameterError(f"keep_days must be > 0 days, got {keep_days!r}")
+    admission = Admission(max_computing)
+    jobs = JobManager(folder, workers=workers, max_active=max_active, max_age=keep_days * 86400.0,
+                      max_bytes=int(max_results_mb * 2**20), on_idle=release_memory)  # fmt: skip
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
         yield
         jobs.shutdown()
+        admission.shutdown()
 
     app = FastAPI(title="rehabkit console", version=__version__, docs_url="/api/docs", redoc_url=None,
-                  lifespan=lifespan)  # fmt: skip
+                  lifespan=lifespan, default_response_class=SafeJSONResponse)  # fmt: skip
     app.state.jobs = jobs
-
-    @app.exception_handler(RequestValidationError)
-    async def _invalid(request: Request, exc: RequestValidationError):
-        return JSONResponse(status_code=422, content={"detail": _field_messages(exc)})
-
-    @app.exception_handler(services.TooLongError)
-    async def _too_long(request: Request, exc: services.TooLongError):
-        return JSONResponse(status_code=413, content={"detail": str(exc)})
-
-    @app.exception_handler(ConsoleBusyError)
-    async def _busy(request: Request, exc: ConsoleBusyError):
-        return JSONResponse(status_code=429, content={"detail": str(exc)})
-
-    @app.exception_handler(RehabkitError)
-    async def _refused(request: Request, exc: RehabkitError):
-        return JSONResponse(status_code=400, content={"detail": str(exc)})
+    app.state.admission = admission
+    app.add_middleware(BodyLimitMiddleware, max_bytes=max_body_bytes)
+    _install_error_handlers(app)
 
     # --- pages and assets ------------------------------------------------------------------------
     @app.get("/", include_in_schema=False)
@@ -117,30 +336,32 @@ def create_app(results: str | Path | None = None, workers: int = 2, max_active: 
     @app.get("/api/ankle/geometry/{name}")
     def geometry(name: str):
         if name not in ("prototype", "table-4.1"):
-            raise HTTPException(404, f"unknown geometry {name!r}; use prototype or table-4.1")
+            raise HTTPException(404, f"unknown geometry {short(name)}; use prototype or table-4.1")
         return services.GeometryRequest.of(name).model_dump()
 
+    # The expensive endpoints are async: the request is parsed on the event loop (the request models build the
+    # library's parameter objects: cheap), and the computation runs on the admission's pool, or is refused (429).
     @app.post("/api/ankle/validate")
-    def validate(req: services.TherapyRequest):
-        return services.validate_therapy(req)
+    async def validate(req: services.TherapyRequest):
+        return await admission.run(services.validate_therapy, req)
 
     @app.post("/api/ankle/therapy", status_code=202)
-    def therapy(req: services.TherapyRequest):
-        prepared = services.prepare_therapy(req)  # refuse a bad programme now (400/413), not in the job
+    async def therapy(req: services.TherapyRequest):
+        prepared = await admission.run(services.prepare_therapy, req)  # refuse a bad programme now, not in the job
         job = jobs.submit("ankle-therapy", req.model_dump(), lambda j: services.run_therapy(req, j, prepared))
         return job.public()
 
     @app.post("/api/ankle/singularity")
-    def singularity(req: services.SingularityRequest):
-        return services.singularity(req)
+    async def singularity(req: services.SingularityRequest):
+        return await admission.run(services.singularity, req)
 
     @app.post("/api/ankle/fk")
-    def fk(req: services.ForwardKinematicsRequest):
-        return services.forward_kinematics(req)
+    async def fk(req: services.ForwardKinematicsRequest):
+        return await admission.run(services.forward_kinematics, req)
 
     @app.post("/api/biped/simulate", status_code=202)
-    def biped(req: services.BipedRequest):
-        model = services.prepare_biped(req)  # too long (413) or a person out of the table's range (400): now
+    async def biped(req: services.BipedRequest):
+        model = await admission.run(services.prepare_biped, req)  # too long (413), a bad person or set-point (400)
         job = jobs.submit("biped", req.model_dump(), lambda j: services.run_biped(req, j, model))
         return job.public()
 
@@ -149,20 +370,20 @@ def create_app(results: str | Path | None = None, workers: int = 2, max_active: 
     except ImportError:  # pragma: no cover - the shoulder module is optional at import
         shoulder_services = None
     if shoulder_services is not None:
-        shoulder_services.register(app, jobs)
+        shoulder_services.register(app, jobs, admission)
 
     @app.get("/api/jobs/{job_id}")
     def job_status(job_id: str):
         job = jobs.get(job_id)
         if job is None:
-            raise HTTPException(404, f"no job {job_id!r}")
+            raise HTTPException(404, f"no job {short(job_id)}")
         return job.public()
 
     @app.get("/api/jobs/{job_id}/files/{name}")
     def job_file(job_id: str, name: str):
         path = jobs.file_path(job_id, name)
         if path is None:
-            raise HTTPException(404, f"job {job_id!r} has no file {name!r}")
+            raise HTTPException(404, f"job {short(job_id)} has no file {short(name)}")
         return FileResponse(path, filename=name)
 
     return app

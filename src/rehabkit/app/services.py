@@ -9,12 +9,13 @@ JSON-able dicts in human units with unit-suffixed keys, downsampled for plots.
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, field_validator, model_validator
 
 from rehabkit.app.jobs import Job
+from rehabkit.app.limits import limits
 from rehabkit.errors import InvalidParameterError, LimitExceededError
 
 __all__ = [
@@ -44,28 +45,78 @@ class TooLongError(LimitExceededError):
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    """A request: unknown fields refused; no coercion (``true`` is not 1, ``"5"`` not 5); no NaN or infinity."""
+
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
+
+
+def _refused(exc: Exception) -> ValueError:
+    """A library refusal as the ValueError pydantic turns into a 422 (the library's message names the quantity)."""
+    return ValueError(str(exc))
+
+
+def _exact_mode(value):
+    """1 or 2 as a JSON integer: ``true`` and ``1.0`` equal 1 in Python and a Literal would take them."""
+    if type(value) is not int:
+        raise ValueError(f"the operating mode must be the integer 1 or 2, got {value!r}")
+    return value
+
+
+#: The operating mode of a request (strictly the integer 1 or 2).
+Mode = Annotated[Literal[1, 2], BeforeValidator(_exact_mode)]
+
+
+def _floats(key: str):
+    return Annotated[float, Field(**limits(key))]
 
 
 class TherapyRequest(_Model):
     """The inputs of the thesis's LabVIEW console (ankle thesis, Fig. 5.21).
 
-    Mode, movement, angles, duration, repetitions, speed.
+    Mode, movement, angles, duration, repetitions, speed. After the schema, the request builds the library's
+    :class:`~rehabkit.trajectories.therapy.TherapyProgramme` and parses the fault with
+    :func:`~rehabkit.sim.safety.parse_fault`: what they refuse is a 422 naming the field. The checks that need the
+    mechanism (range of motion, reachability, the motor, a fault within the session) are :func:`prepare_therapy`'s.
     """
 
     geometry: Literal["prototype", "table-4.1"] = "prototype"
-    mode: Literal[1, 2] = 1
+    mode: Mode = 1
     movement: Literal["flexion-extension", "abduction-adduction", "inversion-eversion"] = "flexion-extension"
-    positive_deg: float = Field(30.0, ge=0.0, le=90.0)
-    negative_deg: float = Field(20.0, ge=0.0, le=90.0)
-    repetitions: int = Field(3, ge=1, le=500)
-    rate_rep_per_min: float = Field(5.0, gt=0.0, le=60.0)
-    pause_s: float = Field(0.0, ge=0.0, le=600.0)
-    duration_s: float | None = Field(None, gt=0.0, le=3600.0)
+    positive_deg: float = Field(30.0, **limits("amplitude_deg"))
+    negative_deg: float = Field(20.0, **limits("amplitude_deg"))
+    repetitions: int = Field(3, **limits("repetitions"))
+    rate_rep_per_min: float = Field(5.0, **limits("rate_rep_per_min"))
+    pause_s: float = Field(0.0, **limits("pause_s"))
+    duration_s: float | None = Field(None, **limits("session_duration_s"))
     plant: Literal["model", "mujoco"] = "model"
     ignore_motor_limits: bool = False
     allow_beyond_range: bool = False
-    inject_fault: str | None = Field(None, max_length=40, pattern=r"^[a-z-]+@[0-9.]+$")
+    inject_fault: str | None = Field(None, description="KIND@SECONDS, e.g. encoder-dropout@2.5",
+                                     **limits("fault_chars"))  # fmt: skip
+
+    @field_validator("inject_fault")
+    @classmethod
+    def _fault(cls, v):
+        if v is not None:
+            from rehabkit.sim.safety import parse_fault
+
+            try:
+                fault = parse_fault(v)
+            except InvalidParameterError as exc:
+                raise _refused(exc) from None
+            if not (math.isfinite(fault.time) and fault.time >= 0.0):
+                raise ValueError(f"fault time must be a finite number of seconds >= 0, got {fault.time:g} s")
+        return v
+
+    @model_validator(mode="after")
+    def _library(self):
+        try:
+            self.programme()
+        except InvalidParameterError as exc:  # out of the library's domain: refused with the request (422)
+            raise _refused(exc) from None
+        except LimitExceededError:  # consistent but beyond a limit: prepare_therapy's 400/413, as on the CLI
+            pass
+        return self
 
     def programme(self):
         from rehabkit.trajectories.therapy import Movement, TherapyProgramme
@@ -80,17 +131,37 @@ class TherapyRequest(_Model):
             name="console",
         )
 
+    def faults(self) -> tuple:
+        """The injected fault as the library's :class:`~rehabkit.sim.safety.Fault` (none: an empty tuple)."""
+        from rehabkit.sim.safety import parse_fault
+
+        return (parse_fault(self.inject_fault),) if self.inject_fault else ()
+
 
 class GeometryRequest(_Model):
-    """An ankle geometry in millimetres (thesis Table 4.1 notation)."""
+    """An ankle geometry in millimetres (thesis Table 4.1 notation).
 
-    b_mm: float = Field(gt=0.0, le=2000.0)
-    c_mm: float = Field(gt=0.0, le=2000.0)
-    d1_mm: float = Field(gt=0.0, le=2000.0)
-    d2_mm: float = Field(gt=0.0, le=2000.0)
-    e12_mm: float = Field(gt=0.0, le=2000.0)
-    e13_mm: float = Field(gt=0.0, le=2000.0)
-    e23_mm: float = Field(gt=0.0, le=2000.0)
+    After the schema, the request builds the library's :class:`~rehabkit.mechanisms.ankle.geometry.AnkleGeometry`:
+    a geometry the library refuses (out of its bounds, no home pose, a rod too short) is a 422 naming the length.
+    """
+
+    b_mm: float = Field(**limits("length_mm"))
+    c_mm: float = Field(**limits("length_mm"))
+    d1_mm: float = Field(**limits("length_mm"))
+    d2_mm: float = Field(**limits("length_mm"))
+    e12_mm: float = Field(**limits("length_mm"))
+    e13_mm: float = Field(**limits("length_mm"))
+    e23_mm: float = Field(**limits("length_mm"))
+
+    @model_validator(mode="after")
+    def _library(self):
+        try:
+            self.geometry()
+        except InvalidParameterError as exc:
+            raise _refused(exc) from None
+        except ArithmeticError as exc:  # the library's checks overflowed (a library bug): still the request's fault
+            raise ValueError(f"the library cannot compute this geometry ({type(exc).__name__}: {exc})") from None
+        return self
 
     def geometry(self):
         from rehabkit.mechanisms.ankle.geometry import AnkleGeometry
@@ -109,27 +180,32 @@ class GeometryRequest(_Model):
 
 class SingularityRequest(_Model):
     geometry: GeometryRequest
-    mode: Literal[1, 2] = 1
-    grid: int = Field(81, ge=11, le=1000)
+    mode: Mode = 1
+    grid: int = Field(81, **limits("grid"))
 
 
 class ForwardKinematicsRequest(_Model):
     geometry: GeometryRequest
-    mode: Literal[1, 2] = 1
-    q1_mm: float = Field(ge=-1000.0, le=1000.0)
-    q2_mm: float = Field(ge=-1000.0, le=1000.0)
+    mode: Mode = 1
+    q1_mm: float = Field(**limits("slider_mm"))
+    q2_mm: float = Field(**limits("slider_mm"))
 
 
 class BipedRequest(_Model):
+    """A biped run. After the schema the request builds the library's
+    :class:`~rehabkit.mechanisms.biped.simulation.BipedGains`; the model (a person or P-A), its joint limits against
+    the set-points and the console's length limits are :func:`prepare_biped`'s (400/413 before the job)."""
+
     experiment: Literal["position", "gait"] = "gait"
     law: Literal["4.3", "2.79"] = "4.3"
-    cycles: float = Field(1.0, gt=0.0, le=50.0)
-    duration_s: float = Field(8.0, gt=0.0, le=600.0)
-    set_points_deg: list[float] = Field(default_factory=lambda: [90.0, 0.0, 20.0, -15.0, -90.0, -25.0])
-    kp: list[float] | None = None
-    kv: list[float] | None = None
-    height_m: float | None = Field(None, gt=0.0, le=3.0)
-    mass_kg: float | None = Field(None, gt=0.0, le=500.0)
+    cycles: float = Field(1.0, **limits("biped_cycles"))
+    duration_s: float = Field(8.0, **limits("biped_duration_s"))
+    set_points_deg: list[_floats("set_point_deg")] = Field(default_factory=lambda: [90.0, 0.0, 20.0, -15.0, -90.0,
+                                                                                      -25.0])  # fmt: skip
+    kp: list[_floats("kp")] | None = None
+    kv: list[_floats("kv")] | None = None
+    height_m: float | None = Field(None, **limits("height_m"))
+    mass_kg: float | None = Field(None, **limits("mass_kg"))
     sex: Literal["male", "female"] = "male"
     plant: Literal["model", "mujoco"] = "model"
 
@@ -138,9 +214,25 @@ class BipedRequest(_Model):
     def _six(cls, v):
         if v is not None and len(v) != 6:
             raise ValueError(f"six values are needed (right hip, knee, ankle, left hip, knee, ankle), got {len(v)}")
-        if v is not None and not all(math.isfinite(x) for x in v):
-            raise ValueError("values must be finite")
         return v
+
+    @model_validator(mode="after")
+    def _library(self):
+        if (self.height_m is None) != (self.mass_kg is None):
+            raise ValueError("a person needs both height_m and mass_kg")
+        try:
+            self.gains()
+        except InvalidParameterError as exc:
+            raise _refused(exc) from None
+        return self
+
+    def gains(self):
+        """The library's :class:`~rehabkit.mechanisms.biped.simulation.BipedGains` of the request."""
+        from rehabkit.mechanisms.biped.simulation import BipedGains
+
+        defaults = BipedGains()
+        return BipedGains(kp=tuple(self.kp) if self.kp else defaults.kp, kv=tuple(self.kv) if self.kv else defaults.kv,
+                          law=self.law)  # fmt: skip
 
 
 def _downsample(n: int, limit: int) -> np.ndarray:
@@ -172,6 +264,11 @@ def prepare_therapy(req: TherapyRequest):
             f"the session lasts {length:.0f} s, more than the console's limit of {LIMITS['session_s']:.0f} s; "
             "use the command line (rehabkit ankle therapy) for longer runs"
         )
+    for fault in req.faults():  # a fault after the session's end would silently never fire
+        if not fault.time < length:
+            raise InvalidParameterError(
+                f"inject_fault time {fault.time:g} s is after the session's end (limit < {length:.3f} s)"
+            )
     report = validate_session(g, prog.mode, ref, programme=prog, ignore_motor_limits=req.ignore_motor_limits,
                               allow_beyond_range=req.allow_beyond_range)  # fmt: skip
     return g, prog, ref, report
@@ -195,11 +292,10 @@ def run_therapy(req: TherapyRequest, job: Job, prepared=None) -> dict:
     from rehabkit.mechanisms.ankle.session import run_session
     from rehabkit.multibody.plants import ankle_plant
     from rehabkit.reports.ankle_session import session_columns
-    from rehabkit.sim.safety import parse_fault
 
     job.report(0.05, "validating the programme")
     g, prog, ref, report = prepare_therapy(req) if prepared is None else prepared
-    faults = (parse_fault(req.inject_fault),) if req.inject_fault else ()
+    faults = req.faults()
     job.report(0.15, f"closed loop on the {req.plant} plant")
     session = run_session(g, prog.mode, ref, programme=prog, options=ClosedLoopOptions(faults=faults),
                           ignore_motor_limits=req.ignore_motor_limits, allow_beyond_range=req.allow_beyond_range,
@@ -273,7 +369,7 @@ def forward_kinematics(req: ForwardKinematicsRequest) -> dict:
 
 def prepare_biped(req: BipedRequest):
     """The model of a biped request, after the console's limits (raises on a too long run or a bad person)."""
-    from rehabkit.mechanisms.biped.model import load_biped
+    from rehabkit.mechanisms.biped.model import check_joint_angles, load_biped
 
     if req.experiment == "gait" and req.cycles > LIMITS["biped_cycles"]:
         raise TooLongError(f"{req.cycles:g} gait cycles are more than the console's {LIMITS['biped_cycles']:g}")
@@ -284,23 +380,25 @@ def prepare_biped(req: BipedRequest):
     if req.height_m is not None:
         from rehabkit.mechanisms.biped.anthropometry import model_from_person
 
-        return model_from_person(req.height_m, req.mass_kg, req.sex)
-    return load_biped()
+        model = model_from_person(req.height_m, req.mass_kg, req.sex)
+    else:
+        model = load_biped()
+    if req.experiment == "position":  # the command line's check: each set-point within its joint's limits
+        check_joint_angles(model, np.radians(req.set_points_deg))
+    return model
 
 
 def run_biped(req: BipedRequest, job: Job, model=None) -> dict:
     """The biped job; ``model`` is :func:`prepare_biped`'s result when the caller validated already."""
     from rehabkit.io import write_csv
     from rehabkit.mechanisms.biped.kinematics import joint_positions
-    from rehabkit.mechanisms.biped.simulation import JOINT_KEYS, BipedGains, gait_experiment, position_experiment
+    from rehabkit.mechanisms.biped.simulation import JOINT_KEYS, gait_experiment, position_experiment
     from rehabkit.multibody.plants import biped_plant
     from rehabkit.reports.biped_run import biped_columns
 
     job.report(0.05, "building the model")
     model = prepare_biped(req) if model is None else model
-    defaults = BipedGains()
-    gains = BipedGains(kp=tuple(req.kp) if req.kp else defaults.kp, kv=tuple(req.kv) if req.kv else defaults.kv,
-                       law=req.law)  # fmt: skip
+    gains = req.gains()
     job.report(0.15, f"closed loop on the {req.plant} plant")
     plant = biped_plant(req.plant)
     if req.experiment == "position":

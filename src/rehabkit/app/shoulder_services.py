@@ -9,34 +9,55 @@ from __future__ import annotations
 from typing import Literal
 
 from fastapi import HTTPException
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from rehabkit.app.jobs import Job, JobManager
+from rehabkit.app.limits import limits
 from rehabkit.errors import InvalidParameterError
 
 __all__ = ["ShoulderRequest", "ShoulderAnalysisRequest", "register", "run_shoulder", "geometry", "analyze"]
 
 
+_STRICT = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)  # as services._Model: no coercion, no NaN
+
+
 class ShoulderRequest(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = _STRICT
 
     kind: Literal["kinematic", "static"] = "kinematic"
-    seed: int = Field(0, ge=0, le=2**31 - 1)
-    n_starts: int = Field(64, ge=1, le=4000)
+    seed: int = Field(0, **limits("seed"))
+    n_starts: int = Field(64, **limits("n_starts"))
     formulation: Literal["corrected", "thesis"] = "corrected"  # static synthesis only
 
 
 class ShoulderAnalysisRequest(BaseModel):
-    """The analysis of ``rehabkit shoulder analyze``: joint angles (deg) of a built-in geometry and the load."""
+    """The analysis of ``rehabkit shoulder analyze``: joint angles (deg) of a built-in geometry and the load.
 
-    model_config = ConfigDict(extra="forbid")
+    After the schema the request builds the library's :class:`~rehabkit.mechanisms.shoulder.statics.LoadCase`
+    (a load it refuses is a 422); the geometry's name is the library's to check (400 with its message).
+    """
+
+    model_config = _STRICT
 
     solution: str = Field("thesis-static-1", max_length=64)
-    phi_deg: float = Field(0.0, ge=-360.0, le=360.0)
-    eta_deg: float = Field(0.0, ge=-360.0, le=360.0)
-    mu_deg: float = Field(0.0, ge=-360.0, le=360.0)
-    mass_kg: float = Field(15.0, gt=0.0, le=1000.0)
-    lever_m: float = Field(0.8, gt=0.0, le=10.0)
+    phi_deg: float = Field(0.0, **limits("shoulder_angle_deg"))
+    eta_deg: float = Field(0.0, **limits("shoulder_angle_deg"))
+    mu_deg: float = Field(0.0, **limits("shoulder_angle_deg"))
+    mass_kg: float = Field(15.0, **limits("load_mass_kg"))
+    lever_m: float = Field(0.8, **limits("lever_m"))
+
+    @model_validator(mode="after")
+    def _library(self):
+        try:
+            self.load()
+        except InvalidParameterError as exc:
+            raise ValueError(str(exc)) from None
+        return self
+
+    def load(self):
+        from rehabkit.mechanisms.shoulder.statics import LoadCase
+
+        return LoadCase(mass=self.mass_kg, lever=self.lever_m)
 
 
 def geometry(name: str) -> dict:
@@ -59,11 +80,10 @@ def analyze(req: ShoulderAnalysisRequest) -> dict:
 
     from rehabkit.mechanisms.shoulder.analysis import analyze as run
     from rehabkit.mechanisms.shoulder.geometry import load_shoulder
-    from rehabkit.mechanisms.shoulder.statics import LoadCase
 
     g = load_shoulder(req.solution, files=False)
     angles = [math.radians(a) for a in (req.phi_deg, req.eta_deg, req.mu_deg)]
-    res = run(g, *angles, load=LoadCase(mass=req.mass_kg, lever=req.lever_m))
+    res = run(g, *angles, load=req.load())
     return {**res.as_dict(), "solution": req.solution}
 
 
@@ -96,7 +116,9 @@ def run_shoulder(req: ShoulderRequest, job: Job) -> dict:
     }
 
 
-def register(app, jobs: JobManager) -> None:
+def register(app, jobs: JobManager, admission) -> None:
+    """The shoulder's routes; ``admission`` (:class:`rehabkit.app.compute.Admission`) bounds the analysis."""
+
     @app.get("/api/shoulder/geometry/{name}")
     def shoulder_geometry(name: str):
         try:
@@ -105,8 +127,8 @@ def register(app, jobs: JobManager) -> None:
             raise HTTPException(404, str(exc)) from None
 
     @app.post("/api/shoulder/analyze")
-    def shoulder_analyze(req: ShoulderAnalysisRequest):
-        return analyze(req)  # a wrong geometry or an unreachable pose: 400 with the library's message
+    async def shoulder_analyze(req: ShoulderAnalysisRequest):
+        return await admission.run(analyze, req)  # a wrong geometry or an unreachable pose: 400 with the message
 
     @app.post("/api/shoulder/synthesize", status_code=202)
     def shoulder(req: ShoulderRequest):

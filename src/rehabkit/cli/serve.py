@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Annotated
 
@@ -13,11 +14,35 @@ def serve(
     port: Annotated[int, typer.Option(help="TCP port.", min=1, max=65535)] = 8000,
     results: Annotated[Path, typer.Option(help="Folder for the jobs' files.")] = Path("rehabkit-console"),
     workers: Annotated[int, typer.Option(help="Jobs run at the same time.", min=1, max=16)] = 2,
+    max_computing: Annotated[
+        int | None,
+        typer.Option(help="Expensive requests computing at once, more get 429 (default: --workers).", min=1, max=64),
+    ] = None,
+    keep_days: Annotated[
+        float | None,
+        typer.Option(
+            help="Remove job folders older than this many days (default 7, or $REHABKIT_KEEP_DAYS).",
+            min=1e-6,
+            max=36500,
+        ),
+    ] = None,  # fmt: skip
+    max_results_mb: Annotated[
+        float | None,
+        typer.Option(
+            help="Remove the oldest job folders beyond this total, MiB (default 1024, or $REHABKIT_MAX_RESULTS_MB).",
+            min=0,
+            max=1e7,
+        ),
+    ] = None,  # fmt: skip
 ) -> None:
     """Start the rehabkit console (FastAPI + uvicorn) and serve it at http://HOST:PORT."""
     import uvicorn
 
     from rehabkit.app.server import create_app
 
+    if max_computing is None and os.environ.get("REHABKIT_MAX_COMPUTING") is None:
+        max_computing = workers
+    app = create_app(results, workers=workers, max_computing=max_computing, keep_days=keep_days,
+                     max_results_mb=max_results_mb)  # fmt: skip
     typer.echo(f"rehabkit console at http://{host}:{port}  (job files in {results.resolve()}; Ctrl+C stops)")
-    uvicorn.run(create_app(results, workers=workers), host=host, port=port, log_level="warning")
+    uvicorn.run(app, host=host, port=port, log_level="warning")

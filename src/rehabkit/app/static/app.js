@@ -13,7 +13,14 @@ rk.nav = function (active) {
 };
 
 rk.post = async function (url, body) {
-  const res = await fetch(url, { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) });
+  let res;
+  // 429: the console is computing as much as it admits; wait as long as it says (Retry-After), a few times
+  for (let attempt = 0; ; attempt++) {
+    res = await fetch(url, { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) });
+    if (res.status !== 429 || attempt >= 5) { break; }
+    const wait = Math.min(10, Number(res.headers.get("Retry-After")) || 1);
+    await new Promise((r) => setTimeout(r, 1000 * wait));
+  }
   const data = await res.json().catch(() => ({ detail: res.statusText }));
   if (!res.ok) { throw new Error(data.detail || res.statusText); }
   return data;

@@ -1,0 +1,143 @@
+"""Admission and memory of the console's expensive requests: at most N at once, on N threads, memory given back.
+
+Every expensive request (validation, singularity map, forward kinematics, shoulder analysis, the preparation of a
+job) runs through one :class:`Admission`: if N of them are computing, the next is refused at once with 429 and a
+``Retry-After`` header (:class:`AdmissionBusyError`) instead of queueing without bound.
+
+Why a pool of its own, and why :func:`release_memory`. FastAPI runs a plain ``def`` endpoint in anyio's thread
+pool, 40 threads. Measured (``benchmarks/bench_console_memory.py``): 16 concurrent validations took a server from
+about 1 GB to about 3 GB and 1.8 GB stayed. glibc's malloc gives each thread that meets contention an arena of its
+own (up to 8 per core); numpy's and numba's temporaries of 16 threads were spread over up to 16 arenas, and freed
+memory in an arena's heap is not given back to the system unless it is at the top of the heap. The fix has three
+parts, each kept because the benchmark showed it matters:
+
+- the admission limit: at most N computations at once, so at most N sets of temporaries;
+- the computations run on N long-lived threads of our own (:class:`Admission`'s pool), so the same few arenas are
+  reused instead of new ones made by whichever of 40 threads picks the request up;
+- when the last computation of a burst ends (nothing else computing), ``malloc_trim(0)`` (glibc, via ctypes) gives
+  the free pages of every arena back to the system. It takes a few milliseconds and runs at most once a second.
+  ``MALLOC_ARENA_MAX`` alone did not bring the memory back (the freed chunks stay mapped); the trim does.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import ctypes
+import ctypes.util
+import logging
+import threading
+import time
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any, TypeVar
+
+from rehabkit.errors import RehabkitError
+
+__all__ = ["Admission", "AdmissionBusyError", "release_memory"]
+
+log = logging.getLogger("rehabkit.app")
+
+T = TypeVar("T")
+
+
+class AdmissionBusyError(RehabkitError):
+    """As many expensive requests are computing as the console admits (HTTP 429 with ``Retry-After``)."""
+
+    def __init__(self, message: str, retry_after: int = 1) -> None:
+        super().__init__(message)
+        self.retry_after = retry_after
+
+
+def _load_malloc_trim() -> Callable[[int], int] | None:
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        trim = libc.malloc_trim  # glibc only; musl and macOS have none
+    except (OSError, AttributeError):
+        return None
+    trim.argtypes, trim.restype = [ctypes.c_size_t], ctypes.c_int
+    return trim
+
+
+_MALLOC_TRIM = _load_malloc_trim()
+_TRIM_LOCK = threading.Lock()
+_last_trim = 0.0
+
+
+def release_memory(min_interval: float = 1.0) -> bool:
+    """Give the C heap's free pages back to the system (glibc ``malloc_trim(0)``); at most once per ``min_interval``.
+
+    Returns whether a trim ran (False where there is no glibc, or one ran less than ``min_interval`` s ago).
+    """
+    global _last_trim
+    if _MALLOC_TRIM is None:
+        return False
+    with _TRIM_LOCK:
+        now = time.monotonic()
+        if now - _last_trim < min_interval:
+            return False
+        _last_trim = now
+        _MALLOC_TRIM(0)
+        return True
+
+
+class Admission:
+    """At most ``limit`` expensive computations at once, each on one of ``limit`` threads of a pool of its own.
+
+    Parameters
+    ----------
+    limit : int
+        Computations at once (>= 1); one more is refused with :class:`AdmissionBusyError`.
+    retry_after : int
+        Seconds a refused client is told to wait (the ``Retry-After`` header).
+    """
+
+    def __init__(self, limit: int, retry_after: int = 1) -> None:
+        if not isinstance(limit, int) or isinstance(limit, bool) or limit < 1:
+            raise ValueError(f"the admission limit must be an integer >= 1, got {limit!r}")
+        self.limit = limit
+        self.retry_after = retry_after
+        self._active = 0
+        self._lock = threading.Lock()
+        self._pool = ThreadPoolExecutor(max_workers=limit, thread_name_prefix="rehabkit-compute")
+
+    @property
+    def active(self) -> int:
+        """Computations running now."""
+        return self._active
+
+    def _admit(self) -> None:
+        with self._lock:
+            if self._active >= self.limit:
+                raise AdmissionBusyError(
+                    f"{self._active} computations are running, the console's limit is {self.limit}; "
+                    f"try again in {self.retry_after} s",
+                    self.retry_after,
+                )
+            self._active += 1
+
+    def _call(self, fn: Callable[..., T], args: tuple) -> T:
+        try:
+            return fn(*args)
+        finally:
+            with self._lock:
+                self._active -= 1
+                idle = self._active == 0
+            if idle:  # the end of a burst: give the temporaries' pages back
+                release_memory()
+
+    async def run(self, fn: Callable[..., T], *args: Any) -> T:
+        """``fn(*args)`` on the pool if a slot is free, else :class:`AdmissionBusyError` at once.
+
+        The slot is held until ``fn`` returns, even if the client goes away meanwhile (the thread still computes).
+        """
+        self._admit()
+        try:
+            future = self._pool.submit(self._call, fn, args)
+        except BaseException:
+            with self._lock:
+                self._active -= 1
+            raise
+        return await asyncio.wrap_future(future)
+
+    def shutdown(self) -> None:
+        self._pool.shutdown(wait=False, cancel_futures=True)
