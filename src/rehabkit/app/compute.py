@@ -98,7 +98,14 @@ class Admission:
         self.retry_after = retry_after
         self._active = 0
         self._lock = threading.Lock()
-        self._pool = ThreadPoolExecutor(max_workers=limit, thread_name_prefix="rehabkit-compute")
+        self._pool: ThreadPoolExecutor | None = None
+        self.start()
+
+    def start(self) -> None:
+        """Make the pool (again, after :meth:`shutdown`: an application's lifespan may start more than once)."""
+        with self._lock:
+            if self._pool is None:
+                self._pool = ThreadPoolExecutor(max_workers=self.limit, thread_name_prefix="rehabkit-compute")
 
     @property
     def active(self) -> int:
@@ -132,6 +139,8 @@ class Admission:
         """
         self._admit()
         try:
+            if self._pool is None:
+                self.start()
             future = self._pool.submit(self._call, fn, args)
         except BaseException:
             with self._lock:
@@ -140,4 +149,7 @@ class Admission:
         return await asyncio.wrap_future(future)
 
     def shutdown(self) -> None:
-        self._pool.shutdown(wait=False, cancel_futures=True)
+        with self._lock:
+            pool, self._pool = self._pool, None
+        if pool is not None:
+            pool.shutdown(wait=False, cancel_futures=True)

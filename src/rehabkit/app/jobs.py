@@ -145,9 +145,11 @@ class JobManager:
         self.max_age = float(max_age)
         self.max_bytes = int(max_bytes)
         self._on_idle = on_idle
-        self._pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="rehabkit-job")
+        self.workers = workers
         self._jobs: dict[str, Job] = {}
         self._lock = threading.Lock()
+        self._pool: ThreadPoolExecutor | None = None
+        self.start()
         self._prune_lock = threading.Lock()
         self.prune_folders()
 
@@ -165,8 +167,16 @@ class JobManager:
             job = Job(id=job_id, kind=kind, folder=folder, params=params)
             self._jobs[job_id] = job
             self._prune()
-        self._pool.submit(self._run, job, fn)
+            if self._pool is None:
+                self._pool = ThreadPoolExecutor(max_workers=self.workers, thread_name_prefix="rehabkit-job")
+            self._pool.submit(self._run, job, fn)
         return job
+
+    def start(self) -> None:
+        """Make the worker pool (again, after :meth:`shutdown`: an application's lifespan may start more than once)."""
+        with self._lock:
+            if self._pool is None:
+                self._pool = ThreadPoolExecutor(max_workers=self.workers, thread_name_prefix="rehabkit-job")
 
     def get(self, job_id: str) -> Job | None:
         with self._lock:
@@ -262,4 +272,7 @@ class JobManager:
             shutil.rmtree(job.folder, ignore_errors=True)
 
     def shutdown(self) -> None:
-        self._pool.shutdown(wait=False, cancel_futures=True)
+        with self._lock:
+            pool, self._pool = self._pool, None
+        if pool is not None:
+            pool.shutdown(wait=False, cancel_futures=True)

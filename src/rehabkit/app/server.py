@@ -291,6 +291,8 @@ def create_app(
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
+        jobs.start()
+        admission.start()
         yield
         jobs.shutdown()
         admission.shutdown()

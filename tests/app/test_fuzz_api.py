@@ -1,0 +1,108 @@
+"""The console's API fuzzed: every POST operation of its OpenAPI schema by schemathesis, random in-bounds geometries
+by hypothesis. Never a 5xx, never NaN or infinity in a JSON answer.
+
+The budget is bounded and the runs are derandomized (the seed is fixed by the test's name), so that a failure
+found in CI is found again on a developer's machine. The job queue is held full by one blocking job, so that the
+fuzzed job submissions are validated and prepared exactly as for real (400/413/422 or, past all of that, 429) but
+no fuzzed job runs for minutes in the background; the jobs themselves are tested in test_api.py and
+test_hardening.py.
+"""
+
+import json
+import shutil
+import tempfile
+import threading
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("fastapi")
+schemathesis = pytest.importorskip("schemathesis")
+
+from fastapi.testclient import TestClient  # noqa: E402
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from rehabkit.app.server import create_app  # noqa: E402
+
+FUZZ = settings(max_examples=40, deadline=None, derandomize=True, database=None,
+                suppress_health_check=list(HealthCheck))  # fmt: skip
+
+
+def _no_constant(name):
+    raise AssertionError(f"the response holds {name}, which is not JSON")
+
+
+def check_answer(status: int, text: str, what: str) -> None:
+    assert status < 500, f"{what}: {status} {text[:300]}"
+    if text:
+        json.loads(text, parse_constant=_no_constant)  # NaN, Infinity: refused
+
+
+# schemathesis needs the schema when the tests are collected: the app is made at import, in a folder of its own
+# that the module's fixture removes at the end (schemathesis.pytest.from_fixture does not work with this pytest).
+FOLDER = Path(tempfile.mkdtemp(prefix="rehabkit-fuzz-"))
+APP = create_app(FOLDER, workers=1, max_active=1)
+schema = schemathesis.openapi.from_asgi("/openapi.json", APP).include(method="POST")
+
+
+@pytest.fixture(scope="module", autouse=True)
+def console():
+    release = threading.Event()
+    APP.state.jobs.submit("hold", {}, lambda job: release.wait(600) and {})  # the queue is full from here on
+    yield APP
+    release.set()
+    APP.state.jobs.shutdown()
+    APP.state.admission.shutdown()
+    shutil.rmtree(FOLDER, ignore_errors=True)
+
+
+@schema.parametrize()
+@FUZZ
+def test_no_5xx_and_no_nan_on_any_post(case):
+    response = case.call()
+    check_answer(response.status_code, response.text, f"{case.method} {case.path} {str(case.body)[:300]}")
+
+
+@pytest.fixture(scope="module")
+def client(console):
+    with TestClient(console, raise_server_exceptions=False) as c:
+        yield c
+
+
+LENGTH = st.one_of(st.floats(min_value=0.0, max_value=2000.0, exclude_min=True),
+                   st.sampled_from([1e-300, 1e-9, 1.0, 2000.0]))  # fmt: skip
+GEOMETRY = st.fixed_dictionaries({k: LENGTH for k in ("b_mm", "c_mm", "d1_mm", "d2_mm", "e12_mm", "e13_mm",
+                                                       "e23_mm")})  # fmt: skip
+SLIDER = st.floats(min_value=-1000.0, max_value=1000.0)
+
+
+@given(geometry=GEOMETRY, mode=st.sampled_from([1, 2]))
+@settings(max_examples=150, deadline=None, derandomize=True, database=None,
+          suppress_health_check=list(HealthCheck))  # fmt: skip
+def test_random_geometries_singularity(client, geometry, mode):
+    """Random in-bounds geometries (the issue: 15 of 950 gave 500): 200 or 4xx, never 5xx or NaN."""
+    r = client.post("/api/ankle/singularity", json={"geometry": geometry, "mode": mode, "grid": 11})
+    check_answer(r.status_code, r.text, f"singularity {geometry} mode {mode}")
+
+
+@given(geometry=GEOMETRY, mode=st.sampled_from([1, 2]), q1=SLIDER, q2=SLIDER)
+@settings(max_examples=150, deadline=None, derandomize=True, database=None,
+          suppress_health_check=list(HealthCheck))  # fmt: skip
+def test_random_geometries_forward_kinematics(client, geometry, mode, q1, q2):
+    r = client.post("/api/ankle/fk", json={"geometry": geometry, "mode": mode, "q1_mm": q1, "q2_mm": q2})
+    check_answer(r.status_code, r.text, f"fk {geometry} mode {mode} q {q1}, {q2}")
+
+
+@given(body=st.fixed_dictionaries({}, optional={
+    "positive_deg": st.floats(0, 90), "negative_deg": st.floats(0, 90), "repetitions": st.integers(1, 500),
+    "rate_rep_per_min": st.floats(0, 60, exclude_min=True), "pause_s": st.floats(0, 600),
+    "duration_s": st.floats(0, 3600, exclude_min=True), "mode": st.sampled_from([1, 2]),
+    "movement": st.sampled_from(["flexion-extension", "abduction-adduction", "inversion-eversion"]),
+    "inject_fault": st.from_regex(r"\A(encoder-dropout|actuator-stall|sensor-spike|x)@[0-9e.+-]{0,8}\Z"),
+    "ignore_motor_limits": st.booleans(), "allow_beyond_range": st.booleans()}))  # fmt: skip
+@settings(max_examples=80, deadline=None, derandomize=True, database=None, suppress_health_check=list(HealthCheck))
+def test_random_programmes_validate(client, body):
+    """Random in-bounds therapy programmes: validate answers 200 (ok or not, with the library's reason) or 4xx."""
+    r = client.post("/api/ankle/validate", json=body)
+    check_answer(r.status_code, r.text, f"validate {body}")
