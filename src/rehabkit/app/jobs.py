@@ -17,6 +17,7 @@ folder may be a user's own folder.
 
 from __future__ import annotations
 
+import json
 import logging
 import os
 import re
@@ -30,6 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from rehabkit.app.jsonout import dumps
 from rehabkit.errors import RehabkitError
 
 __all__ = ["Job", "JobManager", "ConsoleBusyError", "PLOT_LOCK", "MARKER", "DEFAULT_MAX_AGE_S", "DEFAULT_MAX_BYTES"]
@@ -81,11 +83,16 @@ class Job:
     status: str = "queued"  # queued, running, done, failed
     progress: float = 0.0
     message: str = "queued"
-    result: dict | None = None
+    result_json: bytes | None = None  # the result, kept as compact JSON: a fifth of the memory of the objects
     error: str | None = None
     files: dict[str, str] = field(default_factory=dict)  # download name -> file name in the folder
     created: float = field(default_factory=time.time)
     finished: float | None = None
+
+    @property
+    def result(self) -> dict | None:
+        """The job's result (parsed from the JSON kept), or None."""
+        return None if self.result_json is None else json.loads(self.result_json)
 
     def report(self, progress: float, message: str) -> None:
         self.progress = max(self.progress, min(1.0, float(progress)))
@@ -195,7 +202,7 @@ class JobManager:
     def _run(self, job: Job, fn: Callable[[Job], dict]) -> None:
         job.status, job.message = "running", "starting"
         try:
-            job.result = fn(job)
+            job.result_json = dumps(fn(job), f"the result of job {job.id} ({job.kind})")
             job.status, job.progress, job.message = "done", 1.0, "done"
         except RehabkitError as exc:
             job.status, job.error, job.message = "failed", str(exc), "failed"

@@ -46,6 +46,7 @@ from rehabkit import __version__
 from rehabkit.app import services
 from rehabkit.app.compute import Admission, AdmissionBusyError, release_memory
 from rehabkit.app.jobs import DEFAULT_MAX_AGE_S, DEFAULT_MAX_BYTES, ConsoleBusyError, JobManager
+from rehabkit.app.jsonout import dumps
 from rehabkit.app.limits import MAX_BODY_BYTES, MAX_ECHO_CHARS
 from rehabkit.errors import InvalidParameterError, RehabkitError
 
@@ -98,26 +99,6 @@ def _field_messages(exc: RequestValidationError) -> str:
     return "; ".join(parts)
 
 
-def _finite(value: Any) -> tuple[Any, int]:
-    """``value`` with every non-finite float replaced by None, and how many were."""
-    if isinstance(value, float):
-        return (value, 0) if math.isfinite(value) else (None, 1)
-    if isinstance(value, dict):
-        out, n = {}, 0
-        for k, v in value.items():
-            out[k], m = _finite(v)
-            n += m
-        return out, n
-    if isinstance(value, (list, tuple)):
-        out, n = [], 0
-        for v in value:
-            w, m = _finite(v)
-            out.append(w)
-            n += m
-        return out, n
-    return value, 0
-
-
 class SafeJSONResponse(JSONResponse):
     """JSON that never holds NaN or infinity (invalid JSON): they are written as ``null`` and the path is logged.
 
@@ -126,12 +107,7 @@ class SafeJSONResponse(JSONResponse):
     """
 
     def render(self, content: Any) -> bytes:
-        try:
-            return json.dumps(content, ensure_ascii=False, allow_nan=False, separators=(",", ":")).encode("utf-8")
-        except ValueError:
-            clean, count = _finite(content)
-            log.warning("%d non-finite numbers written as null in a response", count)
-            return json.dumps(clean, ensure_ascii=False, allow_nan=False, separators=(",", ":")).encode("utf-8")
+        return dumps(content)
 
 
 class BodyLimitMiddleware:
