@@ -12,7 +12,8 @@ and the bytes of job folders in the results folder after each of ``--restarts`` 
 followed by ``--jobs-per-restart`` more jobs (the server runs with ``--max-results-mb``; a server without pruning
 ignores it).
 
-Run: ``python benchmarks/bench_console_memory.py [--src PATH] [--baseline-src PATH]``. ``--src`` is the ``src``
+Run: ``python benchmarks/bench_console_memory.py [--src PATH] [--baseline-src PATH]``. The server's environment
+is this process's (e.g. ``MALLOC_ARENA_MAX=2`` to compare glibc's arena limit). ``--src`` is the ``src``
 folder of the rehabkit to measure (default: this checkout's); ``--baseline-src`` a second one (e.g. a worktree of
 the release before), measured in the same run and printed side by side.
 
@@ -75,7 +76,7 @@ def rss(proc: psutil.Process) -> int:
 
 def folder_bytes(folder: Path) -> int:
     total = 0
-    for root, dirs, files in os.walk(folder):
+    for root, _dirs, files in os.walk(folder):
         for name in files:
             try:
                 total += os.lstat(os.path.join(root, name)).st_size
@@ -268,11 +269,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--jobs-per-restart", type=int, default=50)
     p.add_argument("--max-results-mb", type=float, default=5.0)
     p.add_argument("--settle", type=float, default=10.0)
+    p.add_argument(
+        "--src-without-pruning",
+        action="store_true",
+        help="--src is a rehabkit whose serve has no --max-results-mb (an older one)",
+    )
     args = p.parse_args(argv)
     rows = {}
     if args.baseline_src is not None:
         rows["baseline code"] = measure(args.baseline_src.resolve(), args, pruning=False)
-    rows["this code"] = measure(args.src.resolve(), args, pruning=True)
+    rows["this code"] = measure(args.src.resolve(), args, pruning=not args.src_without_pruning)
     print(table(rows, args))
     print(f"(this code runs with --max-results-mb {args.max_results_mb:g}; the baseline has no pruning)")
     return 0

@@ -72,8 +72,12 @@ def client(console):
 
 LENGTH = st.one_of(st.floats(min_value=0.0, max_value=2000.0, exclude_min=True),
                    st.sampled_from([1e-300, 1e-9, 1.0, 2000.0]))  # fmt: skip
-GEOMETRY = st.fixed_dictionaries({k: LENGTH for k in ("b_mm", "c_mm", "d1_mm", "d2_mm", "e12_mm", "e13_mm",
-                                                       "e23_mm")})  # fmt: skip
+PROTOTYPE = {"b_mm": 115.37157978, "c_mm": 100.45008479, "d1_mm": 206.0, "d2_mm": 206.0, "e12_mm": 118.18195393,
+             "e13_mm": 172.98539394, "e23_mm": 172.98539394}  # fmt: skip
+# each length: anywhere in its Field bounds, an extreme, or the prototype's scaled by 0.3..3 (most random lengths
+# make no robot, 422; scaled ones assemble and reach the numerics)
+GEOMETRY = st.fixed_dictionaries({k: st.one_of(LENGTH, st.floats(0.3, 3.0).map(lambda f, v=v: min(2000.0, v * f)))
+                                  for k, v in PROTOTYPE.items()})  # fmt: skip
 SLIDER = st.floats(min_value=-1000.0, max_value=1000.0)
 
 
