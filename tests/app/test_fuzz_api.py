@@ -2,12 +2,13 @@
 by hypothesis. Never a 5xx, never NaN or infinity in a JSON answer.
 
 The budget is bounded and the runs are derandomized (the seed is fixed by the test's name), so that a failure
-found in CI is found again on a developer's machine. The job queue is held full by one blocking job, so that the
-fuzzed job submissions are validated and prepared exactly as for real (400/413/422 or, past all of that, 429) but
-no fuzzed job runs for minutes in the background; the jobs themselves are tested in test_api.py and
-test_hardening.py.
+found in CI is found again on a developer's machine. The one job worker is held by a blocking job, so that the
+fuzzed job submissions are validated, prepared and queued exactly as for real (202, or 400/413/422) but no fuzzed
+job runs for minutes in the background (the queued ones are cancelled at the end); the jobs themselves are tested
+in test_api.py and test_hardening.py.
 """
 
+import atexit
 import json
 import shutil
 import tempfile
@@ -42,25 +43,35 @@ def check_answer(status: int, text: str, what: str) -> None:
 # schemathesis needs the schema when the tests are collected: the app is made at import, in a folder of its own
 # that the module's fixture removes at the end (schemathesis.pytest.from_fixture does not work with this pytest).
 FOLDER = Path(tempfile.mkdtemp(prefix="rehabkit-fuzz-"))
-APP = create_app(FOLDER, workers=1, max_active=1)
+atexit.register(shutil.rmtree, FOLDER, True)  # also when only collected
+APP = create_app(FOLDER, workers=1, max_active=100_000)
 schema = schemathesis.openapi.from_asgi("/openapi.json", APP).include(method="POST")
 
 
 @pytest.fixture(scope="module", autouse=True)
 def console():
     release = threading.Event()
-    APP.state.jobs.submit("hold", {}, lambda job: release.wait(600) and {})  # the queue is full from here on
+    APP.state.jobs.submit("hold", {}, lambda job: release.wait(600) and {})  # the one worker is busy from here on
     yield APP
+    APP.state.jobs.shutdown()  # cancels the queued jobs
     release.set()
-    APP.state.jobs.shutdown()
     APP.state.admission.shutdown()
     shutil.rmtree(FOLDER, ignore_errors=True)
 
 
+@pytest.fixture(scope="module")
+def asgi_client(console):
+    """One client for the whole module: the application's lifespan starts once (not at every call)."""
+    from schemathesis.python import asgi
+
+    with asgi.get_client(console) as c:
+        yield c
+
+
 @schema.parametrize()
 @FUZZ
-def test_no_5xx_and_no_nan_on_any_post(case):
-    response = case.call()
+def test_no_5xx_and_no_nan_on_any_post(case, asgi_client):
+    response = case.call(session=asgi_client)
     check_answer(response.status_code, response.text, f"{case.method} {case.path} {str(case.body)[:300]}")
 
 
@@ -110,3 +121,9 @@ def test_random_programmes_validate(client, body):
     """Random in-bounds therapy programmes: validate answers 200 (ok or not, with the library's reason) or 4xx."""
     r = client.post("/api/ankle/validate", json=body)
     check_answer(r.status_code, r.text, f"validate {body}")
+
+
+def test_the_fuzzed_job_submissions_reached_the_queue():
+    """The fuzz above got past the validation of the job endpoints (else it fuzzed only the 422s)."""
+    kinds = {job.kind for job in APP.state.jobs._jobs.values()}
+    assert {"ankle-therapy", "biped", "shoulder"} <= kinds, kinds

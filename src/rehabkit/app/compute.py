@@ -5,18 +5,20 @@ job) runs through one :class:`Admission`: if N of them are computing, the next i
 ``Retry-After`` header (:class:`AdmissionBusyError`) instead of queueing without bound.
 
 Why a pool of its own, and why :func:`release_memory`. FastAPI runs a plain ``def`` endpoint in anyio's thread
-pool, 40 threads. Measured (``benchmarks/bench_console_memory.py``): 16 concurrent validations took a server from
-about 1 GB to about 3 GB and 1.8 GB stayed. glibc's malloc gives each thread that meets contention an arena of its
-own (up to 8 per core); numpy's and numba's temporaries of 16 threads were spread over up to 16 arenas, and freed
-memory in an arena's heap is not given back to the system unless it is at the top of the heap. The fix has three
-parts, each kept because the benchmark showed it matters:
+pool, 40 threads. The issue measured 16 concurrent validations taking a server from 1.06 GB to 2.94 GB, 1.8 GB of
+it staying; ``benchmarks/bench_console_memory.py`` measured the same shape here (before this module: 249 MB at
+baseline, 683 MB peak, 665 MB ten seconds later). glibc's malloc gives each thread that meets contention an arena of
+its own (up to 8 per core), and the numpy and numba temporaries of 16 threads were spread over up to 16 arenas whose
+freed pages stay mapped. Measured remedies (same benchmark, same machine):
 
-- the admission limit: at most N computations at once, so at most N sets of temporaries;
-- the computations run on N long-lived threads of our own (:class:`Admission`'s pool), so the same few arenas are
-  reused instead of new ones made by whichever of 40 threads picks the request up;
-- when the last computation of a burst ends (nothing else computing), ``malloc_trim(0)`` (glibc, via ctypes) gives
-  the free pages of every arena back to the system. It takes a few milliseconds and runs at most once a second.
-  ``MALLOC_ARENA_MAX`` alone did not bring the memory back (the freed chunks stay mapped); the trim does.
+- ``MALLOC_ARENA_MAX=2`` alone (the old code): settled at 535 MB, 2.7 x baseline: it does not work, the freed
+  chunks stay mapped in the two arenas;
+- the admission limit and a pool of N long-lived threads of our own: at most N sets of temporaries, always in the
+  same few arenas: settled at 1.24 x baseline;
+- plus ``malloc_trim(0)`` (glibc, via ctypes) when the last computation of a burst ends: 1.17 x. It gives the
+  free pages of every arena back to the system, takes a few milliseconds and runs at most once a second.
+
+The last two are kept. The job manager calls :func:`release_memory` too, when its last running job ends.
 """
 
 from __future__ import annotations

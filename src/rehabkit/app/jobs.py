@@ -160,13 +160,21 @@ class JobManager:
         self._prune_lock = threading.Lock()
         self.prune_folders()
 
+    def check_room(self) -> None:
+        """Raise :class:`ConsoleBusyError` if the queue is full (a cheap check before preparing a job)."""
+        with self._lock:
+            self._check_room()
+
+    def _check_room(self) -> None:
+        active = sum(1 for j in self._jobs.values() if j.status in ("queued", "running"))
+        if active >= self.max_active:
+            raise ConsoleBusyError(
+                f"{active} jobs are queued or running, the console's limit is {self.max_active}; try again shortly"
+            )
+
     def submit(self, kind: str, params: dict, fn: Callable[[Job], dict]) -> Job:
         with self._lock:
-            active = sum(1 for j in self._jobs.values() if j.status in ("queued", "running"))
-            if active >= self.max_active:
-                raise ConsoleBusyError(
-                    f"{active} jobs are queued or running, the console's limit is {self.max_active}; try again shortly"
-                )
+            self._check_room()
             job_id = secrets.token_hex(8)
             folder = self.results / job_id
             folder.mkdir()

@@ -325,6 +325,7 @@ def create_app(
 
     @app.post("/api/ankle/therapy", status_code=202)
     async def therapy(req: services.TherapyRequest):
+        jobs.check_room()  # a full queue: 429 before computing anything
         prepared = await admission.run(services.prepare_therapy, req)  # refuse a bad programme now, not in the job
         job = jobs.submit("ankle-therapy", req.model_dump(), lambda j: services.run_therapy(req, j, prepared))
         return job.public()
@@ -339,6 +340,7 @@ def create_app(
 
     @app.post("/api/biped/simulate", status_code=202)
     async def biped(req: services.BipedRequest):
+        jobs.check_room()
         model = await admission.run(services.prepare_biped, req)  # too long (413), a bad person or set-point (400)
         job = jobs.submit("biped", req.model_dump(), lambda j: services.run_biped(req, j, model))
         return job.public()

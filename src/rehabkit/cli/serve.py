@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import Annotated
 
@@ -40,8 +39,6 @@ def serve(
 
     from rehabkit.app.server import create_app
 
-    if max_computing is None and os.environ.get("REHABKIT_MAX_COMPUTING") is None:
-        max_computing = workers
     app = create_app(results, workers=workers, max_computing=max_computing, keep_days=keep_days,
                      max_results_mb=max_results_mb)  # fmt: skip
     typer.echo(f"rehabkit console at http://{host}:{port}  (job files in {results.resolve()}; Ctrl+C stops)")
