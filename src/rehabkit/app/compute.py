@@ -26,6 +26,7 @@ from __future__ import annotations
 import asyncio
 import ctypes
 import ctypes.util
+import gc
 import logging
 import threading
 import time
@@ -78,6 +79,7 @@ def release_memory(min_interval: float = 1.0) -> bool:
         if now - _last_trim < min_interval:
             return False
         _last_trim = now
+        gc.collect()  # cycles (an exception's traceback holding a frame's arrays) first, then the C heap
         _MALLOC_TRIM(0)
         return True
 
