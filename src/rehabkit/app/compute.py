@@ -1,0 +1,159 @@
+"""Admission and memory of the console's expensive requests: at most N at once, on N threads, memory given back.
+
+Every expensive request (validation, singularity map, forward kinematics, shoulder analysis, the preparation of a
+job) runs through one :class:`Admission`: if N of them are computing, the next is refused at once with 429 and a
+``Retry-After`` header (:class:`AdmissionBusyError`) instead of queueing without bound.
+
+Why a pool of its own, and why :func:`release_memory`. FastAPI runs a plain ``def`` endpoint in anyio's thread
+pool, 40 threads. The issue measured 16 concurrent validations taking a server from 1.06 GB to 2.94 GB, 1.8 GB of
+it staying; ``benchmarks/bench_console_memory.py`` measured the same shape here (before this module: 249 MB at
+baseline, 683 MB peak, 665 MB ten seconds later). glibc's malloc gives each thread that meets contention an arena of
+its own (up to 8 per core), and the numpy and numba temporaries of 16 threads were spread over up to 16 arenas whose
+freed pages stay mapped. Measured remedies (same benchmark, same machine):
+
+- ``MALLOC_ARENA_MAX=2`` alone (the old code): settled at 535 MB, 2.7 x baseline: it does not work, the freed
+  chunks stay mapped in the two arenas;
+- the admission limit and a pool of N long-lived threads of our own: at most N sets of temporaries, always in the
+  same few arenas: settled at 1.24 x baseline;
+- plus ``malloc_trim(0)`` (glibc, via ctypes) when the last computation of a burst ends: 1.17 x. It gives the
+  free pages of every arena back to the system, takes a few milliseconds and runs at most once a second.
+
+The last two are kept. The job manager calls :func:`release_memory` too, when its last running job ends.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import ctypes
+import ctypes.util
+import gc
+import logging
+import threading
+import time
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any, TypeVar
+
+from rehabkit.errors import RehabkitError
+
+__all__ = ["Admission", "AdmissionBusyError", "release_memory"]
+
+log = logging.getLogger("rehabkit.app")
+
+T = TypeVar("T")
+
+
+class AdmissionBusyError(RehabkitError):
+    """As many expensive requests are computing as the console admits (HTTP 429 with ``Retry-After``)."""
+
+    def __init__(self, message: str, retry_after: int = 1) -> None:
+        super().__init__(message)
+        self.retry_after = retry_after
+
+
+def _load_malloc_trim() -> Callable[[int], int] | None:
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        trim = libc.malloc_trim  # glibc only; musl and macOS have none
+    except (OSError, AttributeError):
+        return None
+    trim.argtypes, trim.restype = [ctypes.c_size_t], ctypes.c_int
+    return trim
+
+
+_MALLOC_TRIM = _load_malloc_trim()
+_TRIM_LOCK = threading.Lock()
+_last_trim = 0.0
+
+
+def release_memory(min_interval: float = 1.0) -> bool:
+    """Give the C heap's free pages back to the system (glibc ``malloc_trim(0)``); at most once per ``min_interval``.
+
+    Returns whether a trim ran (False where there is no glibc, or one ran less than ``min_interval`` s ago).
+    """
+    global _last_trim
+    if _MALLOC_TRIM is None:
+        return False
+    with _TRIM_LOCK:
+        now = time.monotonic()
+        if now - _last_trim < min_interval:
+            return False
+        _last_trim = now
+        gc.collect()  # cycles (an exception's traceback holding a frame's arrays) first, then the C heap
+        _MALLOC_TRIM(0)
+        return True
+
+
+class Admission:
+    """At most ``limit`` expensive computations at once, each on one of ``limit`` threads of a pool of its own.
+
+    Parameters
+    ----------
+    limit : int
+        Computations at once (>= 1); one more is refused with :class:`AdmissionBusyError`.
+    retry_after : int
+        Seconds a refused client is told to wait (the ``Retry-After`` header).
+    """
+
+    def __init__(self, limit: int, retry_after: int = 1) -> None:
+        if not isinstance(limit, int) or isinstance(limit, bool) or limit < 1:
+            raise ValueError(f"the admission limit must be an integer >= 1, got {limit!r}")
+        self.limit = limit
+        self.retry_after = retry_after
+        self._active = 0
+        self._lock = threading.Lock()
+        self._pool: ThreadPoolExecutor | None = None
+        self.start()
+
+    def start(self) -> None:
+        """Make the pool (again, after :meth:`shutdown`: an application's lifespan may start more than once)."""
+        with self._lock:
+            if self._pool is None:
+                self._pool = ThreadPoolExecutor(max_workers=self.limit, thread_name_prefix="rehabkit-compute")
+
+    @property
+    def active(self) -> int:
+        """Computations running now."""
+        return self._active
+
+    def _admit(self) -> None:
+        with self._lock:
+            if self._active >= self.limit:
+                raise AdmissionBusyError(
+                    f"{self._active} computations are running, the console's limit is {self.limit}; "
+                    f"try again in {self.retry_after} s",
+                    self.retry_after,
+                )
+            self._active += 1
+
+    def _call(self, fn: Callable[..., T], args: tuple) -> T:
+        try:
+            return fn(*args)
+        finally:
+            with self._lock:
+                self._active -= 1
+                idle = self._active == 0
+            if idle:  # the end of a burst: give the temporaries' pages back
+                release_memory()
+
+    async def run(self, fn: Callable[..., T], *args: Any) -> T:
+        """``fn(*args)`` on the pool if a slot is free, else :class:`AdmissionBusyError` at once.
+
+        The slot is held until ``fn`` returns, even if the client goes away meanwhile (the thread still computes).
+        """
+        self._admit()
+        try:
+            if self._pool is None:
+                self.start()
+            future = self._pool.submit(self._call, fn, args)
+        except BaseException:
+            with self._lock:
+                self._active -= 1
+            raise
+        return await asyncio.wrap_future(future)
+
+    def shutdown(self) -> None:
+        with self._lock:
+            pool, self._pool = self._pool, None
+        if pool is not None:
+            pool.shutdown(wait=False, cancel_futures=True)
