@@ -10,19 +10,41 @@ no partial file under the final name.
 
 from __future__ import annotations
 
+import fcntl
+import hashlib
+import json
 import os
+import re
+import secrets
+import shutil
 import tempfile
+import time
 from collections.abc import Callable, Mapping
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from rehabkit.errors import InvalidParameterError
+
 if TYPE_CHECKING:  # only for the annotation: importing rehabkit.io does not import matplotlib
     from matplotlib.figure import Figure
 
-__all__ = ["atomic_write_bytes", "atomic_write_text", "atomic_write_with", "write_csv", "save_figure", "file_mode"]
+__all__ = [
+    "atomic_write_bytes",
+    "atomic_write_text",
+    "atomic_write_with",
+    "write_csv",
+    "save_figure",
+    "file_mode",
+    "output_folder",
+    "OutputFolder",
+    "OutputFolderError",
+    "OutputFolderBusyError",
+    "RUN_MARKER",
+]
 
 
 def file_mode() -> int:
@@ -241,3 +263,374 @@ def save_figure(fig: Figure, path: str | Path, dpi: int = 130) -> Path:
     """
     fmt = Path(path).suffix.lstrip(".") or "png"
     return atomic_write_with(path, lambda tmp: fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format=fmt))
+
+
+# --------------------------------------------------------------------------------------------------------------
+# Output folders: a run's files appear in their folder all together, or not at all
+# --------------------------------------------------------------------------------------------------------------
+
+#: The marker a completed run leaves in its folder, written last: command, version, times and the file list.
+RUN_MARKER = ".rehabkit-run.json"
+
+_STAGING = "staging"  # a run's files while it writes them
+_ASIDE = "old"  # the previous run's folder while the new one is renamed into place
+_LEFTOVER = re.compile(r"^\.rehabkit-(staging|old)-(\d+)-([0-9a-f]{8})-(.+)$")
+_LOCK_PREFIX = ".rehabkit-lock-"
+
+
+class OutputFolderError(InvalidParameterError):
+    """An output folder cannot be used: empty name, not a folder, foreign content, or another run writing into it.
+
+    Examples
+    --------
+    >>> output_folder("", command=["demo"])
+    Traceback (most recent call last):
+    ...
+    rehabkit.io.OutputFolderError: --out must name a folder, got ''
+    """
+
+
+class OutputFolderBusyError(OutputFolderError):
+    """Another rehabkit process holds the lock of the output folder."""
+
+
+class OutputFolder:
+    """A run's output folder, written as a whole: into a staging folder beside it, renamed into place when complete.
+
+    Use :func:`output_folder` to make one. While it is open, the process holds an exclusive lock on the target
+    (``fcntl.flock`` on ``.rehabkit-lock-<name>`` beside it) and writes into :attr:`path`, a fresh hidden folder
+    ``.rehabkit-staging-<pid>-<random>-<name>`` in the same parent. :meth:`commit` writes the marker
+    :data:`RUN_MARKER` (written last: command, version, start and end time, every file with its size and SHA-256),
+    moves the previous run (if any) aside, renames the staging folder into place, deletes the previous run and
+    releases the lock; :meth:`discard` (also called when the ``with`` block raises, e.g. on Ctrl+C) removes the
+    staging folder. A reader of the target therefore sees the complete previous run, or the complete new one;
+    a process killed while writing leaves only hidden leftovers, which the next run into the same parent removes
+    (and says so), restoring the previous run if the kill came between moving it aside and the rename.
+
+    Attributes
+    ----------
+    target : Path
+        The folder the files end up in (absolute).
+    path : Path
+        Where to write them meanwhile (the staging folder).
+    recovered : list of str
+        What opening the folder cleaned up (one entry per leftover), as reported through ``notify``.
+    """
+
+    def __init__(self, target: Path, command: list[str], version: str, notify: Callable[[str], None] | None) -> None:
+        self.target = target
+        self.command = list(command)
+        self.version = version
+        self.recovered: list[str] = []
+        self._notify = notify
+        self._lock_fd: int | None = None
+        self._done = False
+        self.started = time.time()
+        parent = target.parent
+        try:
+            parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            msg = f"--out '{target}': its parent folder cannot be created: {exc.strerror}"
+            raise OutputFolderError(msg) from None
+        self._lock_fd = _try_lock(parent, target.name)
+        if self._lock_fd is None:
+            pid = _lock_owner(parent, target.name)
+            who = f"pid {pid}" if pid else "pid unknown"
+            raise OutputFolderBusyError(f"another rehabkit run ({who}) is writing into {target}; wait for it or "
+                                        "choose another --out")  # fmt: skip
+        try:
+            self.recovered = _clean_leftovers(parent, target.name)
+            _check_replaceable(target)
+            self.path = _hidden(target, _STAGING)
+            os.mkdir(self.path)  # 0o777 less the umask, like any folder the user makes
+        except BaseException:
+            self._release()
+            raise
+        if self.recovered and notify is not None:
+            notify("removed leftovers of interrupted rehabkit runs in " + f"{parent}: " + "; ".join(self.recovered))
+
+    def __enter__(self) -> OutputFolder:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is None:
+            self.commit()
+        else:
+            self.discard()
+
+    def final(self, path: str | Path) -> str:
+        """The name ``path`` (a file written under :attr:`path`) has once the run is committed."""
+        return str(self.target / Path(path).relative_to(self.path))
+
+    def publish(self, files: Mapping[str, str]) -> dict[str, str]:
+        """:meth:`commit`, and return ``files`` (name to a path under :attr:`path`) with their final paths."""
+        self.commit()
+        return {k: self.final(v) for k, v in files.items()}
+
+    def commit(self) -> Path:
+        """Write the marker, replace the target by the staging folder as a whole, and release the lock.
+
+        Returns
+        -------
+        Path
+            :attr:`target`.
+
+        Raises
+        ------
+        OutputFolderError
+            The target was changed meanwhile into something that is not a previous run (it is left alone, and
+            the new files are removed).
+        OSError
+            A rename failed (the previous run is put back).
+        """
+        if self._done:
+            return self.target
+        try:
+            files = {}
+            for p in sorted(q for q in self.path.rglob("*") if q.is_file()):
+                rel = p.relative_to(self.path).as_posix()
+                if rel != RUN_MARKER:
+                    files[rel] = {"bytes": p.stat().st_size, "sha256": _sha256(p)}
+            marker = {"rehabkit_run": 1, "command": self.command, "version": self.version, "pid": os.getpid(),
+                      "started": _iso(self.started), "finished": _iso(time.time()), "files": files}  # fmt: skip
+            atomic_write_text(self.path / RUN_MARKER, json.dumps(marker, indent=1, ensure_ascii=False) + "\n")
+            _check_replaceable(self.target)
+            aside = None
+            if self.target.exists():
+                aside = _hidden(self.target, _ASIDE)
+                os.rename(self.target, aside)
+            try:
+                os.rename(self.path, self.target)
+            except OSError:
+                if aside is not None:
+                    os.rename(aside, self.target)
+                raise
+            _fsync_folder(self.target.parent)
+            if aside is not None:
+                shutil.rmtree(aside, ignore_errors=True)
+        except BaseException:
+            self.discard()
+            raise
+        self._done = True
+        self._release()
+        return self.target
+
+    def discard(self) -> None:
+        """Remove the staging folder (the target is left as it was) and release the lock; nothing after a commit."""
+        if self._done:
+            return
+        self._done = True
+        shutil.rmtree(getattr(self, "path", self.target.parent / ".rehabkit-none"), ignore_errors=True)
+        self._release()
+
+    def _release(self) -> None:
+        if self._lock_fd is not None:
+            _unlock(self.target.parent, self.target.name, self._lock_fd)
+            self._lock_fd = None
+
+
+def output_folder(
+    target: str | os.PathLike | None,
+    command: list[str] | tuple[str, ...] = (),
+    version: str = "",
+    notify: Callable[[str], None] | None = None,
+) -> OutputFolder:
+    """Open the output folder ``target`` of a run (see :class:`OutputFolder`); use it as a context manager.
+
+    Parameters
+    ----------
+    target : str or path-like
+        The folder the run's files go to. It may be absent, an empty folder or the folder of an earlier run
+        (which is replaced as a whole); anything else is refused.
+    command : sequence of str
+        The command line of the run, for the marker.
+    version : str
+        rehabkit's version, for the marker.
+    notify : callable, optional
+        Called with one line when leftovers of crashed runs were cleaned up.
+
+    Returns
+    -------
+    OutputFolder
+        Holding the lock; write into its ``path``.
+
+    Raises
+    ------
+    OutputFolderError
+        ``target`` is empty, the current folder or one holding it, a file, a symbolic link, or a folder with files
+        rehabkit did not write.
+    OutputFolderBusyError
+        Another process is writing into ``target``.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> target = pathlib.Path(tmp.name) / "run"
+    >>> with output_folder(target, command=["example"]) as out:
+    ...     _ = atomic_write_text(out.path / "a.txt", "first")
+    >>> with output_folder(target, command=["example"]) as out:  # replaces the earlier run as a whole
+    ...     _ = atomic_write_text(out.path / "b.txt", "second")
+    >>> sorted(p.name for p in target.iterdir()), sorted(p.name for p in target.parent.iterdir())
+    (['.rehabkit-run.json', 'b.txt'], ['run'])
+    >>> (target / "mine.txt").write_text("a user's file") and None
+    >>> output_folder(target)
+    Traceback (most recent call last):
+    ...
+    rehabkit.io.OutputFolderError: --out ... holds files rehabkit did not write (mine.txt); ...
+    >>> tmp.cleanup()
+    """
+    if target is None or str(target).strip() == "":
+        raise OutputFolderError(f"--out must name a folder, got {'' if target is None else str(target)!r}")
+    path = Path(os.path.abspath(os.fspath(target)))
+    cwd = Path(os.getcwd())
+    if path == path.parent or path == cwd or path in cwd.parents:
+        what = "the current folder" if path == cwd else "a folder holding the current one"
+        raise OutputFolderError(f"--out {str(target)!r} is {what}; a run replaces its folder as a whole: "
+                                "name a folder of its own")  # fmt: skip
+    if path.is_symlink():
+        raise OutputFolderError(f"--out {str(target)!r} is a symbolic link; give the folder it points to")
+    if path.exists() and not path.is_dir():
+        raise OutputFolderError(f"--out {str(target)!r} exists and is not a folder")
+    return OutputFolder(path, list(command), version, notify)
+
+
+def _hidden(target: Path, kind: str) -> Path:
+    """A fresh hidden name beside ``target`` for its staging or set-aside folder: pid and a random part."""
+    return target.parent / f".rehabkit-{kind}-{os.getpid()}-{secrets.token_hex(4)}-{target.name}"
+
+
+def _check_replaceable(target: Path) -> None:
+    """Refuse a target that is not absent, an empty folder or a folder of an earlier run (nothing else in it)."""
+    if target.is_symlink() or (target.exists() and not target.is_dir()):
+        raise OutputFolderError(f"--out '{target}' exists and is not a folder")
+    if not target.exists():
+        return
+    present = {p.relative_to(target).as_posix() for p in target.rglob("*") if not p.is_dir()}
+    if not present:
+        return
+    listed = set(_read_marker(target / RUN_MARKER).get("files", {})) | {RUN_MARKER}
+    foreign = sorted(present - listed) if (target / RUN_MARKER).is_file() else sorted(present)
+    if foreign:
+        shown = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more" if len(foreign) > 3 else "")
+        raise OutputFolderError(f"--out '{target}' holds files rehabkit did not write ({shown}); a run replaces "
+                                "its folder as a whole, so choose another --out or move them")  # fmt: skip
+
+
+def _read_marker(path: Path) -> dict:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    return data if isinstance(data, dict) and isinstance(data.get("files", {}), dict) else {}
+
+
+def _clean_leftovers(parent: Path, own: str) -> list[str]:
+    """Remove the staging and set-aside folders of dead runs in ``parent``; put back an interrupted replace.
+
+    A leftover of target ``name`` is dead when nobody holds ``name``'s lock: ours is held by the caller, the
+    others are tried (without waiting) and skipped while another process holds them.
+    """
+    try:
+        entries = os.listdir(parent)
+    except OSError:
+        return []
+    names = {m.group(4) for m in map(_LEFTOVER.match, entries) if m}
+    names |= {e[len(_LOCK_PREFIX) :] for e in entries if e.startswith(_LOCK_PREFIX) and e[len(_LOCK_PREFIX) :] != own}
+    done: list[str] = []
+    for name in sorted(names):
+        fd = None if name == own else _try_lock(parent, name)
+        if name != own and fd is None:
+            continue  # another run is writing there now
+        try:
+            done += _clean_one(parent, name)
+        finally:
+            if fd is not None:
+                _unlock(parent, name, fd)
+    return done
+
+
+def _clean_one(parent: Path, name: str) -> list[str]:
+    """The leftovers of target ``name`` (its lock held): restore an interrupted replace, remove the rest."""
+    found = [(m.group(1), parent / e) for e in os.listdir(parent) if (m := _LEFTOVER.match(e)) and m.group(4) == name]
+    done = []
+    target = parent / name
+    if not os.path.lexists(target):
+        aside = [p for kind, p in found if kind == _ASIDE and (p / RUN_MARKER).is_file()]
+        if aside:  # killed between moving the previous run aside and renaming the new one into place
+            back = max(aside, key=lambda p: _read_marker(p / RUN_MARKER).get("finished", ""))
+            os.rename(back, target)
+            done.append(f"put the previous run back into {target}")
+            found = [(k, p) for k, p in found if p != back]
+    for _, p in found:
+        size = sum(q.stat().st_size for q in p.rglob("*") if q.is_file()) if p.is_dir() else 0
+        shutil.rmtree(p, ignore_errors=True)
+        if os.path.lexists(p):
+            p.unlink(missing_ok=True)
+        done.append(f"{p.name} ({size} bytes)")
+    return done
+
+
+def _try_lock(parent: Path, name: str) -> int | None:
+    """An exclusive lock on ``name``'s lock file (created if needed), or None if another process holds it.
+
+    The lock file is removed when released; the lock is only ours if the file we locked is still the one under
+    that name (another process may have removed it in between), otherwise we try again.
+    """
+    path = parent / f"{_LOCK_PREFIX}{name}"
+    while True:
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, file_mode())
+        except OSError as exc:
+            msg = f"--out '{parent / name}': cannot create its lock file {path}: {exc.strerror}"
+            raise OutputFolderError(msg) from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            return None
+        try:
+            same = os.fstat(fd).st_ino == os.stat(path).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            os.ftruncate(fd, 0)
+            os.write(fd, f"{os.getpid()}\n".encode())
+            return fd
+        os.close(fd)
+
+
+def _unlock(parent: Path, name: str, fd: int) -> None:
+    try:
+        os.unlink(parent / f"{_LOCK_PREFIX}{name}")  # while still holding it: see _try_lock
+    except FileNotFoundError:
+        pass
+    os.close(fd)
+
+
+def _lock_owner(parent: Path, name: str) -> int | None:
+    try:
+        text = (parent / f"{_LOCK_PREFIX}{name}").read_text().strip()
+    except OSError:
+        return None
+    return int(text) if text.isdigit() else None
+
+
+def _sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _iso(t: float) -> str:
+    return datetime.fromtimestamp(t, UTC).isoformat(timespec="milliseconds")
+
+
+def _fsync_folder(folder: Path) -> None:
+    fd = os.open(folder, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)

@@ -475,7 +475,7 @@ def therapy(
         str, typer.Option(help="Plant: model (rehabkit's equations) or mujoco (the multibody model, MuJoCo).")
     ] = "model",
     period_ms: Annotated[float, typer.Option(help="Control period, ms.", min=0.1, max=50.0)] = 1.0,
-    out: Annotated[Path | None, typer.Option(help="Folder for the CSV, the plots and the report.")] = None,
+    out: Annotated[str | None, typer.Option(help="Folder for the CSV, the plots and the report.")] = None,
     as_json: JsonOpt = False,
 ) -> None:
     """Run a therapy programme in closed loop (backstepping + ESO, encoders, supervisor) and report it."""
@@ -490,7 +490,7 @@ def therapy(
         raise ValueError(f"--plant must be 'model' or 'mujoco', got {plant!r}")
     g = geometry.load_ankle(geometry_name)
     faults = tuple(parse_fault(f) for f in (inject_fault or []))
-    prepare_out(out)
+    staged = prepare_out(out)
     act = ScrewActuator(transmission=transmission)
     gains = ControllerGains(period=period_ms * 1e-3)
     chosen = _ProgrammeOptions(programme_file=programme_file, profile=profile, mode=mode, movement=movement,
@@ -503,7 +503,7 @@ def therapy(
                           plant=ankle_plant(plant))  # fmt: skip
     payload = session.summary()
     if out is not None:
-        payload["files"] = save_session(session, out)
+        payload["files"] = staged.publish(save_session(session, staged.path))
 
     def render(p):
         rows = [[k, _fmt(v)] for k, v in p.items() if k not in ("files", "motor_limit_violations")]

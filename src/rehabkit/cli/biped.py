@@ -158,7 +158,7 @@ def simulate(
     height_m: HeightOpt = None,
     mass_kg: MassOpt = None,
     sex: SexOpt = "male",
-    out: Annotated[Path | None, typer.Option("--out", help="Write CSV, plots and an animation here.")] = None,
+    out: Annotated[str | None, typer.Option("--out", help="Write CSV, plots and an animation here.")] = None,
     animation: Annotated[bool, typer.Option(help="Write the stick-figure GIF with --out.")] = True,
     as_json: JsonOpt = False,
 ) -> None:
@@ -184,7 +184,7 @@ def simulate(
         kv=tuple(_vector(kv, "--kv", MAX_KV, "N m s/rad", minimum=0.0)) if kv else defaults.kv,
         law=law,
     )
-    prepare_out(out)
+    staged = prepare_out(out)
     if experiment == "position":
         run = position_experiment(m, tuple(points), duration, gains=gains, motor_mode=motors, plant=biped_plant(plant))
     else:
@@ -195,7 +195,7 @@ def simulate(
     payload["model"] = m.name
     payload["law"] = LAW_EQUATIONS[gains.law]  # the equation number the user chose, "4.3" or "2.79"
     if out is not None:
-        payload["files"] = save_biped_run(run, out, animation)
+        payload["files"] = staged.publish(save_biped_run(run, staged.path, animation))
     emit(payload, as_json, lambda p: _render(run, p))
 
 

@@ -45,18 +45,46 @@ def emit(payload: dict, as_json: bool, render) -> None:
         render(payload)
 
 
-def prepare_out(out) -> None:
-    """Make the ``--out`` folder now, so that an unusable one is refused before a long run."""
+def prepare_out(out):
+    """Open the ``--out`` folder now (lock, staging folder), so that an unusable one is refused before a long run.
+
+    Returns None without ``--out``, else a :class:`rehabkit.io.OutputFolder`: write into its ``path`` and call its
+    ``publish`` (or ``commit``) when every file is written. The run's files appear under ``--out`` all together
+    at that moment, replacing an earlier run's as a whole; if the command fails or is interrupted first, the
+    staging folder is removed when the command ends (click closes its context) and ``--out`` is left as it was.
+    A second run into the same folder is refused at once, and leftovers of killed runs are cleaned up (one line
+    on stderr).
+    """
     if out is None:
-        return
-    from pathlib import Path
+        return None
+    from rehabkit import __version__
+    from rehabkit.io import output_folder
 
-    from rehabkit.errors import InvalidParameterError
+    def notify(line: str) -> None:
+        sys.stderr.write(f"note: {line}\n")
+        sys.stderr.flush()
 
+    ctx = _current_context()
+    command = ["rehabkit"]
+    if ctx is not None:  # the command and its options as parsed, for the run's marker
+        names, c = [], ctx
+        while c.parent is not None:
+            names.insert(0, c.info_name)
+            c = c.parent
+        command += names + [f"--{k.replace('_', '-')}={v}" for k, v in ctx.params.items() if v is not None]
+    folder = output_folder(out, command=command, version=__version__, notify=notify)
+    if ctx is not None:
+        ctx.find_root().call_on_close(folder.discard)  # a no-op once committed
+    return folder
+
+
+def _current_context():
+    """The running command's click context (typer >= 0.20 runs on its own copy of click), or None."""
     try:
-        Path(out).mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InvalidParameterError(f"--out {str(out)!r} cannot be created: {exc.strerror}") from None
+        from typer.main import get_current_context
+    except ImportError:  # a typer that uses click itself
+        from click import get_current_context
+    return get_current_context(silent=True)
 
 
 def fail(message: str) -> None:

@@ -2,18 +2,17 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Annotated
 
 import numpy as np
 import typer
 from rich.progress import Progress
 
-from rehabkit.cli.common import console, table
+from rehabkit.cli.common import console, prepare_out, table
 
 
 def demo(
-    out: Annotated[Path, typer.Option(help="Folder for the figures and the report.")] = Path("rehabkit-demo"),
+    out: Annotated[str, typer.Option(help="Folder for the figures and the report.")] = "rehabkit-demo",
     grid: Annotated[int, typer.Option(help="Grid points per axis of the singularity map.", min=11, max=1000)] = 153,
     plant: Annotated[
         str, typer.Option(help="Plant of the closed-loop runs: mujoco (the multibody model) or model (our equations).")
@@ -37,6 +36,7 @@ def demo(
     from rehabkit.trajectories.therapy import named_profile
     from rehabkit.viz.singularity import plot_singularity_maps
 
+    staged = prepare_out(out)  # refused now, not after the runs, if it cannot be used
     g = load_ankle("prototype")
     console.rule("[bold]rehabkit demo: the 2-PUS+RR ankle rehabilitation robot (prototype geometry)")
     home = g.home_points * 1e3
@@ -66,7 +66,7 @@ def demo(
     with Progress(console=console, transient=True) as progress:
         task = progress.add_task("singularity maps", total=8)
         maps = [singularity_map(g, mode, grid) for mode in (1, 2)]
-        path = plot_singularity_maps(maps, out / "singularity_map.png")
+        path = plot_singularity_maps(maps, staged.path / "singularity_map.png")
         progress.update(task, advance=1, description="the fastest co-simulation the motor can follow")
         scale, _, feasible, _ = fastest_feasible_profile(g, "co-simulation")
         runs = [("co-simulation", named_profile("co-simulation")[1]),
@@ -87,9 +87,11 @@ def demo(
             sessions[name] = run_session(g, 1, ref, ignore_motor_limits=True, allow_beyond_range=True,
                                          plant=ankle_plant(plant))  # fmt: skip
             progress.update(task, advance=1, description=f"{name}: plots and report")
-            save_session(sessions[name], out / name, title=f"Ankle robot, {name} profile (thesis §6.5-6.6)",
+            save_session(sessions[name], staged.path / name, title=f"Ankle robot, {name} profile (thesis §6.5-6.6)",
                          extra_notes=notes.get(name, ()))  # fmt: skip
         progress.update(task, advance=1)
+    out = staged.commit()
+    path = out / path.name
     for smap in maps:
         s = smap.summary()
         console.print(

@@ -10,7 +10,6 @@ Only typer and the shared helpers load with this module: each command imports wh
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import Annotated
 
 import typer
@@ -27,7 +26,7 @@ MAX_STATIC_STARTS = 200
 
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object with unit-suffixed keys.")]
 OutOpt = Annotated[
-    Path | None,
+    str | None,
     typer.Option("--out", help="Write the 3D pictures (PNG, interactive HTML) and the solution (TOML) here."),
 ]
 SolutionOpt = Annotated[
@@ -74,7 +73,7 @@ def synthesize(
         raise InvalidParameterError(f"--starts {starts} is beyond the limit of {limit} for a {kind} synthesis")
     if kind == "kinematic" and (formulation != "corrected" or right_angle_links):
         raise InvalidParameterError("--formulation and --right-angle-links belong to --kind static")
-    prepare_out(out)
+    staged = prepare_out(out)
     if kind == "kinematic":
         from rehabkit.mechanisms.shoulder.synthesis import synthesize_kinematic
 
@@ -100,10 +99,11 @@ def synthesize(
         scene = mechanism_scene(sol)
         title = f"Shoulder mechanism, {kind} synthesis (seed {seed}), FO = {sol.objective:.2e}"
         geometry = dataclasses.replace(sol.geometry, name=f"{kind} synthesis, seed {seed}, solution 1")
-        folder = Path(out)
+        folder = staged.path
         payload["files"] = {"png": str(plot_mechanism_png(scene, folder / "mechanism.png", title)),
                             "html": str(mechanism_html(scene, folder / "mechanism.html", title)),
                             "toml": str(atomic_write_text(folder / "solution.toml", geometry.to_toml()))}  # fmt: skip
+        payload["files"] = staged.publish(payload["files"])
     emit(payload, as_json, lambda p: _render_solution(p))
 
 
