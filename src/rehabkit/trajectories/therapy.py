@@ -19,7 +19,6 @@ a programme fits a robot's range of motion, the mechanism checks
 
 from __future__ import annotations
 
-import json
 import math
 import tomllib
 from dataclasses import dataclass, field
@@ -465,18 +464,21 @@ class TherapyProgramme:
         positive_deg = 30.0
         negative_deg = 20.0
         """
-        lines = [f"name = {_toml_string(self.name)}", f"mode = {int(self.mode)}", f"repetitions = {self.repetitions}",
-                 f"rate_rep_per_min = {self.rate!r}", f"pause_s = {self.pause!r}",
-                 f"start_delay_s = {self.start_delay!r}"]  # fmt: skip
+        import tomli_w  # the TOML writer: any name (quotes, newlines, control characters) stays valid TOML
+
+        top: dict[str, Any] = {"name": str(self.name), "mode": int(self.mode), "repetitions": int(self.repetitions),
+                               "rate_rep_per_min": float(self.rate), "pause_s": float(self.pause),
+                               "start_delay_s": float(self.start_delay)}  # fmt: skip
         if self.duration is not None:
-            lines.append(f"duration_s = {self.duration!r}")
+            top["duration_s"] = float(self.duration)
         if self.allow_mode2_abduction:
-            lines.append("allow_mode2_abduction = true")
-        for mv in self.movements:
-            lines += ["", "[[movement]]", f"name = {_toml_string(mv.name)}",
-                      f"positive_deg = {degrees_text(mv.positive)}",
-                      f"negative_deg = {degrees_text(mv.negative)}"]  # fmt: skip
-        return "\n".join(lines) + "\n"
+            top["allow_mode2_abduction"] = True
+        text = tomli_w.dumps(top)
+        for mv in self.movements:  # each movement as a [[movement]] table, not an inline one: easier to read
+            text += "\n[[movement]]\n" + tomli_w.dumps({"name": str(mv.name),
+                                                        "positive_deg": float(degrees_text(mv.positive)),
+                                                        "negative_deg": float(degrees_text(mv.negative))})  # fmt: skip
+        return text
 
 
 BUILTIN_PROGRAMMES = ("flexion-extension", "inversion-eversion", "flexion-and-abduction")
@@ -524,11 +526,6 @@ def degrees_text(radians: float) -> str:
     ('30.0', '29.999999999999996')
     """
     return shortest_text(radians, math.degrees, math.radians)
-
-
-def _toml_string(text: str) -> str:
-    """A TOML basic string: JSON's escapes (quotes, backslashes, control characters as \\uXXXX) are TOML's."""
-    return json.dumps(str(text), ensure_ascii=False)
 
 
 def _co_simulation(s: float = 1.0) -> tuple[int, dict[int, PiecewiseProfile], float]:

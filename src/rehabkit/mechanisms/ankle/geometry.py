@@ -10,7 +10,6 @@ the post, Z along the guides, X laterally. The platform points are
 from __future__ import annotations
 
 import enum
-import json
 import math
 import tomllib
 from dataclasses import dataclass, field, fields, replace
@@ -516,14 +515,14 @@ class AnkleGeometry:
         >>> back.name, back.d1 == g.d1, back.range_of_motion == g.range_of_motion
         ('table-4.1', True, True)
         """
-        lines = [f"name = {json.dumps(self.name, ensure_ascii=False)}", "", "[lengths]"]
-        for key in ("b", "c", "d1", "d2", "e12", "e13", "e23"):
-            lines.append(f"{key}_mm = {shortest_text(getattr(self, key), _to_mm, _from_mm)}")
-        lines += ["", "[range_of_motion]"]
-        for f in fields(RangeOfMotion):
-            limit = getattr(self.range_of_motion, f.name)
-            lines.append(f"{f.name}_deg = {shortest_text(limit, math.degrees, math.radians)}")
-        return "\n".join(lines) + "\n"
+        import tomli_w  # the TOML writer: any name stays valid TOML
+
+        # float(shortest_text(...)) is written by tomli_w with the very same digits (it prints repr)
+        lengths = {f"{key}_mm": float(shortest_text(getattr(self, key), _to_mm, _from_mm))
+                   for key in ("b", "c", "d1", "d2", "e12", "e13", "e23")}  # fmt: skip
+        rom = {f"{f.name}_deg": float(shortest_text(getattr(self.range_of_motion, f.name), math.degrees, math.radians))
+               for f in fields(RangeOfMotion)}  # fmt: skip
+        return tomli_w.dumps({"name": str(self.name), "lengths": lengths, "range_of_motion": rom})
 
 
 class KinematicParams(NamedTuple):

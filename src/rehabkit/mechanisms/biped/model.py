@@ -796,29 +796,29 @@ class BipedModel:
         com_m = 0.12840000000000001
         inertia_kg_m2 = 0.019182209999999998
         """
-        lines = [f"name = {_toml_string(self.name)}", f"description = {_toml_string(self.description)}",
-                 f"gravity_m_s2 = {self.gravity!r}", "", "[pelvis]",
-                 f"half_width_m = {self.hip_half_width!r}", f"mass_kg = {self.pelvis_mass!r}"]  # fmt: skip
+        import tomli_w  # the TOML writer: any name or description stays valid TOML
+
+        doc: dict[str, Any] = {"name": str(self.name), "description": str(self.description),
+                               "gravity_m_s2": float(self.gravity),
+                               "pelvis": {"half_width_m": float(self.hip_half_width),
+                                          "mass_kg": float(self.pelvis_mass)}}  # fmt: skip
         for seg in SEGMENT_NAMES:
-            lines += ["", f"[{seg}]", *_segment_lines(getattr(self.right, seg))]
+            doc[seg] = _segment_table(getattr(self.right, seg))
+        left = {}
         for seg in SEGMENT_NAMES:
             r, lft = getattr(self.right, seg), getattr(self.left, seg)
             if (r.length, r.mass, r.com, r.inertia) != (lft.length, lft.mass, lft.com, lft.inertia):
-                lines += ["", f"[left.{seg}]", *_segment_lines(lft)]
-        lines += ["", "[joint_limits]"]
-        for joint in ("hip", "knee", "ankle"):
-            lo, hi = getattr(self.limits, joint)
-            lines.append(f"{joint}_rad = [{lo!r}, {hi!r}]")
-        return "\n".join(lines) + "\n"
+                left[seg] = _segment_table(lft)
+        if left:
+            doc["left"] = left
+        doc["joint_limits"] = {f"{joint}_rad": [float(v) for v in getattr(self.limits, joint)]
+                               for joint in ("hip", "knee", "ankle")}  # fmt: skip
+        return tomli_w.dumps(doc)
 
 
-def _toml_string(text: str) -> str:
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
-
-
-def _segment_lines(s: Segment) -> list[str]:
-    return [f"length_m = {s.length!r}", f"mass_kg = {s.mass!r}", f"com_m = {s.com!r}",
-            f"inertia_kg_m2 = {s.inertia!r}"]  # fmt: skip
+def _segment_table(s: Segment) -> dict[str, float]:
+    return {"length_m": float(s.length), "mass_kg": float(s.mass), "com_m": float(s.com),
+            "inertia_kg_m2": float(s.inertia)}  # fmt: skip
 
 
 def _suffixed(key: str, units: Mapping[str, float]) -> set[str]:

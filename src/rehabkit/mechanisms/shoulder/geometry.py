@@ -20,7 +20,6 @@ a built-in name (:data:`BUILTIN_GEOMETRIES`, the thesis's printed solutions) or 
 
 from __future__ import annotations
 
-import json
 import math
 import tomllib
 from collections.abc import Mapping
@@ -417,30 +416,29 @@ class ShoulderGeometry:
         >>> "[gears]" in text
         True
         """
-
-        def vector(v: NDArray) -> str:
-            return "[" + ", ".join(repr(float(x)) for x in v) + "]"
+        import tomli_w  # the TOML writer: every value (the name above all) is written by it, valid whatever it holds
 
         rho = np.degrees(self.arcs)
-        lines = [
-            '# A shoulder-prosthesis geometry (rehabkit; format in docs/shoulder.md, "Geometry files").',
-            f"name = {json.dumps(self.name)}",
-            "",
-            "[axes]",
-            "# Unit vectors through the centre of the sphere at the home position.",
-            *(f"{key} = {vector(getattr(self, key))}" for key in ("a0", "b1", "d1", "e1")),
-            "",
-            "[arcs]",
-            f"# The link arcs of these axes, a check on loading (to {FILE_ARC_TOLERANCE_DEG:g} deg).",
-            *(f"rho{i + 1}_deg = {float(rho[i])!r}" for i in range(3)),
-        ]
+        doc: dict[str, Any] = {
+            "name": str(self.name),
+            "axes": {key: [float(x) for x in getattr(self, key)] for key in ("a0", "b1", "d1", "e1")},
+            "arcs": {f"rho{i + 1}_deg": float(rho[i]) for i in range(3)},
+        }
         if self.ratios is not None:
             r = self.ratios
-            lines += ["", "[gears]", "# Bevel-gear ratios R_n = sin(rho_driver) / sin(rho_driven), eq. (4.4.64)."]
-            lines += [f"{key} = {getattr(r, key)!r}" for key in ("rn1", "rn2", "rn5", "rn6")]
-            lines += [f"{key} = {getattr(r, key)!r}" for key, tie in (("rn3", r.rn1), ("rn4", r.rn2))
-                      if getattr(r, key) != tie]  # fmt: skip
-        return "\n".join(lines) + "\n"
+            gears = {key: float(getattr(r, key)) for key in ("rn1", "rn2", "rn5", "rn6")}
+            gears |= {key: float(getattr(r, key)) for key, tie in (("rn3", r.rn1), ("rn4", r.rn2))
+                      if getattr(r, key) != tie}  # fmt: skip
+            doc["gears"] = gears
+        comments = {  # after each table's header; a string value never holds a raw newline, so "\n[axes]\n" is one
+            "axes": "# Unit vectors through the centre of the sphere at the home position.",
+            "arcs": f"# The link arcs of these axes, a check on loading (to {FILE_ARC_TOLERANCE_DEG:g} deg).",
+            "gears": "# Bevel-gear ratios R_n = sin(rho_driver) / sin(rho_driven), eq. (4.4.64).",
+        }
+        text = tomli_w.dumps(doc)
+        for table, comment in comments.items():
+            text = text.replace(f"\n[{table}]\n", f"\n[{table}]\n{comment}\n", 1)
+        return '# A shoulder-prosthesis geometry (rehabkit; format in docs/shoulder.md, "Geometry files").\n' + text
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any], source: str = "geometry") -> ShoulderGeometry:
