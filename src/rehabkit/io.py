@@ -291,7 +291,19 @@ class OutputFolderError(InvalidParameterError):
 
 
 class OutputFolderBusyError(OutputFolderError):
-    """Another rehabkit process holds the lock of the output folder."""
+    """Another rehabkit run holds the lock of the output folder (the CLI exits with status 2).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> first = output_folder(pathlib.Path(tmp.name) / "run")
+    >>> output_folder(pathlib.Path(tmp.name) / "run")
+    Traceback (most recent call last):
+    ...
+    rehabkit.io.OutputFolderBusyError: another rehabkit run (pid ...) is writing into .../run; wait for it or ...
+    >>> first.discard(); tmp.cleanup()
+    """
 
 
 class OutputFolder:
@@ -315,6 +327,21 @@ class OutputFolder:
         Where to write them meanwhile (the staging folder).
     recovered : list of str
         What opening the folder cleaned up (one entry per leftover), as reported through ``notify``.
+
+    Examples
+    --------
+    >>> import json, tempfile, pathlib
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> out = output_folder(pathlib.Path(tmp.name) / "run", command=["rehabkit", "example"], version="0")
+    >>> _ = atomic_write_text(out.path / "a.txt", "data")
+    >>> out.path.name.startswith(".rehabkit-staging-"), (out.target / "a.txt").exists()
+    (True, False)
+    >>> out.publish({"a": str(out.path / "a.txt")}) == {"a": str(out.target / "a.txt")}
+    True
+    >>> marker = json.loads((out.target / RUN_MARKER).read_text())
+    >>> marker["command"], sorted(marker["files"]), marker["files"]["a.txt"]["bytes"]
+    (['rehabkit', 'example'], ['a.txt'], 4)
+    >>> tmp.cleanup()
     """
 
     def __init__(self, target: Path, command: list[str], version: str, notify: Callable[[str], None] | None) -> None:
