@@ -6,6 +6,11 @@ written to a temporary file in the target's folder, flushed, given the permissio
 ``open(path, "w")`` would give (``0o666`` masked by the process's umask), and renamed over the
 target. A reader sees the old file or the new one, never half of one; an interrupted write leaves
 no partial file under the final name.
+
+A run that writes a whole folder (the command line's ``--out``) opens it with :func:`output_folder`: the
+files go into a staging folder beside the target, under a lock, and the folder is renamed into place when
+complete, with a marker listing its files (:class:`OutputFolder`). The writers themselves
+(``reports.ankle_session.save_session``, ...) take any folder; the console gives them its job folders.
 """
 
 from __future__ import annotations
