@@ -31,12 +31,13 @@ from pathlib import Path
 SRC = str(Path(__file__).resolve().parents[1] / "src")
 ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (SRC, os.environ.get("PYTHONPATH")) if p)}
 MARKER = ".rehabkit-run.json"
+CLI = (sys.executable, "-m", "rehabkit.cli.main")
 THERAPY = ("ankle", "therapy", "--repetitions", "1", "--json")
 BIPED = ("biped", "simulate", "--experiment", "position", "--duration", "0.5", "--json")
 
 
 def start(args, out) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "rehabkit", *args, "--out", str(out)], env=ENV,
+    return subprocess.Popen([*CLI, *args, "--out", str(out)], env=ENV,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
 
 
@@ -77,7 +78,7 @@ def kill_trials(n: int, rng: random.Random, root: Path) -> dict:
         out = parent / "out"
         args = THERAPY if i % 2 == 0 else BIPED
         if i % 3 != 2:  # two trials in three overwrite an earlier run, the third writes a new folder
-            subprocess.run([sys.executable, "-m", "rehabkit", *args, "--out", str(out)], env=ENV, capture_output=True)
+            subprocess.run([*CLI, *args, "--out", str(out)], env=ENV, capture_output=True)
         proc = start(args, out)
         wait_for_staging(parent, proc)
         time.sleep(rng.uniform(0.0, 3.0))
@@ -88,7 +89,7 @@ def kill_trials(n: int, rng: random.Random, root: Path) -> dict:
         res["corrupt files"] += state == "corrupt"
         found = leftovers(parent)
         res["leftovers after the crash"] += bool(found)
-        nxt = subprocess.run([sys.executable, "-m", "rehabkit", *args, "--out", str(out)], env=ENV,
+        nxt = subprocess.run([*CLI, *args, "--out", str(out)], env=ENV,
                              capture_output=True, text=True)  # fmt: skip
         res["reported"] += bool(found) and "removed leftovers" in nxt.stderr
         unclean = bool(leftovers(parent)) or nxt.returncode != 0 or check(out) != "complete"
@@ -130,7 +131,7 @@ def main() -> None:
     rng = random.Random(a.seed)
     with tempfile.TemporaryDirectory(prefix="bench-crash-") as tmp:
         root = Path(tmp)
-        warm = subprocess.run([sys.executable, "-m", "rehabkit", *BIPED, "--out", str(root / "warm")], env=ENV,
+        warm = subprocess.run([*CLI, *BIPED, "--out", str(root / "warm")], env=ENV,
                               capture_output=True, text=True)  # fills numba's cache: no compile in the trials
         assert warm.returncode == 0, warm.stderr
         shutil.rmtree(root / "warm")

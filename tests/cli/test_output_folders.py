@@ -38,12 +38,12 @@ BIPED_FILES = {"timeseries.csv", "errors.png", "joint_angles.png", "motors.png",
 
 
 def start(args, out, cwd=None) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "rehabkit", *args, "--out", str(out)], cwd=cwd, env=ENV,
+    return subprocess.Popen([sys.executable, "-m", "rehabkit.cli.main", *args, "--out", str(out)], cwd=cwd, env=ENV,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
 
 
 def run(args, out, cwd=None) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "rehabkit", *args, "--out", str(out)], cwd=cwd, env=ENV,
+    return subprocess.run([sys.executable, "-m", "rehabkit.cli.main", *args, "--out", str(out)], cwd=cwd, env=ENV,
                           capture_output=True, text=True, timeout=600)  # fmt: skip
 
 
