@@ -538,11 +538,12 @@ def _check_replaceable(target: Path) -> None:
         raise OutputFolderError(f"--out '{target}' exists and is not a folder")
     if not target.exists():
         return
-    present = {p.relative_to(target).as_posix() for p in target.rglob("*") if not p.is_dir()}
-    if not present:
-        return
-    listed = set(_read_marker(target / RUN_MARKER).get("files", {})) | {RUN_MARKER}
-    foreign = sorted(present - listed) if (target / RUN_MARKER).is_file() else sorted(present)
+    if not (target / RUN_MARKER).is_file():  # not a run's: anything in it (even an empty folder) is the user's
+        foreign = sorted(os.listdir(target))  # one level only: --out ~ must not walk the whole home folder
+    else:
+        listed = set(_read_marker(target / RUN_MARKER).get("files", {}))
+        allowed = listed | {RUN_MARKER} | {p.as_posix() for name in listed for p in Path(name).parents} - {"."}
+        foreign = sorted({p.relative_to(target).as_posix() for p in target.rglob("*")} - allowed)
     if foreign:
         shown = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more" if len(foreign) > 3 else "")
         raise OutputFolderError(f"--out '{target}' holds files rehabkit did not write ({shown}); a run replaces "
