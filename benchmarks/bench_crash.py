@@ -140,7 +140,8 @@ def main() -> None:
         pairs = concurrent_pairs(a.pairs, root)
         elapsed = time.perf_counter() - t0
     baseline = {"trials": 22, "leftovers after the crash": 10, "leftovers after the next run": "10 (never removed)",
-                "mixed folders": "new + old files, no marker", "pairs": "6 (1 + 9 runs)", "mixes": "3 (1/4, 2/2)",
+                "mixed folders": "new + old files, no marker", "pairs": "6 measured",
+                "mixes": "3 (therapy 1/4, +biped 2/2)",
                 "reported": 0}  # fmt: skip
     print(f"kill -9 during writing (seed {a.seed})      this run   issue 12 (before)")
     for k in ("trials", "leftovers after the crash", "reported", "leftovers after the next run", "mixed folders",
