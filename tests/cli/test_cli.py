@@ -118,12 +118,12 @@ def test_singularity_with_plot(capsys, tmp_path):
         (["ankle", "ik", "--psi-x", "46"], "psi_x = 46 deg is beyond the range of motion (limit 45.8 deg)"),
         (["ankle", "ik", "--psi-x", "-29.8", "--psi-y", "36"], "leg 1 cannot reach the pose"),
         (["ankle", "ik", "--psi-z", "5"], "mode 1 does not move psi_z; it must be 0"),
-        (["ankle", "ik", "--psi-x", "nan"], "angle psi_x must be finite"),
+        (["ankle", "ik", "--psi-x", "nan"], "Invalid value for '--psi-x': nan is not a finite number"),
         (["ankle", "ik", "--psi-x", "abc"], "Invalid value for '--psi-x'"),
         (["ankle", "ik", "--mode", "3"], "operating mode must be 1 or 2"),
         (["ankle", "ik", "--geometry", "nowhere.toml"], "cannot read geometry file 'nowhere.toml'"),
         (["ankle", "ik", "--geometry", "tablet"], "geometry must be one of"),
-        (["ankle", "fk", "--q1", "inf"], "slider positions must be finite"),
+        (["ankle", "fk", "--q1", "inf"], "Invalid value for '--q1': inf is not a finite number"),
         (["ankle", "fk", "--q1", "500", "--q2", "-500"], ""),
         (["ankle", "fk", "--lock-psi-y"], "the psi_y lock belongs to mode 2"),
         (["ankle", "velocity", "--psi-x", "20", "--rate-z", "5"], "mode 1 does not move psi_z"),
@@ -148,7 +148,7 @@ def test_bad_geometry_file_is_refused(capsys, tmp_path):
     path = tmp_path / "g.toml"
     path.write_text("[lengths]\nb_mm = -1\n")
     code, _, err = run(capsys, "ankle", "ik", "--geometry", str(path))
-    assert code == 2 and "length 'b_mm' must be positive" in err
+    assert code == 2 and "length 'b_mm' = -1 mm is below its physical bound (limit >= 1 mm)" in err
 
 
 def test_geometry_file_is_used(capsys, tmp_path):
@@ -194,7 +194,7 @@ def test_statics(capsys):
     p = run_json(capsys, "ankle", "statics", "--psi-x", "20", "--psi-y", "15")
     assert p["masses"] == "prototype-estimate" and abs(p["post_couple_Nm"]) > 1e-3
     code, _, err = run(capsys, "ankle", "statics", "--leg-load", "nan")
-    assert code == 2 and "--leg-load must be a finite" in err
+    assert code == 2 and "'--leg-load': nan is not a finite number" in err
 
 
 def test_sizing_command(capsys):

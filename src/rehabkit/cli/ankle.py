@@ -99,6 +99,8 @@ def fk(
     """
     from rehabkit.mechanisms.ankle import fk_polynomial
 
+    for option, value in (("--q1", q1), ("--q2", q2)):
+        geometry.SLIDER_BOUND.scaled(1e3, "mm").check(value, option)
     g, m = _setup(geometry_name, mode)
     res = fk_polynomial.solve_forward_displacement(g, m, np.array([q1, q2]) * 1e-3, variant=variant)
     names = ("X1_mm", "X2_mm", "Y1_mm", "Z1_mm", "Z2_mm")
@@ -319,8 +321,7 @@ def statics(
     from rehabkit.actuators.lead_screw import ACME_8MM
     from rehabkit.mechanisms.ankle import statics as st
 
-    if not np.isfinite(leg_load) or leg_load < 0:
-        raise ValueError(f"--leg-load must be a finite non-negative force, got {leg_load} N")
+    st.LOAD_BOUNDS["leg_load"].check(leg_load, "--leg-load")
     g, m = _setup(geometry_name, mode)
     masses = st.MASSLESS if massless else st.PROTOTYPE_MASSES
     loads = st.AnkleLoads(leg_load=np.array([0.0, -leg_load, 0.0]), passive_torque=not no_passive_torque)

@@ -1,10 +1,12 @@
-"""Helpers shared by the command groups: output in human units, one-line errors."""
+"""Helpers shared by the command groups: output in human units, one-line errors, finite numbers only."""
 
 from __future__ import annotations
 
 import json
 import math
 import sys
+import types
+import typing
 from typing import Any
 
 import numpy as np
@@ -12,7 +14,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-__all__ = ["emit", "fail", "console", "finite_json", "table", "prepare_out"]
+__all__ = ["emit", "fail", "console", "finite_json", "table", "prepare_out", "require_finite_floats"]
 
 #: Tables go to stdout; piped into a file or another program they keep their full width (rich would
 #: otherwise cut them at 80 columns).
@@ -72,3 +74,76 @@ def table(title: str, columns: list[str], rows: list[list[Any]]) -> None:
     for r in rows:
         t.add_row(*[f"{v:.4f}" if isinstance(v, float) else str(v) for v in r])
     console.print(t)
+
+
+def _is_float_annotation(annotation: Any) -> bool:
+    """Whether a parameter's annotation holds floats: ``float``, ``float | None``, ``list[float]``, ..."""
+    if annotation is float:
+        return True
+    origin = typing.get_origin(annotation)
+    if origin is typing.Annotated:
+        return _is_float_annotation(typing.get_args(annotation)[0])
+    if origin in (typing.Union, types.UnionType, list, tuple):
+        return any(_is_float_annotation(a) for a in typing.get_args(annotation) if a is not type(None))
+    return False
+
+
+def _non_finite(raw: Any) -> str | None:
+    """The text of the first value in ``raw`` (a string, a number or a sequence of them) that reads as NaN or an
+    infinity, else None (what is not a number at all is left to typer, which says so)."""
+    items = raw if isinstance(raw, (list, tuple)) else (raw,)
+    for item in items:
+        if isinstance(item, bool) or item is None:
+            continue
+        try:
+            value = float(item)
+        except (TypeError, ValueError, OverflowError):
+            continue
+        if not math.isfinite(value):
+            return str(item)
+    return None
+
+
+_FINITE_CLASSES: dict[type, type] = {}
+
+
+def _finite_class(cls: type) -> type:
+    """``cls`` (a typer parameter class) with a ``process_value`` that refuses NaN and infinities first."""
+    if cls not in _FINITE_CLASSES:
+
+        def process_value(self, ctx, value):
+            bad = _non_finite(value)
+            if bad is not None:
+                raise typer.BadParameter(f"{bad} is not a finite number", ctx=ctx, param=self)
+            return cls.process_value(self, ctx, value)
+
+        _FINITE_CLASSES[cls] = type(f"Finite{cls.__name__}", (cls,), {"process_value": process_value})
+    return _FINITE_CLASSES[cls]
+
+
+def require_finite_floats(command: Any) -> Any:
+    """Make every float option and argument of ``command`` (a click/typer command or group, recursively) refuse NaN
+    and infinities with one usage error naming the option, before any range check.
+
+    Typer's ``min``/``max`` compare NaN false both ways, so ``--period-ms nan`` would otherwise be reported as
+    "should be <= 50"; this is the one place every command group gets the check (``rehabkit.cli.main`` applies it
+    to each group it loads).
+
+    Parameters
+    ----------
+    command : click.Command
+        A command or a group (its sub-commands are handled too).
+
+    Returns
+    -------
+    click.Command
+        The same object, changed in place.
+    """
+    for param in getattr(command, "params", ()):
+        descriptor = getattr(param, "type_descriptor", None)
+        if descriptor is not None and _is_float_annotation(descriptor.annotation):
+            if not type(param).__name__.startswith("Finite"):
+                param.__class__ = _finite_class(type(param))
+    for sub in getattr(command, "commands", {}).values():
+        require_finite_floats(sub)
+    return command

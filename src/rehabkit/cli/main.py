@@ -4,6 +4,29 @@ The command groups are imported only when invoked: ``rehabkit --help`` imports t
 the science stack, and ``rehabkit ankle ik`` imports the ankle's kinematics and not the biped, the
 shoulder, MuJoCo or the compiled loop. A compiled kernel that is not yet in numba's cache says so
 on stderr the first time it compiles (the very first run after installing).
+
+Errors
+------
+Whatever goes wrong, :func:`main` prints exactly one line on stderr, ``error: ...``, and never a traceback:
+
+==============================================  =====================================================  ======
+what                                            the line                                               status
+==============================================  =====================================================  ======
+a usage error (unknown option, bad value,       typer's message, naming the option                     2
+NaN or infinity in a float option)
+:class:`~rehabkit.errors.ConvergenceError`      the message                                            1
+any other :class:`~rehabkit.errors.RehabkitError`  the message (the quantity, its value, the limit)      2
+``OSError`` (a file or folder, a full disk)     the path and the reason (``PATH: No space left ...``)  2
+``UnicodeDecodeError``                          that an input is not UTF-8 text, and where             2
+``ValueError``, ``ArithmeticError`` (numerics)  the message, with the type for a numerical failure     2
+Ctrl-C                                          ``error: interrupted``                                 130
+anything else                                   ``error: internal error (Type: message); this is a     70
+                                                bug, please report it``
+==============================================  =====================================================  ======
+
+With the environment variable ``REHABKIT_DEBUG=1`` the traceback of an internal error (and of every
+other error above) is printed too, after the line. Every float option refuses NaN and infinities
+before its range check (:func:`rehabkit.cli.common.require_finite_floats`).
 """
 
 from __future__ import annotations
@@ -11,7 +34,9 @@ from __future__ import annotations
 import importlib
 import importlib.abc
 import importlib.util
+import os
 import sys
+import traceback
 
 import click
 import typer
@@ -21,7 +46,17 @@ from typer.exceptions import Abort, Exit, TyperException
 from rehabkit import __version__
 from rehabkit.errors import ConvergenceError, RehabkitError
 
-__all__ = ["app", "main", "COMMANDS"]
+__all__ = ["app", "main", "COMMANDS", "EXIT_USAGE", "EXIT_CONVERGENCE", "EXIT_INTERNAL", "error_line"]
+
+EXIT_USAGE = 2
+"""Exit status of a refused input: a usage error, a :class:`~rehabkit.errors.RehabkitError`, a file that cannot be
+read or written."""
+
+EXIT_CONVERGENCE = 1
+"""Exit status of a :class:`~rehabkit.errors.ConvergenceError` (not the user's input, and never a result)."""
+
+EXIT_INTERNAL = 70
+"""Exit status of an unexpected exception: a bug (``EX_SOFTWARE`` of ``sysexits.h``)."""
 
 #: name -> (module, attribute, one-line help): sub-command groups (a typer.Typer) and single commands.
 COMMANDS: dict[str, tuple[str, str, str]] = {
@@ -73,7 +108,9 @@ class LazyGroup(TyperGroup):
             holder.command(cmd_name)(target)
             command = typer.main.get_command(holder)
         command.name = cmd_name
-        return command
+        from rehabkit.cli.common import require_finite_floats
+
+        return require_finite_floats(command)
 
 
 app = typer.Typer(
@@ -162,8 +199,55 @@ class _ImportHook:
 _NOTICE = _FirstCompileNotice()
 
 
+def _one_line(text: str) -> str:
+    """``text`` on one line (a message wrapped by its author keeps its words)."""
+    return " ".join(str(text).split())
+
+
+def error_line(exc: BaseException) -> tuple[str, int]:
+    """The one line :func:`main` prints for ``exc`` (without ``error: ``) and the exit status.
+
+    Parameters
+    ----------
+    exc : BaseException
+
+    Returns
+    -------
+    (str, int)
+
+    Examples
+    --------
+    >>> error_line(OSError(28, "No space left on device", "/data/run/record.csv"))
+    ('/data/run/record.csv: No space left on device (errno 28)', 2)
+    >>> error_line(KeyError("x"))
+    ("internal error (KeyError: 'x'); this is a bug, please report it", 70)
+    """
+    if isinstance(exc, TyperException):  # usage errors: bad option, bad value
+        message = exc.format_message() if hasattr(exc, "format_message") else str(exc)
+        return _one_line(message), EXIT_USAGE
+    if isinstance(exc, ConvergenceError):  # a solver that did not converge: not a usage error, and never a result
+        return _one_line(exc), EXIT_CONVERGENCE
+    if isinstance(exc, RehabkitError):
+        return _one_line(exc), EXIT_USAGE
+    if isinstance(exc, OSError):
+        reason = exc.strerror or str(exc) or type(exc).__name__
+        if exc.errno is not None and exc.strerror:
+            reason += f" (errno {exc.errno})"
+        paths = [str(p) for p in (exc.filename, getattr(exc, "filename2", None)) if p is not None]
+        return _one_line(f"{' -> '.join(paths)}: {reason}" if paths else reason), EXIT_USAGE
+    if isinstance(exc, UnicodeDecodeError):
+        return _one_line(f"an input is not UTF-8 text ({exc.reason} at byte offset {exc.start})"), EXIT_USAGE
+    if isinstance(exc, ArithmeticError):  # OverflowError, ZeroDivisionError, FloatingPointError
+        return _one_line(f"numerical failure ({type(exc).__name__}: {exc})"), EXIT_USAGE
+    if isinstance(exc, ValueError):
+        if type(exc).__module__.startswith("numpy"):  # numpy.linalg.LinAlgError: "Singular matrix", "SVD did not ..."
+            return _one_line(f"numerical failure ({type(exc).__name__}: {exc})"), EXIT_USAGE
+        return _one_line(exc), EXIT_USAGE
+    return _one_line(f"internal error ({type(exc).__name__}: {exc}); this is a bug, please report it"), EXIT_INTERNAL
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run the CLI; every error becomes one line on stderr and exit status 2."""
+    """Run the CLI; every error becomes one line on stderr (see the module's table of exit statuses)."""
     _NOTICE.install()
     try:
         rv = app(args=argv, standalone_mode=False)
@@ -171,19 +255,17 @@ def main(argv: list[str] | None = None) -> int:
         return int(exc.exit_code or 0)
     except Abort:
         sys.stderr.write("error: aborted\n")
-        return 2
-    except TyperException as exc:  # usage errors: bad option, bad value
-        sys.stderr.write(f"error: {exc.format_message()}\n")
-        return 2
-    except ConvergenceError as exc:  # a solver that did not converge: not a usage error, and never a result
-        sys.stderr.write(f"error: {exc}\n")
-        return 1
-    except RehabkitError as exc:
-        sys.stderr.write(f"error: {exc}\n")
-        return 2
-    except (ValueError, OSError) as exc:
-        sys.stderr.write(f"error: {exc}\n")
-        return 2
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        sys.stderr.write("error: interrupted\n")
+        return 130
+    except Exception as exc:  # every error: one line, never a traceback (unless REHABKIT_DEBUG=1)
+        line, code = error_line(exc)
+        sys.stderr.write(f"error: {line}\n")
+        if os.environ.get("REHABKIT_DEBUG", "") not in ("", "0"):
+            traceback.print_exception(exc, file=sys.stderr)
+        sys.stderr.flush()
+        return code
     return rv if isinstance(rv, int) else 0
 
 

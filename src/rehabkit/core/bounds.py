@@ -99,11 +99,11 @@ class Bound:
     open_lower: bool = False
     open_upper: bool = False
 
-    def contains(self, value: float) -> bool:
-        """Whether the finite ``value`` lies within the bound."""
+    def contains(self, value: Any) -> Any:
+        """Whether the finite ``value`` lies within the bound (element-wise for a numpy array)."""
         above = value > self.lower if self.open_lower else value >= self.lower
         below = value < self.upper if self.open_upper else value <= self.upper
-        return above and below
+        return above & below
 
     def check(self, value: Any, name: str | None = None) -> float:
         """``value`` as a float if it is finite and within the bound; otherwise one clear error.

@@ -3,12 +3,22 @@
 from __future__ import annotations
 
 import enum
-import math
+import re
+from collections.abc import Iterable
 from dataclasses import dataclass
 
+from rehabkit.core.bounds import Bound, check_finite
 from rehabkit.errors import InvalidParameterError
 
-__all__ = ["StopReason", "FaultKind", "Fault", "parse_fault"]
+__all__ = ["StopReason", "FaultKind", "Fault", "parse_fault", "check_faults", "FAULT_TIME_BOUND"]
+
+FAULT_TIME_BOUND = Bound("fault time", "s", 0.0, 7200.0)
+"""When a fault may be injected (s from the start of a run): in [0, 7200] s, the longest session a programme may
+describe (:data:`rehabkit.trajectories.therapy.MAX_SESSION_S`); :func:`check_faults` narrows it to the length of
+the run at hand."""
+
+_SECONDS = re.compile(r"[+]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
+"""A plain decimal number of seconds (no sign but +, no nan/inf, no ``_`` separators)."""
 
 
 class StopReason(enum.IntEnum):
@@ -70,7 +80,8 @@ class Fault:
     Raises
     ------
     InvalidParameterError
-        ``time`` is negative or not finite, or ``channel`` is not 0 or 1.
+        An unknown kind, a ``time`` that is not finite or outside :data:`FAULT_TIME_BOUND`, or a ``channel``
+        that is not 0 or 1.
 
     Examples
     --------
@@ -83,10 +94,16 @@ class Fault:
     channel: int = 0
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.time) and self.time >= 0):
-            raise InvalidParameterError(f"fault time must be a finite number of seconds >= 0, got {self.time}")
-        if self.channel not in (0, 1):
-            raise InvalidParameterError(f"fault channel must be 0 or 1, got {self.channel}")
+        if not isinstance(self.kind, FaultKind):
+            try:
+                object.__setattr__(self, "kind", FaultKind(self.kind))
+            except ValueError:
+                raise InvalidParameterError(
+                    f"fault kind must be one of {[k.value for k in FaultKind]}, got {self.kind!r}"
+                ) from None
+        object.__setattr__(self, "time", FAULT_TIME_BOUND.check(self.time))
+        if isinstance(self.channel, bool) or self.channel not in (0, 1):
+            raise InvalidParameterError(f"fault channel must be 0 or 1, got {self.channel!r}")
 
 
 def parse_fault(text: str) -> Fault:
@@ -123,10 +140,54 @@ def parse_fault(text: str) -> Fault:
         fault_kind = FaultKind(kind.strip())
     except ValueError:
         raise InvalidParameterError(
-            f"fault kind must be one of {[k.value for k in FaultKind]}, got {kind.strip()!r}"
+            f"fault kind must be one of {[k.value for k in FaultKind]}, got {kind.strip()!r} (a fault is KIND@SECONDS)"
         ) from None
-    try:
-        seconds = float(when)
-    except ValueError:
-        raise InvalidParameterError(f"fault time must be a number of seconds, got {when!r}") from None
-    return Fault(fault_kind, seconds)
+    if not _SECONDS.fullmatch(when.strip()):
+        raise InvalidParameterError(f"fault time must be a number of seconds >= 0, got {when!r} in {text!r}")
+    return Fault(fault_kind, FAULT_TIME_BOUND.check(float(when), "fault time"))
+
+
+def check_faults(faults: Iterable[Fault], run_length: float) -> tuple[Fault, ...]:
+    """The faults, each checked to fall within the run: ``0 <= time <= run_length`` (s).
+
+    A fault after the end of a run would never be applied; it is refused with the run's length named.
+
+    Parameters
+    ----------
+    faults : iterable of Fault
+    run_length : float
+        The length of the run (s), e.g. the last time of the reference.
+
+    Returns
+    -------
+    tuple of Fault
+
+    Raises
+    ------
+    InvalidParameterError
+        A fault after the end of the run, or something that is not a :class:`Fault`.
+
+    Examples
+    --------
+    >>> check_faults([parse_fault("encoder-dropout@1e9")], 37.5)
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.InvalidParameterError: fault time = 1e+09 s is beyond its physical bound (limit <= 7200 s)
+    >>> check_faults([Fault(FaultKind.SENSOR_SPIKE, 40.0)], 37.5)
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.InvalidParameterError: fault sensor-spike@40 s is after the end of the session (session length
+    37.5 s); it would never be applied (limit <= 37.5 s)
+    """
+    length = check_finite("session length", run_length, "s")
+    out = []
+    for fault in faults:
+        if not isinstance(fault, Fault):
+            raise InvalidParameterError(f"a fault must be a Fault (KIND@SECONDS), got {fault!r}")
+        if fault.time > length:
+            raise InvalidParameterError(
+                f"fault {fault.kind.value}@{fault.time:g} s is after the end of the session (session length "
+                f"{length:g} s); it would never be applied (limit <= {length:g} s)"
+            )
+        out.append(fault)
+    return tuple(out)

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
@@ -30,6 +31,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from rehabkit.core.bounds import Bound, check_finite
 from rehabkit.core.numbers import shortest_text
 from rehabkit.errors import InvalidParameterError, LimitExceededError
 from rehabkit.trajectories.bezier import PiecewiseProfile, RestToRest
@@ -45,6 +47,8 @@ __all__ = [
     "PROFILES",
     "parse_mode",
     "degrees_text",
+    "PROGRAMME_BOUNDS",
+    "MAX_SESSION_S",
 ]
 
 MOVEMENTS: dict[str, tuple[int, str, str]] = {
@@ -53,6 +57,27 @@ MOVEMENTS: dict[str, tuple[int, str, str]] = {
     "inversion-eversion": (2, "eversion", "inversion"),
 }
 """Movement name -> (index of its angle in (psi_x, psi_y, psi_z), name of the + direction, of the - direction)."""
+
+
+MAX_SESSION_S = 7200.0
+"""The longest session a programme may describe (s): two hours, 7.2 million 1-kHz samples."""
+
+PROGRAMME_BOUNDS: dict[str, Bound] = {
+    "rate": Bound("rate", "rep/min", 0.0, 60.0, open_lower=True),
+    "amplitude": Bound("amplitude", "rad", 0.0, math.pi / 2, open_upper=True),
+    "repetitions": Bound("repetitions", "", 1, 10_000),
+    "pause": Bound("pause", "s", 0.0, 3600.0),
+    "start_delay": Bound("start_delay", "s", 0.0, 3600.0),
+    "duration": Bound("duration (session length)", "s", 0.0, MAX_SESSION_S, open_lower=True),
+}
+"""The fields of :class:`TherapyProgramme` and :class:`Movement` and their intervals.
+
+* ``rate``: repetitions per minute, in (0, 60] (one repetition a second is far beyond the thesis's 20-30);
+* ``amplitude``: each amplitude of a movement (rad), in [0, 90) deg (every range of motion is below 90 deg);
+* ``repetitions``: a whole number in [1, 10000] (bools are not numbers here);
+* ``pause``, ``start_delay``: seconds of rest, in [0, 3600];
+* ``duration``: the session length (s), in (0, :data:`MAX_SESSION_S`] (two hours).
+"""
 
 
 def parse_mode(value: int | str) -> int:
@@ -78,11 +103,16 @@ def parse_mode(value: int | str) -> int:
     >>> parse_mode("mode-2"), parse_mode(1)
     (2, 1)
     """
-    text = str(int(value)) if isinstance(value, int) and not isinstance(value, bool) else str(value)
-    text = text.strip().lower().removeprefix("mode").strip("-_ ")
-    if text not in ("1", "2"):
+    if isinstance(value, bool):
         raise InvalidParameterError(f"operating mode must be 1 or 2, got {value!r}")
-    return int(text)
+    if isinstance(value, (int, np.integer)):
+        if int(value) in (1, 2):
+            return int(value)
+    elif isinstance(value, str):
+        match = re.fullmatch(r"(?:mode[-_ ]?)?([12])", value.strip().lower())  # a sign is no mode: "-1" is refused
+        if match:
+            return int(match.group(1))
+    raise InvalidParameterError(f"operating mode must be 1 or 2, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -117,11 +147,15 @@ class Movement:
     def __post_init__(self) -> None:
         if self.name not in MOVEMENTS:
             raise InvalidParameterError(f"movement must be one of {sorted(MOVEMENTS)}, got {self.name!r}")
+        bound = PROGRAMME_BOUNDS["amplitude"].scaled(180.0 / math.pi, "deg")
         for key in ("positive", "negative"):
             v = getattr(self, key)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                shown = f"{math.degrees(float(v)):.6g} deg" if isinstance(v, (int, float)) else repr(v)
-                raise InvalidParameterError(f"{self.name} amplitude '{key}' must be a finite angle >= 0, got {shown}")
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
+                raise InvalidParameterError(f"{self.name} amplitude '{key}' must be a number, got {v!r}")
+            if not math.isfinite(v):
+                raise InvalidParameterError(f"{self.name} amplitude '{key}' must be a finite number, got {v}")
+            bound.check(math.degrees(v), f"{self.name} amplitude '{key}'")
+            object.__setattr__(self, key, float(v))
         if self.positive == 0 and self.negative == 0:
             raise InvalidParameterError(f"{self.name}: both amplitudes are zero")
 
@@ -170,10 +204,6 @@ class AngleReference:
     accels: NDArray
 
 
-MAX_SESSION_S = 7200.0
-"""The longest session a programme may describe (s): two hours, 7.2 million 1-kHz samples."""
-
-
 def _reference_from_profiles(profiles: dict[int, PiecewiseProfile], duration: float, dt: float) -> AngleReference:
     n = int(round(duration / dt))
     t = np.arange(n) * dt
@@ -198,7 +228,7 @@ class TherapyProgramme:
     movements : tuple of Movement
         One or more movements, each at most once; they run together.
     repetitions : int
-        1 to 10000.
+        1 to 10000 (a bool is refused). The bounds of every field are :data:`PROGRAMME_BOUNDS`.
     rate : float
         Repetitions per minute, in (0, 60].
     pause : float
@@ -255,20 +285,19 @@ class TherapyProgramme:
         if len(set(names)) != len(names):
             raise InvalidParameterError(f"movement listed twice: {names}")
         object.__setattr__(self, "movements", movements)
-        if not (isinstance(self.repetitions, int) and not isinstance(self.repetitions, bool) and self.repetitions >= 1):
-            raise InvalidParameterError(f"repetitions must be a whole number >= 1, got {self.repetitions!r}")
-        if self.repetitions > 10_000:
-            raise LimitExceededError(f"repetitions = {self.repetitions} is beyond the limit of 10000")
-        if not (math.isfinite(self.rate) and 0 < self.rate <= 60):
-            raise InvalidParameterError(f"rate must be in (0, 60] repetitions/min, got {self.rate}")
-        for key in ("pause", "start_delay"):
-            v = getattr(self, key)
-            if not (math.isfinite(v) and 0 <= v <= 3600):
-                raise InvalidParameterError(f"{key} must be in [0, 3600] s, got {v}")
+        reps = self.repetitions
+        if isinstance(reps, bool) or not isinstance(reps, (int, np.integer)) or reps < 1:
+            raise InvalidParameterError(f"repetitions must be a whole number >= 1, got {reps!r}")
+        if reps > PROGRAMME_BOUNDS["repetitions"].upper:
+            raise LimitExceededError(
+                f"repetitions = {reps} is beyond the limit of {PROGRAMME_BOUNDS['repetitions'].upper:g}"
+            )
+        object.__setattr__(self, "repetitions", int(reps))
+        for key in ("rate", "pause", "start_delay"):
+            object.__setattr__(self, key, PROGRAMME_BOUNDS[key].check(getattr(self, key)))
         needed = self.active_time
         if self.duration is not None:
-            if not (math.isfinite(self.duration) and self.duration > 0):
-                raise InvalidParameterError(f"duration must be a positive number of seconds, got {self.duration}")
+            object.__setattr__(self, "duration", PROGRAMME_BOUNDS["duration"].check(self.duration))
             if self.duration + 1e-9 < needed:
                 raise LimitExceededError(
                     f"duration {self.duration:g} s is shorter than the {needed:g} s the repetitions need "
@@ -385,23 +414,27 @@ class TherapyProgramme:
                 extra = set(entry) - {"name", "positive_deg", "negative_deg"}
                 if extra:
                     raise InvalidParameterError(f"{source}: unknown keys in a [[movement]]: {sorted(extra)}")
+                name = str(entry["name"])
                 movements.append(
                     Movement(
-                        str(entry["name"]),
-                        math.radians(float(entry.get("positive_deg", 0.0))),
-                        math.radians(float(entry.get("negative_deg", 0.0))),
+                        name,
+                        math.radians(check_finite(f"{name} 'positive_deg'", entry.get("positive_deg", 0.0), "deg")),
+                        math.radians(check_finite(f"{name} 'negative_deg'", entry.get("negative_deg", 0.0), "deg")),
                     )
                 )
+            allow = data.get("allow_mode2_abduction", False)
+            if not isinstance(allow, bool):
+                raise InvalidParameterError(f"allow_mode2_abduction must be true or false, got {allow!r}")
             return cls(
                 mode=parse_mode(data["mode"]),
                 movements=tuple(movements),
                 repetitions=data["repetitions"],
-                rate=float(data["rate_rep_per_min"]),
-                pause=float(data.get("pause_s", 0.0)),
-                start_delay=float(data.get("start_delay_s", 1.0)),
-                duration=None if data.get("duration_s") is None else float(data["duration_s"]),
+                rate=check_finite("rate", data["rate_rep_per_min"], "rep/min"),
+                pause=check_finite("pause", data.get("pause_s", 0.0), "s"),
+                start_delay=check_finite("start_delay", data.get("start_delay_s", 1.0), "s"),
+                duration=None if data.get("duration_s") is None else check_finite("duration", data["duration_s"], "s"),
                 name=str(data.get("name", source)),
-                allow_mode2_abduction=bool(data.get("allow_mode2_abduction", False)),
+                allow_mode2_abduction=allow,
             )
         except KeyError as exc:
             raise InvalidParameterError(f"{source}: missing key {exc.args[0]!r}") from None
@@ -426,7 +459,7 @@ class TherapyProgramme:
         Raises
         ------
         InvalidParameterError
-            The file cannot be read, is not valid TOML, or is not a valid programme.
+            The file cannot be read, is not UTF-8 text, is not valid TOML, or is not a valid programme.
         LimitExceededError
             See the class.
         """
@@ -435,6 +468,10 @@ class TherapyProgramme:
             data = tomllib.loads(p.read_text(encoding="utf-8"))
         except OSError as exc:
             raise InvalidParameterError(f"cannot read programme file '{p}': {exc.strerror}") from None
+        except UnicodeDecodeError as exc:
+            raise InvalidParameterError(
+                f"programme file '{p}' is not UTF-8 text (byte {exc.object[exc.start]:#04x} at offset {exc.start})"
+            ) from None
         except tomllib.TOMLDecodeError as exc:
             raise InvalidParameterError(f"programme file '{p}' is not valid TOML: {exc}") from None
         return cls.from_mapping(data, source=str(p))

@@ -69,9 +69,12 @@ def test_toml_in_metres_and_with_range_of_motion(tmp_path):
     [
         (
             "[lengths]\nb_mm = nan\nc_mm=1\nd1_mm=1\nd2_mm=1\ne12_mm=1\ne13_mm=1\ne23_mm=1\n",
-            "length 'b_mm' must be finite",
+            "length 'b_mm' must be a finite number",
         ),
-        ("[lengths]\nb_mm = -85\nc_mm=1\nd1_mm=1\nd2_mm=1\ne12_mm=1\ne13_mm=1\ne23_mm=1\n", "must be positive"),
+        (
+            "[lengths]\nb_mm = -85\nc_mm=1\nd1_mm=1\nd2_mm=1\ne12_mm=1\ne13_mm=1\ne23_mm=1\n",
+            "length 'b_mm' = -85 mm is below its physical bound",
+        ),
         ("[lengths]\nb_mm = 85\n", "exactly one of 'c_mm' or 'c_m'"),
         ("[lengths]\nb_mm = 85\nb_m = 0.085\n", "exactly one of 'b_mm' or 'b_m'"),
         ("[lengths]\nb_mm = 'x'\n", "must be a number"),
@@ -128,7 +131,7 @@ def test_check_pose_refuses_locked_and_out_of_range_angles(prototype):
     with pytest.raises(LimitExceededError, match="psi_x = 46 deg is beyond the range of motion \\(limit 45.8 deg\\)"):
         check_pose(prototype, m1, np.radians([46, 0, 0]))
     check_pose(prototype, m1, np.radians([46, 0, 0]), allow_beyond_range=True)
-    with pytest.raises(InvalidParameterError, match="psi_y must be finite"):
+    with pytest.raises(InvalidParameterError, match="psi_y must be a finite number"):
         check_pose(prototype, m1, [0, np.inf, 0])
     with pytest.raises(InvalidParameterError, match="operating mode must be 1 or 2"):
         check_mode(prototype, 3)

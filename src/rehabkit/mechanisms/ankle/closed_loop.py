@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from rehabkit.actuators.dc_motor import ScrewActuator, encoder_counts_per_metre
 from rehabkit.control.observers import discretize_eso
+from rehabkit.core.bounds import Bound
 from rehabkit.core.lazy import lazy_import
 from rehabkit.errors import InvalidParameterError
 from rehabkit.mechanisms.ankle.geometry import (
@@ -49,6 +50,7 @@ _kin_kernels = lazy_import("rehabkit.mechanisms.ankle._kinematics_kernels")
 
 __all__ = [
     "ControllerGains",
+    "GAIN_BOUNDS",
     "SupervisorLimits",
     "ClosedLoopOptions",
     "ClosedLoopResult",
@@ -75,6 +77,23 @@ SPIKE_SIZE = 0.05
 """The absurd jump of a "sensor-spike" fault (m)."""
 
 
+GAIN_BOUNDS: dict[str, Bound] = {
+    "k1": Bound("controller gain k1", "1/s", 0.0, 1e5, open_lower=True),
+    "k2": Bound("controller gain k2", "1/s", 0.0, 1e5, open_lower=True),
+    "zeta": Bound("observer damping zeta", "", 0.0, 10.0, open_lower=True),
+    "omega_n": Bound("observer natural frequency omega_n", "rad/s", 0.0, 1e5, open_lower=True),
+    "period": Bound("control period", "s", 1e-4, 0.05),
+}
+"""The fields of :class:`ControllerGains` (SI): ``k1``, ``k2`` in (0, 1e5] 1/s, ``zeta`` in (0, 10],
+``omega_n`` in (0, 1e5] rad/s, ``period`` in [0.1, 50] ms (as s).
+
+The thesis's gains are 600 and 580 1/s and 40 rad/s (Table 6.1); a loop can act no faster than its rate, and
+1e5 1/s is a hundred times the fastest control rate allowed (10 kHz, the shortest period). A damping above 10 is
+an observer that no longer tracks. The period is bounded by the 10 kHz the loop can run in real time and by
+50 ms, beyond which the discrete backstepping law no longer holds the programme's rates.
+"""
+
+
 @dataclass(frozen=True)
 class ControllerGains:
     """Backstepping and observer gains (Table 6.1 of the ankle thesis) and the control period.
@@ -91,7 +110,7 @@ class ControllerGains:
     Raises
     ------
     InvalidParameterError
-        A gain or the period is not positive and finite, or the period exceeds 50 ms.
+        A gain or the period is not a finite number within :data:`GAIN_BOUNDS` (the period: 0.1 to 50 ms).
 
     Examples
     --------
@@ -100,7 +119,7 @@ class ControllerGains:
     >>> ControllerGains(period=0.1)
     Traceback (most recent call last):
     ...
-    rehabkit.errors.InvalidParameterError: control period 0.1 s is longer than the 50 ms limit
+    rehabkit.errors.InvalidParameterError: control period = 0.1 s is beyond its physical bound (limit <= 0.05 s)
     """
 
     k1: float = 600.0
@@ -111,11 +130,7 @@ class ControllerGains:
 
     def __post_init__(self) -> None:
         for key in ("k1", "k2", "zeta", "omega_n", "period"):
-            v = getattr(self, key)
-            if not (math.isfinite(v) and v > 0):
-                raise InvalidParameterError(f"controller {key} must be positive and finite, got {v!r}")
-        if self.period > 0.05:
-            raise InvalidParameterError(f"control period {self.period} s is longer than the 50 ms limit")
+            object.__setattr__(self, key, GAIN_BOUNDS[key].check(getattr(self, key)))
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from rehabkit.core.rotations import angular_velocity_map, angular_velocity_map_dot, rotation_from_angles
 from rehabkit.core.screws import lie_acceleration_screw
-from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode, check_mode, check_pose
+from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode, check_mode, check_pose, check_rates
 from rehabkit.mechanisms.ankle.kinematics import ROTATION_ORDER
 from rehabkit.mechanisms.ankle.statics import MASSLESS, AnkleLoads, AnkleMassModel, JointForces, solve_joint_forces
 from rehabkit.mechanisms.ankle.velocity import inverse_acceleration, passive_joint_rates, screw_state
@@ -115,8 +115,8 @@ def link_motion(
     """
     m = check_mode(geometry, mode)
     a = check_pose(geometry, m, angles, allow_beyond_range)
-    ad = check_pose(geometry, m, rates, allow_beyond_range=True)
-    add = check_pose(geometry, m, accels, allow_beyond_range=True)
+    ad = check_rates(m, rates)
+    add = check_rates(m, accels, order=2)
     state = screw_state(geometry, m, a, allow_beyond_range=True)
     omega = np.einsum("...ij,...j->...i", angular_velocity_map(a, ROTATION_ORDER), ad)
     alpha = np.einsum("...ij,...j->...i", angular_velocity_map_dot(a, ad, ROTATION_ORDER), ad) + np.einsum(

@@ -62,7 +62,7 @@ from rehabkit.mechanisms.ankle._fk_polynomial_kernels import (
     _eliminant,
     _solve_batch,
 )
-from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode, check_mode
+from rehabkit.mechanisms.ankle.geometry import SLIDER_BOUND, AnkleGeometry, OperatingMode, check_mode
 
 __all__ = [
     "REAL_TOLERANCE",
@@ -92,7 +92,10 @@ def _check_q(q: ArrayLike) -> NDArray:
     if qq.shape[-1:] != (2,):
         raise InvalidParameterError(f"slider positions must be (q1, q2), got shape {qq.shape}")
     if not np.all(np.isfinite(qq)):
-        raise InvalidParameterError(f"slider positions must be finite, got {qq[~np.isfinite(qq)][0]}")
+        raise InvalidParameterError(f"slider positions must be finite numbers, got {qq[~np.isfinite(qq)][0]}")
+    beyond = ~SLIDER_BOUND.contains(qq)
+    if np.any(beyond):
+        SLIDER_BOUND.check(float(qq[beyond][0]))  # raises, naming the value and the limit
     return qq
 
 

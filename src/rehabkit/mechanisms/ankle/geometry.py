@@ -12,6 +12,7 @@ from __future__ import annotations
 import enum
 import json
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field, fields, replace
 from importlib import resources
@@ -21,6 +22,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rehabkit.core.bounds import Bound, check_finite
 from rehabkit.core.numbers import shortest_text
 from rehabkit.errors import InvalidParameterError, LimitExceededError
 
@@ -35,13 +37,71 @@ __all__ = [
     "check_pose",
     "check_locked_pose",
     "LOCK_TOLERANCE",
+    "LENGTH_NAMES",
+    "LENGTH_BOUNDS",
+    "HOME_HEIGHT_MIN",
+    "ROD_REACH_MIN",
+    "ANGLE_BOUND",
+    "RANGE_OF_MOTION_BOUND",
+    "SLIDER_BOUND",
+    "RATE_BOUNDS",
+    "check_rates",
 ]
+
+LENGTH_NAMES = ("b", "c", "d1", "d2", "e12", "e13", "e23")
+"""The seven lengths of :class:`AnkleGeometry`, in the order of its fields."""
+
+LENGTH_BOUNDS: dict[str, Bound] = {key: Bound(f"length '{key}'", "m", 1e-3, 2.0) for key in LENGTH_NAMES}
+"""The physical interval of each length of :class:`AnkleGeometry`: 1 mm to 2 m (SI, metres).
+
+An ankle device sits under one foot (about 0.25 m long); the thesis's lengths are 85-210 mm. 2 m is
+ten times the largest of them and 1 mm is below anything that can be machined as a link, a guide
+offset or a platform side. Keeping every length within a ratio of 2000 of the others also keeps the
+forward-displacement polynomial (whose coefficients grow with the eighth power of the lengths) and
+the home pose (which divides by ``e12``) far from float overflow and underflow.
+"""
+
+HOME_HEIGHT_MIN = 1e-3
+"""The smallest distance ``h`` (m) from O to the platform side B1-B2 at home: the triangle must not be flat.
+
+``h`` is the height of the triangle (e12, e13, e23) over its side e12; it is positive exactly when the strict
+triangle inequalities hold, and it must be at least 1 mm (the smallest length of :data:`LENGTH_BOUNDS`) so that
+the platform is a body and not a line through O.
+"""
+
+ROD_REACH_MIN = 1e-3
+"""The least clearance (m) of each rod at home: ``sqrt(d^2 - (X - X_A)^2 - c^2)``, the distance along the guide
+between the carriage and its platform point, must be at least 1 mm; at 0 the rod is perpendicular to its guide
+(a type-1 singularity at home)."""
+
+ANGLE_BOUND = Bound("angle", "rad", -math.pi / 2, math.pi / 2, open_lower=True, open_upper=True)
+"""Platform angles (rad) the kinematics accept even beyond the range of motion: strictly within +-90 deg.
+
+At +-90 deg the platform stands perpendicular to its home plane: each of the angles (psi_x, psi_y, psi_z) of
+``R = R_y R_x`` / ``R_y R_z`` is a rotation about an axis of the RR joint, and past a quarter turn the platform
+points would pass behind the post (the range of motion itself is limited to [0, 90) deg in every direction).
+Angles outside it (e.g. 1e308 rad, whose sine is rounding noise) describe no pose of the robot.
+"""
+
+SLIDER_BOUND = Bound("slider position", "m", -4.0, 4.0)
+"""Slider (carriage) positions q1, q2 (m) the kinematics accept: within +-4 m of O along the guides.
+
+A carriage of a geometry within :data:`LENGTH_BOUNDS` that holds its rod on the platform stays within
+``h + d <= 4 m`` of O (a platform point at most 2 m from O, a rod of at most 2 m); farther out no pose assembles.
+"""
+
+RANGE_OF_MOTION_BOUND = Bound("range of motion", "rad", 0.0, math.pi / 2, open_upper=True)
+"""Each limit of :class:`RangeOfMotion` (rad): in [0, 90) deg."""
 
 LENGTH_RTOL = 1e-9
 """Relative tolerance for "equal" lengths (e13 = e23 in mode 2).
 
 The thesis prints the prototype's lengths to 8 decimals of a millimetre.
 """
+
+
+_MODE_TEXT = re.compile(r"(?:mode[-_ ]?)?([12])")
+"""The text of a mode: ``1``, ``2``, ``mode-1``, ``mode_2``, ``mode 1``, ``mode2`` (never a sign: ``-1`` is no mode)."""
 
 
 class OperatingMode(enum.IntEnum):
@@ -80,7 +140,7 @@ class OperatingMode(enum.IntEnum):
 
     @classmethod
     def parse(cls, value: Any) -> OperatingMode:
-        """Accept 1, 2, "1", "2", "mode-1" or an :class:`OperatingMode`.
+        """Accept 1, 2, "1", "2", "mode-1" or an :class:`OperatingMode`; refuse anything else (``-1``, ``1.5``, True).
 
         Parameters
         ----------
@@ -106,11 +166,14 @@ class OperatingMode(enum.IntEnum):
         """
         if isinstance(value, OperatingMode):
             return value
-        text = str(value).strip().lower().removeprefix("mode").strip("-_ ")
-        try:
-            return cls(int(text))
-        except (ValueError, TypeError):
-            raise InvalidParameterError(f"operating mode must be 1 or 2, got {value!r}") from None
+        if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+            if int(value) in (1, 2):
+                return cls(int(value))
+        elif isinstance(value, str):
+            match = _MODE_TEXT.fullmatch(value.strip().lower())
+            if match:
+                return cls(int(match.group(1)))
+        raise InvalidParameterError(f"operating mode must be 1 or 2, got {value!r}")
 
 
 ANGLE_NAMES = ("psi_x", "psi_y", "psi_z")
@@ -156,7 +219,9 @@ class RangeOfMotion:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value)) or value < 0 or value >= math.pi / 2:
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise InvalidParameterError(f"range of motion '{f.name}' must be a number, got {value!r}")
+            if not (math.isfinite(value) and RANGE_OF_MOTION_BOUND.contains(value)):
                 raise InvalidParameterError(
                     f"range of motion '{f.name}' must be finite and in [0, 90) deg, got {value!r} rad"
                 )
@@ -229,18 +294,6 @@ class RangeOfMotion:
         return np.all((a >= self.lower - 1e-12) & (a <= self.upper + 1e-12), axis=-1)
 
 
-def _positive_length(name: str, value: Any) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InvalidParameterError(f"length '{name}' must be a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise InvalidParameterError(f"length '{name}' must be finite, got {v}")
-    if v <= 0.0:
-        raise InvalidParameterError(f"length '{name}' must be positive, got {v} m (limit > 0)")
-    return v
-
-
 @dataclass(frozen=True)
 class AnkleGeometry:
     """Lengths of the 2-PUS+RR robot in metres (Table 4.1 of the ankle thesis, its notation).
@@ -267,9 +320,10 @@ class AnkleGeometry:
     Raises
     ------
     InvalidParameterError
-        A length is not a finite positive number, the platform triangle has
-        no home pose in front of O, or a rod cannot reach its platform point
-        at home.
+        A length is not a finite number within :data:`LENGTH_BOUNDS` (1 mm to 2 m), the
+        platform triangle is flat or has no home pose in front of O (its height over B1-B2 is
+        below :data:`HOME_HEIGHT_MIN`), or a rod cannot reach its platform point at home with
+        the clearance :data:`ROD_REACH_MIN`.
 
     Examples
     --------
@@ -291,25 +345,27 @@ class AnkleGeometry:
     name: str = "custom"
 
     def __post_init__(self) -> None:
-        for key in ("b", "c", "d1", "d2", "e12", "e13", "e23"):
-            object.__setattr__(self, key, _positive_length(key, getattr(self, key)))
+        for key in LENGTH_NAMES:
+            object.__setattr__(self, key, LENGTH_BOUNDS[key].check(getattr(self, key)))
         if not isinstance(self.range_of_motion, RangeOfMotion):
             raise InvalidParameterError("range_of_motion must be a RangeOfMotion")
         e12, e13, e23 = self.e12, self.e13, self.e23
         x1, x2, h2 = self._home_abscissae()
-        if h2 <= 0.0:
+        # the height of the triangle over B1-B2: positive exactly when the strict triangle inequalities hold
+        if not h2 >= HOME_HEIGHT_MIN**2:
             raise InvalidParameterError(
-                f"platform triangle e12={e12} m, e13={e13} m, e23={e23} m has no home pose in front of O "
-                f"(height^2 = {h2:.6g} m^2, limit > 0)"
+                f"platform triangle e12={e12:.6g} m, e13={e13:.6g} m, e23={e23:.6g} m is flat or has no home pose "
+                f"in front of O: its height over B1-B2 is {math.sqrt(max(h2, 0.0)):.6g} m "
+                f"(limit >= {HOME_HEIGHT_MIN:g} m)"
             )
-        # Both rods must reach their platform point at home.
+        # Both rods must reach their platform point at home, with a clearance along the guide.
         h = math.sqrt(h2)
         for leg, (x, xa, d) in enumerate(((x1, -self.b, self.d1), (x2, self.b, self.d2)), start=1):
             radicand = d * d - (x - xa) ** 2 - self.c**2
-            if radicand <= 0.0:
+            if not radicand >= ROD_REACH_MIN**2:
                 raise InvalidParameterError(
-                    f"rod d{leg}={d} m cannot reach B{leg} at home: radicand d^2-(X-Xa)^2-c^2 = "
-                    f"{radicand:.6g} m^2 (limit > 0)"
+                    f"rod d{leg}={d:.6g} m cannot reach B{leg} at home: radicand d^2-(X-Xa)^2-c^2 = "
+                    f"{radicand:.6g} m^2 (limit >= {ROD_REACH_MIN**2:g} m^2, a clearance of {ROD_REACH_MIN:g} m)"
                 )
         object.__setattr__(self, "_home", np.array([[x1, 0.0, h], [x2, 0.0, h]]))
 
@@ -447,7 +503,7 @@ class AnkleGeometry:
         if not isinstance(lengths, dict):
             raise InvalidParameterError(f"{source}: missing [lengths] table")
         values: dict[str, float] = {}
-        for key in ("b", "c", "d1", "d2", "e12", "e13", "e23"):
+        for key in LENGTH_NAMES:
             found = [(s, f) for s, f in (("_mm", 1e-3), ("_m", 1.0)) if key + s in lengths]
             if len(found) != 1:
                 raise InvalidParameterError(f"{source}: give exactly one of '{key}_mm' or '{key}_m' in [lengths]")
@@ -455,15 +511,19 @@ class AnkleGeometry:
             raw = lengths[key + suffix]
             if isinstance(raw, bool) or not isinstance(raw, (int, float)):
                 raise InvalidParameterError(f"{source}: length '{key}{suffix}' must be a number, got {raw!r}")
-            values[key] = _positive_length(key + suffix, raw) * factor
+            bound = LENGTH_BOUNDS[key] if suffix == "_m" else LENGTH_BOUNDS[key].scaled(1e3, "mm")
+            values[key] = bound.check(raw, f"{source}: length '{key}{suffix}'") * factor
         unknown = set(lengths) - {k + s for k in values for s in ("_mm", "_m")}
         if unknown:
             raise InvalidParameterError(f"{source}: unknown keys in [lengths]: {sorted(unknown)}")
         rom_data = data.get("range_of_motion", {})
+        if not isinstance(rom_data, dict):
+            raise InvalidParameterError(f"{source}: [range_of_motion] must be a table")
         rom_kwargs = {}
         for f in fields(RangeOfMotion):
             if f.name + "_deg" in rom_data:
-                rom_kwargs[f.name] = math.radians(float(rom_data[f.name + "_deg"]))
+                value = check_finite(f"{source}: range of motion '{f.name}_deg'", rom_data[f.name + "_deg"], "deg")
+                rom_kwargs[f.name] = math.radians(value)
         unknown = set(rom_data) - {f.name + "_deg" for f in fields(RangeOfMotion)}
         if unknown:
             raise InvalidParameterError(f"{source}: unknown keys in [range_of_motion]: {sorted(unknown)}")
@@ -484,13 +544,17 @@ class AnkleGeometry:
         Raises
         ------
         InvalidParameterError
-            The file cannot be read, is not valid TOML, or is not a valid geometry.
+            The file cannot be read, is not UTF-8 text, is not valid TOML, or is not a valid geometry.
         """
         p = Path(path)
         try:
             text = p.read_text(encoding="utf-8")
         except OSError as exc:
             raise InvalidParameterError(f"cannot read geometry file '{p}': {exc.strerror}") from None
+        except UnicodeDecodeError as exc:
+            raise InvalidParameterError(
+                f"geometry file '{p}' is not UTF-8 text (byte {exc.object[exc.start]:#04x} at offset {exc.start})"
+            ) from None
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
@@ -735,7 +799,8 @@ def check_pose(
     Raises
     ------
     InvalidParameterError
-        Angles that do not end in 3, a non-finite angle, or a non-zero angle the mode does not move.
+        Angles that do not end in 3, a non-finite angle, an angle beyond :data:`ANGLE_BOUND` (+-90 deg, whether
+        or not ``allow_beyond_range``), or a non-zero angle the mode does not move.
     LimitExceededError
         An angle beyond the range of motion (unless ``allow_beyond_range``).
 
@@ -753,19 +818,7 @@ def check_pose(
     rehabkit.errors.InvalidParameterError: mode 1 does not move psi_z; it must be 0, got 5 deg
     """
     mode = OperatingMode.parse(mode)
-    a = np.asarray(angles, dtype=float)
-    if a.shape[-1:] != (3,):
-        raise InvalidParameterError(f"angles must be (psi_x, psi_y, psi_z), got shape {a.shape}")
-    bad = ~np.isfinite(a)
-    if np.any(bad):
-        k = int(np.argwhere(bad)[0][-1])
-        raise InvalidParameterError(f"angle {ANGLE_NAMES[k]} must be finite, got {a[np.nonzero(bad)][0]}")
-    locked = mode.locked_axis
-    if np.any(a[..., locked] != 0.0):
-        value = float(np.max(np.abs(a[..., locked])))
-        raise InvalidParameterError(
-            f"mode {int(mode)} does not move {ANGLE_NAMES[locked]}; it must be 0, got {math.degrees(value):.6g} deg"
-        )
+    a = _check_angle_vectors(mode, angles, "angle", ANGLE_BOUND, "deg")
     if not allow_beyond_range:
         rom = geometry.range_of_motion
         lo, hi = rom.lower, rom.upper
@@ -780,3 +833,77 @@ def check_pose(
                     f"(limit {math.degrees(limit):.6g} deg); allow it explicitly (--allow-beyond-range)"
                 )
     return a
+
+
+RATE_BOUNDS: dict[str, Bound] = {
+    "rate": Bound("angular rate", "rad/s", -100.0, 100.0),
+    "acceleration": Bound("angular acceleration", "rad/s^2", -1e5, 1e5),
+}
+"""Platform angle rates (rad/s) and accelerations (rad/s^2) the kinematics accept: |rate| <= 100 rad/s,
+|acceleration| <= 1e5 rad/s^2.
+
+A passive mobilisation moves at about 1 rad/s, the fastest voluntary ankle motions at about 10 rad/s; 100 rad/s
+(5700 deg/s) is ten times that. 1e5 rad/s^2 reaches 100 rad/s within a millisecond, the control period.
+"""
+
+
+def _check_angle_vectors(mode: OperatingMode, values: ArrayLike, what: str, bound: Bound, unit: str) -> NDArray:
+    """``values`` (..., 3) as floats: finite, within ``bound`` (SI) and 0 where ``mode`` does not move."""
+    a = np.asarray(values, dtype=float)
+    if a.shape[-1:] != (3,):
+        raise InvalidParameterError(f"{what}s must be (psi_x, psi_y, psi_z), got shape {a.shape}")
+    bad = ~np.isfinite(a)
+    if np.any(bad):
+        k = int(np.argwhere(bad)[0][-1])
+        raise InvalidParameterError(f"{what} {ANGLE_NAMES[k]} must be a finite number, got {a[np.nonzero(bad)][0]}")
+    beyond = ~bound.contains(a)
+    if np.any(beyond):
+        k = int(np.argwhere(beyond)[0][-1])
+        value = float(a[np.nonzero(beyond)][0])
+        shown = bound.scaled(180.0 / math.pi, unit)
+        op = "<" if bound.open_upper else "<="
+        raise InvalidParameterError(
+            f"{what} {ANGLE_NAMES[k]} = {math.degrees(value):.6g} {unit} is beyond its physical bound, even beyond "
+            f"the range of motion (limit |{what}| {op} {shown.upper:.6g} {unit})"
+        )
+    locked = mode.locked_axis
+    if np.any(a[..., locked] != 0.0):
+        value = float(np.max(np.abs(a[..., locked])))
+        raise InvalidParameterError(
+            f"mode {int(mode)} does not move {ANGLE_NAMES[locked]}; {'it' if what == 'angle' else 'its ' + what} "
+            f"must be 0, got {math.degrees(value):.6g} {unit}"
+        )
+    return a
+
+
+def check_rates(mode: OperatingMode | int, values: ArrayLike, order: int = 1) -> NDArray:
+    """Validate angle rates (``order=1``, rad/s) or accelerations (``order=2``, rad/s^2), shape ``(..., 3)``.
+
+    Parameters
+    ----------
+    mode : OperatingMode or int
+    values : array_like, shape (..., 3)
+    order : {1, 2}
+        1 for rates, 2 for accelerations.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+
+    Raises
+    ------
+    InvalidParameterError
+        Not (..., 3), not finite, beyond :data:`RATE_BOUNDS`, or non-zero on the angle the mode does not move.
+
+    Examples
+    --------
+    >>> check_rates(1, [1e308, 0.0, 0.0])
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.InvalidParameterError: rate psi_x = 5.72958e+309 deg/s is beyond its physical bound, even beyond
+    the range of motion (limit |rate| <= 5729.58 deg/s)
+    """
+    m = OperatingMode.parse(mode)
+    if order == 1:
+        return _check_angle_vectors(m, values, "rate", RATE_BOUNDS["rate"], "deg/s")
+    return _check_angle_vectors(m, values, "acceleration", RATE_BOUNDS["acceleration"], "deg/s^2")

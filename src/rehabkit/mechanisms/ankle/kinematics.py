@@ -38,6 +38,7 @@ from rehabkit.mechanisms.ankle.geometry import (
     OperatingMode,
     check_mode,
     check_pose,
+    check_rates,
 )
 
 # compiled on first use: inverse kinematics alone never needs numba
@@ -270,7 +271,7 @@ def inverse_velocity_by_derivative(
     """
     m = check_mode(geometry, mode)
     a = check_pose(geometry, m, angles, allow_beyond_range)
-    ad = check_pose(geometry, m, rates, allow_beyond_range=True)
+    ad = check_rates(m, rates)
     pts = platform_points(geometry, a)
     radicand = leg_radicands(geometry, pts)
     _check_reachable(radicand, a)
@@ -322,8 +323,8 @@ def inverse_acceleration_by_derivative(
     """
     m = check_mode(geometry, mode)
     a = check_pose(geometry, m, angles, allow_beyond_range)
-    ad = check_pose(geometry, m, rates, allow_beyond_range=True)
-    add = check_pose(geometry, m, accels, allow_beyond_range=True)
+    ad = check_rates(m, rates)
+    add = check_rates(m, accels, order=2)
     pts = platform_points(geometry, a)
     radicand = leg_radicands(geometry, pts)
     _check_reachable(radicand, a)

@@ -14,6 +14,7 @@ and report.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 from rehabkit.actuators.dc_motor import ScrewActuator
@@ -21,6 +22,7 @@ from rehabkit.errors import InvalidParameterError, LimitExceededError
 from rehabkit.mechanisms.ankle.closed_loop import AnklePlant, ClosedLoopOptions, ClosedLoopResult, run_closed_loop
 from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode, check_locked_pose, check_mode, check_pose
 from rehabkit.mechanisms.ankle.sizing import SizingReport, size_actuators
+from rehabkit.sim.safety import Fault, check_faults
 from rehabkit.trajectories.therapy import MOVEMENTS, AngleReference, TherapyProgramme, named_profile
 
 __all__ = [
@@ -29,6 +31,7 @@ __all__ = [
     "check_programme",
     "validate_session",
     "run_session",
+    "session_length",
     "fastest_feasible_profile",
 ]
 
@@ -87,7 +90,8 @@ def check_programme(geometry: AnkleGeometry, programme: TherapyProgramme, allow_
         if mode is OperatingMode.MODE_2 and mv.name == "abduction-adduction" and not programme.allow_mode2_abduction:
             raise InvalidParameterError(
                 "abduction/adduction in mode 2 crosses the type-2 singularity at psi_z = 0 (docs/deviations.md "
-                "D10); the prototype locks psi_y in mode 2. Set allow_mode2_abduction to override"
+                "D10), and the robot as built locks psi_y in mode 2, so a mode-2 session cannot run it; "
+                "run abduction/adduction in mode 1 (mode = 1 in the programme file, or --mode 1)"
             )
     if allow_beyond_range:
         return
@@ -149,6 +153,20 @@ class Session:
         return out
 
 
+def session_length(reference: AngleReference) -> float:
+    """The length (s) of a session over ``reference``: the time of its last sample (0 for an empty one).
+
+    Parameters
+    ----------
+    reference : AngleReference
+
+    Returns
+    -------
+    float
+    """
+    return float(reference.time[-1]) if len(reference.time) else 0.0
+
+
 def validate_session(
     geometry: AnkleGeometry,
     mode: OperatingMode | int,
@@ -158,6 +176,7 @@ def validate_session(
     actuator: ScrewActuator | None = None,
     ignore_motor_limits: bool = False,
     allow_beyond_range: bool = False,
+    faults: Iterable[Fault] = (),
 ) -> SizingReport:
     """Check everything before a run; returns the sizing report (raises on a violation).
 
@@ -177,6 +196,8 @@ def validate_session(
         Waive the speed, torque and voltage checks (never the travel).
     allow_beyond_range : bool
         Skip the range-of-motion checks.
+    faults : iterable of Fault
+        Faults to inject; each must fall within the session (:func:`~rehabkit.sim.safety.check_faults`).
 
     Returns
     -------
@@ -185,7 +206,7 @@ def validate_session(
     Raises
     ------
     InvalidParameterError
-        An invalid mode or programme, or psi_y moving in mode 2.
+        An invalid mode or programme, psi_y moving in mode 2, or a fault after the end of the session.
     LimitExceededError
         A pose beyond the range of motion, the actuator travel left, or a motor limit broken.
     UnreachablePoseError
@@ -206,6 +227,7 @@ def validate_session(
     motor's 500 RPM free speed (and 5 more); slow it down or pass ignore_motor_limits (--ignore-motor-limits)
     """
     m = check_mode(geometry, mode)
+    check_faults(faults, session_length(reference))
     if m is OperatingMode.MODE_2:  # sessions run the robot as built: psi_y locked (thesis §5.4, D21)
         check_locked_pose(m, reference.angles)
     if programme is not None:
@@ -276,6 +298,7 @@ def run_session(
         actuator=opts.actuator,
         ignore_motor_limits=ignore_motor_limits,
         allow_beyond_range=allow_beyond_range,
+        faults=opts.faults,
     )
     result = run_closed_loop(geometry, mode, reference, opts, plant)
     return Session(mode=check_mode(geometry, mode), reference=reference, sizing=report, result=result,

@@ -197,9 +197,11 @@ class SingularityMap:
         Returns
         -------
         dict
-            The grid, the reachable fraction, the smallest and largest ``|det A|`` and ``|det B|``
+            The grid, the reachable fraction and count, the smallest and largest ``|det A|`` and ``|det B|``
             with where they are, the counts of type-1/2/3 points and of det A sign changes, the
             first 50 crossings and the tolerances (the JSON of ``rehabkit ankle singularity``).
+            Every number is finite: the extremes are taken over the reachable points only, and where no
+            point of the grid assembles they are ``None`` (with ``reachable_points = 0`` and zero counts).
 
         Examples
         --------
@@ -216,8 +218,17 @@ class SingularityMap:
             f"{n1}_range_deg": [math.degrees(self.angles_1[0]), math.degrees(self.angles_1[-1])],
             f"{n2}_range_deg": [math.degrees(self.angles_2[0]), math.degrees(self.angles_2[-1])],
             "reachable_fraction": float(np.mean(self.reachable)),
+            "reachable_points": int(np.sum(self.reachable)),
         }
         if not np.any(self.reachable):
+            for name, unit in (("det_A", "_mm3"), ("det_B", "")):
+                for label in ("min", "max"):
+                    out[f"{label}_abs_{name}{unit}"] = None
+                    out[f"{label}_abs_{name}_at_deg"] = None
+            out.update(type1_points=0, type2_points=0, type3_points=0, det_A_sign_changes=0, singular_points_found=0,
+                       det_A_zero_crossings_deg=[])  # fmt: skip
+            out["type1_tolerance_u_z"] = self.type1_tolerance
+            out["type2_tolerance_det_A_over_e13_e23_c"] = self.type2_tolerance
             return out
         for name, values, unit, scale in (("det_A", self.det_a, "mm3", 1e9), ("det_B", self.det_b, "", 1.0)):
             for label, pick in (("min", np.nanargmin), ("max", np.nanargmax)):
@@ -237,14 +248,16 @@ class SingularityMap:
 
 
 def _crossings(det_a: NDArray, a1: NDArray, a2: NDArray) -> NDArray:
-    """Points where det A changes sign between grid neighbours (linear interpolation)."""
+    """Points where det A changes sign between two reachable grid neighbours (linear interpolation)."""
     pts = []
     for axis in (0, 1):
         d0 = det_a if axis == 1 else det_a
         lo = np.take(d0, range(d0.shape[axis] - 1), axis=axis)
         hi = np.take(d0, range(1, d0.shape[axis]), axis=axis)
+        # only between two assembled neighbours: an unreachable node (nan) bounds no crossing
+        both = np.isfinite(lo) & np.isfinite(hi)
         with np.errstate(invalid="ignore"):
-            mask = (np.sign(lo) * np.sign(hi) < 0) | ((lo == 0) & (hi != 0))
+            mask = both & ((np.sign(lo) * np.sign(hi) < 0) | ((lo == 0) & (hi != 0)))
         for i, j in np.argwhere(mask):
             t = lo[i, j] / (lo[i, j] - hi[i, j])
             if axis == 1:

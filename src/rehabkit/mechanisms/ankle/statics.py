@@ -23,13 +23,13 @@ reported. Forces are in N, torques in N m, lengths in m, angles in rad.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rehabkit.core.bounds import Bound
 from rehabkit.core.rotations import rotation_from_angles, skew
 from rehabkit.errors import InvalidParameterError, SingularConfigurationError
 from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode, check_locked_pose, check_mode, check_pose
@@ -50,7 +50,38 @@ __all__ = [
     "PROTOTYPE_MASSES",
     "JointForces",
     "solve_joint_forces",
+    "LOAD_BOUNDS",
+    "MASS_BOUNDS",
 ]
+
+LOAD_BOUNDS: dict[str, Bound] = {
+    "leg_load": Bound("leg load", "N", 0.0, 5000.0),
+    "gravity": Bound("gravity", "m/s^2", 0.0, 100.0),
+}
+"""The magnitudes of :class:`AnkleLoads` (SI): ``leg_load`` |F_P| in [0, 5000] N, ``gravity`` |g| in [0, 100] m/s^2.
+
+The leg of an adult weighs about 157 N (:data:`LEG_LOAD`); a whole body of 150 kg standing on the platform with a
+dynamic factor of 3 is 4400 N, so 5000 N bounds any load the device is for. Gravity is at most ten times the
+Earth's (a test rig's acceleration, not a planet's surface).
+"""
+
+MASS_BOUNDS: dict[str, Bound] = {
+    "carriage_mass": Bound("carriage_mass", "kg", 0.0, 10.0),
+    "rod_mass": Bound("rod_mass", "kg", 0.0, 10.0),
+    "platform_mass": Bound("platform_mass", "kg", 0.0, 10.0),
+    "rod_transverse_inertia": Bound("rod_transverse_inertia", "kg m^2", 0.0, 10.0),
+    "rod_cog_fraction": Bound("rod_cog_fraction", "", 0.0, 1.0),
+    "platform_cog": Bound("platform_cog coordinate", "m", -2.0, 2.0),
+    "platform_inertia": Bound("platform_inertia principal moment", "kg m^2", 0.0, 10.0),
+}
+"""The fields of :class:`AnkleMassModel` (SI): masses in [0, 10] kg, inertias (the rod's transverse one and each
+principal moment of the platform's) in [0, 10] kg m^2, ``rod_cog_fraction`` in [0, 1], each coordinate of the
+platform's centre of gravity in [-2, 2] m.
+
+The prototype's parts weigh 5 g to 345 g; 10 kg is thirty times the heaviest. 10 kg m^2 is a 10 kg bar of 3.5 m
+turning about its middle, beyond any link of an ankle device of at most 2 m (the length bound of the geometry),
+and 2 m is that length bound.
+"""
 
 GRAVITY = np.array([0.0, -9.81, 0.0])
 """g = [0, -9.81, 0] m/s^2 (thesis §4.6: Y is up along the post)."""
@@ -106,7 +137,8 @@ class AnkleLoads:
     Raises
     ------
     InvalidParameterError
-        A load or gravity that is not a finite 3-vector, or an unknown ``passive_axis``.
+        A load or gravity that is not a finite 3-vector or whose magnitude is beyond :data:`LOAD_BOUNDS`,
+        or an unknown ``passive_axis``.
 
     Examples
     --------
@@ -122,9 +154,13 @@ class AnkleLoads:
 
     def __post_init__(self) -> None:
         for key in ("leg_load", "gravity"):
-            v = np.asarray(getattr(self, key), dtype=float)
+            try:
+                v = np.asarray(getattr(self, key), dtype=float)
+            except (TypeError, ValueError):
+                raise InvalidParameterError(f"{key} must be a finite 3-vector, got {getattr(self, key)!r}") from None
             if v.shape != (3,) or not np.all(np.isfinite(v)):
                 raise InvalidParameterError(f"{key} must be a finite 3-vector, got {getattr(self, key)!r}")
+            LOAD_BOUNDS[key].check(float(np.linalg.norm(v)), f"{LOAD_BOUNDS[key].name} magnitude")
             object.__setattr__(self, key, v)
         if self.passive_axis not in ("global-x", "flexion-axis"):
             raise InvalidParameterError(f"passive_axis must be 'global-x' or 'flexion-axis', got {self.passive_axis!r}")
@@ -134,7 +170,10 @@ def _inertia_ok(name: str, tensor: NDArray) -> NDArray:
     t = np.asarray(tensor, dtype=float)
     if t.shape != (3, 3) or not np.all(np.isfinite(t)) or not np.allclose(t, t.T, atol=1e-12):
         raise InvalidParameterError(f"inertia {name} must be a finite symmetric 3x3 matrix")
+    if np.max(np.abs(t)) > MASS_BOUNDS["platform_inertia"].upper:  # before the eigenvalues (no overflow there)
+        MASS_BOUNDS["platform_inertia"].check(float(np.max(np.abs(t))), f"{name} entry")
     eig = np.linalg.eigvalsh(t)
+    MASS_BOUNDS["platform_inertia"].check(float(eig.max()), f"{name} principal moment")
     if eig.min() < -1e-15 or (eig.sum() > 0 and 2 * eig.max() > eig.sum() * (1 + 1e-9)):
         raise InvalidParameterError(f"inertia {name} is not physical: principal moments {eig} (kg m^2)")
     return t
@@ -169,8 +208,8 @@ class AnkleMassModel:
     Raises
     ------
     InvalidParameterError
-        A negative or non-finite mass or inertia, a fraction outside [0, 1], or an inertia tensor
-        that is not symmetric or violates the triangle inequality of principal moments.
+        A mass, inertia, fraction or coordinate that is not finite or beyond :data:`MASS_BOUNDS`, or an
+        inertia tensor that is not symmetric or violates the triangle inequality of principal moments.
 
     Examples
     --------
@@ -189,15 +228,13 @@ class AnkleMassModel:
     name: str = "custom"
 
     def __post_init__(self) -> None:
-        for key in ("carriage_mass", "rod_mass", "platform_mass", "rod_transverse_inertia"):
-            v = getattr(self, key)
-            if not (math.isfinite(v) and v >= 0):
-                raise InvalidParameterError(f"{key} must be >= 0 and finite, got {v!r}")
-        if not (0.0 <= self.rod_cog_fraction <= 1.0):
-            raise InvalidParameterError(f"rod_cog_fraction must be in [0, 1], got {self.rod_cog_fraction}")
+        for key in ("carriage_mass", "rod_mass", "platform_mass", "rod_transverse_inertia", "rod_cog_fraction"):
+            object.__setattr__(self, key, MASS_BOUNDS[key].check(getattr(self, key)))
         cog = np.asarray(self.platform_cog, dtype=float)
         if cog.shape != (3,) or not np.all(np.isfinite(cog)):
             raise InvalidParameterError(f"platform_cog must be a finite 3-vector, got {self.platform_cog!r}")
+        for value in cog:
+            MASS_BOUNDS["platform_cog"].check(float(value))
         object.__setattr__(self, "platform_cog", cog)
         object.__setattr__(self, "platform_inertia", _inertia_ok("platform_inertia", self.platform_inertia))
 

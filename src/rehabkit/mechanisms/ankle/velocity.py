@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 from rehabkit.core.rotations import angle_rate_map, angular_velocity_map, angular_velocity_map_dot
 from rehabkit.core.screws import POLARITY, klein_form, lie_acceleration_screw
 from rehabkit.errors import SingularConfigurationError
-from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode, check_mode, check_pose
+from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode, check_mode, check_pose, check_rates
 from rehabkit.mechanisms.ankle.kinematics import (
     ROTATION_ORDER,
     _check_reachable,
@@ -269,7 +269,7 @@ def inverse_velocity(
     """
     m = check_mode(geometry, mode)
     state = screw_state(geometry, m, angles, allow_beyond_range)
-    ad = check_pose(geometry, m, rates, allow_beyond_range=True)
+    ad = check_rates(m, rates)
     a, b = input_output_matrices(state)
     av = np.einsum("...ij,...j->...i", a, _twist(geometry, m, np.asarray(angles, float), ad))
     return av[..., :2] / np.stack([b[..., 0, 0], b[..., 1, 1]], axis=-1)
@@ -410,8 +410,8 @@ def complementary_acceleration(state: ScrewState, twist: ArrayLike) -> NDArray:
 
 def _acceleration_state(geometry, m, angles, rates, accels):
     a_ = np.asarray(angles, dtype=float)
-    rd = check_pose(geometry, m, rates, allow_beyond_range=True)
-    rdd = check_pose(geometry, m, accels, allow_beyond_range=True)
+    rd = check_rates(m, rates)
+    rdd = check_rates(m, accels, order=2)
     alpha = np.einsum("...ij,...j->...i", angular_velocity_map_dot(a_, rd, ROTATION_ORDER), rd) + np.einsum(
         "...ij,...j->...i", angular_velocity_map(a_, ROTATION_ORDER), rdd
     )
@@ -459,7 +459,7 @@ def inverse_acceleration(
     """
     m = check_mode(geometry, mode)
     state = screw_state(geometry, m, angles, allow_beyond_range)
-    twist = _twist(geometry, m, np.asarray(angles, float), check_pose(geometry, m, rates, allow_beyond_range=True))
+    twist = _twist(geometry, m, np.asarray(angles, float), check_rates(m, rates))
     acc = _acceleration_state(geometry, m, angles, rates, accels)
     a, b = input_output_matrices(state)
     rhs = np.einsum("...ij,...j->...i", a, acc) - complementary_acceleration(state, twist)
@@ -505,7 +505,7 @@ def forward_acceleration(
     """
     m = check_mode(geometry, mode)
     state = screw_state(geometry, m, angles, allow_beyond_range=True)
-    twist = _twist(geometry, m, np.asarray(angles, float), check_pose(geometry, m, rates, allow_beyond_range=True))
+    twist = _twist(geometry, m, np.asarray(angles, float), check_rates(m, rates))
     a, b = input_output_matrices(state)
     _check_nonsingular(a)
     qdd = np.zeros(np.shape(q_accels)[:-1] + (6,))
