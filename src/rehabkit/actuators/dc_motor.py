@@ -21,9 +21,26 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rehabkit.core.bounds import Bound
 from rehabkit.errors import InvalidParameterError
 
-__all__ = ["ScrewActuator", "TABLE_6_1", "encoder_counts_per_metre"]
+__all__ = ["ScrewActuator", "TABLE_6_1", "encoder_counts_per_metre", "SCREW_ACTUATOR_BOUNDS"]
+
+SCREW_ACTUATOR_BOUNDS: dict[str, Bound] = {
+    "carriage_mass": Bound("actuator carriage_mass", "kg", 0.0, 10.0, open_lower=True),
+    "armature_resistance": Bound("actuator armature_resistance", "Ohm", 0.0, 1e4, open_lower=True),
+    "torque_constant": Bound("actuator torque_constant", "N m/A", 0.0, 100.0, open_lower=True),
+    "back_emf": Bound("actuator back_emf", "V s/rad", 0.0, 100.0, open_lower=True),
+    "rotor_inertia": Bound("actuator rotor_inertia", "kg m^2", 0.0, 10.0, open_lower=True),
+    "motor_friction": Bound("actuator motor_friction", "N m s/rad", 0.0, 100.0),
+    "guide_friction": Bound("actuator guide_friction", "N s/m", 0.0, 1e4),
+    "lead": Bound("actuator lead", "m/rev", 0.0, 0.1, open_lower=True),
+    "voltage_limit": Bound("actuator voltage_limit", "V", 0.0, 1000.0, open_lower=True),
+    "encoder_counts_per_rev": Bound("actuator encoder_counts_per_rev", "counts/rev", 0.0, 1e7, open_lower=True),
+}
+"""The fields of :class:`ScrewActuator` (SI): carriage up to 10 kg, the motor's constants as
+:data:`rehabkit.actuators.gearbox.MOTOR_BOUNDS`, guide friction up to 1e4 N s/m, lead up to 0.1 m/rev (the
+prototype's is 8 mm), encoders up to 1e7 counts per output revolution."""
 
 
 @dataclass(frozen=True)
@@ -92,15 +109,8 @@ class ScrewActuator:
     encoder_counts_per_rev: float = 1200.0  # 64 CPR x 18.75 at the output shaft
 
     def __post_init__(self) -> None:
-        for key in ("carriage_mass", "armature_resistance", "torque_constant", "back_emf", "rotor_inertia", "lead",
-                    "voltage_limit", "encoder_counts_per_rev"):  # fmt: skip
-            v = getattr(self, key)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise InvalidParameterError(f"actuator {key} must be positive and finite, got {v!r}")
-        for key in ("motor_friction", "guide_friction"):
-            v = getattr(self, key)
-            if not (math.isfinite(v) and v >= 0):
-                raise InvalidParameterError(f"actuator {key} must be >= 0 and finite, got {v!r}")
+        for key, bound in SCREW_ACTUATOR_BOUNDS.items():
+            object.__setattr__(self, key, bound.check(getattr(self, key)))
         if self.transmission not in ("physical", "thesis"):
             raise InvalidParameterError(f"transmission must be 'physical' or 'thesis', got {self.transmission!r}")
 

@@ -29,16 +29,33 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rehabkit.core.bounds import Bound
 from rehabkit.errors import InvalidParameterError
 
-__all__ = ["DCMotor", "GearedJoint", "MotorSignals"]
+__all__ = ["DCMotor", "GearedJoint", "MotorSignals", "MOTOR_BOUNDS", "GEAR_RATIO_BOUND"]
 
+MOTOR_BOUNDS: dict[str, Bound] = {
+    "voltage_limit": Bound("voltage_limit", "V", 0.0, 1000.0, open_lower=True),
+    "torque_constant": Bound("torque_constant", "N m/A", 0.0, 100.0, open_lower=True),
+    "back_emf_constant": Bound("back_emf_constant", "V s/rad", 0.0, 100.0, open_lower=True),
+    "resistance": Bound("resistance", "Ohm", 0.0, 1e4, open_lower=True),
+    "inductance": Bound("inductance", "H", 0.0, 10.0),
+    "rotor_inertia": Bound("rotor_inertia", "kg m^2", 0.0, 10.0, open_lower=True),
+    "viscous_friction": Bound("viscous_friction", "N m s/rad", 0.0, 100.0),
+    "continuous_current": Bound("continuous_current", "A", 0.0, 1000.0, open_lower=True),
+    "peak_current": Bound("peak_current", "A", 0.0, 5000.0, open_lower=True),
+}
+"""The fields of :class:`DCMotor` (SI): supply up to 1 kV, torque and back-EMF constants up to 100 N m/A and
+V s/rad, resistance up to 10 kOhm, inductance up to 10 H, rotor inertia up to 10 kg m^2, viscous friction up to
+100 N m s/rad, continuous current up to 1 kA, peak current up to 5 kA.
 
-def _positive(name: str, value: float, unit: str, allow_zero: bool = False) -> None:
-    ok = math.isfinite(value) and (value >= 0 if allow_zero else value > 0)
-    if not ok:
-        bound = ">= 0" if allow_zero else "> 0"
-        raise InvalidParameterError(f"{name} must be finite and {bound} {unit}, got {value!r}")
+The catalogue's motors range from a 24-V, 0.05 N m/A, 14 g cm^2 Crouzet to a 96-V, 200-A, 268 kg cm^2 Motenergy;
+each bound is at least ten times the largest of them, and beyond them a "motor" is a machine no rehabilitation
+device carries.
+"""
+
+GEAR_RATIO_BOUND = Bound("gear ratio", "", 1.0, 1e4)
+"""A gearbox's reduction (motor turns per joint turn): in [1, 10000] (the biped's are 19 to 100)."""
 
 
 @dataclass(frozen=True)
@@ -96,12 +113,8 @@ class DCMotor:
     peak_current: float  # A, the largest current it tolerates briefly
 
     def __post_init__(self) -> None:
-        for key, unit in (("voltage_limit", "V"), ("torque_constant", "N m/A"), ("back_emf_constant", "V s/rad"),
-                          ("resistance", "Ohm"), ("rotor_inertia", "kg m^2"), ("continuous_current", "A"),
-                          ("peak_current", "A")):  # fmt: skip
-            _positive(f"motor {self.name!r} {key}", getattr(self, key), unit)
-        _positive(f"motor {self.name!r} inductance", self.inductance, "H", allow_zero=True)
-        _positive(f"motor {self.name!r} viscous_friction", self.viscous_friction, "N m s/rad", allow_zero=True)
+        for key, bound in MOTOR_BOUNDS.items():
+            object.__setattr__(self, key, bound.check(getattr(self, key), f"motor {self.name!r} {key}"))
 
     @property
     def damping(self) -> float:
@@ -198,10 +211,9 @@ class GearedJoint:
     ratio: float
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.ratio) and self.ratio >= 1.0):
-            raise InvalidParameterError(
-                f"gear ratio of {self.motor.name!r} must be finite and >= 1, got {self.ratio!r}"
-            )
+        if not isinstance(self.motor, DCMotor):
+            raise InvalidParameterError(f"a geared joint needs a DCMotor, got {self.motor!r}")
+        object.__setattr__(self, "ratio", GEAR_RATIO_BOUND.check(self.ratio, f"gear ratio of {self.motor.name!r}"))
 
     @property
     def reflected_inertia(self) -> float:

@@ -20,9 +20,18 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rehabkit.core.bounds import Bound
 from rehabkit.errors import InvalidParameterError
 
-__all__ = ["LeadScrew", "ACME_8MM"]
+__all__ = ["LeadScrew", "ACME_8MM", "SCREW_BOUNDS"]
+
+SCREW_BOUNDS: dict[str, Bound] = {
+    "lead": Bound("screw lead", "m", 0.0, 0.1, open_lower=True),
+    "mean_diameter": Bound("screw mean_diameter", "m", 0.0, 0.2, open_lower=True),
+    "friction": Bound("screw friction coefficient", "", 0.0, 1.0, open_upper=True),
+}
+"""The fields of :class:`LeadScrew` (SI): lead in (0, 0.1] m, mean diameter in (0, 0.2] m (ten and twenty-five
+times the prototype's 8 mm screw), friction coefficient in [0, 1)."""
 
 
 @dataclass(frozen=True)
@@ -62,12 +71,8 @@ class LeadScrew:
     name: str = "screw"
 
     def __post_init__(self) -> None:
-        for key in ("lead", "mean_diameter"):
-            v = getattr(self, key)
-            if not (math.isfinite(v) and v > 0):
-                raise InvalidParameterError(f"screw {key} must be positive and finite, got {v} m")
-        if not (math.isfinite(self.friction) and 0 <= self.friction < 1):
-            raise InvalidParameterError(f"screw friction coefficient must be in [0, 1), got {self.friction}")
+        for key, bound in SCREW_BOUNDS.items():
+            object.__setattr__(self, key, bound.check(getattr(self, key)))
         if not (math.isfinite(self.half_thread_angle) and 0 <= self.half_thread_angle < math.pi / 2):
             raise InvalidParameterError(
                 f"half thread angle must be in [0, 90) deg, got {math.degrees(self.half_thread_angle)} deg"

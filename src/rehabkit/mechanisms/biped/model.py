@@ -48,6 +48,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rehabkit.core.bounds import Bound
 from rehabkit.errors import InvalidParameterError, LimitExceededError
 from rehabkit.mechanisms.biped import _lumped_parameters
 
@@ -62,7 +63,25 @@ __all__ = [
     "load_biped",
     "check_joint_angles",
     "as_joint_array",
+    "MODEL_BOUNDS",
 ]
+
+MODEL_BOUNDS: dict[str, Bound] = {
+    "length": Bound("segment length", "m", 0.01, 2.0),
+    "mass": Bound("segment mass", "kg", 0.0, 100.0, open_lower=True),
+    "inertia": Bound("segment inertia", "kg m^2", 0.0, 10.0, open_lower=True),
+    "hip_half_width": Bound("hip half-width L", "m", 0.0, 1.0, open_lower=True),
+    "gravity": Bound("gravity", "m/s^2", 0.0, 100.0),
+    "pelvis_mass": Bound("pelvis mass", "kg", 0.0, 200.0),
+}
+"""The physical intervals of :class:`Segment` and :class:`BipedModel` (SI).
+
+* ``length``: each link, 1 cm to 2 m (the thesis's 8 to 26 cm; de Leva's thigh of a 2.1-m adult is 0.51 m);
+* ``mass``: each link, (0, 100] kg (the thesis's thigh is 1.6 kg, the thigh of a 150-kg adult 21 kg);
+* ``inertia``: each link about its centre of mass, (0, 10] kg m^2 (a 100-kg, 1-m bar is 8.3 kg m^2);
+* ``hip_half_width``: (0, 1] m; ``gravity``: [0, 100] m/s^2 (up to ten times the Earth's);
+* ``pelvis_mass``: [0, 200] kg.
+"""
 
 #: The three links of a leg, proximal first.
 SEGMENT_NAMES = ("thigh", "shank", "foot")
@@ -96,6 +115,15 @@ def _positive(quantity: str, value: Any, unit: str) -> float:
     return v
 
 
+def _bounded(key: str, quantity: str, value: Any) -> float:
+    """``value`` as a number within ``MODEL_BOUNDS[key]``, the message naming ``quantity``."""
+    bound = MODEL_BOUNDS[key]
+    v = _number(quantity, value)
+    if v <= 0.0:  # a sign error says so
+        raise InvalidParameterError(f"{quantity} must be positive, got {v:.6g} {bound.unit} (limit > 0)")
+    return bound.check(v, quantity)
+
+
 @dataclass(frozen=True)
 class Segment:
     """One link of a leg (thesis Table 3.3), SI units.
@@ -119,8 +147,8 @@ class Segment:
     Raises
     ------
     InvalidParameterError
-        A value that is not a finite number, a non-positive length, mass or
-        inertia, or a centre of mass outside ``[0, length]``.
+        A value that is not a finite number, a length, mass or inertia that is not positive or beyond
+        :data:`MODEL_BOUNDS`, or a centre of mass outside ``[0, length]``.
 
     Examples
     --------
@@ -141,9 +169,9 @@ class Segment:
 
     def __post_init__(self) -> None:
         n = self.name
-        object.__setattr__(self, "length", _positive(f"{n} length", self.length, "m"))
-        object.__setattr__(self, "mass", _positive(f"{n} mass", self.mass, "kg"))
-        object.__setattr__(self, "inertia", _positive(f"{n} inertia", self.inertia, "kg m^2"))
+        object.__setattr__(self, "length", _bounded("length", f"{n} length", self.length))
+        object.__setattr__(self, "mass", _bounded("mass", f"{n} mass", self.mass))
+        object.__setattr__(self, "inertia", _bounded("inertia", f"{n} inertia", self.inertia))
         com = _number(f"{n} centre-of-mass distance", self.com)
         if not 0.0 <= com <= self.length:
             raise InvalidParameterError(
@@ -483,15 +511,15 @@ class BipedModel:
                 raise InvalidParameterError(f"{side} leg must be a Leg, got {getattr(self, side)!r}")
         if not isinstance(self.limits, JointLimits):
             raise InvalidParameterError(f"limits must be JointLimits, got {self.limits!r}")
-        object.__setattr__(self, "hip_half_width", _positive("hip half-width L", self.hip_half_width, "m"))
+        object.__setattr__(self, "hip_half_width", _bounded("hip_half_width", "hip half-width L", self.hip_half_width))
         gravity = _number("gravity", self.gravity)
         if gravity < 0.0:
             raise InvalidParameterError(f"gravity must be >= 0 (it acts along -z0), got {gravity:.6g} m/s^2")
-        object.__setattr__(self, "gravity", gravity)
+        object.__setattr__(self, "gravity", MODEL_BOUNDS["gravity"].check(gravity))
         pelvis = _number("pelvis mass", self.pelvis_mass)
         if pelvis < 0.0:
             raise InvalidParameterError(f"pelvis mass must be >= 0, got {pelvis:.6g} kg")
-        object.__setattr__(self, "pelvis_mass", pelvis)
+        object.__setattr__(self, "pelvis_mass", MODEL_BOUNDS["pelvis_mass"].check(pelvis))
         raw = np.array([leg.raw_parameters(gravity) for leg in self.legs])
         theta = np.array([_lumped_parameters.lumped_parameters(*row) for row in raw])
         raw.flags.writeable = False
@@ -772,6 +800,10 @@ class BipedModel:
             text = p.read_text(encoding="utf-8")
         except OSError as exc:
             raise InvalidParameterError(f"cannot read biped file '{p}': {exc.strerror}") from None
+        except UnicodeDecodeError as exc:
+            raise InvalidParameterError(
+                f"biped file '{p}' is not UTF-8 text (byte {exc.object[exc.start]:#04x} at offset {exc.start})"
+            ) from None
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:

@@ -46,9 +46,10 @@ from numpy.typing import ArrayLike, NDArray
 from rehabkit.actuators.catalog import CROUZET_82_830_502, CROUZET_82_850_002, MOTENERGY_ME1003
 from rehabkit.actuators.gearbox import GearedJoint, MotorSignals
 from rehabkit.control.pd import TABLE_4_4, PDLaw
+from rehabkit.core.bounds import Bound
 from rehabkit.core.lazy import lazy_import
 from rehabkit.errors import InvalidParameterError
-from rehabkit.mechanisms.biped.model import JOINT_NAMES, BipedModel, check_joint_angles, load_biped
+from rehabkit.mechanisms.biped.model import JOINT_NAMES, BipedModel, as_joint_array, check_joint_angles, load_biped
 from rehabkit.sim.loop import Component, NoWork, PlantBuild, make_loop
 from rehabkit.sim.record import Record, RecordedRun, SignalNames
 from rehabkit.sim.safety import StopReason
@@ -77,7 +78,30 @@ __all__ = [
     "POSITION_SET_POINTS_DEG",
     "settling_times",
     "JOINT_KEYS",
+    "RUN_BOUNDS",
 ]
+
+RUN_BOUNDS: dict[str, Bound] = {
+    "kp": Bound("proportional gain kp", "N m/rad", 0.0, 1e5),
+    "kv": Bound("derivative gain kv", "N m s/rad", 0.0, 1e4),
+    "period": Bound("control period", "s", 0.0, 0.01, open_lower=True),
+    "set_point": Bound("set-point", "rad", -math.pi, math.pi),
+    "joint_rate": Bound("joint rate", "rad/s", -1000.0, 1000.0),
+    "cycles": Bound("number of gait cycles", "", 1.0 / 6000.0, 50.0),
+    "duration": Bound("position experiment duration", "s", 0.002, 600.0),
+}
+"""The inputs of a biped run (SI): the bounds of :class:`BipedGains`, :func:`position_experiment`,
+:func:`gait_experiment` and of ``qd0`` in :func:`simulate`.
+
+* ``kp``: each proportional gain, [0, 1e5] N m/rad; ``kv``: each derivative gain, [0, 1e4] N m s/rad (Table 4.4's
+  are at most 90 and 12; beyond these bounds the discrete loop at 1 ms is unstable for any link of
+  :data:`~rehabkit.mechanisms.biped.model.MODEL_BOUNDS`);
+* ``period``: the control period, (0, 10 ms];
+* ``set_point``: each position set-point, [-180, 180] deg (as rad; the joint limits narrow it further);
+* ``joint_rate``: each initial joint rate, [-1000, 1000] rad/s;
+* ``cycles``: 12-s gait cycles, [1/6000, 50] (at least 2 ms, two control periods);
+* ``duration``: the position experiment, [0.002, 600] s.
+"""
 
 #: The joints as metric keys: right_hip, right_knee, ... left_ankle.
 JOINT_KEYS = tuple(n.replace(" ", "_") for n in JOINT_NAMES)
@@ -149,13 +173,17 @@ class BipedGains:
     def __post_init__(self) -> None:
         object.__setattr__(self, "law", PDLaw.parse(self.law))
         for key in ("kp", "kv"):
-            v = np.asarray(getattr(self, key), dtype=float)
+            try:
+                v = np.asarray(getattr(self, key), dtype=float)
+            except (TypeError, ValueError):
+                raise InvalidParameterError(f"gain {key} must be six numbers, got {getattr(self, key)!r}") from None
             if v.shape != (6,) or not np.all(np.isfinite(v)) or np.any(v < 0):
                 shown = ", ".join(f"{x:g}" for x in np.ravel(v))
                 raise InvalidParameterError(f"gain {key} must be six finite values >= 0, got ({shown})")
+            for joint, x in zip(JOINT_NAMES, v):
+                RUN_BOUNDS[key].check(float(x), f"{RUN_BOUNDS[key].name} of the {joint}")
             object.__setattr__(self, key, tuple(float(x) for x in v))
-        if not (math.isfinite(self.period) and 0 < self.period <= 0.01):
-            raise InvalidParameterError(f"control period must be in (0, 10 ms], got {self.period!r} s")
+        object.__setattr__(self, "period", RUN_BOUNDS["period"].check(self.period))
 
 
 # --- component types -------------------------------------------------------------------------
@@ -607,6 +635,16 @@ def _motor_terms(motors, motor_mode):
     return np.zeros(6), np.zeros(6), np.ones(6)
 
 
+def _joint_rates(qd0: ArrayLike) -> NDArray:
+    """``qd0`` as six finite joint rates within ``RUN_BOUNDS["joint_rate"]`` (rad/s)."""
+    rates = as_joint_array(qd0, "qd0")
+    if rates.shape != (6,):
+        raise InvalidParameterError(f"qd0 must be six joint rates (rad/s), got shape {rates.shape}")
+    for joint, value in zip(JOINT_NAMES, rates):
+        RUN_BOUNDS["joint_rate"].check(float(value), f"qd0 ({joint})")
+    return rates
+
+
 def simulate(
     model: BipedModel,
     reference: JointReference,
@@ -696,7 +734,7 @@ def simulate(
     x = np.zeros(12)
     x[:6] = ref[0, :6] if q0 is None else check_joint_angles(model, q0)
     if qd0 is not None:
-        x[6:] = np.asarray(qd0, dtype=float)
+        x[6:] = _joint_rates(qd0)
     theta = np.ascontiguousarray(model.lumped_parameters)
     extra_j, extra_b, gain = _motor_terms(motors, motor_mode)
     if motor_mode == "actuated":
@@ -879,9 +917,17 @@ def position_experiment(
     target = np.radians(np.asarray(set_points_deg, dtype=float))
     if target.shape != (6,):
         raise InvalidParameterError(f"six set-points are needed, got {set_points_deg!r}")
+    if not np.all(np.isfinite(target)):
+        raise InvalidParameterError(f"set-points must be finite numbers, got {set_points_deg!r}")
+    for joint, value in zip(JOINT_NAMES, target):
+        RUN_BOUNDS["set_point"].scaled(180.0 / math.pi, "deg").check(math.degrees(value), f"set-point ({joint})")
     check_joint_angles(model, target)
-    if not (math.isfinite(duration) and 0 < duration <= 600):
-        raise InvalidParameterError(f"duration must be in (0, 600] s, got {duration!r}")
+    RUN_BOUNDS["duration"].check(duration)
+    if duration < 2 * gains.period:
+        raise InvalidParameterError(
+            f"position experiment duration = {duration:g} s is shorter than two control periods "
+            f"(limit >= {2 * gains.period:g} s)"
+        )
     t = np.arange(0.0, duration, gains.period)
     q_ref = np.broadcast_to(target, (t.size, 6))
     zeros = np.zeros((t.size, 6))
@@ -934,8 +980,12 @@ def gait_experiment(model: BipedModel | None = None, cycles: float = 2.0, **kwar
     """
     model = load_biped() if model is None else model
     gains = kwargs.get("gains") or BipedGains()
-    if not (math.isfinite(cycles) and 0 < cycles <= 50):
-        raise InvalidParameterError(f"number of gait cycles must be in (0, 50], got {cycles!r}")
+    RUN_BOUNDS["cycles"].check(cycles)
+    if 12.0 * cycles < 2 * gains.period:
+        raise InvalidParameterError(
+            f"number of gait cycles = {cycles:g} is shorter than two control periods "
+            f"(limit >= {2 * gains.period / 12.0:g})"
+        )
     t = np.arange(0.0, 12.0 * cycles, gains.period)
     q, qd, qdd = gait_reference(t)
     run = simulate(model, JointReference(t, q, qd, qdd), qd0=qd[0], experiment="gait", **kwargs)
