@@ -160,7 +160,9 @@ class AnkleLoads:
                 raise InvalidParameterError(f"{key} must be a finite 3-vector, got {getattr(self, key)!r}") from None
             if v.shape != (3,) or not np.all(np.isfinite(v)):
                 raise InvalidParameterError(f"{key} must be a finite 3-vector, got {getattr(self, key)!r}")
-            LOAD_BOUNDS[key].check(float(np.linalg.norm(v)), f"{LOAD_BOUNDS[key].name} magnitude")
+            largest = float(np.max(np.abs(v)))  # |v| <= sqrt(3) largest: bounded first, so the norm cannot overflow
+            magnitude = largest if largest > LOAD_BOUNDS[key].upper else float(np.linalg.norm(v))
+            LOAD_BOUNDS[key].check(magnitude, f"{LOAD_BOUNDS[key].name} magnitude")
             object.__setattr__(self, key, v)
         if self.passive_axis not in ("global-x", "flexion-axis"):
             raise InvalidParameterError(f"passive_axis must be 'global-x' or 'flexion-axis', got {self.passive_axis!r}")
@@ -168,10 +170,12 @@ class AnkleLoads:
 
 def _inertia_ok(name: str, tensor: NDArray) -> NDArray:
     t = np.asarray(tensor, dtype=float)
-    if t.shape != (3, 3) or not np.all(np.isfinite(t)) or not np.allclose(t, t.T, atol=1e-12):
+    if t.shape != (3, 3) or not np.all(np.isfinite(t)):
         raise InvalidParameterError(f"inertia {name} must be a finite symmetric 3x3 matrix")
-    if np.max(np.abs(t)) > MASS_BOUNDS["platform_inertia"].upper:  # before the eigenvalues (no overflow there)
+    if np.max(np.abs(t)) > MASS_BOUNDS["platform_inertia"].upper:  # before any arithmetic on it (no overflow)
         MASS_BOUNDS["platform_inertia"].check(float(np.max(np.abs(t))), f"{name} entry")
+    if not np.allclose(t, t.T, atol=1e-12):
+        raise InvalidParameterError(f"inertia {name} must be a finite symmetric 3x3 matrix")
     eig = np.linalg.eigvalsh(t)
     MASS_BOUNDS["platform_inertia"].check(float(eig.max()), f"{name} principal moment")
     if eig.min() < -1e-15 or (eig.sum() > 0 and 2 * eig.max() > eig.sum() * (1 + 1e-9)):

@@ -29,10 +29,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rehabkit.core.bounds import Bound
 from rehabkit.errors import InvalidParameterError, LimitExceededError
 
 __all__ = [
     "GearRatios",
+    "GEAR_RATIO_BOUNDS",
     "GearCones",
     "willis_output_rate",
     "ratio_from_cone_angles",
@@ -54,7 +56,15 @@ def _positive_ratio(name: str, value: object) -> float:
         raise InvalidParameterError(f"gear ratio {name} must be a number, got {value!r}") from None
     if not math.isfinite(v) or v <= 0.0:
         raise InvalidParameterError(f"gear ratio {name} must be finite and positive, got {v} (limit > 0)")
-    return v
+    return GEAR_RATIO_BOUNDS.check(v, f"gear ratio {name}")
+
+
+GEAR_RATIO_BOUNDS = Bound("gear ratio", "", 1e-2, 1e2)
+"""Each bevel-gear ratio ``R_n = N_driver / N_driven`` of :class:`GearRatios`: in [0.01, 100].
+
+A bevel gear has from about 10 to about 1000 teeth, so no pair of one mesh is beyond 1:100; the thesis's
+ratios are 0.4 to 1.2.
+"""
 
 
 @dataclass(frozen=True)

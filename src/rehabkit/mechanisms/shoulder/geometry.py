@@ -548,8 +548,13 @@ class ShoulderGeometry:
         p = Path(path)
         try:
             text = p.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        except UnicodeDecodeError as exc:
+            raise InvalidParameterError(
+                f"shoulder geometry {str(p)!r} is not UTF-8 text (byte {exc.object[exc.start]:#04x} at offset "
+                f"{exc.start})"
+            ) from None
+        except OSError as exc:
+            reason = exc.strerror if exc.strerror else str(exc)
             raise InvalidParameterError(
                 f"shoulder geometry {str(p)!r} cannot be read ({reason}); give a TOML file or one of "
                 f"{', '.join(BUILTIN_GEOMETRIES)}"
