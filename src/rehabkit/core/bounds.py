@@ -90,6 +90,16 @@ class Bound:
         The limits.
     open_lower, open_upper : bool
         Whether the limit itself is excluded.
+
+    Examples
+    --------
+    >>> rate = Bound("rate", "rep/min", 0.0, 60.0, open_lower=True)
+    >>> rate.check(5), rate.contains(0.0), rate.field_limits()
+    (5.0, False, {'gt': 0.0, 'le': 60.0})
+    >>> rate.check(0.0)
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.InvalidParameterError: rate = 0 rep/min is below its physical bound (limit > 0 rep/min)
     """
 
     name: str

@@ -131,7 +131,7 @@ def parse_fault(text: str) -> Fault:
     Traceback (most recent call last):
     ...
     rehabkit.errors.InvalidParameterError: fault kind must be one of ['encoder-dropout', 'actuator-stall',
-    'sensor-spike'], got 'brownout'
+    'sensor-spike'], got 'brownout' (a fault is KIND@SECONDS)
     """
     kind, sep, when = str(text).partition("@")
     if not sep:

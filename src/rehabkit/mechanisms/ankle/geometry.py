@@ -862,8 +862,10 @@ def _check_angle_vectors(mode: OperatingMode, values: ArrayLike, what: str, boun
         value = float(a[np.nonzero(beyond)][0])
         shown = bound.scaled(180.0 / math.pi, unit)
         op = "<" if bound.open_upper else "<="
+        human = math.degrees(value)
+        text = f"{human:.6g} {unit}" if math.isfinite(human) else f"{value:.6g} {bound.unit}"
         raise InvalidParameterError(
-            f"{what} {ANGLE_NAMES[k]} = {math.degrees(value):.6g} {unit} is beyond its physical bound, even beyond "
+            f"{what} {ANGLE_NAMES[k]} = {text} is beyond its physical bound, even beyond "
             f"the range of motion (limit |{what}| {op} {shown.upper:.6g} {unit})"
         )
     locked = mode.locked_axis
@@ -897,10 +899,10 @@ def check_rates(mode: OperatingMode | int, values: ArrayLike, order: int = 1) ->
 
     Examples
     --------
-    >>> check_rates(1, [1e308, 0.0, 0.0])
+    >>> check_rates(1, [1e3, 0.0, 0.0])
     Traceback (most recent call last):
     ...
-    rehabkit.errors.InvalidParameterError: rate psi_x = 5.72958e+309 deg/s is beyond its physical bound, even beyond
+    rehabkit.errors.InvalidParameterError: rate psi_x = 57295.8 deg/s is beyond its physical bound, even beyond
     the range of motion (limit |rate| <= 5729.58 deg/s)
     """
     m = OperatingMode.parse(mode)

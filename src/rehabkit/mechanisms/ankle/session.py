@@ -163,6 +163,11 @@ def session_length(reference: AngleReference) -> float:
     Returns
     -------
     float
+
+    Examples
+    --------
+    >>> session_length(named_profile("co-simulation")[1])
+    2.499
     """
     return float(reference.time[-1]) if len(reference.time) else 0.0
 
