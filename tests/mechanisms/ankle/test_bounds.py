@@ -119,7 +119,7 @@ def test_angles_have_a_physical_bound_even_beyond_the_range_of_motion():
         check_pose(g, 1, np.radians([60.0, 0.0, 0.0]))
     assert check_pose(g, 1, np.radians([60.0, 0.0, 0.0]), allow_beyond_range=True)[0] == pytest.approx(math.radians(60))
     assert ANGLE_BOUND.open_upper and ANGLE_BOUND.upper == pytest.approx(math.pi / 2)
-    with pytest.raises(InvalidParameterError, match=r"rate psi_x = .* deg/s is beyond its physical bound"):
+    with pytest.raises(InvalidParameterError, match=r"rate psi_x = 1e\+308 rad/s is beyond its physical bound"):
         check_rates(1, [1e308, 0.0, 0.0])
     with pytest.raises(InvalidParameterError, match="mode 1 does not move psi_z; its rate must be 0"):
         check_rates(1, [0.0, 0.0, 0.1])
