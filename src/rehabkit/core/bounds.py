@@ -90,6 +90,16 @@ class Bound:
         The limits.
     open_lower, open_upper : bool
         Whether the limit itself is excluded.
+
+    Examples
+    --------
+    >>> rate = Bound("rate", "rep/min", 0.0, 60.0, open_lower=True)
+    >>> rate.check(5), rate.contains(0.0), rate.field_limits()
+    (5.0, False, {'gt': 0.0, 'le': 60.0})
+    >>> rate.check(0.0)
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.InvalidParameterError: rate = 0 rep/min is below its physical bound (limit > 0 rep/min)
     """
 
     name: str
@@ -99,11 +109,11 @@ class Bound:
     open_lower: bool = False
     open_upper: bool = False
 
-    def contains(self, value: float) -> bool:
-        """Whether the finite ``value`` lies within the bound."""
+    def contains(self, value: Any) -> Any:
+        """Whether the finite ``value`` lies within the bound (element-wise for a numpy array)."""
         above = value > self.lower if self.open_lower else value >= self.lower
         below = value < self.upper if self.open_upper else value <= self.upper
-        return above and below
+        return above & below
 
     def check(self, value: Any, name: str | None = None) -> float:
         """``value`` as a float if it is finite and within the bound; otherwise one clear error.
