@@ -127,3 +127,59 @@ def test_the_fuzzed_job_submissions_reached_the_queue():
     """The fuzz above got past the validation of the job endpoints (else it fuzzed only the 422s)."""
     kinds = {job.kind for job in APP.state.jobs._jobs.values()}
     assert {"ankle-therapy", "biped", "shoulder"} <= kinds, kinds
+
+
+def survey(per_operation: int) -> dict:
+    """Count the answers instead of asserting them (``benchmarks/bench_reliability.py``): every POST operation by
+    schemathesis and the random geometries, ``per_operation`` requests each.
+
+    Returns ``{"tried", "2xx", "4xx", "5xx", "nan", "examples"}``.
+    """
+    from collections import Counter
+
+    from schemathesis.python import asgi
+
+    counts: Counter[str] = Counter()
+    examples: list[str] = []
+
+    def count(status: int, text: str, what: str) -> None:
+        counts["tried"] += 1
+        counts[f"{status // 100}xx"] += 1
+        try:
+            if text:
+                json.loads(text, parse_constant=_no_constant)
+        except AssertionError:
+            counts["nan"] += 1
+            examples.append(f"NaN: {what[:200]}")
+        if status >= 500 and len(examples) < 10:
+            examples.append(f"{status}: {what[:200]} -> {text[:160]}")
+
+    budget = settings(max_examples=per_operation, deadline=None, derandomize=True, database=None,
+                      suppress_health_check=list(HealthCheck))  # fmt: skip
+    release = threading.Event()
+    APP.state.jobs.submit("hold", {}, lambda job: release.wait(600) and {})
+    try:
+        with asgi.get_client(APP) as session, TestClient(APP, raise_server_exceptions=False) as client:
+            for result in schema.get_all_operations():
+                operation = result.ok()
+
+                @budget
+                @given(operation.as_strategy())
+                def fuzz(case):
+                    r = case.call(session=session)
+                    count(r.status_code, r.text, f"{case.method} {case.path} {str(case.body)[:150]}")
+
+                fuzz()
+
+            @budget
+            @given(geometry=GEOMETRY, mode=st.sampled_from([1, 2]), q1=SLIDER, q2=SLIDER)
+            def geometries(geometry, mode, q1, q2):
+                r = client.post("/api/ankle/singularity", json={"geometry": geometry, "mode": mode, "grid": 11})
+                count(r.status_code, r.text, f"singularity {geometry} mode {mode}")
+                r = client.post("/api/ankle/fk", json={"geometry": geometry, "mode": mode, "q1_mm": q1, "q2_mm": q2})
+                count(r.status_code, r.text, f"fk {geometry} mode {mode} q {q1}, {q2}")
+
+            geometries()
+    finally:
+        release.set()
+    return {**{k: counts[k] for k in ("tried", "2xx", "4xx", "5xx", "nan")}, "examples": examples}
