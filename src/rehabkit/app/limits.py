@@ -5,11 +5,18 @@ The request models (:mod:`rehabkit.app.services`, :mod:`rehabkit.app.shoulder_se
 one is refused with 422 before anything runs. They are a first, cheap filter: each model then builds the library's own
 parameter objects (``AnkleGeometry``, ``TherapyProgramme``, ``BipedGains``, ``LoadCase``, ``parse_fault``) in a
 ``model_validator``, so whatever the library refuses the console refuses too, with the library's message (one source
-of truth). Where the library publishes a :class:`rehabkit.core.bounds.Bound`, the entry here is meant to be derived
-from it (``BOUND.scaled(1e3, "mm").field_limits()``); the comment beside each entry names the library's check.
+of truth). Where the library publishes a :class:`rehabkit.core.bounds.Bound`, the entry here is derived from it (scaled to the
+request's unit, and lowered where the console runs only short jobs); the comment beside each entry names the check.
 """
 
 from __future__ import annotations
+
+import math
+
+from rehabkit.core.bounds import Bound
+from rehabkit.mechanisms.ankle.geometry import LENGTH_BOUNDS, SLIDER_BOUND
+from rehabkit.mechanisms.biped.simulation import RUN_BOUNDS
+from rehabkit.trajectories.therapy import PROGRAMME_BOUNDS
 
 __all__ = ["FIELD_LIMITS", "MAX_BODY_BYTES", "MAX_ECHO_CHARS", "limits"]
 
@@ -19,35 +26,50 @@ MAX_BODY_BYTES = 1 << 20
 #: An input echoed in an error message is cut to this many characters.
 MAX_ECHO_CHARS = 100
 
+DEG = 180.0 / math.pi
+
+
+def _field(bound: Bound, factor: float = 1.0, upper: float | None = None) -> dict[str, float]:
+    """``bound`` in the request's unit (``factor`` from SI), its upper limit lowered to ``upper`` where the console is
+    tighter than the library (a job the console runs must be short; the command line allows the library's range)."""
+    scaled = bound.scaled(factor, bound.unit)
+    if upper is not None and upper < scaled.upper:
+        scaled = Bound(scaled.name, scaled.unit, scaled.lower, upper, scaled.open_lower, False)
+    return scaled.field_limits()
+
+
+assert len({(b.lower, b.upper) for b in LENGTH_BOUNDS.values()}) == 1, "the console gives every length one bound"
+
 FIELD_LIMITS: dict[str, dict[str, float]] = {
-    # ankle geometry (mm): AnkleGeometry's lengths b, c, d1, d2, e12, e13, e23 (mechanisms/ankle/geometry.py,
-    # _positive_length today; its length Bound when published: LENGTH_BOUNDS.scaled(1e3, "mm").field_limits())
-    "length_mm": {"gt": 0.0, "le": 2000.0},
-    # slider positions of forward kinematics (mm): the actuator travel (the lead screw's stroke bound)
-    "slider_mm": {"ge": -1000.0, "le": 1000.0},
-    # therapy amplitudes (deg): Movement's amplitude check (trajectories/therapy.py, in [0, 90) deg)
-    "amplitude_deg": {"ge": 0.0, "le": 90.0},
-    # TherapyProgramme.repetitions (the library allows 1..10000; the console's session limit is tighter)
-    "repetitions": {"ge": 1, "le": 500},
+    # ankle geometry (mm): AnkleGeometry's lengths b, c, d1, d2, e12, e13, e23 (LENGTH_BOUNDS); the triangle and the
+    # rods' reach at home are AnkleGeometry's own checks, run by the request model
+    "length_mm": _field(LENGTH_BOUNDS["b"], 1e3),
+    # slider positions of forward kinematics (mm): the library's SLIDER_BOUND, the console's +-1000 mm (the travel of
+    # any ankle geometry within the length bounds)
+    "slider_mm": _field(SLIDER_BOUND, 1e3, upper=1000.0) | {"ge": -1000.0},
+    # therapy amplitudes (deg): PROGRAMME_BOUNDS["amplitude"], [0, 90) deg
+    "amplitude_deg": _field(PROGRAMME_BOUNDS["amplitude"], DEG),
+    # TherapyProgramme.repetitions: the library's [1, 10000], at most 500 at the console (its session limit)
+    "repetitions": _field(PROGRAMME_BOUNDS["repetitions"], upper=500),
     # TherapyProgramme.rate (repetitions per minute, (0, 60])
-    "rate_rep_per_min": {"gt": 0.0, "le": 60.0},
-    # TherapyProgramme.pause (s, library [0, 3600])
-    "pause_s": {"ge": 0.0, "le": 600.0},
-    # TherapyProgramme.duration (s; the library's MAX_SESSION_S, the console's LIMITS["session_s"] is tighter)
-    "session_duration_s": {"gt": 0.0, "le": 3600.0},
+    "rate_rep_per_min": _field(PROGRAMME_BOUNDS["rate"]),
+    # TherapyProgramme.pause: the library's [0, 3600] s, at most 600 s at the console
+    "pause_s": _field(PROGRAMME_BOUNDS["pause"], upper=600.0),
+    # TherapyProgramme.duration: the library's (0, 7200] s, at most 3600 s at the console
+    "session_duration_s": _field(PROGRAMME_BOUNDS["duration"], upper=3600.0),
     # a fault, KIND@SECONDS (sim/safety.py parse_fault); the length only: the kind and time are parse_fault's
     "fault_chars": {"max_length": 40},
     # ankle singularity grid points per axis (the console's LIMITS["grid"] gives 413 above 201)
     "grid": {"ge": 11, "le": 1000},
-    # biped gait cycles: the command line's [1/6000, 50] (at least two control periods; gait_experiment's range)
-    "biped_cycles": {"ge": 1.0 / 6000.0, "le": 50.0},
-    # biped position experiment (s): the command line's [0.002, 600] (position_experiment's range)
-    "biped_duration_s": {"ge": 0.002, "le": 600.0},
-    # biped set-points (deg): the command line's +-180 deg; the model's joint limits (check_joint_angles) then apply
-    "set_point_deg": {"ge": -180.0, "le": 180.0},
-    # BipedGains kp (N m/rad) and kv (N m s/rad): >= 0 in the library; upper limits the command line's MAX_KP, MAX_KV
-    "kp": {"ge": 0.0, "le": 1e5},
-    "kv": {"ge": 0.0, "le": 1e4},
+    # biped gait cycles: RUN_BOUNDS["cycles"] (at least two control periods; gait_experiment's range)
+    "biped_cycles": _field(RUN_BOUNDS["cycles"]),
+    # biped position experiment (s): RUN_BOUNDS["duration"]
+    "biped_duration_s": _field(RUN_BOUNDS["duration"]),
+    # biped set-points (deg): RUN_BOUNDS["set_point"], +-180 deg; the model's joint limits (check_joint_angles) then apply
+    "set_point_deg": _field(RUN_BOUNDS["set_point"], DEG),
+    # BipedGains kp (N m/rad) and kv (N m s/rad): RUN_BOUNDS
+    "kp": _field(RUN_BOUNDS["kp"]),
+    "kv": _field(RUN_BOUNDS["kv"]),
     # a person (anthropometry.model_from_person checks the table's range: these are only a coarse filter)
     "height_m": {"gt": 0.0, "le": 3.0},
     "mass_kg": {"gt": 0.0, "le": 500.0},
