@@ -50,6 +50,7 @@ nav:
   - Multibody co-simulation: multibody.md
   - Shoulder prosthesis: shoulder.md
   - Console: console.md
+  - Input limits and errors: limits.md
   - Corrections of the theses: deviations.md
   - API reference:
       - reference/index.md

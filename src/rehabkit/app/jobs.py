@@ -33,6 +33,7 @@ from typing import Any
 
 from rehabkit.app.jsonout import dumps
 from rehabkit.errors import RehabkitError
+from rehabkit.io import atomic_write_bytes
 
 __all__ = ["Job", "JobManager", "ConsoleBusyError", "PLOT_LOCK", "MARKER", "DEFAULT_MAX_AGE_S", "DEFAULT_MAX_BYTES"]
 
@@ -48,6 +49,9 @@ _JOB_ID = re.compile(r"^[0-9a-f]{16}$")
 
 #: The marker file the manager writes into each job folder it makes; only folders holding it are ever pruned.
 MARKER = ".rehabkit-job"
+
+#: The file in a job's folder that holds its result (JSON, written atomically when the job is done).
+RESULT_FILE = ".rehabkit-result.json"
 
 #: Job folders older than this are removed (7 days).
 DEFAULT_MAX_AGE_S = 7 * 24 * 3600.0
@@ -83,7 +87,7 @@ class Job:
     status: str = "queued"  # queued, running, done, failed
     progress: float = 0.0
     message: str = "queued"
-    result_json: bytes | None = None  # the result, kept as compact JSON: a fifth of the memory of the objects
+    has_result: bool = False  # the result is in the job's folder (RESULT_FILE), not in the server's memory
     error: str | None = None
     files: dict[str, str] = field(default_factory=dict)  # download name -> file name in the folder
     created: float = field(default_factory=time.time)
@@ -91,8 +95,17 @@ class Job:
 
     @property
     def result(self) -> dict | None:
-        """The job's result (parsed from the JSON kept), or None."""
-        return None if self.result_json is None else json.loads(self.result_json)
+        """The job's result, read from its folder (None before it is done, or once the folder was pruned).
+
+        Results live on disk, not in the server's memory: a server that ran hundreds of jobs holds only their
+        status, so its memory returns to where it started (the console's memory benchmark measures it).
+        """
+        if not self.has_result:
+            return None
+        try:
+            return json.loads((self.folder / RESULT_FILE).read_bytes())
+        except OSError:  # pruned meanwhile
+            return None
 
     def report(self, progress: float, message: str) -> None:
         self.progress = max(self.progress, min(1.0, float(progress)))
@@ -210,7 +223,8 @@ class JobManager:
     def _run(self, job: Job, fn: Callable[[Job], dict]) -> None:
         job.status, job.message = "running", "starting"
         try:
-            job.result_json = dumps(fn(job), f"the result of job {job.id} ({job.kind})")
+            atomic_write_bytes(job.folder / RESULT_FILE, dumps(fn(job), f"the result of job {job.id} ({job.kind})"))
+            job.has_result = True
             job.status, job.progress, job.message = "done", 1.0, "done"
         except RehabkitError as exc:
             job.status, job.error, job.message = "failed", str(exc), "failed"
