@@ -82,9 +82,13 @@ def test_what_the_cli_refuses_is_refused_at_the_request(client, url, body, field
 
 
 def test_a_fault_after_the_sessions_end_is_refused(client):
-    body = {"repetitions": 1, "inject_fault": "encoder-dropout@1e9"}
+    # beyond any session (the library's fault-time bound): refused at the request, naming the bound
+    r = client.post("/api/ankle/validate", json={"repetitions": 1, "inject_fault": "encoder-dropout@1e9"})
+    assert r.status_code == 422 and "inject_fault" in r.text and "7200 s" in r.text, r.text
+    # within the bound but after this session's end (13.5 s): the session's length is named
+    body = {"repetitions": 1, "inject_fault": "encoder-dropout@100"}
     v = client.post("/api/ankle/validate", json=body).json()
-    assert not v["ok"] and "after the session's end" in v["error"] and "1e+09" in v["error"]
+    assert not v["ok"] and "after the session's end" in v["error"] and "13.5" in v["error"]
     r = client.post("/api/ankle/therapy", json=body)
     assert r.status_code == 400 and "after the session's end" in r.json()["detail"]
     assert client.post("/api/ankle/validate", json={"repetitions": 1, "inject_fault": "encoder-dropout@2"}).json()["ok"]
@@ -126,11 +130,20 @@ def test_the_issues_500s_are_answered_without_5xx_or_nan(client, url, body):
     strict_json(r.text)
 
 
-def test_nan_in_a_result_is_null_in_the_json(client):
-    """A geometry that assembles at few angles: a det-A zero crossing the library leaves NaN (a 500 before) is null."""
+def test_a_map_that_assembles_at_few_angles_is_finite_json(client):
+    """The issue's geometry assembles at 11 of 121 angles: the summary counts them and holds no NaN (a 500 before)."""
     r = client.post("/api/ankle/singularity", json=ISSUE_GEOMETRIES[0][1])
     assert r.status_code == 200
-    assert None in strict_json(r.text)["summary"]["det_A_zero_crossings_deg"][0]
+    summary = strict_json(r.text)["summary"]
+    assert summary["reachable_points"] == 11 and summary["type2_points"] == 11
+
+
+def test_nan_in_a_result_is_null_in_the_json():
+    """The console's one JSON encoder: a non-finite number a library gap might leave becomes null, never NaN."""
+    from rehabkit.app.jsonout import dumps
+
+    text = dumps({"a": [1.0, float("nan")], "b": {"c": float("inf")}, "d": "nan"}).decode()
+    assert strict_json(text) == {"a": [1.0, None], "b": {"c": None}, "d": "nan"}
 
 
 def test_one_error_design(tmp_path):

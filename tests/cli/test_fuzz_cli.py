@@ -3,7 +3,8 @@
 The oracle, for each generated command line:
 
 * ``main`` returns an exit status and never raises; no traceback reaches stderr;
-* no internal error (exit status 70: an exception the library did not mean, i.e. a bug);
+* no internal error (exit status 70: an exception the library did not mean, i.e. a bug), and no "numerical
+  failure" (an overflow or a singular matrix from input the library accepted: a bound or a check is missing);
 * a refusal is exactly one line, ``error: ...``;
 * an absurd value (NaN, infinities, 1e308, counts of 1e12, a file with absurd lengths or an undecodable file) is never
   accepted: exit status 0 with one of them is a *silent acceptance*.
@@ -189,7 +190,8 @@ class Outcome:
 
     @property
     def traceback(self) -> bool:
-        return "Traceback" in self.stderr or self.code == 70
+        """A traceback, an internal error (exit 70), or a numerical failure of accepted input: each one a bug."""
+        return "Traceback" in self.stderr or self.code == 70 or "numerical failure (" in self.stderr
 
     @property
     def one_line_error(self) -> bool:
