@@ -5,8 +5,9 @@ The request models (:mod:`rehabkit.app.services`, :mod:`rehabkit.app.shoulder_se
 one is refused with 422 before anything runs. They are a first, cheap filter: each model then builds the library's own
 parameter objects (``AnkleGeometry``, ``TherapyProgramme``, ``BipedGains``, ``LoadCase``, ``parse_fault``) in a
 ``model_validator``, so whatever the library refuses the console refuses too, with the library's message (one source
-of truth). Where the library publishes a :class:`rehabkit.core.bounds.Bound`, the entry here is derived from it (scaled to the
-request's unit, and lowered where the console runs only short jobs); the comment beside each entry names the check.
+of truth). Where the library publishes a :class:`rehabkit.core.bounds.Bound`, the entry here is derived from it
+(scaled to the request's unit, and lowered where the console runs only short jobs); the comment beside each entry
+names the check.
 """
 
 from __future__ import annotations
@@ -65,7 +66,7 @@ FIELD_LIMITS: dict[str, dict[str, float]] = {
     "biped_cycles": _field(RUN_BOUNDS["cycles"]),
     # biped position experiment (s): RUN_BOUNDS["duration"]
     "biped_duration_s": _field(RUN_BOUNDS["duration"]),
-    # biped set-points (deg): RUN_BOUNDS["set_point"], +-180 deg; the model's joint limits (check_joint_angles) then apply
+    # biped set-points (deg): RUN_BOUNDS["set_point"], +-180 deg; the model's joint limits then apply
     "set_point_deg": _field(RUN_BOUNDS["set_point"], DEG),
     # BipedGains kp (N m/rad) and kv (N m s/rad): RUN_BOUNDS
     "kp": _field(RUN_BOUNDS["kp"]),
