@@ -2,7 +2,6 @@
 
 import json
 import threading
-import time
 
 import pytest
 
@@ -12,6 +11,7 @@ pytest.importorskip("httpx")
 from fastapi.testclient import TestClient  # noqa: E402
 
 from rehabkit.app.server import create_app  # noqa: E402
+from tests.app.support import wait  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -20,14 +20,6 @@ def client(tmp_path_factory):
         yield c
 
 
-def wait(client, job, timeout=120.0):
-    t0 = time.time()
-    while time.time() - t0 < timeout:
-        s = client.get(f"/api/jobs/{job['id']}").json()
-        if s["status"] in ("done", "failed"):
-            return s
-        time.sleep(0.1)
-    raise AssertionError(f"job {job['id']} did not finish")
 
 
 def test_pages_and_assets_are_served_offline(client):

@@ -25,6 +25,7 @@ from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from rehabkit.app.server import create_app  # noqa: E402
+from tests.app.support import PROTOTYPE  # noqa: E402
 
 FUZZ = settings(max_examples=40, deadline=None, derandomize=True, database=None,
                 suppress_health_check=list(HealthCheck))  # fmt: skip
@@ -83,8 +84,6 @@ def client(console):
 
 LENGTH = st.one_of(st.floats(min_value=0.0, max_value=2000.0, exclude_min=True),
                    st.sampled_from([1e-300, 1e-9, 1.0, 2000.0]))  # fmt: skip
-PROTOTYPE = {"b_mm": 115.37157978, "c_mm": 100.45008479, "d1_mm": 206.0, "d2_mm": 206.0, "e12_mm": 118.18195393,
-             "e13_mm": 172.98539394, "e23_mm": 172.98539394}  # fmt: skip
 # each length: anywhere in its Field bounds, an extreme, or the prototype's scaled by 0.3..3 (most random lengths
 # make no robot, 422; scaled ones assemble and reach the numerics)
 GEOMETRY = st.fixed_dictionaries({k: st.one_of(LENGTH, st.floats(0.3, 3.0).map(lambda f, v=v: min(2000.0, v * f)))

@@ -19,9 +19,7 @@ from fastapi.testclient import TestClient  # noqa: E402
 
 from rehabkit.app.jobs import MARKER  # noqa: E402
 from rehabkit.app.server import create_app  # noqa: E402
-
-PROTOTYPE = {"b_mm": 115.37157978, "c_mm": 100.45008479, "d1_mm": 206.0, "d2_mm": 206.0, "e12_mm": 118.18195393,
-             "e13_mm": 172.98539394, "e23_mm": 172.98539394}  # fmt: skip
+from tests.app.support import PROTOTYPE, wait  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -30,14 +28,6 @@ def client(tmp_path_factory):
         yield c
 
 
-def wait(client, job, timeout=120.0):
-    t0 = time.time()
-    while time.time() - t0 < timeout:
-        s = client.get(f"/api/jobs/{job['id']}").json()
-        if s["status"] in ("done", "failed"):
-            return s
-        time.sleep(0.05)
-    raise AssertionError(f"job {job['id']} did not finish")
 
 
 def strict_json(text):

@@ -1,0 +1,20 @@
+"""What the console's tests share: the prototype's geometry as a request, waiting for a job."""
+
+from __future__ import annotations
+
+import time
+
+#: The prototype's lengths as the console's geometry request takes them (mm).
+PROTOTYPE = {"b_mm": 115.37157978, "c_mm": 100.45008479, "d1_mm": 206.0, "d2_mm": 206.0, "e12_mm": 118.18195393,
+             "e13_mm": 172.98539394, "e23_mm": 172.98539394}  # fmt: skip
+
+
+def wait(client, job, timeout=120.0, poll=0.05):
+    """Poll ``job`` (a job's public dict) until it is done or failed; its final status."""
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        s = client.get(f"/api/jobs/{job['id']}").json()
+        if s["status"] in ("done", "failed"):
+            return s
+        time.sleep(poll)
+    raise AssertionError(f"job {job['id']} did not finish")
