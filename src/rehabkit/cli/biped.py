@@ -40,19 +40,22 @@ def _vector(text: str, name: str, limit: float | None = None, unit: str = "", mi
     a = np.array(values)
     if not np.all(np.isfinite(a)):
         raise InvalidParameterError(f"{name} must be finite, got {text!r}")
+    if minimum is not None and np.any(a < minimum):
+        raise InvalidParameterError(f"{name} value {float(a.min()):g} is below the limit {minimum:g} {unit}".rstrip())
     if limit is not None and np.any(np.abs(a) > limit):
         bad = float(a[np.argmax(np.abs(a))])
         raise InvalidParameterError(f"{name} value {bad:g} is beyond the limit of +-{limit:g} {unit}".rstrip())
-    if minimum is not None and np.any(a < minimum):
-        raise InvalidParameterError(f"{name} value {float(a.min()):g} is below the limit {minimum:g} {unit}".rstrip())
     return a
 
 
 #: The PD laws by the thesis's equation numbers, as the command line takes them.
 LAW_EQUATIONS = {0: "2.79", 1: "4.3"}
 
-#: Bounds of the command line's inputs: joint rates (rad/s) and PD gains (N m/rad, N m s/rad).
-MAX_RATE, MAX_KP, MAX_KV = 1000.0, 1e5, 1e4
+def _run_bound(key: str):
+    """A bound of the simulation's inputs (:data:`rehabkit.mechanisms.biped.simulation.RUN_BOUNDS`)."""
+    from rehabkit.mechanisms.biped.simulation import RUN_BOUNDS
+
+    return RUN_BOUNDS[key]
 
 
 def _model(model: str, height: float | None, mass: float | None, sex: str):
@@ -90,7 +93,7 @@ def dynamics(
     from rehabkit.mechanisms.biped.model import check_joint_angles
 
     m = _model(model, height_m, mass_kg, sex)
-    qv, qdv = _vector(q, "--q"), _vector(qd, "--qd", MAX_RATE, "rad/s")
+    qv, qdv = _vector(q, "--q"), _vector(qd, "--qd", _run_bound("joint_rate").upper, "rad/s")
     if check_limits:
         check_joint_angles(m, qv)
     mass, h, g = dyn.dynamics_terms(m, qv, qdv, variant=variant)
@@ -170,18 +173,16 @@ def simulate(
 
     if experiment not in ("position", "gait"):
         raise InvalidParameterError(f"--experiment must be position or gait, got {experiment!r}")
-    if not (np.isfinite(cycles) and 1.0 / 6000.0 <= cycles <= 50):
-        raise InvalidParameterError(f"--cycles must be in [1/6000, 50] (at least two control periods), got {cycles}")
-    if not (np.isfinite(duration) and 0.002 <= duration <= 600):
-        raise InvalidParameterError(f"--duration must be in [0.002, 600] s, got {duration}")
-    points = _vector(set_points, "--set-points", 180.0, "deg")
+    _run_bound("cycles").check(cycles, "--cycles")
+    _run_bound("duration").check(duration, "--duration")
+    points = _vector(set_points, "--set-points", np.degrees(_run_bound("set_point").upper), "deg")
     check_plant_name(plant)
     m = _model(model, height_m, mass_kg, sex)
     check_joint_angles(m, np.radians(points))
     defaults = BipedGains()
     gains = BipedGains(
-        kp=tuple(_vector(kp, "--kp", MAX_KP, "N m/rad", minimum=0.0)) if kp else defaults.kp,
-        kv=tuple(_vector(kv, "--kv", MAX_KV, "N m s/rad", minimum=0.0)) if kv else defaults.kv,
+        kp=tuple(_vector(kp, "--kp", _run_bound("kp").upper, "N m/rad", minimum=0.0)) if kp else defaults.kp,
+        kv=tuple(_vector(kv, "--kv", _run_bound("kv").upper, "N m s/rad", minimum=0.0)) if kv else defaults.kv,
         law=law,
     )
     staged = prepare_out(out)
