@@ -89,3 +89,19 @@ def test_bad_actuator_parameters():
         LeadScrew(8e-3, 7e-3, 1.5, 0.2)
     with pytest.raises(InvalidParameterError, match="motor_friction"):
         ScrewActuator(motor_friction=np.nan)
+
+
+def test_a_gear_motor_is_checked_against_its_datasheet_bounds():
+    import dataclasses
+
+    assert POLOLU_37D_19.encoder_counts_per_motor_rev == 64 and isinstance(
+        POLOLU_37D_19.encoder_counts_per_motor_rev, int
+    )
+    for field, value, words in [
+        ("stall_torque", float("nan"), "finite"),
+        ("nominal_voltage", 1e308, "limit <= 1000 V"),
+        ("gear_ratio", 0.5, "limit >= 1"),
+        ("free_current", 6.0, "below its stall_current"),
+    ]:
+        with pytest.raises(InvalidParameterError, match=words):
+            dataclasses.replace(POLOLU_37D_19, **{field: value})

@@ -13,9 +13,24 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from rehabkit.actuators.gearbox import DCMotor
+from rehabkit.actuators.gearbox import GEAR_RATIO_BOUND, DCMotor
+from rehabkit.core.bounds import Bound
+from rehabkit.errors import InvalidParameterError
 
-__all__ = ["GearMotor", "POLOLU_37D_19"]
+__all__ = ["GearMotor", "POLOLU_37D_19", "GEARMOTOR_BOUNDS"]
+
+GEARMOTOR_BOUNDS: dict[str, Bound] = {
+    "nominal_voltage": Bound("gear motor nominal_voltage", "V", 0.0, 1000.0, open_lower=True),
+    "free_speed": Bound("gear motor free_speed", "rad/s", 0.0, 1e4, open_lower=True),
+    "free_current": Bound("gear motor free_current", "A", 0.0, 1000.0),
+    "stall_torque": Bound("gear motor stall_torque", "N m", 0.0, 1e5, open_lower=True),
+    "stall_current": Bound("gear motor stall_current", "A", 0.0, 5000.0, open_lower=True),
+    "encoder_counts_per_motor_rev": Bound("gear motor encoder_counts_per_motor_rev", "counts/rev", 1.0, 1e7),
+}
+"""The datasheet fields of :class:`GearMotor` (SI; the gear ratio is bounded by
+:data:`~rehabkit.actuators.gearbox.GEAR_RATIO_BOUND`): supply up to 1 kV, output free speed up to 10^4 rad/s, stall
+torque up to 100 kN m (a gear motor's output), currents up to 1 kA (free) and 5 kA (stall), encoders of 1 to 10^7
+counts per motor revolution."""
 
 
 @dataclass(frozen=True)
@@ -56,6 +71,18 @@ class GearMotor:
     stall_current: float  # A
     gear_ratio: float
     encoder_counts_per_motor_rev: int
+
+    def __post_init__(self) -> None:
+        for key, bound in GEARMOTOR_BOUNDS.items():
+            value = bound.check(getattr(self, key))
+            if key != "encoder_counts_per_motor_rev":  # a count stays the integer it is
+                object.__setattr__(self, key, value)
+        object.__setattr__(self, "gear_ratio", GEAR_RATIO_BOUND.check(self.gear_ratio, "gear motor gear_ratio"))
+        if self.free_current >= self.stall_current:
+            raise InvalidParameterError(
+                f"gear motor free_current = {self.free_current:g} A must be below its stall_current "
+                f"(limit < {self.stall_current:g} A)"
+            )
 
     @property
     def free_speed_rpm(self) -> float:
