@@ -150,6 +150,8 @@ def survey(per_operation: int) -> dict:
         except AssertionError:
             counts["nan"] += 1
             examples.append(f"NaN: {what[:200]}")
+        except ValueError:  # not JSON at all (the text of an exception that escaped the application)
+            pass
         if status >= 500 and len(examples) < 10:
             examples.append(f"{status}: {what[:200]} -> {text[:160]}")
 
@@ -165,8 +167,13 @@ def survey(per_operation: int) -> dict:
                 @budget
                 @given(operation.as_strategy())
                 def fuzz(case):
-                    r = case.call(session=session)
-                    count(r.status_code, r.text, f"{case.method} {case.path} {str(case.body)[:150]}")
+                    what = f"{case.method} {case.path} {str(case.body)[:150]}"
+                    try:
+                        r = case.call(session=session)
+                    except Exception as exc:  # noqa: BLE001 - an exception out of the application is its 500
+                        count(500, f"{type(exc).__name__}: {exc}", what)
+                        return
+                    count(r.status_code, r.text, what)
 
                 fuzz()
 
