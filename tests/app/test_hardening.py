@@ -300,3 +300,20 @@ def test_pruning_is_configured_by_the_environment(tmp_path, monkeypatch):
 
     with pytest.raises(InvalidParameterError, match="REHABKIT_KEEP_DAYS"):
         create_app(root)
+
+
+def test_the_end_of_a_burst_is_always_trimmed():
+    """A release within the interval of the last trim is deferred, not dropped: one trim follows the interval."""
+    from rehabkit.app import compute
+
+    if compute._MALLOC_TRIM is None:
+        pytest.skip("no glibc malloc_trim on this system")
+    time.sleep(0.25)
+    assert compute.release_memory(min_interval=0.2)  # nothing trimmed for 0.2 s: trims now
+    before = compute._last_trim
+    assert not compute.release_memory(min_interval=0.2)  # too soon: deferred
+    assert not compute.release_memory(min_interval=0.2)  # still one pending trim, not two
+    deadline = time.monotonic() + 5.0
+    while compute._last_trim == before and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert compute._last_trim > before and compute._pending_trim is None

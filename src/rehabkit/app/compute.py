@@ -15,10 +15,15 @@ freed pages stay mapped. Measured remedies (same benchmark, same machine):
   chunks stay mapped in the two arenas;
 - the admission limit and a pool of N long-lived threads of our own: at most N sets of temporaries, always in the
   same few arenas: settled at 1.24 x baseline;
-- plus ``malloc_trim(0)`` (glibc, via ctypes) when the last computation of a burst ends: 1.17 x. It gives the
-  free pages of every arena back to the system, takes a few milliseconds and runs at most once a second.
+- plus ``malloc_trim(0)`` (glibc, via ctypes) when the last computation of a burst ends: 1.17-1.21 x. It gives
+  the free pages of every arena back to the system, takes a few milliseconds and runs at most once a second (a
+  release within that second is deferred to its end, never dropped);
+- plus one malloc arena for the whole server (:func:`limit_malloc_arenas`, glibc's ``mallopt(M_ARENA_MAX, 1)``
+  when the application is made, before its threads start): 1.00 x after the burst, 1.01 x after 250 jobs. The
+  trimmed arena is the only one, so nothing stays mapped in another; the cost is one malloc lock shared by the
+  few threads that compute (their time goes to numerics, not to allocation).
 
-The last two are kept. The job manager calls :func:`release_memory` too, when its last running job ends.
+The last three are kept. The job manager calls :func:`release_memory` too, when its last running job ends.
 """
 
 from __future__ import annotations
@@ -36,7 +41,7 @@ from typing import Any, TypeVar
 
 from rehabkit.errors import RehabkitError
 
-__all__ = ["Admission", "AdmissionBusyError", "release_memory"]
+__all__ = ["Admission", "AdmissionBusyError", "release_memory", "limit_malloc_arenas"]
 
 log = logging.getLogger("rehabkit.app")
 
@@ -62,26 +67,64 @@ def _load_malloc_trim() -> Callable[[int], int] | None:
 
 
 _MALLOC_TRIM = _load_malloc_trim()
+
+#: glibc's mallopt parameter number of M_ARENA_MAX (malloc.h).
+_M_ARENA_MAX = -8
+
+
+def limit_malloc_arenas(arenas: int = 1) -> bool:
+    """Limit glibc's malloc to ``arenas`` arenas for the threads created from now on (``mallopt(M_ARENA_MAX)``).
+
+    The environment variable ``MALLOC_ARENA_MAX``, if set, wins (it is the administrator's choice). Returns whether
+    the limit was set (False without glibc or when the environment sets it).
+    """
+    import os
+
+    if "MALLOC_ARENA_MAX" in os.environ:
+        return False
+    try:
+        mallopt = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").mallopt
+    except (OSError, AttributeError):
+        return False
+    mallopt.argtypes, mallopt.restype = [ctypes.c_int, ctypes.c_int], ctypes.c_int
+    return mallopt(_M_ARENA_MAX, int(arenas)) == 1
+
+
 _TRIM_LOCK = threading.Lock()
 _last_trim = 0.0
+_pending_trim: threading.Timer | None = None
+
+
+def _trim_now() -> None:
+    global _last_trim, _pending_trim
+    with _TRIM_LOCK:
+        _pending_trim = None
+        _last_trim = time.monotonic()
+        gc.collect()  # cycles (an exception's traceback holding a frame's arrays) first, then the C heap
+        _MALLOC_TRIM(0)
 
 
 def release_memory(min_interval: float = 1.0) -> bool:
     """Give the C heap's free pages back to the system (glibc ``malloc_trim(0)``); at most once per ``min_interval``.
 
-    Returns whether a trim ran (False where there is no glibc, or one ran less than ``min_interval`` s ago).
+    A call within ``min_interval`` of the last trim does not trim now but makes sure one trim follows when the
+    interval is over (the end of a burst is always trimmed, however close its last computations came).
+
+    Returns whether a trim ran now (False where there is no glibc, or when it was deferred).
     """
-    global _last_trim
+    global _pending_trim
     if _MALLOC_TRIM is None:
         return False
     with _TRIM_LOCK:
-        now = time.monotonic()
-        if now - _last_trim < min_interval:
+        wait = min_interval - (time.monotonic() - _last_trim)
+        if wait > 0.0:
+            if _pending_trim is None:
+                _pending_trim = threading.Timer(wait, _trim_now)
+                _pending_trim.daemon = True
+                _pending_trim.start()
             return False
-        _last_trim = now
-        gc.collect()  # cycles (an exception's traceback holding a frame's arrays) first, then the C heap
-        _MALLOC_TRIM(0)
-        return True
+    _trim_now()
+    return True
 
 
 class Admission:

@@ -44,7 +44,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from rehabkit import __version__
 from rehabkit.app import services
-from rehabkit.app.compute import Admission, AdmissionBusyError, release_memory
+from rehabkit.app.compute import Admission, AdmissionBusyError, limit_malloc_arenas, release_memory
 from rehabkit.app.jobs import DEFAULT_MAX_AGE_S, DEFAULT_MAX_BYTES, ConsoleBusyError, JobManager
 from rehabkit.app.jsonout import dumps
 from rehabkit.app.limits import MAX_BODY_BYTES, MAX_ECHO_CHARS
@@ -261,6 +261,7 @@ def create_app(
         max_results_mb = _env_number("REHABKIT_MAX_RESULTS_MB", DEFAULT_MAX_BYTES / 2**20)
     if not keep_days > 0:
         raise InvalidParameterError(f"keep_days must be > 0 days, got {keep_days!r}")
+    limit_malloc_arenas(1)  # before the pools' threads start: memory returns to its baseline (see app.compute)
     admission = Admission(max_computing)
     jobs = JobManager(folder, workers=workers, max_active=max_active, max_age=keep_days * 86400.0,
                       max_bytes=int(max_results_mb * 2**20), on_idle=release_memory)  # fmt: skip
