@@ -20,8 +20,6 @@ def client(tmp_path_factory):
         yield c
 
 
-
-
 def test_pages_and_assets_are_served_offline(client):
     for page in ("/", "/therapy", "/design", "/biped", "/shoulder"):
         r = client.get(page)

@@ -28,8 +28,6 @@ def client(tmp_path_factory):
         yield c
 
 
-
-
 def strict_json(text):
     def refuse(name):
         raise AssertionError(f"{name} in a JSON answer")
@@ -308,12 +306,14 @@ def test_the_end_of_a_burst_is_always_trimmed():
 
     if compute._MALLOC_TRIM is None:
         pytest.skip("no glibc malloc_trim on this system")
-    time.sleep(0.25)
-    assert compute.release_memory(min_interval=0.2)  # nothing trimmed for 0.2 s: trims now
+    interval = 2.0
+    time.sleep(0.1)
+    compute.release_memory(min_interval=0.0)  # a trim now: the interval starts when it ends
     before = compute._last_trim
-    assert not compute.release_memory(min_interval=0.2)  # too soon: deferred
-    assert not compute.release_memory(min_interval=0.2)  # still one pending trim, not two
-    deadline = time.monotonic() + 5.0
+    assert not compute.release_memory(min_interval=interval)  # too soon: deferred
+    assert not compute.release_memory(min_interval=interval)  # still one pending trim, not two
+    assert compute._last_trim == before and compute._pending_trim is not None
+    deadline = time.monotonic() + interval + 15.0
     while compute._last_trim == before and time.monotonic() < deadline:
-        time.sleep(0.02)
+        time.sleep(0.05)
     assert compute._last_trim > before and compute._pending_trim is None

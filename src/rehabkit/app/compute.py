@@ -99,9 +99,9 @@ def _trim_now() -> None:
     global _last_trim, _pending_trim
     with _TRIM_LOCK:
         _pending_trim = None
-        _last_trim = time.monotonic()
         gc.collect()  # cycles (an exception's traceback holding a frame's arrays) first, then the C heap
         _MALLOC_TRIM(0)
+        _last_trim = time.monotonic()  # the interval counts from the end of a trim (a collection can be slow)
 
 
 def release_memory(min_interval: float = 1.0) -> bool:
