@@ -152,10 +152,8 @@ VALIDATION = {"positive_deg": 30, "negative_deg": 20, "repetitions": 3}
 JOB = {"experiment": "position", "duration_s": 0.2}
 
 
-def burst(server: Server, n: int = 16) -> dict:
-    counts, lock = {}, threading.Lock()
-    threads = [threading.Thread(target=post_until_answered, args=(server.url + "/api/ankle/validate", VALIDATION,
-                                                                   counts, lock)) for _ in range(n)]  # fmt: skip
+def run_sampled(server: Server, threads: list[threading.Thread], counts: dict) -> dict:
+    """Run the client ``threads`` to their end while sampling the server's RSS: peak, answers, wall time."""
     t0 = time.time()
     with Sampler(server.proc) as s:
         for t in threads:
@@ -163,6 +161,13 @@ def burst(server: Server, n: int = 16) -> dict:
         for t in threads:
             t.join()
     return {"peak": s.peak, "statuses": counts, "seconds": time.time() - t0}
+
+
+def burst(server: Server, n: int = 16) -> dict:
+    counts, lock = {}, threading.Lock()
+    threads = [threading.Thread(target=post_until_answered, args=(server.url + "/api/ankle/validate", VALIDATION,
+                                                                   counts, lock)) for _ in range(n)]  # fmt: skip
+    return run_sampled(server, threads, counts)
 
 
 def run_jobs(server: Server, n: int, clients: int = 2) -> dict:
@@ -191,13 +196,7 @@ def run_jobs(server: Server, n: int, clients: int = 2) -> dict:
                 time.sleep(0.05)
 
     threads = [threading.Thread(target=client) for _ in range(clients)]
-    t0 = time.time()
-    with Sampler(server.proc) as s:
-        for t in threads:
-            t.start()
-        for t in threads:
-            t.join()
-    return {"peak": s.peak, "statuses": counts, "seconds": time.time() - t0}
+    return run_sampled(server, threads, counts)
 
 
 def measure(src: Path, args: argparse.Namespace, pruning: bool) -> dict:
