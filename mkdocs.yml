@@ -58,6 +58,7 @@ nav:
       - rehabkit.sim: reference/sim.md
       - rehabkit.control: reference/control.md
       - rehabkit.actuators: reference/actuators.md
+      - rehabkit.sensors: reference/sensors.md
       - rehabkit.trajectories: reference/trajectories.md
       - rehabkit.mechanisms.ankle: reference/mechanisms.ankle.md
       - rehabkit.mechanisms.biped: reference/mechanisms.biped.md
