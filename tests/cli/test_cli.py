@@ -226,11 +226,19 @@ def test_therapy_refuses_the_co_simulation_profile_unless_told(capsys):
     assert p["motor_limits_ok"] is False and p["motor_limit_violations"]
 
 
-@pytest.mark.parametrize("fault, reason", [("encoder-dropout@2", "sensor-missing"), ("sensor-spike@2", "sensor-absurd"),
-                                           ("actuator-stall@2", "tracking-error")])  # fmt: skip
+@pytest.mark.parametrize("fault, reason", [("encoder-dropout@2", "sensor-missing"), ("sensor-spike@2", None),
+                                           ("actuator-stall@2", "actuator-stalled"),
+                                           ("emergency-stop@2", "emergency-stop")])  # fmt: skip
 def test_therapy_fault_injection(capsys, fault, reason):
-    p = run_json(capsys, "ankle", "therapy", "--repetitions", "1", "--inject-fault", fault)
-    assert p["stopped"] is True and p["stop_reason"] == reason and p["stop_time_s"] >= 2.0
+    """A protective stop exits with status 3 (the record written); a rejected spike completes with 0."""
+    code, out, err = run(capsys, "ankle", "therapy", "--repetitions", "1", "--inject-fault", fault, "--json")
+    p = json.loads(out)
+    assert code == (0 if reason is None else 3), err
+    assert p["stopped"] is (reason is not None) and p["stop_reason"] == reason
+    if reason is not None:
+        assert p["stop_time_s"] >= 2.0 and p["stop_category"] in ("category 0", "category 1")
+    code, out, _ = run(capsys, "ankle", "therapy", "--repetitions", "1", "--inject-fault", fault)
+    assert ("STOPPED at" in out) is (reason is not None) and ("Completed" in out) is (reason is None)
 
 
 def test_therapy_bad_input(capsys, tmp_path):

@@ -5,6 +5,9 @@ import math
 import numpy as np
 import pytest
 
+from rehabkit.actuators.dc_motor import ScrewActuator
+from rehabkit.actuators.hbridge import IDEAL_BRIDGE
+
 mujoco = pytest.importorskip("mujoco")
 
 from numba import njit  # noqa: E402
@@ -140,17 +143,21 @@ def test_a_60_s_session_on_mujoco_keeps_the_loops_closed_and_meets_the_bounds(pr
     ref = _programme(mode, 61.0).reference()
     r = run_closed_loop(prototype, mode, ref, plant=MUJOCO)
     m = r.metrics
-    assert not m["stopped"] and r.time.size == 61000
+    assert not m["stopped"] and r.record.end_tick == 61000
     assert m["plant"] == "mujoco" and m["max_constraint_violation_m"] == np.max(r.constraint_violation)
     assert 0 < m["max_constraint_violation_m"] < 1e-6
     assert m["max_actuator_error_mm"] < 1.0 and m["max_platform_error_deg"] < 0.5
 
 
 def test_the_model_and_mujoco_plants_agree_on_the_flexion_session(prototype):
-    """Our plant neglects the rods' and platform's inertia; MuJoCo has them: the loads and tracking agree."""
+    """Our plant neglects the rods' and platform's inertia; MuJoCo has them: the loads and tracking agree.
+
+    On the thesis's ideal drive (6.8): with the drive train's friction on, MuJoCo's constraint force on a
+    slider includes its friction loss, which the analytic plant's load does not."""
     ref = _programme(1, 13.0).reference()
-    a = run_closed_loop(prototype, 1, ref)
-    b = run_closed_loop(prototype, 1, ref, plant=MUJOCO)
+    ideal = ClosedLoopOptions(actuator=ScrewActuator().ideal(), bridge=IDEAL_BRIDGE)
+    a = run_closed_loop(prototype, 1, ref, ideal)
+    b = run_closed_loop(prototype, 1, ref, ideal, plant=MUJOCO)
     assert np.max(np.abs(a.platform_angles - b.platform_angles)) < math.radians(0.01)
     assert np.max(np.abs(a.loads - b.loads)) < 0.05 * np.max(np.abs(a.loads))
     assert "max_constraint_violation_m" not in a.metrics
@@ -158,7 +165,8 @@ def test_the_model_and_mujoco_plants_agree_on_the_flexion_session(prototype):
 
 def test_co_simulation_profile_on_mujoco(prototype):
     """Must show: the thesis's co-simulation profile is beyond the motor (it stops); the fastest playback the
-    motor can follow meets the hardware bounds on the multibody plant."""
+    motor can follow meets the hardware bounds on the multibody plant (with the ideal drive (6.8) the sizing
+    assumes: the sizing does not yet count the drive train's friction)."""
     scale, mode, ref, report = fastest_feasible_profile(prototype, "co-simulation")
     assert report.ok and 2.0 < scale < 20.0
     too_fast = named_profile("co-simulation", 1e-3, scale * 0.97)[1]
@@ -166,7 +174,8 @@ def test_co_simulation_profile_on_mujoco(prototype):
     thesis = run_session(prototype, mode, named_profile("co-simulation")[1], allow_beyond_range=True,
                          ignore_motor_limits=True, plant=MUJOCO)  # fmt: skip
     assert thesis.result.metrics["stopped"]
-    s = run_session(prototype, mode, ref, allow_beyond_range=True, plant=MUJOCO)
+    ideal = ClosedLoopOptions(actuator=ScrewActuator().ideal(), bridge=IDEAL_BRIDGE)
+    s = run_session(prototype, mode, ref, allow_beyond_range=True, plant=MUJOCO, options=ideal)
     m = s.result.metrics
     assert not m["stopped"] and m["max_actuator_error_mm"] < 1.0 and m["max_platform_error_deg"] < 0.5
     assert m["max_constraint_violation_m"] < 1e-6
@@ -175,7 +184,7 @@ def test_co_simulation_profile_on_mujoco(prototype):
 def test_a_seized_actuator_on_mujoco_stops_the_run(prototype):
     ref = _programme(1, 13.0).reference()
     r = run_closed_loop(prototype, 1, ref, ClosedLoopOptions(faults=(Fault(FaultKind.ACTUATOR_STALL, 2.0),)), MUJOCO)
-    assert r.stop_reason in (StopReason.TRACKING_ERROR, StopReason.VOLTAGE_SATURATED)
+    assert r.stop_reason is StopReason.ACTUATOR_STALLED and r.record.stop_category == 0
     assert r.stop_time >= 2.0 and np.all(np.isfinite(r.state))
     k = int(2.1 / 1e-3)
     assert abs(r.state[k, 2]) < 1e-4  # the seized carriage does not move

@@ -14,7 +14,7 @@ from numba import njit
 from rehabkit.errors import InvalidParameterError
 from rehabkit.io import write_csv
 from rehabkit.mechanisms.ankle.plant import zoh_coefficients
-from rehabkit.sim.loop import Component, NoWork, loop_kernel, make_loop
+from rehabkit.sim.loop import Component, NoWork, loop_kernel, make_loop, ramp_stopper
 from rehabkit.sim.metrics import max_abs, rms, time_at_limit
 from rehabkit.sim.record import SignalNames
 from rehabkit.sim.safety import StopReason
@@ -80,7 +80,7 @@ def _loop(n, target, limit=np.inf, ramp=50):
     loop = make_loop(KERNEL, ref, DT, plant=Component(Zoh(zoh_coefficients(C, DT)), NoWork()),
                      sensor=Component(NoWork(), NoWork()), controller=Component(Gains(400.0, 40.0), ctrl_work),
                      supervisor=Component(Limit(limit), NoWork()), x0=np.zeros(2), aux0=np.zeros(1), names=NAMES,
-                     ramp_ticks=ramp)  # fmt: skip
+                     stopper=ramp_stopper(ramp, 1))  # fmt: skip
     return loop, ctrl_work
 
 

@@ -21,6 +21,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rehabkit.actuators.lead_screw import ACME_8MM, LeadScrew
 from rehabkit.core.bounds import Bound
 from rehabkit.errors import InvalidParameterError
 
@@ -37,10 +38,16 @@ SCREW_ACTUATOR_BOUNDS: dict[str, Bound] = {
     "lead": Bound("actuator lead", "m/rev", 0.0, 0.1, open_lower=True),
     "voltage_limit": Bound("actuator voltage_limit", "V", 0.0, 1000.0, open_lower=True),
     "encoder_counts_per_rev": Bound("actuator encoder_counts_per_rev", "counts/rev", 0.0, 1e7, open_lower=True),
+    "armature_inductance": Bound("actuator armature_inductance", "H", 0.0, 1.0),
+    "no_load_current": Bound("actuator no_load_current", "A", 0.0, 100.0),
+    "thread_friction": Bound("actuator thread_friction", "", 0.0, 1.0, open_upper=True),
+    "screw_mean_diameter": Bound("actuator screw_mean_diameter", "m", 0.0, 0.2, open_lower=True),
 }
 """The fields of :class:`ScrewActuator` (SI): carriage up to 10 kg, the motor's constants as
 :data:`rehabkit.actuators.gearbox.MOTOR_BOUNDS`, guide friction up to 1e4 N s/m, lead up to 0.1 m/rev (the
-prototype's is 8 mm), encoders up to 1e7 counts per output revolution."""
+prototype's is 8 mm), encoders up to 1e7 counts per output revolution, an armature inductance up to 1 H (0: the
+thesis's L_a ~ 0), a no-load current up to 100 A, a thread friction coefficient in [0, 1) and a screw mean diameter
+as :data:`rehabkit.actuators.lead_screw.SCREW_BOUNDS`."""
 
 
 @dataclass(frozen=True)
@@ -81,6 +88,18 @@ class ScrewActuator:
         The supply (V): commands are saturated at +-``voltage_limit``.
     encoder_counts_per_rev : float
         Encoder counts per output revolution (64 CPR x 18.75).
+    armature_inductance : float
+        ``L_a`` (H). Pololu does not publish it; 1 mH is a documented assumption for a 37 mm can motor of
+        2.4 Ohm (electrical time constant 0.42 ms, ``docs/therapy.md``). 0 is the thesis's ``L_a ~ 0`` (6.4).
+    no_load_current : float
+        The datasheet's free-running current (A): the drive train's Coulomb friction is ``k_m i_0`` at the
+        output shaft (0.0356 N m, 28 N at the carriage), the torque that current holds against at 500 RPM.
+    thread_friction : float
+        ``f`` of the screw-nut pair (Shigley's (5.1), :class:`~rehabkit.actuators.lead_screw.LeadScrew`):
+        0.15 as :data:`~rehabkit.actuators.lead_screw.ACME_8MM`; it adds a friction proportional to the axial
+        load, larger when the motor raises the load than when the load back-drives the screw.
+    screw_mean_diameter : float
+        ``d_m`` (m), 7 mm.
 
     Raises
     ------
@@ -107,6 +126,10 @@ class ScrewActuator:
     transmission: Literal["physical", "thesis"] = "physical"
     voltage_limit: float = 12.0  # V, the motor's nominal voltage
     encoder_counts_per_rev: float = 1200.0  # 64 CPR x 18.75 at the output shaft
+    armature_inductance: float = 1.0e-3  # L_a (H), assumption: not published for the Pololu 37D
+    no_load_current: float = 0.3  # A, the Pololu 37D's free-running current: Coulomb friction k_m i_0
+    thread_friction: float = 0.15  # f of the ACME screw and its nut, as ACME_8MM
+    screw_mean_diameter: float = 7e-3  # d_m (m), as ACME_8MM
 
     def __post_init__(self) -> None:
         for key, bound in SCREW_ACTUATOR_BOUNDS.items():
@@ -140,6 +163,50 @@ class ScrewActuator:
     def input_gain(self) -> float:
         """``beta / J_eq`` (m/s^2 per V), the known input gain of eq. (6.9) of the ankle thesis (the observer's)."""
         return self.beta / self.j_eq
+
+    @property
+    def lead_screw(self) -> LeadScrew:
+        """The power screw of this actuator: lead, mean diameter and thread friction, ACME's 29 deg thread."""
+        return LeadScrew(self.lead, self.screw_mean_diameter, self.thread_friction, ACME_8MM.half_thread_angle)
+
+    @property
+    def friction_torque(self) -> float:
+        """The drive train's Coulomb friction at the output shaft, ``k_m i_0`` (N m): 0.0356 N m for the prototype."""
+        return self.torque_constant * self.no_load_current
+
+    @property
+    def raising_friction(self) -> float:
+        """The screw's friction when the motor moves against the load, as a fraction of ``p |xi|``: ``1/eta - 1``.
+
+        Examples
+        --------
+        >>> round(ScrewActuator().raising_friction, 4), round(ScrewActuator().lowering_friction, 4)
+        (0.5111, 0.4565)
+        """
+        return 1.0 / self.lead_screw.efficiency() - 1.0
+
+    @property
+    def lowering_friction(self) -> float:
+        """The screw's friction when the load drives the motion, as a fraction of ``p |xi|``: ``1 - eta_lowering``.
+
+        At 1 or more the screw is self-locking.
+        """
+        return 1.0 - self.lead_screw.lowering_efficiency()
+
+    def ideal(self) -> ScrewActuator:
+        """This actuator as the thesis models it, (6.8): no armature inductance, no Coulomb or thread friction.
+
+        Returns
+        -------
+        ScrewActuator
+
+        Examples
+        --------
+        >>> ideal = ScrewActuator().ideal()
+        >>> ideal.armature_inductance, ideal.friction_torque, ideal.raising_friction
+        (0.0, 0.0, 0.0)
+        """
+        return replace(self, armature_inductance=0.0, no_load_current=0.0, thread_friction=0.0)
 
     def with_(self, **changes: object) -> ScrewActuator:
         """A copy with some parameters changed (validated again).

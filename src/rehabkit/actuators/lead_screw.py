@@ -127,6 +127,29 @@ class LeadScrew:
         """
         return float(self.lead / (2.0 * math.pi * self.torque_to_move(1.0)))
 
+    def lowering_efficiency(self) -> float:
+        """Back-driving efficiency: the torque an axial load ``F`` drives the screw with, over ``F l / (2 pi)``.
+
+        Shigley's torque to lower a load, ``tau_L = (F d_m / 2) (pi f d_m sec phi - l) / (pi d_m + f l sec phi)``,
+        is negative when the load drives the screw by itself; the efficiency is ``-2 pi tau_L / (F l)``. At or below
+        zero the screw is self-locking: no load back-drives it.
+
+        Returns
+        -------
+        float
+
+        Examples
+        --------
+        The prototype's screw (lead angle 20 deg, friction angle 8.8 deg) is back-drivable:
+
+        >>> round(ACME_8MM.lowering_efficiency(), 4)
+        0.5435
+        """
+        sec = 1.0 / math.cos(self.half_thread_angle)
+        dm, lead, mu = self.mean_diameter, self.lead, self.friction
+        tau = (dm / 2.0) * (math.pi * mu * dm * sec - lead) / (math.pi * dm + mu * lead * sec)
+        return float(-2.0 * math.pi * tau / lead)
+
     def rpm_from_speed(self, speed: ArrayLike) -> NDArray:
         """Screw speed (rev/min) for a carriage speed (m/s): ``60 v / L``, eq. (5.2) of the ankle thesis fixed (D15).
 

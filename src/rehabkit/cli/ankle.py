@@ -14,7 +14,7 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from rehabkit.cli.common import console, emit, prepare_out, table
+from rehabkit.cli.common import EXIT_PROTECTIVE_STOP, console, emit, prepare_out, table
 from rehabkit.mechanisms.ankle import geometry, kinematics
 
 # Each command imports the rest of what it needs (the polynomial FK, screw theory, the compiled
@@ -507,6 +507,11 @@ def therapy(
         payload["files"] = staged.publish(save_session(session, staged.path))
 
     def render(p):
+        if p["stopped"]:
+            console.print(f"[bold red]STOPPED at {p['stop_time_s']:.3f} s: {p['stop_reason']} ({p['stop_category']}); "
+                          "the drive was brought to rest. A new session needs a reset.")  # fmt: skip
+        else:
+            console.print("[green]Completed: the programme ran to its end and the drive came to rest.")
         rows = [[k, _fmt(v)] for k, v in p.items() if k not in ("files", "motor_limit_violations")]
         table("Therapy session (closed loop)", ["metric", "value"], rows)
         if p["motor_limit_violations"]:
@@ -515,3 +520,5 @@ def therapy(
             console.print(f"Report: {p['files']['report']}")
 
     emit(payload, as_json, render)
+    if payload["stopped"]:
+        raise typer.Exit(EXIT_PROTECTIVE_STOP)

@@ -44,9 +44,10 @@ from typer.core import TyperGroup, TyperOption
 from typer.exceptions import Abort, Exit, TyperException
 
 from rehabkit import __version__
+from rehabkit.cli.common import EXIT_PROTECTIVE_STOP
 from rehabkit.errors import ConvergenceError, RehabkitError
 
-__all__ = ["app", "main", "COMMANDS", "EXIT_USAGE", "EXIT_CONVERGENCE", "EXIT_INTERNAL", "error_line"]
+__all__ = ["app", "main", "COMMANDS", "EXIT_USAGE", "EXIT_CONVERGENCE", "EXIT_STOPPED", "EXIT_INTERNAL", "error_line"]
 
 EXIT_USAGE = 2
 """Exit status of a refused input: a usage error, a :class:`~rehabkit.errors.RehabkitError`, a file that cannot be
@@ -54,6 +55,9 @@ read or written."""
 
 EXIT_CONVERGENCE = 1
 """Exit status of a :class:`~rehabkit.errors.ConvergenceError` (not the user's input, and never a result)."""
+
+EXIT_STOPPED = EXIT_PROTECTIVE_STOP
+"""Exit status of a therapy session that ended in a protective stop (its record and report are written)."""
 
 EXIT_INTERNAL = 70
 """Exit status of an unexpected exception: a bug (``EX_SOFTWARE`` of ``sysexits.h``)."""

@@ -8,10 +8,14 @@ from numba import njit
 
 from rehabkit.mechanisms.ankle._kinematics_kernels import rotate_mode
 from rehabkit.mechanisms.ankle._loop_kernels import (
+    ankle_stop,
     ankle_supervisor,
+    applied_voltage,
+    coulomb_friction,
     backstepping_eso_controller,
     det_a_of_pose,
     encoder_sensor,
+    locked_ankle_stop,
     locked_backstepping_eso_controller,
     locked_encoder_sensor,
     locked_supervisor,
@@ -39,15 +43,34 @@ def mujoco_ankle_plant_step(t, dt, x, u, params, work, aux):
     kin = p.kin
     mode = kin.mode
     pts = work.pts
+    drv = p.drive
     for j in range(2):
-        p.ctrl[j] = u[j]
+        bridge = int(u[2 + j])
+        if p.electrical == 0.0:  # (6.8) with L_a = 0: the control is the voltage (0 braking or coasting)
+            p.ctrl[j] = applied_voltage(u[j], drv) if bridge == 0 else 0.0
+        dof = ix.slider_dof[j]
+        v = qvel[dof]
+        direction = (1.0 if v > 0.0 else -1.0) if v != 0.0 else (1.0 if u[j] > 0.0 else -1.0)
+        load = aux[Aux.LOAD_1 + j]  # the load of the period before
+        p.dof_frictionloss[dof] = coulomb_friction(j, direction, load, drv) / drv.gain_xi[j]  # N
         if t >= p.stall_time[j] and not p.eq_active[ix.seize[j]]:  # a seized actuator: lock the slider
             p.eq_data[ix.seize[j], 0] = qpos[ix.slider_qpos[j]]
             p.eq_active[ix.seize[j]] = True
     worst = 0.0
+    decay = p.current_decay
     for _ in range(p.substeps):
         psi_x = qpos[ix.second] if mode == 1 else 0.0  # M_P follows psi_x from step to step
         p.xfrc_applied[ix.platform_body, 3] = p.passive * passive_torque_value(p.mp_coeffs, psi_x)  # about X (4.79)
+        if p.electrical != 0.0:  # each armature current over the step, the carriage's speed held
+            for j in range(2):
+                bridge = int(u[2 + j])
+                if bridge == 2:
+                    x[4 + j] = 0.0
+                else:
+                    volts = applied_voltage(u[j], drv) if bridge == 0 else 0.0
+                    target = (volts - drv.ke_p[j] * qvel[ix.slider_dof[j]]) * drv.inv_r[j]
+                    x[4 + j] = decay * x[4 + j] + (1.0 - decay) * target
+                p.ctrl[j] = x[4 + j]
         call_mj_step(p.step, p.model, p.data)
         for i in range(2):  # the closure error at the start of each MuJoCo step
             s_b, s_r = ix.sites[i], ix.sites[2 + i]
@@ -61,6 +84,9 @@ def mujoco_ankle_plant_step(t, dt, x, u, params, work, aux):
     for j in range(2):
         x[j] = qpos[ix.slider_qpos[j]]
         x[2 + j] = qvel[ix.slider_dof[j]]
+        if p.electrical == 0.0:  # the current (6.4) with L_a = 0
+            volts = p.ctrl[j]
+            x[4 + j] = (volts - drv.ke_p[j] * x[2 + j]) * drv.inv_r[j] if int(u[2 + j]) != 2 else 0.0
         aux[Aux.LOAD_1 + j] = -p.qfrc_constraint[ix.slider_dof[j]]
         if not (math.isfinite(x[j]) and math.isfinite(x[2 + j])):
             finite = False
@@ -84,12 +110,12 @@ def mujoco_ankle_plant_step(t, dt, x, u, params, work, aux):
 @njit(cache=True, _nrt=False, nogil=True)
 def advance_mujoco_mode_1(model, data, ticks):
     """The mode-1 loop on the MuJoCo plant."""
-    return advance(mujoco_ankle_plant_step, encoder_sensor, backstepping_eso_controller, ankle_supervisor, model,
-                   data, ticks)  # fmt: skip
+    return advance(mujoco_ankle_plant_step, encoder_sensor, backstepping_eso_controller, ankle_supervisor,
+                   ankle_stop, model, data, ticks)  # fmt: skip
 
 
 @njit(cache=True, _nrt=False, nogil=True)
 def advance_mujoco_mode_2_locked(model, data, ticks):
     """The loop of mode 2 as built (psi_y locked) on the MuJoCo plant."""
     return advance(mujoco_ankle_plant_step, locked_encoder_sensor, locked_backstepping_eso_controller,
-                   locked_supervisor, model, data, ticks)  # fmt: skip
+                   locked_supervisor, locked_ankle_stop, model, data, ticks)  # fmt: skip

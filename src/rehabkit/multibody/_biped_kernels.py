@@ -8,7 +8,7 @@ from numba import njit
 
 from rehabkit.mechanisms.biped._loop_kernels import biped_pd_controller, biped_supervisor, joint_sensor
 from rehabkit.multibody._engine_kernels import call_mj_step
-from rehabkit.sim._loop_kernels import advance
+from rehabkit.sim._loop_kernels import advance, ramp_stop
 
 __all__ = ["mujoco_biped_plant_step", "advance_mujoco_biped"]
 
@@ -33,4 +33,5 @@ def mujoco_biped_plant_step(t, dt, x, u, params, work, aux):
 @njit(cache=True, _nrt=False, nogil=True)
 def advance_mujoco_biped(model, data, ticks):
     """The biped's loop on the MuJoCo plant."""
-    return advance(mujoco_biped_plant_step, joint_sensor, biped_pd_controller, biped_supervisor, model, data, ticks)
+    return advance(mujoco_biped_plant_step, joint_sensor, biped_pd_controller, biped_supervisor, ramp_stop, model, data,
+                   ticks)  # fmt: skip

@@ -60,11 +60,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rehabkit.actuators.dc_motor import ScrewActuator
+from rehabkit.actuators.hbridge import VNH2SP30, HBridge
 from rehabkit.core.lazy import lazy_import
 from rehabkit.errors import InvalidParameterError
 from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, KinematicParams, OperatingMode, check_mode, check_pose
 from rehabkit.mechanisms.ankle.kinematics import platform_points, slider_motion, solve_inverse_kinematics
-from rehabkit.mechanisms.ankle.plant import PlantStart, analytic_start
+from rehabkit.mechanisms.ankle.plant import DriveParams, PlantStart, analytic_start, make_drive
 from rehabkit.mechanisms.ankle.statics import GRAVITY, PASSIVE_TORQUE_COEFFICIENTS, PROTOTYPE_MASSES, AnkleMassModel
 from rehabkit.multibody.engine import (
     MujocoModel,
@@ -252,7 +253,21 @@ def ankle_mjcf(
         <joint name="psi_y" type="hinge" axis="0 1 0"/>
         <inertial pos="0 0 0" mass="1e-9" diaginertia="1e-12 1e-12 1e-12"/>{platform}
       </body>"""
-    armature, damping = (act.rotor_inertia / p**2, act.alpha / p) if include_motor else (0.0, 0.0)
+    electrical = act.armature_inductance > 0.0
+    if not include_motor:
+        armature, damping = 0.0, 0.0
+    elif electrical:  # the back-EMF acts through the current the plant integrates
+        armature, damping = act.rotor_inertia / p**2, act.motor_friction / p**2 + act.guide_friction
+    else:
+        armature, damping = act.rotor_inertia / p**2, act.alpha / p
+    if electrical:  # the control is the armature current (A): force k_m i / p
+        motors = [f'''
+    <motor name="motor{i}" joint="slider{i}" gear="{act.torque_constant / p:.17g}" ctrllimited="false"/>'''
+                  for i in (1, 2)]
+    else:  # the control is the voltage: (6.8) with L_a = 0, force beta u / p
+        motors = [f'''
+    <motor name="motor{i}" joint="slider{i}" gear="{act.beta / p:.17g}" ctrllimited="true"
+           ctrlrange="{-act.voltage_limit:g} {act.voltage_limit:g}"/>''' for i in (1, 2)]
     legs = []
     for i in range(2):
         rod_l = geometry.rod_lengths[i]
@@ -291,11 +306,7 @@ def ankle_mjcf(
     <joint name="seize1" joint1="slider1" polycoef="0 1 0 0 0" active="false" solref="{sr}" solimp="{si}"/>
     <joint name="seize2" joint1="slider2" polycoef="0 1 0 0 0" active="false" solref="{sr}" solimp="{si}"/>
   </equality>
-  <actuator>
-    <motor name="motor1" joint="slider1" gear="{act.beta / p:.17g}" ctrllimited="true"
-           ctrlrange="{-act.voltage_limit:g} {act.voltage_limit:g}"/>
-    <motor name="motor2" joint="slider2" gear="{act.beta / p:.17g}" ctrllimited="true"
-           ctrlrange="{-act.voltage_limit:g} {act.voltage_limit:g}"/>
+  <actuator>{"".join(motors)}
   </actuator>
 </mujoco>
 """
@@ -351,6 +362,7 @@ def build_ankle(geometry: AnkleGeometry, mode: OperatingMode | int = 1, **kwargs
         "platform_body": mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "platform"),
         "locked": "psi_y" not in names,
         "seize_eq": [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, f"seize{i}") for i in (1, 2)],
+        "actuator": kwargs.get("actuator") or ScrewActuator(),
     }
     mm.info.update(info)
     return mm
@@ -492,6 +504,16 @@ class MujocoAnkleParams(NamedTuple):
         The unit of the singularity measure.
     substeps : int
         MuJoCo steps per control period.
+    dof_frictionloss : ndarray
+        View of the ``mjModel``'s ``dof_frictionloss``: the sliders' Coulomb friction (N), set each period
+        from the load (:func:`~rehabkit.mechanisms.ankle._loop_kernels.coulomb_friction`).
+    drive : DriveParams
+        The motors and bridges, as the analytic plant's (:func:`~rehabkit.mechanisms.ankle.plant.make_drive`).
+    electrical : float
+        1.0 when the motors have an inductance: the plant integrates each armature current over every
+        MuJoCo step and the control is the current; 0.0: the control is the voltage, (6.8) with ``L_a = 0``.
+    current_decay : float
+        ``exp(-R_a h / L_a)`` over one MuJoCo step ``h``.
 
     Examples
     --------
@@ -521,6 +543,10 @@ class MujocoAnkleParams(NamedTuple):
     kin: KinematicParams
     det_scale: float
     substeps: int  # MuJoCo steps per control period
+    dof_frictionloss: NDArray  # view of the mjModel's dof_frictionloss (the sliders' Coulomb friction)
+    drive: DriveParams  # the motors and bridges (the analytic plant's)
+    electrical: float  # 1.0: the control is the current the plant integrates; 0.0: the voltage (L_a = 0)
+    current_decay: float  # exp(-R_a h / L_a) over one MuJoCo step h
 
 
 class MujocoAnkleWork(NamedTuple):
@@ -542,7 +568,8 @@ class MujocoAnkleWork(NamedTuple):
 
 
 def mujoco_plant_component(mm: MujocoModel, stall_time: NDArray, passive_torque: bool, det_scale: float,
-                           dt: float = 1e-3) -> Component:  # fmt: skip
+                           dt: float = 1e-3, actuator: ScrewActuator | None = None,
+                           bridge: HBridge = VNH2SP30) -> Component:  # fmt: skip
     """Parameters and work of the MuJoCo plant for the compiled loop (``_ankle_kernels.mujoco_ankle_plant_step``).
 
     Parameters
@@ -557,6 +584,10 @@ def mujoco_plant_component(mm: MujocoModel, stall_time: NDArray, passive_torque:
         The unit of the singularity measure.
     dt : float, optional
         The control period (s), a whole number of MuJoCo steps.
+    actuator : ScrewActuator, optional
+        The motors the model was built with (``ScrewActuator()`` by default).
+    bridge : HBridge, optional
+        The motor drivers.
 
     Returns
     -------
@@ -580,6 +611,8 @@ def mujoco_plant_component(mm: MujocoModel, stall_time: NDArray, passive_torque:
     info, data, model = mm.info, mm.data, mm.model
     g, m = info["geometry"], info["mode"]
     qa, dof = info["qpos"], info["dof"]
+    act = info.get("actuator", ScrewActuator()) if actuator is None else actuator
+    h, h_l = float(model.opt.timestep), act.armature_inductance
     second = "psi_x" if m is OperatingMode.MODE_1 else "psi_z"
     s = info["sites"]
     index = MujocoAnkleIndex(
@@ -597,7 +630,9 @@ def mujoco_plant_component(mm: MujocoModel, stall_time: NDArray, passive_torque:
         qfrc_constraint=data.qfrc_constraint, eq_active=data.eq_active, eq_data=model.eq_data, index=index,
         stall_time=np.asarray(stall_time, dtype=float), mp_coeffs=np.array(PASSIVE_TORQUE_COEFFICIENTS),
         passive=1.0 if passive_torque else 0.0, kin=g.kinematic_params(m), det_scale=float(det_scale),
-        substeps=substeps_per_period(model, dt),
+        substeps=substeps_per_period(model, dt), dof_frictionloss=model.dof_frictionloss,
+        drive=make_drive(act, bridge, dt), electrical=1.0 if act.armature_inductance > 0.0 else 0.0,
+        current_decay=math.exp(-act.armature_resistance * h / act.armature_inductance) if h_l > 0.0 else 0.0,
     )  # fmt: skip
     return Component(params, MujocoAnkleWork(np.zeros((2, 3))))
 
@@ -650,7 +685,8 @@ class MujocoPlant:
         _, x0, aux0 = analytic_start(start)  # the same start as the analytic plant
         mm = build_ankle(start.geometry, start.mode, masses=start.masses, actuator=start.actuator)
         set_ankle_pose(mm, start.first_pose)
-        component = mujoco_plant_component(mm, start.stall_time, start.passive_torque, start.det_scale, start.dt)
+        component = mujoco_plant_component(mm, start.stall_time, start.passive_torque, start.det_scale, start.dt,
+                                           start.actuator, start.bridge)
         if start.mode is OperatingMode.MODE_2:
             kernel = _kernels.advance_mujoco_mode_2_locked
         else:

@@ -1,6 +1,6 @@
 """The compiled fixed-rate loop: :func:`advance` runs ticks of any four components (see :mod:`rehabkit.sim.loop`).
 
-:func:`advance` takes the components as compiled functions, so it is specialised for each set of
+:func:`advance` takes the five components (plant, sensor, controller, supervisor, stopper) as compiled functions, so it is specialised for each set of
 them. It is never called from Python: each mechanism defines, at module level, one small cached
 kernel per component set that calls it (``advance_mode_1`` in
 :mod:`rehabkit.mechanisms.ankle._loop_kernels`, for instance). numba caches such a kernel with
@@ -19,9 +19,9 @@ from __future__ import annotations
 from numba import njit
 
 from rehabkit.sim.loop import Counter
-from rehabkit.sim.safety import StopReason
+from rehabkit.sim.safety import StopCategory, StopReason
 
-__all__ = ["advance"]
+__all__ = ["advance", "ramp_stop"]
 
 
 @njit(_nrt=False, inline="always")
@@ -37,18 +37,42 @@ def _record_tick(data, k, status):
     data.rec_status[k] = status
 
 
+@njit(_nrt=False)
+def ramp_stop(t, y, status, ref, category, elapsed, params, work, u):
+    """A stop that ramps the command linearly from its value at the stop to zero over ``params.ramp_ticks``.
+
+    The simplest stopper (the biped's): the controller bypassed, no categories told apart; done (1) once
+    the ramp is complete, and at once at the programme's end.
+    """
+    if category == StopCategory.COMPLETION:
+        return 1
+    if elapsed == 0:
+        for i in range(u.shape[0]):
+            work.u_stop[i] = u[i]
+    ramp = params.ramp_ticks
+    scale = 1.0 - elapsed / ramp if ramp > 0 else 0.0
+    if scale < 0.0:
+        scale = 0.0
+    for i in range(u.shape[0]):
+        u[i] = work.u_stop[i] * scale
+    return 1 if elapsed >= ramp else 0
+
+
 @njit(_nrt=False, inline="always")
-def advance(plant_step, sensor_read, controller_update, supervisor_check, model, data, ticks):
+def advance(plant_step, sensor_read, controller_update, supervisor_check, stop_update, model, data, ticks):
     """Run up to ``ticks`` ticks of the loop ``(model, data)``; returns how many ran.
 
     Each tick k, at ``t = k dt``: the sensor reads ``x`` into ``y`` (a status, 0 when valid); unless
-    the run is stopping, the controller computes ``u`` from ``y`` and ``references[k]`` and the
-    supervisor checks the tick (a :class:`~rehabkit.sim.safety.StopReason`); after a stop the command
-    ramps linearly from its value at the stop to zero over ``ramp_ticks`` ticks, the controller
-    bypassed; the tick is recorded; then the plant advances ``x`` over ``[t, t + dt]`` with ``u``
-    held (zero-order hold) and writes ``aux``. The run ends after its last tick or once the ramp is
-    complete. All state stays in ``data``: calling this with k ticks N/k times gives the same bits
-    as calling it once with N.
+    the run has stopped, the controller computes ``u`` from ``y`` and ``references[k]`` and the
+    supervisor checks the tick (a :class:`~rehabkit.sim.safety.StopReason`; the emergency-stop input,
+    ``data.inputs``, is one too). A stop latches: its category (``model.categories[reason]``, or the
+    input's) is kept, and from then on the stopper alone commands the drive. From the programme's end
+    (``model.end_tick``) the stopper commands the drive too, bringing it to rest over the held last
+    reference row (category ``COMPLETION``), while the supervisor goes on checking each tick (on the
+    command of the tick before); a stop then still latches as above. The tick is recorded; the run ends once the stopper reports the drive at rest (or the
+    rows run out); otherwise the plant advances ``x`` over ``[t, t + dt]`` with ``u`` held (zero-order
+    hold) and writes ``aux``. All state stays in ``data``: calling this with k ticks N/k times gives
+    the same bits as calling it once with N.
     """
     counters = data.counters
     n_ticks = model.references.shape[0]
@@ -61,25 +85,36 @@ def advance(plant_step, sensor_read, controller_update, supervisor_check, model,
         t = k * model.dt
         ref = model.references[k]
         status = sensor_read(t, data.x, model.sensor, data.sensor, data.y)
+        pressed = data.inputs[0] > 0.0 and t >= data.inputs[1]
+        requested = int(data.inputs[0]) - 1
         if counters[Counter.STOP_REASON] == 0:
-            controller_update(t, data.y, ref, model.controller, data.controller, data.u)
+            completing = k >= model.end_tick
+            if not completing:
+                controller_update(t, data.y, ref, model.controller, data.controller, data.u)
             reason = supervisor_check(t, data.y, status, data.u, ref, data.aux, model.supervisor, data.supervisor)
+            category = model.categories[reason]
+            if reason == StopReason.NONE and pressed:
+                reason = StopReason.EMERGENCY_STOP
+                category = requested
             if reason != StopReason.NONE:
                 counters[Counter.STOP_REASON] = reason
                 counters[Counter.STOP_TICK] = k
-                for i in range(data.u.shape[0]):
-                    data.u_stop[i] = data.u[i]
-        if counters[Counter.STOP_REASON] != 0:
-            elapsed = k - counters[Counter.STOP_TICK]
-            scale = 1.0 - elapsed / model.ramp_ticks if model.ramp_ticks > 0 else 0.0
-            if scale < 0.0:
-                scale = 0.0
-            for i in range(data.u.shape[0]):
-                data.u[i] = data.u_stop[i] * scale
+                counters[Counter.CATEGORY] = category
+                counters[Counter.HALT_TICK] = k
+            elif completing and counters[Counter.HALT_TICK] < 0:
+                counters[Counter.CATEGORY] = StopCategory.COMPLETION
+                counters[Counter.HALT_TICK] = k
+        elif pressed and requested < counters[Counter.CATEGORY]:  # an emergency stop overrides a milder stop
+            counters[Counter.CATEGORY] = requested
+            counters[Counter.HALT_TICK] = k
+        at_rest = 0
+        if counters[Counter.HALT_TICK] >= 0:
+            at_rest = stop_update(t, data.y, status, ref, counters[Counter.CATEGORY], k - counters[Counter.HALT_TICK],
+                                  model.stopper, data.stopper, data.u)  # fmt: skip
         _record_tick(data, k, status)
         done += 1
         counters[Counter.TICK] = k + 1
-        if counters[Counter.STOP_REASON] != 0 and k - counters[Counter.STOP_TICK] >= model.ramp_ticks:
+        if at_rest != 0:
             counters[Counter.FINISHED] = 1
             break
         plant_step(t, model.dt, data.x, data.u, model.plant, data.plant, data.aux)

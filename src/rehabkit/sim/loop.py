@@ -8,12 +8,18 @@ its signals; ours do too). Each tick k at ``t_k = k dt``:
 2. the **controller** computes the command ``u`` from ``y`` and the reference row ``references[k]``,
    updating its own work (an observer's state);
 3. the **supervisor** checks the tick and returns a :class:`~rehabkit.sim.safety.StopReason`;
-4. everything is recorded;
-5. the **plant** advances ``x`` over ``[t_k, t_k + dt]`` with ``u`` held (zero-order hold), with
+4. once the run is stopping, the **stopper** commands the drive and says when it is at rest;
+5. everything is recorded;
+6. the **plant** advances ``x`` over ``[t_k, t_k + dt]`` with ``u`` held (zero-order hold), with
    whatever integrator it owns, and writes its auxiliary signals ``aux`` for the next tick.
 
-When the supervisor stops the run, the command ramps linearly from its value at the stop to zero
-over ``ramp_ticks`` ticks (the controller is bypassed), then the run ends.
+A stop latches, with the :class:`~rehabkit.sim.safety.StopCategory` the mechanism gives its reason
+(``categories``), or the one an emergency-stop input asks for (:meth:`Loop.emergency_stop`); from
+then on the stopper alone commands the drive, and the run ends when it reports the drive at rest.
+At the programme's end (``end_tick``) the stopper brings the drive to rest over the last reference
+row (category ``COMPLETION``), the supervisor still checking; the rows after ``end_tick`` are the tail
+the record has for that. :func:`ramp_stopper` is the simplest stopper: a linear ramp of the command
+to zero, no tail.
 
 Model and data, as in Pinocchio: the immutable :class:`LoopModel` holds the period, the references
 and each component's named parameters; the mutable :class:`LoopData` holds the signals, each
@@ -24,6 +30,8 @@ function over its parameters and work (``make_*`` functions in each mechanism bu
 * ``sensor_read(t, x, params, work, y) -> int``
 * ``controller_update(t, y, ref, params, work, u)``
 * ``supervisor_check(t, y, status, u, ref, aux, params, work) -> StopReason``
+* ``stop_update(t, y, status, ref, category, elapsed, params, work, u) -> int`` (1 at rest), called
+  once stopping, ``elapsed`` ticks after the stop began
 
 They must not allocate: compile them with ``@njit(cache=True, _nrt=False)``. The loop itself is
 :func:`rehabkit.sim._loop_kernels.advance`; a mechanism binds it to its components in a cached
@@ -45,9 +53,22 @@ from numpy.typing import NDArray
 
 from rehabkit.errors import InvalidParameterError
 from rehabkit.sim.record import Record, SignalNames
-from rehabkit.sim.safety import StopReason
+from rehabkit.sim.safety import StopCategory, StopReason
 
-__all__ = ["Counter", "Component", "NoWork", "PlantBuild", "LoopModel", "LoopData", "Loop", "make_loop", "loop_kernel"]
+__all__ = [
+    "Counter",
+    "Component",
+    "NoWork",
+    "PlantBuild",
+    "LoopModel",
+    "LoopData",
+    "Loop",
+    "RampStopParams",
+    "RampStopWork",
+    "ramp_stopper",
+    "make_loop",
+    "loop_kernel",
+]
 
 
 class Counter(enum.IntEnum):
@@ -56,13 +77,15 @@ class Counter(enum.IntEnum):
     Examples
     --------
     >>> [c.name for c in Counter]
-    ['TICK', 'STOP_REASON', 'STOP_TICK', 'FINISHED']
+    ['TICK', 'STOP_REASON', 'STOP_TICK', 'FINISHED', 'CATEGORY', 'HALT_TICK']
     """
 
     TICK = 0  # the next tick to run
     STOP_REASON = 1  # a StopReason value, 0 while running normally
     STOP_TICK = 2  # the tick at which the supervisor stopped the run, -1 before
-    FINISHED = 3  # 1 once the run has ended (all ticks run, or the stop's ramp completed)
+    FINISHED = 3  # 1 once the run has ended (the drive at rest, or the rows ran out)
+    CATEGORY = 4  # the StopCategory of the stop (or COMPLETION at the programme's end), -1 before
+    HALT_TICK = 5  # the tick at which the drive began coming to rest (a stop or the programme's end), -1 before
 
 
 class Component(NamedTuple):
@@ -134,7 +157,7 @@ class PlantBuild:
     keepalive: tuple = ()
 
 class LoopModel(NamedTuple):
-    """What a run is given: period (s), stop ramp (ticks), references ``(n_ticks, r)``, each component's params.
+    """What a run is given: period (s), references ``(n_ticks, r)``, each component's params, the stops' categories.
 
     Immutable during a run; :func:`make_loop` builds it.
 
@@ -142,26 +165,30 @@ class LoopModel(NamedTuple):
     ----------
     dt : float
         The control period (s).
-    ramp_ticks : int
-        Ticks over which a stop ramps the command to zero.
     references : ndarray, shape (n_ticks, r)
-        One reference row per tick.
-    plant, sensor, controller, supervisor : NamedTuple
+        One reference row per tick, the tail after ``end_tick`` included.
+    plant, sensor, controller, supervisor, stopper : NamedTuple
         Each component's parameters (:attr:`Component.params`).
+    categories : ndarray of int64
+        The :class:`~rehabkit.sim.safety.StopCategory` of each :class:`~rehabkit.sim.safety.StopReason`.
+    end_tick : int
+        The programme's end: the first tick of the tail.
 
     Examples
     --------
     >>> LoopModel._fields
-    ('dt', 'ramp_ticks', 'references', 'plant', 'sensor', 'controller', 'supervisor')
+    ('dt', 'references', 'plant', 'sensor', 'controller', 'supervisor', 'stopper', 'categories', 'end_tick')
     """
 
     dt: float
-    ramp_ticks: int
     references: NDArray
     plant: Any
     sensor: Any
     controller: Any
     supervisor: Any
+    stopper: Any
+    categories: NDArray
+    end_tick: int
 
 
 class LoopData(NamedTuple):
@@ -177,11 +204,11 @@ class LoopData(NamedTuple):
         The measurement.
     u : ndarray
         The command.
-    u_stop : ndarray
-        The command at a stop, from which the ramp starts.
-    counters : ndarray of int64, shape (4,)
-        (next tick, stop reason, stop tick or -1, finished flag).
-    plant, sensor, controller, supervisor : NamedTuple
+    inputs : ndarray, shape (2,)
+        The emergency-stop input: the category it asks for plus one (0: not pressed), and from when (s).
+    counters : ndarray of int64, shape (6,)
+        :class:`Counter`: next tick, stop reason, stop tick, finished flag, category, halt tick.
+    plant, sensor, controller, supervisor, stopper : NamedTuple
         Each component's work (:attr:`Component.work`).
     rec_x, rec_y, rec_u, rec_aux : ndarray, shape (n_ticks, ...)
         The recorded state, measurement, command and auxiliary signals, one row per tick.
@@ -191,19 +218,20 @@ class LoopData(NamedTuple):
     Examples
     --------
     >>> LoopData._fields[:6]
-    ('x', 'aux', 'y', 'u', 'u_stop', 'counters')
+    ('x', 'aux', 'y', 'u', 'inputs', 'counters')
     """
 
     x: NDArray
     aux: NDArray
     y: NDArray
     u: NDArray
-    u_stop: NDArray
+    inputs: NDArray
     counters: NDArray
     plant: Any
     sensor: Any
     controller: Any
     supervisor: Any
+    stopper: Any
     rec_x: NDArray
     rec_y: NDArray
     rec_u: NDArray
@@ -293,6 +321,61 @@ class Loop:
         k = int(self.data.counters[Counter.STOP_TICK])
         return k if k >= 0 else None
 
+    @property
+    def stop_category(self) -> StopCategory | None:
+        """How the drive is being (or was) brought to rest: a stop's category, ``COMPLETION``, or None."""
+        c = int(self.data.counters[Counter.CATEGORY])
+        return StopCategory(c) if c >= 0 else None
+
+    @property
+    def end_tick(self) -> int:
+        """The programme's end: the ticks from here on are the tail in which the drive comes to rest."""
+        return int(self.model.end_tick)
+
+    @property
+    def latched(self) -> bool:
+        """True once a stop (or an emergency stop) has latched: no programme runs again until :meth:`reset`."""
+        return int(self.data.counters[Counter.STOP_REASON]) != 0
+
+    def emergency_stop(self, category: StopCategory | int = StopCategory.STOP_1) -> None:
+        """Press the emergency-stop input: from the next tick, a latched stop of ``category`` (0 or 1).
+
+        It overrides a milder stop in progress (a category-2 pause, or the drive settling at the end).
+
+        Parameters
+        ----------
+        category : StopCategory or int
+            0 (power removed at once) or 1 (a controlled stop, then power removed); IEC 60204-1 allows
+            no other for an emergency stop.
+
+        Raises
+        ------
+        InvalidParameterError
+            Another category.
+        """
+        if isinstance(category, bool) or category not in (0, 1):
+            raise InvalidParameterError(f"an emergency stop is of category 0 or 1, got {category!r}")
+        self.data.inputs[0] = float(int(category)) + 1.0
+        self.data.inputs[1] = self.tick * float(self.model.dt)
+
+    def reset(self) -> None:
+        """Clear a latched stop once the drive is at rest, so that a new programme may start.
+
+        A latched loop runs no more of its programme: :meth:`advance` returns 0. The reset is the
+        explicit act IEC 60204-1 asks for after a protective or emergency stop; it releases the
+        emergency-stop input too. The programme itself does not resume (a new session starts from the
+        platform's pose).
+
+        Raises
+        ------
+        InvalidParameterError
+            The drive is still coming to rest (the stop has not finished).
+        """
+        if not self.finished:
+            raise InvalidParameterError("a stop can be reset only once the drive is at rest (the stop has not finished)")
+        self.data.inputs[:] = 0.0
+        self.data.counters[Counter.STOP_REASON] = 0
+
     def advance(self, ticks: int) -> int:
         """Run up to ``ticks`` more ticks (fewer if the run ends); returns how many ran.
 
@@ -339,7 +422,11 @@ class Loop:
         """
         n = self.tick
         d = self.data
+        halt = int(d.counters[Counter.HALT_TICK])
         return Record(
+            stop_category=self.stop_category,
+            halt_tick=halt if halt >= 0 else None,
+            end_tick=min(self.end_tick, n),
             time=self.time[:n],
             state=d.rec_x[:n],
             measured=d.rec_y[:n],
@@ -354,6 +441,52 @@ class Loop:
         )
 
 
+class RampStopParams(NamedTuple):
+    """The parameters of :func:`~rehabkit.sim._loop_kernels.ramp_stop`: how many ticks the ramp lasts.
+
+    Examples
+    --------
+    >>> RampStopParams(200).ramp_ticks
+    200
+    """
+
+    ramp_ticks: int
+
+
+class RampStopWork(NamedTuple):
+    """The ramp stopper's work: the command at the stop, from which the ramp starts.
+
+    Examples
+    --------
+    >>> RampStopWork(np.zeros(2)).u_stop.shape
+    (2,)
+    """
+
+    u_stop: NDArray
+
+
+def ramp_stopper(ramp_ticks: int, n_commands: int) -> Component:
+    """The simplest stopper: the command ramps linearly to zero over ``ramp_ticks`` ticks (the biped's).
+
+    Parameters
+    ----------
+    ramp_ticks : int
+        >= 0.
+    n_commands : int
+        The command's size.
+
+    Returns
+    -------
+    Component
+
+    Examples
+    --------
+    >>> ramp_stopper(1, 6).params
+    RampStopParams(ramp_ticks=1)
+    """
+    return Component(RampStopParams(int(ramp_ticks)), RampStopWork(np.zeros(int(n_commands))))
+
+
 def make_loop(
     kernel: LoopKernel,
     references: NDArray,
@@ -366,7 +499,9 @@ def make_loop(
     x0: NDArray,
     aux0: NDArray,
     names: SignalNames,
-    ramp_ticks: int = 1,
+    stopper: Component | None = None,
+    categories: NDArray | None = None,
+    end_tick: int | None = None,
     time: NDArray | None = None,
     keepalive: tuple = (),
     meta: dict | None = None,
@@ -389,8 +524,15 @@ def make_loop(
     names : SignalNames
         Names of the state, measurement, command, auxiliary and reference columns; their lengths
         fix the signal sizes.
-    ramp_ticks : int
-        Ticks over which a stop ramps the command to zero.
+    stopper : Component, optional
+        The stopper's parameters and work: :func:`ramp_stopper` over one tick by default (the kernel
+        must have been bound to the matching stopper function).
+    categories : ndarray of int, optional
+        The :class:`~rehabkit.sim.safety.StopCategory` of each :class:`~rehabkit.sim.safety.StopReason`
+        (category 0 for every reason by default).
+    end_tick : int, optional
+        The programme's end: the rows of ``references`` from here on are the tail in which the drive
+        comes to rest. All of them by default (no tail).
     time : ndarray, optional
         The time of each tick (s) as the caller's reference has it; ``k dt`` by default.
     keepalive : tuple
@@ -417,7 +559,7 @@ def make_loop(
     >>> from numba import njit
     >>> from rehabkit.sim.loop import Component, NoWork, make_loop, loop_kernel
     >>> from rehabkit.sim.record import SignalNames
-    >>> from rehabkit.sim.safety import StopReason
+    >>> from rehabkit.sim.safety import StopCategory, StopReason
     >>> @njit(_nrt=False)
     ... def plant_step(t, dt, x, u, params, work, aux):  # an integrator, x' = u
     ...     x[0] += dt * u[0]
@@ -452,19 +594,27 @@ def make_loop(
             raise InvalidParameterError(f"{what} has shape {value.shape}, its names {len(expected)}")
     n = ref.shape[0]
     ny, nu = len(names.measured), len(names.command)
-    model = LoopModel(float(dt), int(ramp_ticks), ref, plant.params, sensor.params, controller.params,
-                      supervisor.params)  # fmt: skip
+    stop = ramp_stopper(1, nu) if stopper is None else stopper
+    cats = np.zeros(len(StopReason), dtype=np.int64) if categories is None else np.asarray(categories, np.int64)
+    if cats.shape != (len(StopReason),):
+        raise InvalidParameterError(f"categories must give one per stop reason ({len(StopReason)}), got {cats.shape}")
+    end = n if end_tick is None else int(end_tick)
+    if not 1 <= end <= n:
+        raise InvalidParameterError(f"end_tick must be within the references' {n} rows, got {end}")
+    model = LoopModel(float(dt), ref, plant.params, sensor.params, controller.params, supervisor.params,
+                      stop.params, cats, end)  # fmt: skip
     data = LoopData(
         x=x,
         aux=aux,
         y=np.zeros(ny),
         u=np.zeros(nu),
-        u_stop=np.zeros(nu),
-        counters=np.array([0, 0, -1, 0], dtype=np.int64),
+        inputs=np.zeros(2),
+        counters=np.array([0, 0, -1, 0, -1, -1], dtype=np.int64),
         plant=plant.work,
         sensor=sensor.work,
         controller=controller.work,
         supervisor=supervisor.work,
+        stopper=stop.work,
         rec_x=np.zeros((n, x.size)),
         rec_y=np.zeros((n, ny)),
         rec_u=np.zeros((n, nu)),
@@ -483,6 +633,7 @@ def loop_kernel(
     sensor_read: Callable[..., int],
     controller_update: Callable[..., None],
     supervisor_check: Callable[..., int],
+    stop_update: Callable[..., int] | None = None,
 ) -> LoopKernel:
     """A loop kernel for components of one's own, compiled in this process (not cached).
 
@@ -494,6 +645,9 @@ def loop_kernel(
     plant_step, sensor_read, controller_update, supervisor_check : numba dispatcher
         The four components, compiled with ``@njit(_nrt=False)``, with the signatures of the
         module docstring.
+    stop_update : numba dispatcher, optional
+        The stopper; :func:`~rehabkit.sim._loop_kernels.ramp_stop` by default (use :func:`ramp_stopper`
+        for its component).
 
     Returns
     -------
@@ -506,7 +660,7 @@ def loop_kernel(
     >>> from numba import njit
     >>> from rehabkit.sim.loop import Component, NoWork, make_loop, loop_kernel
     >>> from rehabkit.sim.record import SignalNames
-    >>> from rehabkit.sim.safety import StopReason
+    >>> from rehabkit.sim.safety import StopCategory, StopReason
     >>> @njit(_nrt=False)
     ... def plant_step(t, dt, x, u, params, work, aux):  # an integrator, x' = u
     ...     x[0] += dt * u[0]
@@ -533,10 +687,12 @@ def loop_kernel(
     """
     from numba import njit
 
-    from rehabkit.sim._loop_kernels import advance
+    from rehabkit.sim._loop_kernels import advance, ramp_stop
+
+    stopper = ramp_stop if stop_update is None else stop_update
 
     @njit(_nrt=False, nogil=True)
     def kernel(model, data, ticks):  # pragma: no cover - compiled
-        return advance(plant_step, sensor_read, controller_update, supervisor_check, model, data, ticks)
+        return advance(plant_step, sensor_read, controller_update, supervisor_check, stopper, model, data, ticks)
 
     return kernel

@@ -8,7 +8,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rehabkit.errors import InvalidParameterError
-from rehabkit.sim.safety import StopReason
+from rehabkit.sim.safety import StopCategory, StopReason
 
 __all__ = ["SignalNames", "Record", "RecordedRun"]
 
@@ -119,6 +119,14 @@ class Record:
         The tick of the stop, or None.
     dt : float
         The control period (s).
+    stop_category : StopCategory or None
+        How the drive was brought to rest: the stop's category, ``COMPLETION`` at the programme's end,
+        or None if the record ends before either.
+    halt_tick : int or None
+        The tick at which the drive began coming to rest (the stop, or the programme's end).
+    end_tick : int or None
+        The programme's end: the rows from here on are the tail in which the drive came to rest
+        (None: the record has no tail).
 
     Examples
     --------
@@ -144,6 +152,9 @@ class Record:
     stop_reason: StopReason
     stop_tick: int | None
     dt: float
+    stop_category: StopCategory | None = None
+    halt_tick: int | None = None
+    end_tick: int | None = None
 
     def __len__(self) -> int:
         return int(self.time.shape[0])

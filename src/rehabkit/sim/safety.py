@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from rehabkit.core.bounds import Bound, check_finite
 from rehabkit.errors import InvalidParameterError
 
-__all__ = ["StopReason", "FaultKind", "Fault", "parse_fault", "check_faults", "FAULT_TIME_BOUND"]
+__all__ = ["StopReason", "StopCategory", "FaultKind", "Fault", "parse_fault", "check_faults", "FAULT_TIME_BOUND"]
 
 FAULT_TIME_BOUND = Bound("fault time", "s", 0.0, 7200.0)
 """When a fault may be injected (s from the start of a run): in [0, 7200] s, the longest session a programme may
@@ -43,11 +43,44 @@ class StopReason(enum.IntEnum):
     POSE_UNSOLVABLE = 6
     JOINT_LIMIT = 7
     STATE_INVALID = 8
+    EMERGENCY_STOP = 9
+    ACTUATOR_STALLED = 10
 
     @property
     def label(self) -> str:
         """The reason as records, reports and the command line print it: ``"voltage-saturated"``, ``"none"``."""
         return self.name.lower().replace("_", "-")
+
+
+class StopCategory(enum.IntEnum):
+    """How a run is brought to rest: the stop categories of IEC 60204-1 (9.2.2), and the programme's end.
+
+    * ``STOP_0``: an uncontrolled stop, power removed at once (on the ankle robot the H-bridges short the
+      motors: dynamic braking through the armature resistance);
+    * ``STOP_1``: a controlled stop, power kept to decelerate under closed loop on the signals still
+      valid, and removed (the bridges braking) once at standstill;
+    * ``STOP_2``: a controlled stop with power left on, the position held under control (a pause that
+      can be resumed);
+    * ``COMPLETION``: not a stop: the programme ended, and the drive settles at its last pose under
+      control and then brakes, as a category-1 stop without a fault.
+
+    Which cause gets which category is the mechanism's design (for the ankle robot, ``docs/safety.md``).
+
+    Examples
+    --------
+    >>> StopCategory(1).label, StopCategory.COMPLETION.label
+    ('category 1', 'completion')
+    """
+
+    STOP_0 = 0
+    STOP_1 = 1
+    STOP_2 = 2
+    COMPLETION = 3
+
+    @property
+    def label(self) -> str:
+        """``"category 0"`` ... ``"category 2"``, or ``"completion"``."""
+        return "completion" if self is StopCategory.COMPLETION else f"category {int(self)}"
 
 
 class FaultKind(enum.StrEnum):
@@ -56,12 +89,13 @@ class FaultKind(enum.StrEnum):
     Examples
     --------
     >>> FaultKind("sensor-spike"), [k.value for k in FaultKind]
-    (<FaultKind.SENSOR_SPIKE: 'sensor-spike'>, ['encoder-dropout', 'actuator-stall', 'sensor-spike'])
+    (<FaultKind.SENSOR_SPIKE: 'sensor-spike'>, ['encoder-dropout', 'actuator-stall', 'sensor-spike', 'emergency-stop'])
     """
 
     ENCODER_DROPOUT = "encoder-dropout"  # the encoder of actuator 1 stops answering
     ACTUATOR_STALL = "actuator-stall"  # actuator 1 seizes: its carriage stops
     SENSOR_SPIKE = "sensor-spike"  # one absurd reading of encoder 1 (a 50 mm jump)
+    EMERGENCY_STOP = "emergency-stop"  # the emergency-stop input is pressed (a category-1 stop)
 
 
 @dataclass(frozen=True)
@@ -131,7 +165,7 @@ def parse_fault(text: str) -> Fault:
     Traceback (most recent call last):
     ...
     rehabkit.errors.InvalidParameterError: fault kind must be one of ['encoder-dropout', 'actuator-stall',
-    'sensor-spike'], got 'brownout' (a fault is KIND@SECONDS)
+    'sensor-spike', 'emergency-stop'], got 'brownout' (a fault is KIND@SECONDS)
     """
     kind, sep, when = str(text).partition("@")
     if not sep:

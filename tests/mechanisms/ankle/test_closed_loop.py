@@ -6,14 +6,21 @@ import numpy as np
 import pytest
 
 from rehabkit.actuators.dc_motor import ScrewActuator
+from rehabkit.actuators.hbridge import IDEAL_BRIDGE, BridgeMode
 from rehabkit.mechanisms.ankle import _loop_kernels
 from rehabkit.mechanisms.ankle._kinematics_kernels import locked_slider_motion
-from rehabkit.mechanisms.ankle.closed_loop import ClosedLoopOptions, SupervisorLimits, run_closed_loop
+from rehabkit.mechanisms.ankle.closed_loop import (
+    STOP_CATEGORIES,
+    TAIL_TIME,
+    ClosedLoopOptions,
+    SupervisorLimits,
+    run_closed_loop,
+)
 from rehabkit.mechanisms.ankle.kinematics import platform_points, solve_inverse_kinematics
 from rehabkit.mechanisms.ankle.plant import carriage_loads, platform_load_params
 from rehabkit.mechanisms.ankle.signals import Aux
 from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES, solve_joint_forces
-from rehabkit.sim.safety import Fault, FaultKind, StopReason
+from rehabkit.sim.safety import Fault, FaultKind, StopCategory, StopReason
 from rehabkit.trajectories.bezier import PiecewiseProfile
 from rehabkit.trajectories.therapy import AngleReference
 
@@ -49,7 +56,11 @@ def test_physical_flexion_test_meets_the_thesis_hardware_bounds(flexion_run):
 def test_recording_is_complete_and_consistent(flexion_run, prototype):
     r = flexion_run
     n = r.time.size
-    assert n == 8000 and r.state.shape == (n, 4) and r.voltage.shape == (n, 2)
+    # the programme's 8000 ticks, then the tail in which the drive comes to rest (at most TAIL_TIME)
+    assert r.record.end_tick == 8000 and 8000 < n <= 8000 + round(TAIL_TIME / DT)
+    assert r.state.shape == (n, 6) and r.voltage.shape == (n, 2) and r.bridge_modes.shape == (n, 2)
+    assert r.record.stop_category is StopCategory.COMPLETION
+    assert np.all(r.bridge_modes[-1] == BridgeMode.BRAKE) and np.all(np.abs(r.state[-1, 2:4]) < 5e-4)
     assert np.all(np.isfinite(r.state)) and np.all(np.isfinite(r.voltage))
     # the plant's platform angles are the forward kinematics of its sliders
     k = 3000
@@ -92,40 +103,46 @@ def _inversion_eversion(duration=8.0, amplitude_deg=15.0):
     "fault, reason",
     [
         (Fault(FaultKind.ENCODER_DROPOUT, 2.0), (StopReason.SENSOR_MISSING,) * 2),
-        (Fault(FaultKind.SENSOR_SPIKE, 2.0), (StopReason.SENSOR_ABSURD,) * 2),
-        # a seized actuator stops the locked platform: the other one saturates before the error reaches 5 mm
-        (Fault(FaultKind.ACTUATOR_STALL, 2.0), (StopReason.TRACKING_ERROR, StopReason.VOLTAGE_SATURATED)),
+        (Fault(FaultKind.SENSOR_SPIKE, 2.0), (StopReason.NONE,) * 2),
+        (Fault(FaultKind.ACTUATOR_STALL, 2.0), (StopReason.ACTUATOR_STALLED,) * 2),
+        (Fault(FaultKind.EMERGENCY_STOP, 2.0), (StopReason.EMERGENCY_STOP,) * 2),
     ],
 )
 def test_each_injected_fault_stops_the_run_with_its_reason(prototype, fault, reason, mode):
-    limits = SupervisorLimits()
+    """A dropped encoder stops the run (after the bridged gap of ``reject_time``); a single spike is rejected
+    and the session completes; a seized actuator is detected as a stall. Each record ends with the drive
+    at rest, the bridges braking."""
     profile = _flexion_test() if mode == 1 else _inversion_eversion()
-    r = run_closed_loop(prototype, mode, profile, ClosedLoopOptions(faults=(fault,), limits=limits))
+    r = run_closed_loop(prototype, mode, profile, ClosedLoopOptions(faults=(fault,)))
     reason = reason[mode - 1]
     assert r.stop_reason is reason
-    assert r.metrics["stopped"] and r.metrics["stop_reason"] == reason.label
-    assert r.stop_time >= fault.time
-    # the record is complete up to the stop and through the ramp-down, and ends there
-    stop = int(round(r.stop_time / DT))
-    ramp = int(round(limits.ramp_time / DT))
-    assert r.time.size == stop + ramp + 1
+    assert r.metrics["stopped"] == (reason is not StopReason.NONE)
+    assert r.metrics["stop_reason"] == (None if reason is StopReason.NONE else reason.label)
+    assert r.record.stop_category is STOP_CATEGORIES[reason]
+    if reason is not StopReason.NONE:
+        assert fault.time <= r.stop_time <= fault.time + 0.15
+    else:  # the spike was rejected: one invalid reading at its tick, counted, not stopped on
+        k = int(round(fault.time / DT))
+        assert r.status[k] == 4 and np.isnan(r.measured[k, 0]) and np.count_nonzero(r.status) == 1
     np.testing.assert_allclose(np.diff(r.time), DT)
     assert np.all(np.isfinite(r.voltage)) and np.all(np.isfinite(r.state))
-    # controlled ramp-down: the command falls linearly from its value at the stop to zero
-    ramp_u = r.voltage[stop:]
-    expected = np.outer(1.0 - np.arange(ramp + 1) / ramp, r.voltage[stop])
-    np.testing.assert_allclose(ramp_u, expected, atol=1e-12)
-    assert np.all(r.voltage[-1] == 0.0)
+    assert np.all(r.bridge_modes[-1] == BridgeMode.BRAKE)
+    assert np.all(np.abs(r.state[-1, 2:4]) < 5e-4)  # the true carriages at rest
 
 
 def test_the_thesis_literal_p_is_worse_than_the_physical_one(prototype):
-    """Spec §10.6: with p = 0.008 the model overstates the screw's advantage; both still track the slow test."""
+    """Spec §10.6: with p = 0.008 the model overstates the screw's advantage; both still track the slow test
+    (on the thesis's ideal drive, (6.8), where the comparison is the thesis's)."""
     ref = _flexion_test(6.0)
-    phys = run_closed_loop(prototype, 1, ref).metrics
-    thesis_p = ClosedLoopOptions(actuator=ScrewActuator(transmission="thesis"))
-    literal = run_closed_loop(prototype, 1, ref, thesis_p).metrics
+    ideal = ScrewActuator().ideal()
+    phys_run = run_closed_loop(prototype, 1, ref, ClosedLoopOptions(actuator=ideal, bridge=IDEAL_BRIDGE))
+    thesis_p = ClosedLoopOptions(actuator=ideal.with_(transmission="thesis"), bridge=IDEAL_BRIDGE)
+    literal_run = run_closed_loop(prototype, 1, ref, thesis_p)
+    phys, literal = phys_run.metrics, literal_run.metrics
     assert phys["max_actuator_error_mm"] < 1.0 and literal["max_actuator_error_mm"] < 1.0
-    assert literal["max_speed_mm_s"] == pytest.approx(phys["max_speed_mm_s"], rel=0.1)
+    n = phys_run.record.end_tick  # over the programme (after it, the frictionless literal screw sags braked)
+    speeds = [np.abs(run.state[:n, 2:4]).max() for run in (phys_run, literal_run)]
+    assert speeds[1] == pytest.approx(speeds[0], rel=0.1)
 
 
 def test_bad_time_grid_is_refused(prototype):
@@ -145,7 +162,8 @@ def test_supervisor_stops_on_persistent_saturation(prototype):
     r = run_closed_loop(prototype, mode, ref, ClosedLoopOptions(limits=limits))
     assert r.stop_reason is StopReason.VOLTAGE_SATURATED
     stop = int(round(r.stop_time / DT))
-    assert np.all(np.abs(r.voltage[stop - 49 : stop + 1]).max(axis=1) >= 12.0 * (1 - 1e-9))
+    # 50 ticks at the limit up to the stop tick, whose command the stopper replaced in the record
+    assert np.all(np.abs(r.voltage[stop - 49 : stop]).max(axis=1) >= 12.0 * (1 - 1e-9))
 
 
 def test_supervisor_stops_near_a_singularity(prototype):
@@ -177,10 +195,15 @@ def test_mode_2_as_built_tracks_inversion_eversion_within_the_hardware_bounds(lo
     assert r.aux[0, Aux.DET_A] == pytest.approx(1.0) and r.record["det_a_estimated"].min() > 0.9
 
 
-def test_projecting_the_commands_stops_the_actuators_fighting_deviation_d21(locked_runs):
+def test_projecting_the_commands_stops_the_actuators_fighting_deviation_d21(prototype):
     """Independent control of two actuators on one DOF winds them up against each other through the lock
-    (quantisation errors that no motion removes, integrated by the observers); the projection does not."""
-    coordinated, independent = locked_runs
+    (quantisation errors that no motion removes, integrated by the observers); the projection does not.
+    On the thesis's ideal drive, (6.8), so that the loads are the fight's alone (with the drive train's
+    friction each carriage's load also carries its own friction)."""
+    profile = _inversion_eversion()
+    ideal = {"actuator": ScrewActuator().ideal(), "bridge": IDEAL_BRIDGE}
+    coordinated = run_closed_loop(prototype, 2, profile, ClosedLoopOptions(**ideal))
+    independent = run_closed_loop(prototype, 2, profile, ClosedLoopOptions(coordinate_locked=False, **ideal))
     assert coordinated.metrics["max_load_N"] < 10.0
     assert independent.metrics["max_load_N"] > 10 * coordinated.metrics["max_load_N"]
 

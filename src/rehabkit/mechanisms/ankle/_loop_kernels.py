@@ -40,6 +40,8 @@ __all__ = [
     "locked_backstepping_eso_controller",
     "ankle_supervisor",
     "locked_supervisor",
+    "ankle_stop",
+    "locked_ankle_stop",
     "advance_mode_1",
     "advance_mode_2_locked",
 ]
@@ -149,6 +151,80 @@ def actuator_zoh_step(q, v, coeffs, drive):
     return q + f * v + g * drive, e * v + f * drive
 
 
+@njit(cache=True, inline="always")
+def applied_voltage(u, drv):
+    """The bridge's average voltage for the command ``u`` (V): saturated, the duty quantised to its steps."""
+    supply = drv.supply
+    if drv.duty_steps <= 0.0:
+        return max(-supply, min(supply, u))
+    duty = max(-1.0, min(1.0, u / supply))
+    return math.floor(duty * drv.duty_steps + 0.5) / drv.duty_steps * supply
+
+
+@njit(cache=True, inline="always")
+def coulomb_friction(j, direction, xi, drv):
+    """The friction (m/s^2, >= 0) against a motion of carriage ``j`` in ``direction`` (+-1) under its load ``xi``.
+
+    The drive train's ``k_m i_0``, and the thread's share of the load: Shigley's raising friction when the
+    motion opposes the load (``direction xi > 0``), the lowering friction when the load drives it.
+    """
+    if direction * xi > 0.0:
+        return drv.friction[j] + drv.raising[j] * abs(xi)
+    return drv.friction[j] + drv.lowering[j] * abs(xi)
+
+
+@njit(cache=True, inline="always")
+def motor_acceleration(j, u, bridge, i0, drv):
+    """The carriage acceleration the motor gives over a period (no load, no friction) and the terminal voltage.
+
+    ``bridge`` is a :class:`~rehabkit.actuators.hbridge.BridgeMode` value: drive (the duty's average),
+    brake (terminals shorted, 0 V) or coast (no current: returns NaN as the voltage).
+    """
+    if bridge == 2:
+        return 0.0, np.nan
+    volts = 0.0 if bridge == 1 else applied_voltage(u, drv)
+    acc = drv.gain_u[j] * volts
+    if drv.gain_i[j] != 0.0:
+        acc += drv.gain_i[j] * i0
+    return acc, volts
+
+
+@njit(cache=True, inline="always")
+def end_current(j, dt, i0, volts, travel, drv):
+    """The armature current at the end of a period: relaxed from ``i0`` toward ``(u - k_e q'/p)/R_a``."""
+    if math.isnan(volts):  # coasting: the bridge is open
+        return 0.0
+    target = (volts - drv.ke_p[j] * travel / dt) * drv.inv_r[j]
+    return drv.decay[j] * i0 + (1.0 - drv.decay[j]) * target
+
+
+@njit(cache=True, inline="always")
+def drive_step(j, dt, q, v, i0, u, bridge, xi, drv):
+    """One period of actuator ``j``: ``(q, q', i)`` after it, with the command, the bridge and the load held.
+
+    The carriage's motion is integrated exactly with the Coulomb friction of :func:`coulomb_friction`
+    held against it; a carriage at rest stays there while its net force is within the friction (static
+    friction equal to the kinetic), and one whose velocity would reverse within the period stops.
+    """
+    acc, volts = motor_acceleration(j, u, bridge, i0, drv)
+    motor = acc - drv.gain_xi[j] * xi
+    coeffs = drv.zoh[j, 1] if bridge == 2 else drv.zoh[j, 0]
+    if v != 0.0:
+        direction = 1.0 if v > 0.0 else -1.0
+    else:
+        direction = 1.0 if motor > 0.0 else -1.0
+    fc = coulomb_friction(j, direction, xi, drv)
+    if fc > 0.0:
+        if v == 0.0 and abs(motor) <= fc:  # static friction holds the carriage
+            return q, 0.0, end_current(j, dt, i0, volts, 0.0, drv)
+        qn, vn = actuator_zoh_step(q, v, coeffs, motor - direction * fc)
+        if vn * direction < 0.0:  # the friction stopped it within the period
+            vn = 0.0
+    else:
+        qn, vn = actuator_zoh_step(q, v, coeffs, motor)
+    return qn, vn, end_current(j, dt, i0, volts, qn - q, drv)
+
+
 # --- mode 1 (and unlocked mode 2): the two actuators with the platform's loads held over a period ---
 
 
@@ -175,19 +251,22 @@ def plant_output(x, params, work, aux):
 
 @njit(cache=True, _nrt=False)
 def plant_step(t, dt, x, u, params, work, aux):
-    """Advance the two actuators over ``dt`` with the voltages ``u`` and the loads held, then update the outputs.
+    """Advance the two actuators over ``dt`` with the commands ``u`` and the loads held, then update the outputs.
 
-    Each actuator follows (6.8), ``q'' = -(alpha/J_eq) q' - (p/J_eq) xi + (beta/J_eq) u``, integrated
-    exactly over the period (``params.zoh``); a seized actuator (``t >= params.stall_time``) keeps its
-    carriage where it is.
+    ``u`` = (u1, u2, bridge1, bridge2); each actuator is :func:`drive_step` (with ``L_a = 0``, no friction
+    and an ideal bridge, (6.8) integrated exactly); a seized actuator (``t >= params.stall_time``)
+    keeps its carriage where it is, its current building toward the stall current.
     """
     xi = work.xi
+    drv = params.drive
     for j in range(2):
+        bridge = int(u[2 + j])
         if t >= params.stall_time[j]:  # a seized actuator: the carriage stays where it is
             x[2 + j] = 0.0
+            _, volts = motor_acceleration(j, u[j], bridge, x[4 + j], drv)
+            x[4 + j] = end_current(j, dt, x[4 + j], volts, 0.0, drv)
             continue
-        drive = params.gain_u[j] * u[j] - params.gain_xi[j] * xi[j]
-        x[j], x[2 + j] = actuator_zoh_step(x[j], x[2 + j], params.zoh[j], drive)
+        x[j], x[2 + j], x[4 + j] = drive_step(j, dt, x[j], x[2 + j], x[4 + j], u[j], bridge, xi[j], drv)
     plant_output(x, params, work, aux)
 
 
@@ -251,43 +330,97 @@ def locked_plant_start(x, params, work, aux):
     aux[Aux.LOAD_2] = xi[1]
 
 
+@njit(cache=True, inline="always")
+def _locked_actuator(j, u, x, drv):
+    """Actuator ``j`` of the locked plant over a period: its damping rate, terminal voltage (NaN coasting),
+    the motor's acceleration and the start current's part of it."""
+    bridge = int(u[2 + j])
+    if bridge == 2:
+        return drv.rate[j, 1], np.nan, 0.0, 0.0
+    volts = 0.0 if bridge == 1 else applied_voltage(u[j], drv)
+    extra = drv.gain_i[j] * x[4 + j] if drv.gain_i[j] != 0.0 else 0.0
+    return drv.rate[j, 0], volts, drv.gain_u[j] * volts, extra
+
+
+@njit(cache=True, inline="always")
+def _plus(a, b):
+    """``a + b``, leaving ``a`` as it is (its sign of zero too) when ``b`` is zero."""
+    return a if b == 0.0 else a + b
+
+
+@njit(cache=True, inline="always")
+def _locked_friction(j, s, direction, xi, drv):
+    """Carriage ``j``'s friction (m/s^2, signed) when the platform moves in ``direction``, and its magnitude."""
+    dj = 1.0 if s * direction > 0.0 else -1.0
+    fc = coulomb_friction(j, dj, xi, drv)
+    return -dj * fc, fc
+
+
 @njit(cache=True, _nrt=False)
 def locked_plant_step(t, dt, x, u, params, work, aux):
-    """One period of the locked mode-2 plant (see the block comment above) with the voltages ``u`` held.
+    """One period of the locked mode-2 plant (see the block comment above) with the commands ``u`` held.
 
     ``aux`` loads are those over the period just simulated (at its start); ``aux[Aux.DET_A]`` is the
-    transmission |dq/dpsi_z| relative to home. A seized actuator stops the whole platform.
+    transmission |dq/dpsi_z| relative to home. A seized actuator stops the whole platform. Each
+    actuator's motor and bridge are :func:`motor_acceleration`'s; its Coulomb friction
+    (:func:`coulomb_friction`, under the load of the period before) opposes its own carriage's motion,
+    and the platform at rest stays there while the net moment is within the sum of the frictions.
     """
-    gain_u, gain_xi, rate, stall_time = params.gain_u, params.gain_xi, params.rate, params.stall_time
+    drv, stall_time = params.drive, params.stall_time
+    gain_u, gain_xi = drv.gain_u, drv.gain_xi
     motion, qs, xi = work.motion, work.qs, work.xi
     th, om = motion[0], motion[1]
+    rate0, volts0, motor0, extra0 = _locked_actuator(0, u, x, drv)
+    rate1, volts1, motor1, extra1 = _locked_actuator(1, u, x, drv)
     if t >= stall_time[0] or t >= stall_time[1]:
         motion[1] = 0.0
+        x[4] = end_current(0, dt, x[4], volts0, 0.0, drv)
+        x[5] = end_current(1, dt, x[5], volts1, 0.0, drv)
+        locked_plant_output(x, params, work, aux)
+        return
+    s0, k0, m0 = qs[2], qs[4], 1.0 / gain_xi[0]
+    s1, k1, m1 = qs[3], qs[5], 1.0 / gain_xi[1]
+    meff = m0 * s0 * s0 + m1 * s1 * s1
+    ceff = rate0 * m0 * s0 * s0 + rate1 * m1 * s1 * s1
+    force = 0.0
+    if not math.isnan(volts0):
+        force += s0 * gain_u[0] * volts0 * m0
+    if not math.isnan(volts1):
+        force += s1 * gain_u[1] * volts1 * m1
+    force += s0 * extra0 * m0
+    force += s1 * extra1 * m1
+    curv = m0 * s0 * k0 + m1 * s1 * k1
+    load = force + _locked_load_moment(th, params.cog, params.m5, params.gravity) - curv * om * om
+    direction = (1.0 if om > 0.0 else -1.0) if om != 0.0 else (1.0 if load > 0.0 else -1.0)
+    fric0, fc0 = _locked_friction(0, s0, direction, xi[0], drv)
+    fric1, fc1 = _locked_friction(1, s1, direction, xi[1], drv)
+    held = abs(s0) * m0 * fc0 + abs(s1) * m1 * fc1
+    if held > 0.0 and om == 0.0 and abs(load) <= held:  # static friction holds the platform
+        xi[0] = (motor0 + extra0) / gain_xi[0]
+        xi[1] = (motor1 + extra1) / gain_xi[1]
+        x[4] = end_current(0, dt, x[4], volts0, 0.0, drv)
+        x[5] = end_current(1, dt, x[5], volts1, 0.0, drv)
+        locked_plant_output(x, params, work, aux)
+        return
+    lam = ceff / meff
+    drive = (load - direction * held) / meff if held > 0.0 else load / meff
+    acc = drive - lam * om
+    qdd0 = s0 * acc + k0 * om * om
+    qdd1 = s1 * acc + k1 * om * om
+    xi[0] = (_plus(_plus(motor0, extra0), fric0) - qdd0 - rate0 * s0 * om) / gain_xi[0]
+    xi[1] = (_plus(_plus(motor1, extra1), fric1) - qdd1 - rate1 * s1 * om) / gain_xi[1]
+    if lam * dt < 1e-9:
+        e, f, g = 1.0, dt, 0.5 * dt * dt
     else:
-        meff = 0.0
-        ceff = 0.0
-        force = 0.0
-        curv = 0.0
-        for j in range(2):
-            s, k, m = qs[2 + j], qs[4 + j], 1.0 / gain_xi[j]
-            meff += m * s * s
-            ceff += rate[j] * m * s * s
-            force += s * gain_u[j] * u[j] * m
-            curv += m * s * k
-        lam = ceff / meff
-        drive = (force + _locked_load_moment(th, params.cog, params.m5, params.gravity) - curv * om * om) / meff
-        acc = drive - lam * om
-        for j in range(2):
-            qdd = qs[2 + j] * acc + qs[4 + j] * om * om
-            xi[j] = (gain_u[j] * u[j] - qdd - rate[j] * qs[2 + j] * om) / gain_xi[j]
-        if lam * dt < 1e-9:
-            e, f, g = 1.0, dt, 0.5 * dt * dt
-        else:
-            e = math.exp(-lam * dt)
-            f = (1.0 - e) / lam
-            g = (dt - f) / lam
-        motion[0] = th + f * om + g * drive
-        motion[1] = e * om + f * drive
+        e = math.exp(-lam * dt)
+        f = (1.0 - e) / lam
+        g = (dt - f) / lam
+    motion[0] = th + f * om + g * drive
+    motion[1] = e * om + f * drive
+    if held > 0.0 and motion[1] * direction < 0.0:  # the friction stopped it within the period
+        motion[1] = 0.0
+    x[4] = end_current(0, dt, x[4], volts0, s0 * (motion[0] - th), drv)
+    x[5] = end_current(1, dt, x[5], volts1, s1 * (motion[0] - th), drv)
     locked_plant_output(x, params, work, aux)
 
 
@@ -295,24 +428,36 @@ def locked_plant_step(t, dt, x, u, params, work, aux):
 
 
 @njit(cache=True, inline="always")
-def _encoder_readings(t, x, enc, y):
-    """Quantised slider positions; a dropped encoder reads NaN (status 1); a spike adds its size once."""
+def _encoder_readings(t, x, enc, last, y):
+    """Quantised slider positions; a dropped encoder reads NaN (status 1); a spike adds its size once.
+
+    A reading that jumps from the last accepted one by more than ``enc.jump`` (a speed no carriage can
+    reach) is rejected: it reads NaN with status 4. ``last`` (2,) holds the last accepted readings.
+    """
     status = 0
     for j in range(2):
         if t >= enc.dropout_time[j]:
             y[j] = np.nan
             status = 1
+            continue
+        reading = np.round(x[j] * enc.counts) / enc.counts
+        if abs(t - enc.spike_time[j]) < 0.5 * enc.dt:
+            reading += enc.spike_size
+        if abs(reading - last[j]) > enc.jump:
+            y[j] = np.nan
+            if status == 0:
+                status = 4
         else:
-            y[j] = np.round(x[j] * enc.counts) / enc.counts
-            if abs(t - enc.spike_time[j]) < 0.5 * enc.dt:
-                y[j] += enc.spike_size
+            y[j] = reading
+            last[j] = reading
     return status
 
 
 @njit(cache=True, _nrt=False)
 def encoder_sensor(t, x, params, work, y):
-    """The two encoders (150 counts/mm): quantised slider positions; status 1 when a reading is missing."""
-    return _encoder_readings(t, x, params, y)
+    """The two encoders (150 counts/mm): quantised slider positions; status 1 when a reading is missing, 4 when
+    one was rejected as a jump no carriage can make (its reading NaN)."""
+    return _encoder_readings(t, x, params, work.last, y)
 
 
 @njit(cache=True, _nrt=False)
@@ -324,12 +469,12 @@ def locked_encoder_sensor(t, x, params, work, y):
     ``q_i(psi_z)``. Without the projection the two per-actuator controllers see quantisation errors
     that no motion of the rigid mechanism can remove (at home both sliders read the same offset while
     psi_z moves them oppositely), and their observers wind the actuators up against each other.
-    Status: 0 valid, 1 a reading missing, 2 readings that no psi_z explains to within the limit
-    (the encoders disagree about the rigid mechanism), 3 no psi_z found. ``work.estimate``
-    (:class:`~rehabkit.mechanisms.ankle.signals.Estimate`) is shared with
+    Status: 0 valid, 1 a reading missing, 4 one rejected (as :func:`encoder_sensor`), 2 readings that
+    no psi_z explains to within the limit (the encoders disagree about the rigid mechanism), 3 no psi_z
+    found. ``work.estimate`` (:class:`~rehabkit.mechanisms.ankle.signals.Estimate`) is shared with
     :func:`locked_backstepping_eso_controller` and :func:`locked_supervisor`.
     """
-    status = _encoder_readings(t, x, params.encoder, y)
+    status = _encoder_readings(t, x, params.encoder, work.last, y)
     if status != 0:
         return status
     est, d, qs = work.estimate, work.d, work.qs
@@ -378,22 +523,31 @@ def _start_observers(z, started, y, ref):
         started[0] = 1.0
 
 
+@njit(cache=True, inline="always")
+def _reading(y, z, j):
+    """Actuator ``j``'s position for the law: the reading, or the observer's own estimate when it is missing
+    (the observer then predicts without a correction)."""
+    return z[j, 0] if math.isnan(y[j]) else y[j]
+
+
 @njit(cache=True, _nrt=False)
 def backstepping_eso_controller(t, y, ref, params, work, u):
     """Per-actuator backstepping (6.23) with the ESO (6.27); the command is clamped to +-vmax.
 
-    ``ref`` = (q1*, q2*, q1*', q2*', q1*'', q2*'', ...). A missing reading (NaN) leaves the command
-    and the observers as they were.
+    ``ref`` = (q1*, q2*, q1*', q2*', q1*'', q2*'', ...). A missing reading (NaN) is replaced by the
+    observer's estimate: the observer predicts and the law acts on the prediction. Before the first
+    valid readings the command stays as it was.
     """
     p = params
     z, started = work.z, work.started
-    if math.isnan(y[0]) or math.isnan(y[1]):
+    if started[0] == 0.0 and (math.isnan(y[0]) or math.isnan(y[1])):
         return
     _start_observers(z, started, y, ref)
     for j in range(2):
-        v = backstepping_voltage(y[j], z[j, 1], z[j, 2], ref[j], ref[2 + j], ref[4 + j], p.k1, p.k2, p.gain)
+        yj = _reading(y, z, j)
+        v = backstepping_voltage(yj, z[j, 1], z[j, 2], ref[j], ref[2 + j], ref[4 + j], p.k1, p.k2, p.gain)
         u[j] = saturate(v, p.vmax)
-        eso_step(z[j], p.ad, p.bd, y[j], u[j])
+        eso_step(z[j], p.ad, p.bd, yj, u[j])
 
 
 @njit(cache=True, _nrt=False)
@@ -406,14 +560,16 @@ def locked_backstepping_eso_controller(t, y, ref, params, work, u):
     ``u <- s (s . u) / |s|^2`` (s = dq/dpsi_z at the sensor's estimate) removes it before saturation
     (which scales both commands, keeping their direction) and before the observers see the command.
     ``params.project`` = 0.0 disables the projection (the thesis's independent control, for comparison).
+    A missing reading is replaced by the observer's estimate, as in :func:`backstepping_eso_controller`.
     """
     p = params.law
     z, started = work.z, work.started
-    if math.isnan(y[0]) or math.isnan(y[1]):
+    if started[0] == 0.0 and (math.isnan(y[0]) or math.isnan(y[1])):
         return
     _start_observers(z, started, y, ref)
     for j in range(2):
-        u[j] = backstepping_voltage(y[j], z[j, 1], z[j, 2], ref[j], ref[2 + j], ref[4 + j], p.k1, p.k2, p.gain)
+        yj = _reading(y, z, j)
+        u[j] = backstepping_voltage(yj, z[j, 1], z[j, 2], ref[j], ref[2 + j], ref[4 + j], p.k1, p.k2, p.gain)
     if params.project != 0.0:
         s0, s1 = params.estimate[Estimate.SLOPE_1], params.estimate[Estimate.SLOPE_2]
         along = (s0 * u[0] + s1 * u[1]) / (s0 * s0 + s1 * s1)
@@ -425,7 +581,7 @@ def locked_backstepping_eso_controller(t, y, ref, params, work, u):
         for j in range(2):
             u[j] = saturate(u[j] * (vmax / peak), vmax)
     for j in range(2):
-        eso_step(z[j], p.ad, p.bd, y[j], u[j])
+        eso_step(z[j], p.ad, p.bd, _reading(y, z, j), u[j])
 
 
 # --- supervisors -------------------------------------------------------------------------------------
@@ -433,17 +589,34 @@ def locked_backstepping_eso_controller(t, y, ref, params, work, u):
 
 @njit(cache=True, inline="always")
 def _signal_checks(y, status, u, ref, params, work):
-    """The checks of the readings and the command, common to both plants; ``StopReason.NONE`` or a stop."""
-    prev, sat_time, started = work.prev, work.sat_time, work.started
-    if status != 0 or math.isnan(y[0]) or math.isnan(y[1]):
-        return StopReason.SENSOR_MISSING
-    if started[0] != 0.0 and max(abs(y[0] - prev[0]), abs(y[1] - prev[1])) > params.sensor_jump:
-        return StopReason.SENSOR_ABSURD
-    started[0] = 1.0
-    prev[0] = y[0]
-    prev[1] = y[1]
-    if max(abs(y[0] - ref[0]), abs(y[1] - ref[1])) > params.tracking_error:
-        return StopReason.TRACKING_ERROR
+    """The checks of the readings and the command, common to both plants; ``StopReason.NONE`` or a stop.
+
+    A missing or rejected reading (NaN) is counted, not stopped on: the run stops once a channel has
+    been without a valid reading for more than ``params.reject_ticks`` ticks in a row (sensor-missing
+    for a dropout, sensor-absurd for rejected jumps). The tracking error is checked on valid readings.
+    A carriage commanded at ``params.stall_voltage`` or more, in one direction, whose reading moves
+    less than two counts over ``params.stall_ticks`` ticks has stalled.
+    """
+    invalid, sat_time, stall = work.invalid, work.sat_time, work.stall
+    for j in range(2):
+        if math.isnan(y[j]):
+            invalid[j] += 1.0
+            if invalid[j] > params.reject_ticks:
+                return StopReason.SENSOR_MISSING if status == 1 else StopReason.SENSOR_ABSURD
+        else:
+            invalid[j] = 0.0
+            if abs(y[j] - ref[j]) > params.tracking_error:
+                return StopReason.TRACKING_ERROR
+            # stall: (ticks, the reading where it began, the command's sign)
+            sign = 1.0 if u[j] > 0.0 else -1.0
+            if abs(u[j]) < params.stall_voltage or sign != stall[j, 2] or abs(y[j] - stall[j, 1]) > params.stall_travel:
+                stall[j, 0] = 0.0
+                stall[j, 1] = y[j]
+                stall[j, 2] = sign
+            else:
+                stall[j, 0] += 1.0
+                if stall[j, 0] >= params.stall_ticks:
+                    return StopReason.ACTUATOR_STALLED
     vmax = params.vmax
     if abs(u[0]) >= vmax * (1.0 - 1e-12) or abs(u[1]) >= vmax * (1.0 - 1e-12):
         sat_time[0] += params.dt
@@ -461,6 +634,8 @@ def ankle_supervisor(t, y, status, u, ref, aux, params, work):
     reason = _signal_checks(y, status, u, ref, params, work)
     if reason != StopReason.NONE:
         return reason
+    if math.isnan(y[0]) or math.isnan(y[1]):  # a reading being bridged: no pose this tick
+        return StopReason.NONE
     if track_pose(params.kin, y, work.history, work.psi, work.pts) < 0:
         return StopReason.POSE_UNSOLVABLE
     for i in range(3):
@@ -487,6 +662,8 @@ def locked_supervisor(t, y, status, u, ref, aux, params, work):
     reason = _signal_checks(y, status, u, ref, params, work)
     if reason != StopReason.NONE:
         return reason
+    if status != 0:
+        return StopReason.NONE
     est = work.estimate
     aux[Aux.PSI_X_ESTIMATED] = 0.0
     aux[Aux.PSI_Y_ESTIMATED] = 0.0
@@ -497,17 +674,135 @@ def locked_supervisor(t, y, status, u, ref, aux, params, work):
     return StopReason.NONE
 
 
+# --- stoppers: bringing the drive to rest (sim.safety.StopCategory) ------------------------------------
+
+
+@njit(cache=True, inline="always")
+def _brake(u, j):
+    u[j] = 0.0
+    u[2 + j] = 1.0  # BridgeMode.BRAKE
+
+
+@njit(cache=True, inline="always")
+def _at_rest(z, params):
+    return abs(z[0, 1]) < params.rest_speed and abs(z[1, 1]) < params.rest_speed
+
+
+@njit(cache=True, inline="always")
+def _braked(y, params, work, u):
+    """Both bridges braking; 1 once both readings have not moved for ``params.still_ticks`` (or, with a reading
+    missing, after ``params.max_brake_ticks``), at least ``params.brake_ticks`` after the brake."""
+    phase, last = work.phase, work.last
+    _brake(u, 0)
+    _brake(u, 1)
+    phase[1] += 1.0
+    moved = False
+    valid = True
+    for j in range(2):
+        if math.isnan(y[j]):
+            valid = False
+        else:
+            if y[j] != last[j]:
+                moved = True
+            last[j] = y[j]
+    phase[2] = 0.0 if (moved or not valid) else phase[2] + 1.0
+    if phase[1] < params.brake_ticks:
+        return 0
+    if phase[2] >= params.still_ticks or phase[1] >= params.max_brake_ticks:
+        return 1
+    return 0
+
+
+@njit(cache=True, inline="always")
+def _stop(controller, t, y, status, ref, category, elapsed, params, work, u):
+    """The ankle's stopper (see :func:`ankle_stop`), for the controller function ``controller``."""
+    z = work.control.z
+    phase = work.phase  # ticks at rest, ticks braked, ticks with the readings still
+    if elapsed == 0:
+        phase[0] = 0.0
+        phase[1] = 0.0
+        phase[2] = 0.0
+    if category == 0 or elapsed >= params.max_ticks or phase[1] > 0.0:  # braking
+        return _braked(y, params, work, u)
+    started = work.control.started[0] != 0.0
+    if category == 3:  # completion: the controller holds the last reference row
+        controller(t, y, ref, params.law, work.control, u)
+        u[2] = 0.0
+        u[3] = 0.0
+        rest = started and _at_rest(z, params)
+    else:
+        plan, row = work.plan, work.row
+        if elapsed == 0:  # decelerate each carriage from where the observer has it, at params.deceleration
+            for j in range(2):
+                plan[j, 0] = _reading(y, z, j) if started else ref[j]
+                plan[j, 1] = z[j, 1] if started else 0.0
+                plan[j, 2] = abs(plan[j, 1]) / params.deceleration
+        tau = elapsed * params.dt
+        planned = True
+        for j in range(2):
+            q0, v0, t_stop = plan[j, 0], plan[j, 1], plan[j, 2]
+            sign = 1.0 if v0 > 0.0 else -1.0
+            if tau < t_stop:
+                row[j] = q0 + v0 * tau - 0.5 * sign * params.deceleration * tau * tau
+                row[2 + j] = v0 - sign * params.deceleration * tau
+                row[4 + j] = -sign * params.deceleration
+                planned = False
+            else:
+                row[j] = q0 + 0.5 * v0 * t_stop
+                row[2 + j] = 0.0
+                row[4 + j] = 0.0
+        for i in range(6, row.shape[0]):
+            row[i] = ref[i]
+        if started:
+            controller(t, y, row, params.law, work.control, u)
+        for j in range(2):
+            u[2 + j] = 0.0  # BridgeMode.DRIVE
+            if math.isnan(y[j]):  # no valid reading of this carriage: it brakes, the other stops under control
+                _brake(u, j)
+        rest = planned and started and _at_rest(z, params)
+    phase[0] = phase[0] + 1.0 if rest else 0.0
+    if phase[0] < params.settle_ticks:
+        return 0
+    if category == 2:  # held under control: the pause is complete
+        return 1
+    return _braked(y, params, work, u)  # at standstill: power removed, the bridges braking
+
+
+@njit(cache=True, _nrt=False)
+def ankle_stop(t, y, status, ref, category, elapsed, params, work, u):
+    """The ankle robot's stopper (mode 1): bring the drive to rest as the stop's category asks.
+
+    Category 0: both bridges brake at once (dynamic braking). Category 1: each carriage decelerates at
+    ``params.deceleration`` from the observer's position and speed to standstill under the closed loop
+    (a carriage without a valid reading brakes), until both observers read below ``params.rest_speed``
+    for ``params.settle_ticks``; then the bridges brake. Category 2: the same deceleration, then the
+    position held under control. Completion: the controller holds the programme's last row until at
+    rest, then the bridges brake. A stop not at rest after ``params.max_ticks`` brakes (category 0).
+    Braking is complete once both readings have not changed for ``params.still_ticks`` ticks (at least
+    ``params.brake_ticks`` after the brake; with a reading missing, after ``params.max_brake_ticks``).
+    Returns 1 when the drive is at rest.
+    """
+    return _stop(backstepping_eso_controller, t, y, status, ref, category, elapsed, params, work, u)
+
+
+@njit(cache=True, _nrt=False)
+def locked_ankle_stop(t, y, status, ref, category, elapsed, params, work, u):
+    """The stopper of mode 2 with psi_y locked: :func:`ankle_stop` with the locked controller."""
+    return _stop(locked_backstepping_eso_controller, t, y, status, ref, category, elapsed, params, work, u)
+
+
 # --- loop kernels: the components bound, cached ---------------------------------------------------------
 
 
 @njit(cache=True, _nrt=False, nogil=True)
 def advance_mode_1(model, data, ticks):
     """The mode-1 loop on the analytic plant (see :func:`rehabkit.sim._loop_kernels.advance`)."""
-    return advance(plant_step, encoder_sensor, backstepping_eso_controller, ankle_supervisor, model, data, ticks)
+    return advance(plant_step, encoder_sensor, backstepping_eso_controller, ankle_supervisor, ankle_stop, model, data,
+                   ticks)  # fmt: skip
 
 
 @njit(cache=True, _nrt=False, nogil=True)
 def advance_mode_2_locked(model, data, ticks):
     """The loop of mode 2 as built (psi_y locked) on the analytic one-DOF plant."""
     return advance(locked_plant_step, locked_encoder_sensor, locked_backstepping_eso_controller, locked_supervisor,
-                   model, data, ticks)  # fmt: skip
+                   locked_ankle_stop, model, data, ticks)  # fmt: skip

@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rehabkit.actuators.dc_motor import ScrewActuator, encoder_counts_per_metre
+from rehabkit.actuators.hbridge import VNH2SP30, HBridge
 from rehabkit.control.observers import discretize_eso
 from rehabkit.core.bounds import Bound
 from rehabkit.core.lazy import lazy_import
@@ -36,14 +37,14 @@ from rehabkit.mechanisms.ankle.geometry import (
     check_locked_pose,
     check_mode,
 )
-from rehabkit.mechanisms.ankle.kinematics import slider_motion
+from rehabkit.mechanisms.ankle.kinematics import slider_motion, solve_inverse_kinematics
 from rehabkit.mechanisms.ankle.plant import ModelPlant, PlantStart, locked_transmission_scale, pose_history
 from rehabkit.mechanisms.ankle.signals import ANKLE_SIGNALS, Aux, Ref
 from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES, AnkleMassModel
 from rehabkit.sim.loop import Component, Loop, NoWork, PlantBuild, make_loop
 from rehabkit.sim.metrics import max_abs, rms, time_at_limit
 from rehabkit.sim.record import Record, RecordedRun
-from rehabkit.sim.safety import Fault, FaultKind, StopReason
+from rehabkit.sim.safety import Fault, FaultKind, StopCategory, StopReason
 from rehabkit.trajectories.therapy import AngleReference
 
 _kin_kernels = lazy_import("rehabkit.mechanisms.ankle._kinematics_kernels")
@@ -64,6 +65,12 @@ __all__ = [
     "SupervisorParams",
     "SupervisorWork",
     "LockedSupervisorWork",
+    "EncoderWork",
+    "StopperParams",
+    "StopperWork",
+    "STOP_CATEGORIES",
+    "stop_categories",
+    "make_stopper",
     "make_encoder",
     "make_controller",
     "make_supervisor",
@@ -75,6 +82,22 @@ __all__ = [
 
 SPIKE_SIZE = 0.05
 """The absurd jump of a "sensor-spike" fault (m)."""
+
+SETTLE_TIME = 0.005
+"""How long both carriages must be below the rest speed before the bridges brake (s)."""
+
+BRAKE_HOLD_TIME = 0.02
+"""How long a stop records with the bridges braking at least (s)."""
+
+STILL_TIME = 0.02
+"""How long the valid readings must not change, the bridges braking, for the carriages to count as still (s)."""
+
+MAX_BRAKE_TIME = 0.3
+"""How long a stop records with the bridges braking at most, when no reading can show the carriages still (s)."""
+
+TAIL_TIME = 1.0
+"""The record's tail after the programme's end, in which the drive comes to rest (s): longer than the longest
+stop (:attr:`SupervisorLimits.max_stop_time`) with its braking."""
 
 
 GAIN_BOUNDS: dict[str, Bound] = {
@@ -149,9 +172,20 @@ class SupervisorLimits:
         The near-singularity limit, in [0, 1): of |det A| / (e13 e23 c) in mode 1, of the transmission
         |dq/dpsi_z| relative to home in mode 2 with psi_y locked; 0 disables that check.
     sensor_jump : float
-        Largest credible change of a reading between ticks (m).
-    ramp_time : float
-        How long the command ramps to zero after a stop (s).
+        Largest credible change of a reading between ticks (m): a larger one is rejected.
+    reject_time : float
+        Longest time a channel may go without a valid reading (rejected or missing) before the run
+        stops (s); shorter gaps are bridged by the observer's prediction and counted.
+    stall_time : float
+        How long a carriage commanded at half the supply or more, in one direction, may move less than
+        two encoder counts before it counts as stalled (s).
+    stop_deceleration : float
+        The carriages' deceleration in a controlled stop (m/s^2).
+    rest_speed : float
+        Below this speed (the observers', m/s) a carriage is at rest and its bridge may brake: the shorted
+        motor and the drive train's friction stop it from there within a few milliseconds.
+    max_stop_time : float
+        Longest a controlled stop may take before the bridges brake regardless (s).
 
     Raises
     ------
@@ -160,18 +194,23 @@ class SupervisorLimits:
 
     Examples
     --------
-    >>> SupervisorLimits()
-    SupervisorLimits(tracking_error=0.005, saturation_time=0.5, det_a=0.01, sensor_jump=0.005, ramp_time=0.2)
+    >>> SupervisorLimits().reject_time, SupervisorLimits().stop_deceleration
+    (0.005, 1.5)
     """
 
     tracking_error: float = 5e-3
     saturation_time: float = 0.5
     det_a: float = 1e-2
     sensor_jump: float = 5e-3
-    ramp_time: float = 0.2
+    reject_time: float = 5e-3
+    stall_time: float = 0.1
+    stop_deceleration: float = 1.5
+    rest_speed: float = 2e-3
+    max_stop_time: float = 0.5
 
     def __post_init__(self) -> None:
-        for key in ("tracking_error", "saturation_time", "sensor_jump", "ramp_time"):
+        for key in ("tracking_error", "saturation_time", "sensor_jump", "reject_time", "stall_time",
+                    "stop_deceleration", "rest_speed", "max_stop_time"):  # fmt: skip
             v = getattr(self, key)
             if not (math.isfinite(v) and v > 0):
                 raise InvalidParameterError(f"supervisor limit {key} must be positive and finite, got {v!r}")
@@ -200,6 +239,9 @@ class ClosedLoopOptions:
     coordinate_locked : bool
         ``False`` runs mode 2's two actuators independently, as the thesis did, instead of
         projecting their commands onto the one DOF (for comparison, deviation D21).
+    bridge : HBridge
+        The motor drivers (:data:`~rehabkit.actuators.hbridge.VNH2SP30`; ``IDEAL_BRIDGE`` applies any
+        voltage exactly).
 
     Examples
     --------
@@ -217,6 +259,7 @@ class ClosedLoopOptions:
     quantize: bool = True
     faults: tuple[Fault, ...] = ()
     coordinate_locked: bool = True
+    bridge: HBridge = VNH2SP30
 
 
 class AnklePlant(Protocol):
@@ -271,6 +314,8 @@ class EncoderParams(NamedTuple):
         That reading's error (m).
     dt : float
         The control period (s).
+    jump : float
+        A change from the last accepted reading beyond which a reading is rejected (m).
 
     Examples
     --------
@@ -286,6 +331,19 @@ class EncoderParams(NamedTuple):
     spike_time: NDArray  # (2,) when each encoder gives one absurd reading
     spike_size: float  # that reading's error (m)
     dt: float  # the control period (s)
+    jump: float  # a change from the last accepted reading beyond which a reading is rejected (m)
+
+
+class EncoderWork(NamedTuple):
+    """The encoders' mutable arrays: the last accepted readings (m), starting at the first reference.
+
+    Examples
+    --------
+    >>> EncoderWork(np.zeros(2)).last.shape
+    (2,)
+    """
+
+    last: NDArray  # (2,) the last accepted readings
 
 
 class LockedEncoderParams(NamedTuple):
@@ -321,16 +379,19 @@ class LockedEncoderWork(NamedTuple):
         Scratch.
     qs : ndarray, shape (6,)
         Scratch.
+    last : ndarray, shape (2,)
+        The last accepted readings (m).
 
     Examples
     --------
     >>> LockedEncoderWork._fields
-    ('estimate', 'd', 'qs')
+    ('estimate', 'd', 'qs', 'last')
     """
 
     estimate: NDArray  # (5,) Estimate, shared with the controller and the supervisor
     d: NDArray  # (6, 3) scratch
     qs: NDArray  # (6,) scratch
+    last: NDArray  # (2,) the last accepted readings
 
 
 class ControllerParams(NamedTuple):
@@ -421,8 +482,14 @@ class SupervisorParams(NamedTuple):
         Longest time at the voltage limit (s).
     det_limit : float
         Singularity measure below which the run stops.
-    sensor_jump : float
-        Largest credible change of a reading between ticks (m).
+    reject_ticks : float
+        Ticks a channel may go without a valid reading.
+    stall_voltage : float
+        A command at or above which a carriage that does not move is stalling (V).
+    stall_travel : float
+        Travel below which it does not move (m): two encoder counts.
+    stall_ticks : float
+        Ticks a stall lasts before the run stops.
     dt : float
         The control period (s).
     kin : KinematicParams
@@ -434,15 +501,18 @@ class SupervisorParams(NamedTuple):
     >>> from rehabkit.mechanisms.ankle import load_ankle
     >>> g = load_ankle("prototype")
     >>> supervisor = make_supervisor(g, OperatingMode.MODE_1, ClosedLoopOptions(), g.e13 * g.e23 * g.c, np.zeros(3))
-    >>> supervisor.params.tracking_error, supervisor.params.det_limit
-    (0.005, 0.01)
+    >>> supervisor.params.tracking_error, supervisor.params.det_limit, supervisor.params.reject_ticks
+    (0.005, 0.01, 5.0)
     """
 
     tracking_error: float  # m
     vmax: float  # V
     saturation_time: float  # s at the voltage limit
     det_limit: float  # singularity measure below which the run stops
-    sensor_jump: float  # largest credible change of a reading between ticks (m)
+    reject_ticks: float  # ticks a channel may go without a valid reading
+    stall_voltage: float  # V
+    stall_travel: float  # m
+    stall_ticks: float
     dt: float
     kin: KinematicParams
     det_scale: float
@@ -453,31 +523,31 @@ class SupervisorWork(NamedTuple):
 
     Attributes
     ----------
-    prev : ndarray, shape (2,)
-        The last valid readings.
+    invalid : ndarray, shape (2,)
+        Ticks in a row without a valid reading, per channel.
     sat_time : ndarray, shape (1,)
         Time at the voltage limit so far (s).
+    stall : ndarray, shape (2, 3)
+        Per carriage: ticks stalling, the reading where it began, the command's sign.
     history : ndarray, shape (3, 3)
         :func:`~rehabkit.mechanisms.ankle.plant.pose_history` of the estimated pose.
     pts : ndarray, shape (2, 3)
         Scratch.
     psi : ndarray, shape (3,)
         The estimated pose (rad).
-    started : ndarray, shape (1,)
-        1.0 after the first valid reading.
 
     Examples
     --------
     >>> SupervisorWork._fields
-    ('prev', 'sat_time', 'history', 'pts', 'psi', 'started')
+    ('invalid', 'sat_time', 'stall', 'history', 'pts', 'psi')
     """
 
-    prev: NDArray  # (2,) the last valid readings
+    invalid: NDArray  # (2,) ticks in a row without a valid reading
     sat_time: NDArray  # (1,) time at the voltage limit so far
+    stall: NDArray  # (2, 3) ticks stalling, the reading where it began, the command's sign
     history: NDArray  # (3, 3) pose_history of the estimated pose
     pts: NDArray  # (2, 3) scratch
     psi: NDArray  # (3,) the estimated pose
-    started: NDArray  # (1,) 1.0 after the first valid reading
 
 
 class LockedSupervisorWork(NamedTuple):
@@ -485,25 +555,103 @@ class LockedSupervisorWork(NamedTuple):
 
     Attributes
     ----------
-    prev : ndarray, shape (2,)
-        The last valid readings.
+    invalid : ndarray, shape (2,)
     sat_time : ndarray, shape (1,)
-        Time at the voltage limit so far (s).
+    stall : ndarray, shape (2, 3)
+        As :class:`SupervisorWork`.
     estimate : ndarray, shape (5,)
         The sensor's :class:`~rehabkit.mechanisms.ankle.signals.Estimate` (read here).
-    started : ndarray, shape (1,)
-        1.0 after the first valid reading.
 
     Examples
     --------
     >>> LockedSupervisorWork._fields
-    ('prev', 'sat_time', 'estimate', 'started')
+    ('invalid', 'sat_time', 'stall', 'estimate')
     """
 
-    prev: NDArray
+    invalid: NDArray
     sat_time: NDArray
+    stall: NDArray
     estimate: NDArray  # the sensor's Estimate (read here)
-    started: NDArray
+
+
+class StopperParams(NamedTuple):
+    """How the ankle's stopper brings the drive to rest (:func:`~rehabkit.mechanisms.ankle._loop_kernels.ankle_stop`).
+
+    Attributes
+    ----------
+    law : ControllerParams or LockedControllerParams
+        The controller's parameters (the stopper drives the same law on its own reference).
+    deceleration : float
+        m/s^2.
+    rest_speed : float
+        m/s.
+    settle_ticks : float
+        Ticks at rest before the bridges brake.
+    brake_ticks : float
+        Ticks braked at least before the stop is complete.
+    max_brake_ticks : float
+        Ticks braked after which the stop is complete though no reading shows it still.
+    still_ticks : float
+        Ticks without a change of the valid readings that show the braked carriages still (20 ms: one
+        encoder count in 20 ms is 0.33 mm/s).
+    max_ticks : float
+        Ticks after which a stop brakes regardless.
+    dt : float
+        s.
+
+    Examples
+    --------
+    >>> make_stopper(ClosedLoopOptions(), make_controller(ClosedLoopOptions())).params.max_ticks
+    500.0
+    """
+
+    law: object
+    deceleration: float
+    rest_speed: float
+    settle_ticks: float
+    brake_ticks: float
+    max_brake_ticks: float
+    still_ticks: float
+    max_ticks: float
+    dt: float
+
+
+class StopperWork(NamedTuple):
+    """The stopper's arrays: the controller's work (shared), its deceleration plan and reference row, its phase.
+
+    Examples
+    --------
+    >>> StopperWork._fields
+    ('control', 'plan', 'row', 'phase', 'last')
+    """
+
+    control: ObserverWork  # the controller's, shared
+    plan: NDArray  # (2, 3) per carriage: position and speed at the stop, time to standstill
+    row: NDArray  # (9,) the reference row the stopper drives the law on
+    phase: NDArray  # (3,) ticks at rest, ticks braked, ticks with the readings still
+    last: NDArray  # (2,) the readings of the tick before
+
+
+STOP_CATEGORIES: dict[StopReason, StopCategory] = {
+    StopReason.NONE: StopCategory.COMPLETION,
+    StopReason.TRACKING_ERROR: StopCategory.STOP_1,
+    StopReason.VOLTAGE_SATURATED: StopCategory.STOP_1,
+    StopReason.NEAR_SINGULARITY: StopCategory.STOP_1,
+    StopReason.SENSOR_MISSING: StopCategory.STOP_1,
+    StopReason.SENSOR_ABSURD: StopCategory.STOP_1,
+    StopReason.POSE_UNSOLVABLE: StopCategory.STOP_1,
+    StopReason.JOINT_LIMIT: StopCategory.STOP_1,
+    StopReason.STATE_INVALID: StopCategory.STOP_0,
+    StopReason.EMERGENCY_STOP: StopCategory.STOP_1,
+    StopReason.ACTUATOR_STALLED: StopCategory.STOP_0,
+}
+"""The category of the ankle robot's stop for each reason; ``docs/safety.md`` gives the reasoning.
+
+Every stop whose cause leaves the encoders of the moving carriages valid is category 1: the per-actuator
+loop works in actuator space and can decelerate each carriage to standstill (a carriage that lost its
+reading brakes). A stalled actuator is category 0: the chain is closed, so driving the other carriage
+against a seized one would twist the platform. The emergency-stop input is category 1 unless it asks for 0.
+"""
 
 
 # --- make_* ------------------------------------------------------------------------------------------------
@@ -517,7 +665,11 @@ def _fault_times(faults: tuple[Fault, ...]) -> dict[FaultKind, NDArray]:
 
 
 def make_encoder(
-    geometry: AnkleGeometry, mode: OperatingMode, options: ClosedLoopOptions, first_pose: NDArray
+    geometry: AnkleGeometry,
+    mode: OperatingMode,
+    options: ClosedLoopOptions,
+    first_pose: NDArray,
+    first_sliders: NDArray | None = None,
 ) -> tuple[Component, NDArray | None]:
     """The encoder sensor; in mode 2 locked also the shared one-DOF estimate (else None).
 
@@ -530,6 +682,8 @@ def make_encoder(
         The actuator (encoder resolution), the period, the faults, ``quantize``.
     first_pose : ndarray, shape (3,)
         The first pose (rad).
+    first_sliders : ndarray, shape (2,), optional
+        The sliders there (m), which the first readings are checked against (by default from ``first_pose``).
 
     Returns
     -------
@@ -546,18 +700,22 @@ def make_encoder(
     >>> type(sensor.params).__name__, estimate.round(6).tolist()
     ('LockedEncoderParams', [nan, 0.0, 0.049142, -0.034749, 0.034749])
     """
+    if first_sliders is None:
+        first_sliders = solve_inverse_kinematics(geometry, mode, first_pose)
     times = _fault_times(options.faults)
     dt = options.gains.period
     counts = encoder_counts_per_metre(options.actuator) if options.quantize else 1e15
-    encoder = EncoderParams(counts, times[FaultKind.ENCODER_DROPOUT], times[FaultKind.SENSOR_SPIKE], SPIKE_SIZE, dt)
+    encoder = EncoderParams(counts, times[FaultKind.ENCODER_DROPOUT], times[FaultKind.SENSOR_SPIKE], SPIKE_SIZE, dt,
+                            options.limits.sensor_jump)  # fmt: skip
+    last = np.array(first_sliders, dtype=float)
     if mode is not OperatingMode.MODE_2:
-        return Component(encoder, NoWork()), None
+        return Component(encoder, EncoderWork(last)), None
     kin = geometry.kinematic_params(mode)
     qs0 = np.zeros(6)
     _kin_kernels.locked_slider_motion(kin, first_pose[2], np.zeros((6, 3)), qs0)
     estimate = np.array([np.nan, first_pose[2], math.hypot(qs0[2], qs0[3]), qs0[2], qs0[3]])
     params = LockedEncoderParams(encoder, kin, options.limits.sensor_jump)
-    return Component(params, LockedEncoderWork(estimate, np.zeros((6, 3)), np.zeros(6))), estimate
+    return Component(params, LockedEncoderWork(estimate, np.zeros((6, 3)), np.zeros(6), last)), estimate
 
 
 def make_controller(options: ClosedLoopOptions, estimate: NDArray | None = None) -> Component:
@@ -628,31 +786,90 @@ def make_supervisor(
     'LockedSupervisorWork'
     """
     lim = options.limits
+    dt = options.gains.period
     params = SupervisorParams(
         tracking_error=lim.tracking_error,
         vmax=options.actuator.voltage_limit,
         saturation_time=lim.saturation_time,
         det_limit=lim.det_a,
-        sensor_jump=lim.sensor_jump,
-        dt=options.gains.period,
+        reject_ticks=float(round(lim.reject_time / dt)),
+        stall_voltage=0.5 * options.actuator.voltage_limit,
+        stall_travel=2.0 / encoder_counts_per_metre(options.actuator),
+        stall_ticks=float(max(1, round(lim.stall_time / dt))),
+        dt=dt,
         kin=geometry.kinematic_params(mode),
         det_scale=det_scale,
     )
+    stall = np.zeros((2, 3))
     if estimate is not None:
-        return Component(params, LockedSupervisorWork(np.zeros(2), np.zeros(1), estimate, np.zeros(1)))
-    work = SupervisorWork(np.zeros(2), np.zeros(1), pose_history(first_pose), np.zeros((2, 3)), np.zeros(3),
-                          np.zeros(1))  # fmt: skip
+        return Component(params, LockedSupervisorWork(np.zeros(2), np.zeros(1), stall, estimate))
+    work = SupervisorWork(np.zeros(2), np.zeros(1), stall, pose_history(first_pose), np.zeros((2, 3)), np.zeros(3))
     return Component(params, work)
+
+
+def make_stopper(options: ClosedLoopOptions, controller: Component) -> Component:
+    """The stopper that brings the drive to rest, driving ``controller``'s law (and sharing its observers).
+
+    Parameters
+    ----------
+    options : ClosedLoopOptions
+        Its limits: the deceleration, the rest speed, the longest stop.
+    controller : Component
+        From :func:`make_controller`.
+
+    Returns
+    -------
+    Component
+        :class:`StopperParams` and :class:`StopperWork`.
+
+    Examples
+    --------
+    >>> make_stopper(ClosedLoopOptions(), make_controller(ClosedLoopOptions())).params.deceleration
+    1.5
+    """
+    lim, dt = options.limits, options.gains.period
+    params = StopperParams(
+        law=controller.params,
+        deceleration=lim.stop_deceleration,
+        rest_speed=lim.rest_speed,
+        settle_ticks=float(max(1, round(SETTLE_TIME / dt))),
+        brake_ticks=float(max(1, round(BRAKE_HOLD_TIME / dt))),
+        max_brake_ticks=float(max(1, round(MAX_BRAKE_TIME / dt))),
+        still_ticks=float(max(1, round(STILL_TIME / dt))),
+        max_ticks=float(max(1, round(lim.max_stop_time / dt))),
+        dt=dt,
+    )
+    work = StopperWork(controller.work, np.zeros((2, 3)), np.zeros(len(Ref)), np.zeros(3), np.full(2, np.nan))
+    return Component(params, work)
+
+
+def stop_categories() -> NDArray:
+    """:data:`STOP_CATEGORIES` as the loop takes them: one category per :class:`~rehabkit.sim.safety.StopReason`.
+
+    Returns
+    -------
+    ndarray of int64
+
+    Examples
+    --------
+    >>> stop_categories()[int(StopReason.ACTUATOR_STALLED)]
+    0
+    """
+    return np.array([int(STOP_CATEGORIES[r]) for r in StopReason], dtype=np.int64)
 
 
 # --- building and running ----------------------------------------------------------------------------
 
 
-def _references(geometry: AnkleGeometry, mode: OperatingMode, reference: AngleReference) -> NDArray:
-    """Slider references (q*, q*', q*'') and the platform references, one row per tick (n, 9)."""
+def _references(geometry: AnkleGeometry, mode: OperatingMode, reference: AngleReference, tail: int) -> NDArray:
+    """Slider references (q*, q*', q*'') and the platform references, one row per tick (n, 9), and ``tail``
+    rows holding the last pose at rest."""
     a = np.asarray(reference.angles, dtype=float)
     motion = slider_motion(geometry, mode, a, reference.rates, reference.accels)
-    return np.ascontiguousarray(np.concatenate([motion, a], axis=1))
+    rows = np.concatenate([motion, a], axis=1)
+    held = np.repeat(rows[-1:], tail, axis=0)
+    held[:, Ref.Q1_DOT : Ref.Q2_DDOT + 1] = 0.0
+    return np.ascontiguousarray(np.concatenate([rows, held], axis=0))
 
 
 def build_closed_loop(
@@ -708,7 +925,9 @@ def build_closed_loop(
     dt = opts.gains.period
     if t.ndim != 1 or t.size < 2 or not np.allclose(np.diff(t), dt, rtol=1e-6, atol=1e-12):
         raise InvalidParameterError(f"time must be a grid with the control period {dt} s")
-    ref = _references(geometry, m, reference)
+    tail = int(round(TAIL_TIME / dt))
+    ref = _references(geometry, m, reference, tail)
+    end_tick = ref.shape[0] - tail
     if m is OperatingMode.MODE_2:  # the built robot: psi_y locked, one DOF (D21)
         check_locked_pose(m, ref[:, Ref.PSI_X : Ref.PSI_Z + 1])
         det_scale = locked_transmission_scale(geometry)
@@ -726,12 +945,13 @@ def build_closed_loop(
         passive_torque=opts.passive_torque,
         det_scale=det_scale,
         first_sliders=ref[0, Ref.Q1 : Ref.Q2 + 1].copy(),
+        bridge=opts.bridge,
     )
     built = plant.build(start)
-    sensor, estimate = make_encoder(geometry, m, opts, first_pose)
+    sensor, estimate = make_encoder(geometry, m, opts, first_pose, ref[0, Ref.Q1 : Ref.Q2 + 1])
     controller = make_controller(opts, estimate)
     supervisor = make_supervisor(geometry, m, opts, det_scale, first_pose, estimate)
-    return make_loop(
+    loop = make_loop(
         built.kernel,
         ref,
         dt,
@@ -742,11 +962,17 @@ def build_closed_loop(
         x0=built.x0,
         aux0=built.aux0,
         names=ANKLE_SIGNALS,
-        ramp_ticks=max(1, int(round(opts.limits.ramp_time / dt))),
-        time=t,
+        stopper=make_stopper(opts, controller),
+        categories=stop_categories(),
+        end_tick=end_tick,
+        time=np.concatenate([t, t[-1] + dt * np.arange(1, tail + 1)]),
         keepalive=tuple(built.keepalive),
         meta={"plant": built.name, "actuator": opts.actuator},
     )
+    for fault in opts.faults:  # the emergency-stop input, pressed at its time (a category-1 stop)
+        if fault.kind is FaultKind.EMERGENCY_STOP:
+            loop.data.inputs[:] = (float(StopCategory.STOP_1) + 1.0, fault.time)
+    return loop
 
 
 def run_closed_loop(
@@ -849,8 +1075,18 @@ class ClosedLoopResult(RecordedRun):
 
     @property
     def voltage(self) -> NDArray:
-        """(n, 2): the motor voltages."""
-        return self.record.command
+        """(n, 2): the motor voltages the controller commands (0 while a bridge brakes)."""
+        return self.record.command[:, :2]
+
+    @property
+    def bridge_modes(self) -> NDArray:
+        """(n, 2): each H-bridge's :class:`~rehabkit.actuators.hbridge.BridgeMode` (0 drive, 1 brake, 2 coast)."""
+        return self.record.command[:, 2:4]
+
+    @property
+    def currents(self) -> NDArray:
+        """(n, 2): the motors' armature currents (A)."""
+        return self.record.state[:, 4:6]
 
 
 
@@ -904,21 +1140,26 @@ def result_from_record(loop: Loop) -> ClosedLoopResult:
 
 
 def _metrics(r: ClosedLoopResult, act: ScrewActuator, dt: float) -> dict:
-    valid = ~np.isnan(r.measured).any(axis=1)
-    err = r.measured - r.reference[:, :2]
-    true_err = r.state[:, :2] - r.reference[:, :2]
+    rec = r.record
+    # tracking is measured over the programme, before the drive began coming to rest (a stop's own
+    # reference, and the tail after the programme's end, are not the programme's)
+    n = min(len(rec), rec.end_tick if rec.end_tick is not None else len(rec))
+    if rec.halt_tick is not None:
+        n = max(1, min(n, rec.halt_tick))
+    measured, reference = r.measured[:n], r.reference[:n]
+    valid = ~np.isnan(measured).any(axis=1)
+    err = measured - reference[:, :2]
+    true_err = r.state[:n, :2] - reference[:, :2]
     # platform error from the forward kinematics of the encoder readings (thesis Fig. 6.10c), while
-    # the supervisor was estimating the pose (it stops at a stop)
-    est_ok = valid.copy()
-    if r.stop_time is not None:
-        est_ok &= r.time < r.stop_time
-    perr = r.estimated_angles - r.reference[:, Ref.PSI_X : Ref.PSI_Z + 1]
+    # the supervisor was estimating the pose
+    perr = r.estimated_angles[:n] - reference[:, Ref.PSI_X : Ref.PSI_Z + 1]
     if not valid.all():  # masks copy: only when a reading was missing
         err = err[valid]
-    if not est_ok.all():
-        perr = perr[est_ok]
+        perr = perr[valid]
+    category = rec.stop_category
     return {
         "duration_s": float(r.time[-1] + dt - r.time[0]),
+        "programme_s": float(min(len(rec), rec.end_tick if rec.end_tick is not None else len(rec)) * dt),
         "max_actuator_error_mm": max_abs(err) * 1e3,
         "rms_actuator_error_mm": float(rms(err)) * 1e3,
         "max_true_actuator_error_mm": max_abs(true_err) * 1e3,
@@ -931,5 +1172,7 @@ def _metrics(r: ClosedLoopResult, act: ScrewActuator, dt: float) -> dict:
         "stopped": r.stop_reason is not StopReason.NONE,
         "stop_reason": None if r.stop_reason is StopReason.NONE else r.stop_reason.label,
         "stop_time_s": r.stop_time,
+        "stop_category": None if category is None else category.label,
+        "ended_braked": bool(np.all(r.bridge_modes[-1] == 1.0)),
         "plant": r.plant,
     } | ({"max_constraint_violation_m": max_abs(r.constraint_violation)} if r.plant == "mujoco" else {})

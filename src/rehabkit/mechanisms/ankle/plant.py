@@ -1,8 +1,11 @@
 """The ankle robot as a plant for closed-loop simulation: parameters, work and the analytic model.
 
-State ``x = (q1, q2, q1', q2')``. Each actuator follows the screw-driven DC model (6.8),
-``q'' = -(alpha/J_eq) q' - (p/J_eq) xi + (beta/J_eq) u``; with the voltage and the load xi held
-over a control period the model is linear and is integrated exactly. The load xi_i on each
+State ``x = (q1, q2, q1', q2', i1, i2)``. Each actuator follows the screw-driven DC model
+(6.1)-(6.3) with its armature inductance, the drive train's Coulomb friction and the thread's
+friction (:class:`DriveParams`); with ``L_a = 0`` and no friction it is (6.8),
+``q'' = -(alpha/J_eq) q' - (p/J_eq) xi + (beta/J_eq) u``, integrated exactly over a control period
+with the voltage and the load xi held. The H-bridge applies the duty cycle's average (or brakes, or
+coasts: :mod:`rehabkit.actuators.hbridge`). The load xi_i on each
 carriage comes from the mechanism: at the start of every period the platform pose is found from
 the true slider positions (compiled Newton forward kinematics, seeded by the previous pose), and
 the platform's moment balance about O,
@@ -33,6 +36,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rehabkit.actuators.dc_motor import ScrewActuator
+from rehabkit.actuators.hbridge import VNH2SP30, HBridge
 from rehabkit.core.lazy import lazy_import
 from rehabkit.core.rotations import rotation_from_angles
 from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, KinematicParams, OperatingMode, check_mode
@@ -52,6 +56,8 @@ _kin_kernels = lazy_import("rehabkit.mechanisms.ankle._kinematics_kernels")
 
 __all__ = [
     "PlatformLoad",
+    "DriveParams",
+    "make_drive",
     "PlantParams",
     "PlantWork",
     "LockedPlantParams",
@@ -102,6 +108,121 @@ class PlatformLoad(NamedTuple):
     gravity: NDArray  # (3,) m/s^2
 
 
+class DriveParams(NamedTuple):
+    """The two actuators' motors and H-bridges over a control period (SI, accelerations of the carriage).
+
+    Each motor has ``L_a di/dt = u - R_a i - k_e q'/p`` and ``J_eq q'' = -b q' + k_m i - p xi - tau_f``
+    (the (6.1)-(6.3) of the ankle thesis with the inductance kept and Coulomb friction ``tau_f``). Over a
+    period the current relaxes with ``exp(-R_a dt/L_a)``; its average drives the carriage, whose motion
+    is integrated exactly (:func:`zoh_coefficients`) with the back-EMF part of that average as damping.
+    With ``L_a = 0`` this is the thesis's (6.8) exactly. The bridge applies the duty cycle's average
+    voltage (quantised), shorts the motor (brake) or opens it (coast): :class:`~rehabkit.actuators.hbridge.BridgeMode`.
+
+    Attributes
+    ----------
+    zoh : ndarray, shape (2, 2, 3)
+        Per actuator, :func:`zoh_coefficients` with the circuit closed (drive, brake) and open (coast).
+    rate : ndarray, shape (2, 2)
+        The damping rates (1/s) behind them.
+    gain_u : ndarray, shape (2,)
+        Carriage acceleration per volt of the period's average (m/s^2/V).
+    gain_i : ndarray, shape (2,)
+        Per ampere of the current at the period's start (m/s^2/A); 0 when ``L_a = 0``.
+    gain_xi : ndarray, shape (2,)
+        ``p / J_eq`` (m/s^2 per N of load).
+    decay : ndarray, shape (2,)
+        ``exp(-R_a dt / L_a)`` (0 when ``L_a = 0``).
+    inv_r : ndarray, shape (2,)
+        ``1 / R_a`` (1/Ohm).
+    ke_p : ndarray, shape (2,)
+        ``k_e / p`` (V per m/s).
+    friction : ndarray, shape (2,)
+        The drive train's Coulomb friction ``k_m i_0 / J_eq`` (m/s^2).
+    raising, lowering : ndarray, shape (2,)
+        The thread's friction per newton of load, moving against it and with it (m/s^2/N).
+    supply : float
+        V.
+    duty_steps : float
+        The PWM's duty resolution (0: continuous).
+
+    Examples
+    --------
+    >>> from rehabkit.actuators.hbridge import VNH2SP30
+    >>> drive = make_drive(ScrewActuator(), VNH2SP30, 1e-3)
+    >>> round(float(drive.decay[0]), 4), drive.zoh.shape, round(float(drive.friction[0]), 4)
+    (0.0907, (2, 2, 3), 0.0905)
+    """
+
+    zoh: NDArray  # (2, 2, 3) circuit closed / open
+    rate: NDArray  # (2, 2) 1/s
+    gain_u: NDArray  # (2,) m/s^2 per V of the period's average
+    gain_i: NDArray  # (2,) m/s^2 per A at the period's start
+    gain_xi: NDArray  # (2,) p/J_eq
+    decay: NDArray  # (2,) exp(-R dt/L)
+    inv_r: NDArray  # (2,) 1/R
+    ke_p: NDArray  # (2,) k_e/p
+    friction: NDArray  # (2,) k_m i_0 / J_eq
+    raising: NDArray  # (2,) thread friction per N of load, against it
+    lowering: NDArray  # (2,) with it
+    supply: float
+    duty_steps: float
+
+
+def make_drive(actuator: ScrewActuator, bridge: HBridge, dt: float) -> DriveParams:
+    """The drive parameters of both actuators (identical) for the period ``dt`` (:class:`DriveParams`).
+
+    Parameters
+    ----------
+    actuator : ScrewActuator
+    bridge : HBridge
+    dt : float
+        The control period (s).
+
+    Returns
+    -------
+    DriveParams
+
+    Examples
+    --------
+    With the thesis's ideal motor (no inductance, no friction) the closed-circuit step is (6.8)'s:
+
+    >>> from rehabkit.actuators.hbridge import IDEAL_BRIDGE
+    >>> act = ScrewActuator().ideal()
+    >>> drive = make_drive(act, IDEAL_BRIDGE, 1e-3)
+    >>> bool(drive.rate[0, 0] == act.alpha / act.j_eq), bool(drive.gain_u[0] == act.input_gain)
+    (True, True)
+    """
+    act = actuator
+    j, p, r, km = act.j_eq, act.p, act.armature_resistance, act.torque_constant
+    mechanical = act.motor_friction / p + act.guide_friction * p
+    if act.armature_inductance > 0.0:
+        lam = r / act.armature_inductance
+        decay = math.exp(-lam * dt)
+        weight = (1.0 - decay) / (lam * dt)  # the start current's weight in the period's average
+        closed = (mechanical + (1.0 - weight) * km * act.back_emf / (r * p)) / j
+        gain_u = (1.0 - weight) * act.beta / j
+    else:
+        decay = weight = 0.0
+        closed = act.alpha / j
+        gain_u = act.input_gain
+    rates = np.array([closed, mechanical / j])
+    return DriveParams(
+        zoh=np.stack([np.stack([zoh_coefficients(float(c), dt) for c in rates])] * 2),
+        rate=np.stack([rates] * 2),
+        gain_u=np.full(2, gain_u),
+        gain_i=np.full(2, weight * km / j),
+        gain_xi=np.full(2, p / j),
+        decay=np.full(2, decay),
+        inv_r=np.full(2, 1.0 / r),
+        ke_p=np.full(2, act.back_emf / p),
+        friction=np.full(2, act.friction_torque / j),
+        raising=np.full(2, act.raising_friction * p / j),
+        lowering=np.full(2, act.lowering_friction * p / j),
+        supply=float(act.voltage_limit),
+        duty_steps=float(bridge.duty_steps),
+    )
+
+
 class PlantParams(NamedTuple):
     """The analytic plant of mode 1 (and unlocked mode 2): its parameters in the loop (:func:`make_plant`).
 
@@ -110,12 +231,8 @@ class PlantParams(NamedTuple):
     kin : KinematicParams
         The geometry for the compiled forward kinematics.
     load : PlatformLoad
-    zoh : ndarray, shape (2, 3)
-        :func:`zoh_coefficients` per actuator for its ``alpha/J_eq`` and the period.
-    gain_u : ndarray, shape (2,)
-        ``beta/J_eq`` (m/s^2 per V).
-    gain_xi : ndarray, shape (2,)
-        ``p/J_eq`` (m/s^2 per N).
+    drive : DriveParams
+        The two motors and their bridges (:func:`make_drive`).
     stall_time : ndarray, shape (2,)
         When each actuator seizes (s; inf: never), an injected fault.
     det_scale : float
@@ -124,14 +241,12 @@ class PlantParams(NamedTuple):
     Examples
     --------
     >>> PlantParams._fields
-    ('kin', 'load', 'zoh', 'gain_u', 'gain_xi', 'stall_time', 'det_scale')
+    ('kin', 'load', 'drive', 'stall_time', 'det_scale')
     """
 
     kin: KinematicParams
     load: PlatformLoad
-    zoh: NDArray  # (2, 3) zoh_coefficients per actuator for its alpha/J_eq and the period
-    gain_u: NDArray  # (2,) beta/J_eq (m/s^2 per V)
-    gain_xi: NDArray  # (2,) p/J_eq (m/s^2 per N)
+    drive: DriveParams  # the two motors and their bridges
     stall_time: NDArray  # (2,) when each actuator seizes (s; inf: never)
     det_scale: float  # e13 e23 c (m^3): det A is reported relative to it
 
@@ -173,10 +288,8 @@ class LockedPlantParams(NamedTuple):
     m5 : float
         Platform mass (kg).
     gravity : ndarray, shape (3,)
-    gain_u, gain_xi : ndarray, shape (2,)
+    drive : DriveParams
         As :class:`PlantParams`.
-    rate : ndarray, shape (2,)
-        ``alpha/J_eq`` (1/s).
     stall_time : ndarray, shape (2,)
     trans_scale : float
         ``|dq/dpsi_z|`` at home (m/rad): the transmission is reported relative to it.
@@ -184,16 +297,14 @@ class LockedPlantParams(NamedTuple):
     Examples
     --------
     >>> LockedPlantParams._fields[-3:]
-    ('rate', 'stall_time', 'trans_scale')
+    ('drive', 'stall_time', 'trans_scale')
     """
 
     kin: KinematicParams
     cog: NDArray  # (3,) platform centre of gravity in the home platform frame (m)
     m5: float
     gravity: NDArray
-    gain_u: NDArray
-    gain_xi: NDArray
-    rate: NDArray  # (2,) alpha/J_eq (1/s)
+    drive: DriveParams
     stall_time: NDArray
     trans_scale: float  # |dq/dpsi_z| at home (m/rad): the transmission is reported relative to it
 
@@ -246,11 +357,14 @@ class PlantStart(NamedTuple):
         :attr:`LockedPlantParams.trans_scale`).
     first_sliders : ndarray, shape (2,)
         Slider positions of the reference's first row (m).
+    bridge : HBridge
+        The motor drivers (the VNH2SP30 by default).
 
     Examples
     --------
     >>> from rehabkit.mechanisms.ankle import load_ankle
     >>> from rehabkit.actuators.dc_motor import ScrewActuator
+from rehabkit.actuators.hbridge import VNH2SP30, HBridge
     >>> from rehabkit.mechanisms.ankle import solve_inverse_kinematics
     >>> from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES
     >>> g = load_ankle("prototype")
@@ -271,6 +385,7 @@ class PlantStart(NamedTuple):
     passive_torque: bool
     det_scale: float  # the singularity measure's unit (see PlantParams.det_scale, LockedPlantParams.trans_scale)
     first_sliders: NDArray  # (2,) slider positions of the reference's first row (m)
+    bridge: HBridge = VNH2SP30
 
 
 def zoh_coefficients(rate: float, dt: float) -> NDArray:
@@ -498,6 +613,7 @@ def make_plant(start: PlantStart) -> Component:
     --------
     >>> from rehabkit.mechanisms.ankle import load_ankle
     >>> from rehabkit.actuators.dc_motor import ScrewActuator
+from rehabkit.actuators.hbridge import VNH2SP30, HBridge
     >>> from rehabkit.mechanisms.ankle import solve_inverse_kinematics
     >>> from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES
     >>> g = load_ankle("prototype")
@@ -512,9 +628,7 @@ def make_plant(start: PlantStart) -> Component:
     params = PlantParams(
         kin=start.geometry.kinematic_params(start.mode),
         load=platform_load_params(start.geometry, start.masses, start.passive_torque),
-        zoh=np.stack([zoh_coefficients(act.alpha / act.j_eq, dt)] * 2),
-        gain_u=np.full(2, act.input_gain),
-        gain_xi=np.full(2, act.p / act.j_eq),
+        drive=make_drive(act, start.bridge, dt),
         stall_time=np.asarray(start.stall_time, dtype=float),
         det_scale=float(start.det_scale),
     )
@@ -539,6 +653,7 @@ def make_locked_plant(start: PlantStart) -> Component:
     --------
     >>> from rehabkit.mechanisms.ankle import load_ankle
     >>> from rehabkit.actuators.dc_motor import ScrewActuator
+from rehabkit.actuators.hbridge import VNH2SP30, HBridge
     >>> from rehabkit.mechanisms.ankle import solve_inverse_kinematics
     >>> from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES
     >>> g = load_ankle("prototype")
@@ -556,9 +671,7 @@ def make_locked_plant(start: PlantStart) -> Component:
         cog=start.masses.platform_cog,
         m5=start.masses.platform_mass,
         gravity=GRAVITY.copy(),
-        gain_u=np.full(2, act.input_gain),
-        gain_xi=np.full(2, act.p / act.j_eq),
-        rate=np.full(2, act.alpha / act.j_eq),
+        drive=make_drive(act, start.bridge, start.dt),
         stall_time=np.asarray(start.stall_time, dtype=float),
         trans_scale=float(start.det_scale),
     )
@@ -580,8 +693,8 @@ def analytic_start(start: PlantStart) -> tuple[Component, NDArray, NDArray]:
     -------
     component : Component
         The plant of the mode (:func:`make_plant` or :func:`make_locked_plant`).
-    x : ndarray, shape (4,)
-        ``(q1, q2, q1', q2')``.
+    x : ndarray, shape (6,)
+        ``(q1, q2, q1', q2', i1, i2)``: at rest, each motor's current holding its carriage's load.
     aux : ndarray, shape (12,)
         :class:`~rehabkit.mechanisms.ankle.signals.Aux`.
 
@@ -589,6 +702,7 @@ def analytic_start(start: PlantStart) -> tuple[Component, NDArray, NDArray]:
     --------
     >>> from rehabkit.mechanisms.ankle import load_ankle
     >>> from rehabkit.actuators.dc_motor import ScrewActuator
+from rehabkit.actuators.hbridge import VNH2SP30, HBridge
     >>> from rehabkit.mechanisms.ankle import solve_inverse_kinematics
     >>> from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES
     >>> g = load_ankle("prototype")
@@ -596,10 +710,10 @@ def analytic_start(start: PlantStart) -> tuple[Component, NDArray, NDArray]:
     ...                    dt=1e-3, first_pose=np.zeros(3), stall_time=np.full(2, np.inf), passive_torque=True,
     ...                    det_scale=g.e13 * g.e23 * g.c, first_sliders=solve_inverse_kinematics(g, 1, [0.0, 0.0, 0.0]))
     >>> component, x, aux = analytic_start(start)
-    >>> (x * 1e3).round(4).tolist(), aux[3:5].round(4).tolist()  # sliders (mm), carriage loads (N)
+    >>> (x[:4] * 1e3).round(4).tolist(), aux[3:5].round(4).tolist()  # sliders (mm), carriage loads (N)
     ([-8.2367, -8.2367, 0.0, 0.0], [28.0526, 28.0526])
     """
-    x = np.zeros(4)
+    x = np.zeros(6)
     x[:2] = start.first_sliders
     aux = np.zeros(AUX_SIZE)
     if start.mode is OperatingMode.MODE_2:
@@ -620,6 +734,7 @@ class ModelPlant:
     --------
     >>> from rehabkit.mechanisms.ankle import load_ankle
     >>> from rehabkit.actuators.dc_motor import ScrewActuator
+from rehabkit.actuators.hbridge import VNH2SP30, HBridge
     >>> from rehabkit.mechanisms.ankle import solve_inverse_kinematics
     >>> from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES
     >>> g = load_ankle("prototype")

@@ -2,9 +2,11 @@
 
 The loop (:mod:`rehabkit.sim.loop`) moves five vectors per tick; their layouts are:
 
-* state ``x`` = (q1, q2, q1', q2'): the true slider positions (m) and rates (m/s);
-* measurement ``y`` = (q1, q2) as the encoders read them (m; NaN when a reading is missing);
-* command ``u`` = (u1, u2): the motor voltages (V);
+* state ``x`` = (q1, q2, q1', q2', i1, i2): the true slider positions (m) and rates (m/s), and the
+  motors' armature currents (A);
+* measurement ``y`` = (q1, q2) as the encoders read them (m; NaN when a reading is missing or rejected);
+* command ``u`` = (u1, u2, bridge1, bridge2): the motor voltages the controller asks for (V), and each
+  H-bridge's :class:`~rehabkit.actuators.hbridge.BridgeMode` (0 drive, 1 brake, 2 coast);
 * auxiliary ``aux``: :class:`Aux`, written by the plant (true pose, loads, det A, the multibody
   plant's loop-closure error) and by the supervisor (the pose estimated from the encoders);
 * reference row = (q1*, q2*, q1*', q2*', q1*'', q2*'', psi_x*, psi_y*, psi_z*): the slider
@@ -95,9 +97,9 @@ AUX_SIZE = len(Aux)
 """The number of auxiliary signals (12)."""
 
 ANKLE_SIGNALS = SignalNames(
-    state=("q1", "q2", "q1_dot", "q2_dot"),
+    state=("q1", "q2", "q1_dot", "q2_dot", "i1", "i2"),
     measured=("q1_encoder", "q2_encoder"),
-    command=("u1", "u2"),
+    command=("u1", "u2", "bridge1", "bridge2"),
     aux=tuple(a.name.lower() for a in Aux),
     reference=tuple(f"{r.name.lower()}_ref" for r in Ref),
 )

@@ -13,7 +13,7 @@ from numba import njit
 
 from rehabkit.control._kernels import pd_gravity_torque_into
 from rehabkit.mechanisms.biped import _dynamics_kernels as gen
-from rehabkit.sim._loop_kernels import advance
+from rehabkit.sim._loop_kernels import advance, ramp_stop
 from rehabkit.sim.safety import StopReason
 
 __all__ = [
@@ -127,4 +127,5 @@ def biped_supervisor(t, y, status, u, ref, aux, params, work):
 @njit(cache=True, _nrt=False, nogil=True)
 def advance_biped(model, data, ticks):
     """The biped's loop on the equations model (see :func:`rehabkit.sim._loop_kernels.advance`)."""
-    return advance(biped_plant_step, joint_sensor, biped_pd_controller, biped_supervisor, model, data, ticks)
+    return advance(biped_plant_step, joint_sensor, biped_pd_controller, biped_supervisor, ramp_stop, model, data,
+                   ticks)  # fmt: skip

@@ -748,7 +748,7 @@ def simulate(
     supervisor = Component(JointLimitParams(model.limits.lower - margin, model.limits.upper + margin), NoWork())
     loop = make_loop(built.kernel, ref, dt, plant=built.component, sensor=Component(NoWork(), NoWork()),
                      controller=controller, supervisor=supervisor, x0=x, aux0=np.zeros(1), names=BIPED_SIGNALS,
-                     ramp_ticks=1, time=t, keepalive=built.keepalive)  # fmt: skip
+                     time=t, keepalive=built.keepalive)  # fmt: skip
     record = loop.run()
     command = record.command
     run = BipedRun(
