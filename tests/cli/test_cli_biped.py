@@ -100,3 +100,14 @@ def test_the_command_lines_joint_keys_are_the_simulations():
     from rehabkit.mechanisms.biped.simulation import JOINT_KEYS
 
     assert JOINTS == JOINT_KEYS
+
+
+@pytest.mark.parametrize("args, line", [
+    (("biped", "dynamics", "--q", "1,2,3"), "--q must have six values (right hip, knee, ankle, left ...), got 3"),
+    (("biped", "simulate", "--kp", "a,1,1,1,1,1"), "--kp must be six comma-separated numbers, got 'a,1,1,1,1,1'"),
+    (("biped", "simulate", "--kv", "1,nan,1,1,1,1"), "--kv must be finite, got '1,nan,1,1,1,1'"),
+    (("biped", "dynamics", "--q", "0,0,1e999,0,0,0"), "--q must be finite, got '0,0,1e999,0,0,0'"),
+])  # fmt: skip
+def test_a_joint_vector_that_does_not_parse_is_named_in_one_line(capsys, args, line):
+    code, out, err = run(capsys, *args, "--json")
+    assert code == 2 and out == "" and err == f"error: {line}\n"

@@ -82,6 +82,23 @@ def test_unit_checks_accept_the_printed_data_and_name_what_is_wrong():
         check_unit_axis("a0", [1.0, 0.0])
 
 
+@pytest.mark.parametrize(
+    "vector, message",
+    [
+        ([1.0, 0.0], "axis b1 must have 3 components, got shape (2,)"),
+        ([[1.0, 0.0, 0.0]], "axis b1 must have 3 components, got shape (1, 3)"),
+        ([1.1, 0.0, 0.0], "axis b1 must be a unit vector through the centre: |b1| = 1.1 (limit | |b1| - 1 | <= 1e-05)"),
+        ([0.0, 0.0, 0.5], "axis b1 must be a unit vector through the centre: |b1| = 0.5 (limit | |b1| - 1 | <= 1e-05)"),
+        ([np.nan, 0.0, 0.0], "axis b1 must be finite, got [nan, 0.0, 0.0]"),
+        ([0.0, -np.inf, 0.0], "axis b1 must be finite, got [0.0, -inf, 0.0]"),
+    ],
+)
+def test_a_bad_axis_is_one_line_naming_the_axis(vector, message):
+    with pytest.raises(InvalidParameterError) as err:
+        check_unit_axis("b1", vector)
+    assert str(err.value) == message
+
+
 # --- the loader: built-in names and TOML files -------------------------------------------------------------------
 
 CLI_NAMES = [f"thesis-kinematic-{n}" for n in (1, 2, 3)] + [f"thesis-static-{n}" for n in (1, 2, 3, 4)]
