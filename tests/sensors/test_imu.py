@@ -165,6 +165,9 @@ def test_a_series_names_its_shapes_and_a_noisy_one_needs_a_generator():
     with pytest.raises(InvalidParameterError) as err:
         imu.counts_from_series(np.zeros((4, 3)), np.zeros((5, 3)), rng=np.random.default_rng(0))
     assert str(err.value) == "motion series must be (n, 3) each, got (4, 3) and (5, 3)"
+    with pytest.raises(InvalidParameterError) as err:  # checked before the offsets are added (no broadcast error)
+        imu.counts_from_series(np.zeros((4, 3)), np.zeros((4, 2)), rng=np.random.default_rng(0))
+    assert str(err.value) == "motion series must be (n, 3) each, got (4, 3) and (4, 2)"
     with pytest.raises(InvalidParameterError, match=r"got \(3,\) and \(3,\)"):
         imu.counts_from_series(np.zeros(3), np.zeros(3), rng=np.random.default_rng(0))
     with pytest.raises(InvalidParameterError) as err:

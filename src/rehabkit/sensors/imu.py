@@ -195,14 +195,7 @@ class Mpu6050:
         -------
         ImuCounts
         """
-        w = np.asarray(angular_velocity, dtype=float) + self.gyro_offset
-        f = np.asarray(specific_force, dtype=float) + self.accel_offset
-        if self.noise:
-            if rng is None:
-                raise InvalidParameterError("a noisy IMU needs a random generator (rng), so that runs reproduce")
-            w = w + rng.normal(0.0, self.gyro_noise_std, 3)
-            f = f + rng.normal(0.0, self.accel_noise_std, 3)
-        return ImuCounts(_int16(w / self.gyro_lsb), _int16(f / self.accel_lsb))
+        return self._registers(angular_velocity, specific_force, rng)
 
     def counts_from_series(
         self,
@@ -231,22 +224,33 @@ class Mpu6050:
         >>> int(counts.gyro[10, 2]), int(counts.gyro[-1, 2])  # the filter's first sample, and settled
         (6023, 13100)
         """
-        w = np.asarray(angular_velocity, dtype=float) + self.gyro_offset
-        f = np.asarray(specific_force, dtype=float) + self.accel_offset
+        w, f = np.asarray(angular_velocity, dtype=float), np.asarray(specific_force, dtype=float)
         if w.ndim != 2 or w.shape[1] != 3 or f.shape != w.shape:
             raise InvalidParameterError(f"motion series must be (n, 3) each, got {w.shape} and {f.shape}")
-        a = self.filter_coefficient
-        wf, ff = np.empty_like(w), np.empty_like(f)
-        wf[0], ff[0] = w[0], f[0]
-        for k in range(1, w.shape[0]):  # y[k] = y[k-1] + a (x[k] - y[k-1])
-            wf[k] = wf[k - 1] + a * (w[k] - wf[k - 1])
-            ff[k] = ff[k - 1] + a * (f[k] - ff[k - 1])
+        return self._registers(w, f, rng, low_pass=True)
+
+    def _registers(
+        self,
+        angular_velocity: ArrayLike,
+        specific_force: ArrayLike,
+        rng: np.random.Generator | None,
+        low_pass: bool = False,
+    ) -> ImuCounts:
+        """What the registers read of a motion: the offsets, the low-pass (a series), the noise, the int16 counts.
+
+        The noise is drawn after the filter, gyroscope first, one value per element, so that a seed gives the same
+        registers whatever reads them.
+        """
+        w = np.asarray(angular_velocity, dtype=float) + self.gyro_offset
+        f = np.asarray(specific_force, dtype=float) + self.accel_offset
+        if low_pass:
+            w, f = _low_pass(w, self.filter_coefficient), _low_pass(f, self.filter_coefficient)
         if self.noise:
             if rng is None:
                 raise InvalidParameterError("a noisy IMU needs a random generator (rng), so that runs reproduce")
-            wf = wf + rng.normal(0.0, self.gyro_noise_std, wf.shape)
-            ff = ff + rng.normal(0.0, self.accel_noise_std, ff.shape)
-        return ImuCounts(_int16(wf / self.gyro_lsb), _int16(ff / self.accel_lsb))
+            w = w + rng.normal(0.0, self.gyro_noise_std, w.shape)
+            f = f + rng.normal(0.0, self.accel_noise_std, f.shape)
+        return ImuCounts(_int16(w / self.gyro_lsb), _int16(f / self.accel_lsb))
 
     def rates_from_counts(self, gyro: ArrayLike) -> NDArray:
         """Angular velocity (rad/s) from gyroscope counts (the host's conversion: counts x 1/131 °/s)."""
@@ -255,6 +259,15 @@ class Mpu6050:
     def specific_force_from_counts(self, accel: ArrayLike) -> NDArray:
         """Specific force (m/s^2) from accelerometer counts (counts x 1/16384 g)."""
         return np.asarray(accel, dtype=float) * self.accel_lsb
+
+
+def _low_pass(x: NDArray, a: float) -> NDArray:
+    """The first-order low-pass ``y[k] = y[k-1] + a (x[k] - y[k-1])`` over the rows of ``x``, settled on the first."""
+    y = np.empty_like(x)
+    y[0] = x[0]
+    for k in range(1, x.shape[0]):
+        y[k] = y[k - 1] + a * (x[k] - y[k - 1])
+    return y
 
 
 def _int16(x: NDArray) -> NDArray:
