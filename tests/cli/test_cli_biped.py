@@ -111,3 +111,27 @@ def test_the_command_lines_joint_keys_are_the_simulations():
 def test_a_joint_vector_that_does_not_parse_is_named_in_one_line(capsys, args, line):
     code, out, err = run(capsys, *args, "--json")
     assert code == 2 and out == "" and err == f"error: {line}\n"
+
+
+@pytest.mark.parametrize("args, line", [
+    (("biped", "simulate", "--kp", "-1e9,1,1,1,1,1"),
+     "--kp (right hip) = -1e+09 N m/rad is below its physical bound (limit >= 0 N m/rad)"),
+    (("biped", "simulate", "--kv", "1,1,1,1,2e4,-1"),
+     "--kv (left knee) = 20000 N m s/rad is beyond its physical bound (limit <= 10000 N m s/rad)"),
+    (("biped", "dynamics", "--qd", "0,0,-1e308,0,0,0"),
+     "--qd (right ankle) = -1e+308 rad/s is below its physical bound (limit >= -1000 rad/s)"),
+    (("biped", "simulate", "--set-points", "0,0,0,-200,0,0"),
+     "--set-points (left hip) = -200 deg is below its physical bound (limit >= -180 deg)"),
+])  # fmt: skip
+def test_a_joint_value_beyond_its_bound_is_one_line_in_the_bounds_words(capsys, args, line):
+    """The library's wording (core.bounds): the option and the joint, the value with its unit, and the limit."""
+    code, out, err = run(capsys, *args, "--json")
+    assert code == 2 and out == "" and err == f"error: {line}\n"
+
+
+def test_the_command_lines_joint_vectors_keep_the_bounds_limits(capsys):
+    ok = run_json(capsys, "biped", "dynamics", "--qd", "1000,-1000,0,0,0,0")  # the limits themselves are accepted
+    assert len(ok["g_Nm"]) == 6
+    p = run_json(capsys, "biped", "simulate", "--experiment", "position", "--duration", "0.01",
+                 "--set-points", "0,0,0,0,0,0", "--kp", "0,0,0,0,0,100000", "--kv", "0,0,0,0,0,10000")  # fmt: skip
+    assert "stopped" in p

@@ -65,7 +65,8 @@ def test_the_low_pass_step_response_is_first_order_at_the_configured_bandwidth(c
         ({"dlpf_cfg": 7}, "dlpf_cfg must be one of"),
         ({"dlpf_cfg": True}, "dlpf_cfg must be one of"),
         ({"gyro_offset": [0.0, 1e308, 0.0]}, r"gyro_offset\[1\] = 1e\+308 rad/s is beyond"),
-        ({"accel_offset": [0.0, 0.0]}, "3-vector"),
+        ({"accel_offset": [0.0, 0.0]}, r"accel_offset must have 3 components, got shape \(2,\)"),
+        ({"gyro_offset": ["a", 0.0, 0.0]}, r"gyro_offset must be a vector of numbers, got \[.a., 0.0, 0.0\]"),
     ],
 )
 def test_bad_parameters_are_refused_in_one_line(kwargs, words):

@@ -15,6 +15,7 @@ import numpy as np
 import typer
 
 from rehabkit.cli.common import console, emit, prepare_out, table
+from rehabkit.core.bounds import Bound
 from rehabkit.errors import InvalidParameterError
 
 app = typer.Typer(help="The fixed-hip 6-DOF biped gait simulator.", no_args_is_help=True, add_completion=False)
@@ -26,9 +27,11 @@ MassOpt = Annotated[float | None, typer.Option("--mass-kg", help="Build the legs
 SexOpt = Annotated[str, typer.Option("--sex", help="male or female (de Leva's tables).")]
 
 JOINTS = ("right_hip", "right_knee", "right_ankle", "left_hip", "left_knee", "left_ankle")  # = simulation.JOINT_KEYS
+JOINT_LABELS = tuple(j.replace("_", " ") for j in JOINTS)  # the joints in messages: "right hip", ...
 
 
-def _vector(text: str, name: str, limit: float | None = None, unit: str = "", minimum: float | None = None):
+def _vector(text: str, name: str, bound: Bound | None = None):
+    """Six comma-separated numbers, each within ``bound`` (the first beyond it is named by its joint)."""
     try:
         values = [float(v) for v in str(text).split(",")]
     except ValueError:
@@ -40,18 +43,16 @@ def _vector(text: str, name: str, limit: float | None = None, unit: str = "", mi
     a = np.array(values)
     if not np.all(np.isfinite(a)):
         raise InvalidParameterError(f"{name} must be finite, got {text!r}")
-    if minimum is not None and np.any(a < minimum):
-        raise InvalidParameterError(f"{name} value {float(a.min()):g} is below the limit {minimum:g} {unit}".rstrip())
-    if limit is not None and np.any(np.abs(a) > limit):
-        bad = float(a[np.argmax(np.abs(a))])
-        raise InvalidParameterError(f"{name} value {bad:g} is beyond the limit of +-{limit:g} {unit}".rstrip())
+    if bound is not None:
+        bound.check_each(a, name, labels=JOINT_LABELS)
     return a
 
 
 #: The PD laws by the thesis's equation numbers, as the command line takes them.
 LAW_EQUATIONS = {0: "2.79", 1: "4.3"}
 
-def _run_bound(key: str):
+
+def _run_bound(key: str) -> Bound:
     """A bound of the simulation's inputs (:data:`rehabkit.mechanisms.biped.simulation.RUN_BOUNDS`)."""
     from rehabkit.mechanisms.biped.simulation import RUN_BOUNDS
 
@@ -93,7 +94,7 @@ def dynamics(
     from rehabkit.mechanisms.biped.model import check_joint_angles
 
     m = _model(model, height_m, mass_kg, sex)
-    qv, qdv = _vector(q, "--q"), _vector(qd, "--qd", _run_bound("joint_rate").upper, "rad/s")
+    qv, qdv = _vector(q, "--q"), _vector(qd, "--qd", _run_bound("joint_rate"))
     if check_limits:
         check_joint_angles(m, qv)
     mass, h, g = dyn.dynamics_terms(m, qv, qdv, variant=variant)
@@ -103,8 +104,11 @@ def dynamics(
         payload,
         as_json,
         lambda p: (
-            table(f"M(q) (kg m^2), {m.name} ({variant})", [""] + list(JOINTS),
-                  [[JOINTS[i], *p["M_kg_m2"][i]] for i in range(6)]),  # fmt: skip
+            table(
+                f"M(q) (kg m^2), {m.name} ({variant})",
+                [""] + list(JOINTS),
+                [[JOINTS[i], *p["M_kg_m2"][i]] for i in range(6)],
+            ),  # fmt: skip
             table(
                 "C(q, q')q' and g(q) (N m)",
                 ["joint", "C qd", "g"],
@@ -175,14 +179,14 @@ def simulate(
         raise InvalidParameterError(f"--experiment must be position or gait, got {experiment!r}")
     _run_bound("cycles").check(cycles, "--cycles")
     _run_bound("duration").check(duration, "--duration")
-    points = _vector(set_points, "--set-points", np.degrees(_run_bound("set_point").upper), "deg")
+    points = _vector(set_points, "--set-points", _run_bound("set_point").scaled(180.0 / np.pi, "deg"))
     check_plant_name(plant)
     m = _model(model, height_m, mass_kg, sex)
     check_joint_angles(m, np.radians(points))
     defaults = BipedGains()
     gains = BipedGains(
-        kp=tuple(_vector(kp, "--kp", _run_bound("kp").upper, "N m/rad", minimum=0.0)) if kp else defaults.kp,
-        kv=tuple(_vector(kv, "--kv", _run_bound("kv").upper, "N m s/rad", minimum=0.0)) if kv else defaults.kv,
+        kp=tuple(_vector(kp, "--kp", _run_bound("kp"))) if kp else defaults.kp,
+        kv=tuple(_vector(kv, "--kv", _run_bound("kv"))) if kv else defaults.kv,
         law=law,
     )
     staged = prepare_out(out)

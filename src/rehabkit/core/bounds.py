@@ -25,8 +25,12 @@ rehabkit.errors.InvalidParameterError: length 'e12' must be a finite number, got
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
 
 from rehabkit.errors import InvalidParameterError
 
@@ -146,6 +150,71 @@ class Bound:
             raise InvalidParameterError(
                 f"{label} = {_text(v)}{unit} is beyond its physical bound (limit {op} {_text(self.upper)}{unit})"
             )
+        return v
+
+    def check_each(
+        self, values: Any, name: str | None = None, size: int | None = None, labels: Sequence[str] | None = None
+    ) -> NDArray:
+        """``values`` as a float vector if every element is finite and within the bound; otherwise one clear error.
+
+        The elements are checked in order; the first that is not finite or is beyond a limit raises the error that
+        :meth:`check` raises for it, the element named ``name[k]`` (or ``name (labels[k])``).
+
+        Parameters
+        ----------
+        values : array_like, shape (n,)
+        name : str, optional
+            The vector's name in the messages (default the bound's name).
+        size : int, optional
+            The number of elements the vector must have (default ``len(labels)``, or any).
+        labels : sequence of str, optional
+            The elements' names (e.g. the joints), used in the messages instead of their indices.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            ``numpy.asarray(values, dtype=float)`` (the input itself when it is a float array already).
+
+        Raises
+        ------
+        InvalidParameterError
+            Not a vector of numbers (of ``size`` elements), or an element not finite or beyond a limit (the message
+            names the element, its value and the limit).
+
+        Examples
+        --------
+        >>> offset = Bound("gyro offset", "rad/s", -4.0, 4.0)
+        >>> offset.check_each([0.5, -0.25, 0.0], "offset", size=3).tolist()
+        [0.5, -0.25, 0.0]
+        >>> offset.check_each([0.5, 5.0, 0.0], "offset")
+        Traceback (most recent call last):
+        ...
+        rehabkit.errors.InvalidParameterError: offset[1] = 5 rad/s is beyond its physical bound (limit <= 4 rad/s)
+        >>> offset.check_each([0.5, -0.25], "offset", size=3)
+        Traceback (most recent call last):
+        ...
+        rehabkit.errors.InvalidParameterError: offset must have 3 components, got shape (2,)
+        >>> Bound("gain", "", 0.0, 1e5).check_each([90.0, -1.0], "kp", labels=("hip", "knee"))
+        Traceback (most recent call last):
+        ...
+        rehabkit.errors.InvalidParameterError: kp (knee) = -1 is below its physical bound (limit >= 0)
+        """
+        label = self.name if name is None else name
+        if size is None and labels is not None:
+            size = len(labels)
+        try:
+            v = np.asarray(values, dtype=float)
+        except (TypeError, ValueError, OverflowError):
+            raise InvalidParameterError(f"{label} must be a vector of numbers, got {values!r}") from None
+        if size is not None and v.shape != (size,):
+            raise InvalidParameterError(f"{label} must have {size} components, got shape {v.shape}")
+        if v.ndim != 1:
+            raise InvalidParameterError(f"{label} must be a vector, got shape {v.shape}")
+        with np.errstate(invalid="ignore"):
+            bad = np.flatnonzero(~(np.isfinite(v) & self.contains(v)))
+        if bad.size:
+            k = int(bad[0])
+            self.check(float(v[k]), f"{label}[{k}]" if labels is None else f"{label} ({labels[k]})")
         return v
 
     def scaled(self, factor: float, unit: str, name: str | None = None) -> Bound:

@@ -84,15 +84,6 @@ class ImuCounts(NamedTuple):
     accel: NDArray
 
 
-def _vector(name: str, value: ArrayLike, bound: Bound) -> NDArray:
-    v = np.asarray(value, dtype=float)
-    if v.shape != (3,):
-        raise InvalidParameterError(f"{name} must be a 3-vector, got shape {v.shape}")
-    for k, x in enumerate(v):
-        bound.check(float(x), f"{name}[{k}]")
-    return v
-
-
 @dataclass(frozen=True)
 class Mpu6050:
     """An MPU-6050 at ±250 °/s and ±2 g, sampled at ``sample_rate`` with its low-pass filter at ``dlpf_cfg``.
@@ -135,9 +126,8 @@ class Mpu6050:
         object.__setattr__(self, "sample_rate", IMU_BOUNDS["sample_rate"].check(self.sample_rate))
         if isinstance(self.dlpf_cfg, bool) or self.dlpf_cfg not in DLPF_BANDWIDTH_HZ:
             raise InvalidParameterError(f"dlpf_cfg must be one of {sorted(DLPF_BANDWIDTH_HZ)}, got {self.dlpf_cfg!r}")
-        object.__setattr__(self, "gyro_offset", _vector("gyro_offset", self.gyro_offset, IMU_BOUNDS["gyro_offset"]))
-        object.__setattr__(self, "accel_offset",
-                           _vector("accel_offset", self.accel_offset, IMU_BOUNDS["accel_offset"]))  # fmt: skip
+        for key in ("gyro_offset", "accel_offset"):
+            object.__setattr__(self, key, IMU_BOUNDS[key].check_each(getattr(self, key), key, size=3))
 
     # -- datasheet figures in SI ------------------------------------------------------------------------------
 

@@ -89,8 +89,9 @@ def test_unit_checks_accept_the_printed_data_and_name_what_is_wrong():
         ([[1.0, 0.0, 0.0]], "axis b1 must have 3 components, got shape (1, 3)"),
         ([1.1, 0.0, 0.0], "axis b1 must be a unit vector through the centre: |b1| = 1.1 (limit | |b1| - 1 | <= 1e-05)"),
         ([0.0, 0.0, 0.5], "axis b1 must be a unit vector through the centre: |b1| = 0.5 (limit | |b1| - 1 | <= 1e-05)"),
-        ([np.nan, 0.0, 0.0], "axis b1 must be finite, got [nan, 0.0, 0.0]"),
-        ([0.0, -np.inf, 0.0], "axis b1 must be finite, got [0.0, -inf, 0.0]"),
+        ([np.nan, 0.0, 0.0], "axis b1[0] must be a finite number, got nan"),
+        ([0.0, -np.inf, 0.0], "axis b1[1] must be a finite number, got -inf"),
+        (["x", 0.0, 0.0], "axis b1 must be a vector of numbers, got ['x', 0.0, 0.0]"),
     ],
 )
 def test_a_bad_axis_is_one_line_naming_the_axis(vector, message):

@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rehabkit.core.bounds import Bound
 from rehabkit.core.rotations import axis_angle_matrix
 from rehabkit.errors import InvalidParameterError
 from rehabkit.mechanisms.shoulder.gears import GearRatios
@@ -66,6 +67,9 @@ __all__ = [
 #: e_1j have norms within 2e-7 of 1, and the d1 of its kinematic solution 2 has norm 0.999996. 1e-5 accepts all of
 #: them (it is 0.55 micrometre at the 55 mm sphere radius) and rejects any real mistake, which is far larger.
 UNIT_TOLERANCE = 1e-5
+
+#: A component of an axis: any finite number (the axis's norm is checked against 1 by :func:`check_unit_axis`).
+_AXIS_COMPONENT = Bound("axis component", "", -math.inf, math.inf)
 
 
 @cache
@@ -147,8 +151,8 @@ def check_unit_axis(name: str, vector: ArrayLike, tolerance: float = UNIT_TOLERA
     Raises
     ------
     InvalidParameterError
-        Wrong shape, non-finite entries, or ``| |v| - 1 | > tolerance``; the message names the axis, its norm and
-        the limit.
+        Wrong shape, a non-finite component (:meth:`~rehabkit.core.bounds.Bound.check_each`, naming it), or
+        ``| |v| - 1 | > tolerance``; the message names the axis, its norm and the limit.
 
     Examples
     --------
@@ -160,11 +164,7 @@ def check_unit_axis(name: str, vector: ArrayLike, tolerance: float = UNIT_TOLERA
         ...
     rehabkit.errors.InvalidParameterError: axis b1 must be a unit vector through the centre: |b1| = 1.1 (limit ...)
     """
-    v = np.asarray(vector, dtype=float)
-    if v.shape != (3,):
-        raise InvalidParameterError(f"axis {name} must have 3 components, got shape {v.shape}")
-    if not np.all(np.isfinite(v)):
-        raise InvalidParameterError(f"axis {name} must be finite, got {v.tolist()}")
+    v = _AXIS_COMPONENT.check_each(vector, f"axis {name}", size=3)
     norm = float(np.linalg.norm(v))
     if abs(norm - 1.0) > tolerance:
         raise InvalidParameterError(
