@@ -30,3 +30,27 @@ def test_the_environments_arena_limit_wins(monkeypatch):
 def test_the_arena_limit_is_set_with_glibc(monkeypatch):
     monkeypatch.delenv("MALLOC_ARENA_MAX", raising=False)
     assert compute.limit_malloc_arenas(1) is True  # what create_app does: one arena for the whole server
+
+
+def test_the_c_library_is_loaded_once(monkeypatch):
+    loads = []
+    real = ctypes.CDLL
+
+    def counting(*args, **kwargs):
+        loads.append(args)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(ctypes, "CDLL", counting)
+    monkeypatch.delenv("MALLOC_ARENA_MAX", raising=False)
+    compute._libc.cache_clear()
+    try:
+        first = compute._libc()
+        for _ in range(3):
+            compute.limit_malloc_arenas(1)
+        assert compute._libc() is first and len(loads) == 1
+    finally:
+        compute._libc.cache_clear()
+
+
+def test_a_function_the_c_library_lacks_is_none():
+    assert compute._c_function("no_such_function_in_any_libc", [], ctypes.c_int) is None

@@ -31,6 +31,7 @@ from __future__ import annotations
 import asyncio
 import ctypes
 import ctypes.util
+import functools
 import gc
 import logging
 import threading
@@ -56,17 +57,24 @@ class AdmissionBusyError(RehabkitError):
         self.retry_after = retry_after
 
 
-def _load_malloc_trim() -> Callable[[int], int] | None:
+@functools.cache
+def _libc() -> ctypes.CDLL | None:
+    """The C library, loaded once (None where it cannot be loaded)."""
     try:
-        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
-        trim = libc.malloc_trim  # glibc only; musl and macOS have none
-    except (OSError, AttributeError):
+        return ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+    except OSError:
         return None
-    trim.argtypes, trim.restype = [ctypes.c_size_t], ctypes.c_int
-    return trim
 
 
-_MALLOC_TRIM = _load_malloc_trim()
+def _c_function(name: str, argtypes: list[Any], restype: Any) -> Callable[..., int] | None:
+    """The C library's function ``name`` with its signature, or None where the library has none."""
+    function = getattr(_libc(), name, None)
+    if function is not None:
+        function.argtypes, function.restype = argtypes, restype
+    return function
+
+
+_MALLOC_TRIM = _c_function("malloc_trim", [ctypes.c_size_t], ctypes.c_int)  # glibc only; musl and macOS have none
 
 #: glibc's mallopt parameter number of M_ARENA_MAX (malloc.h).
 _M_ARENA_MAX = -8
@@ -82,12 +90,8 @@ def limit_malloc_arenas(arenas: int = 1) -> bool:
 
     if "MALLOC_ARENA_MAX" in os.environ:
         return False
-    try:
-        mallopt = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").mallopt
-    except (OSError, AttributeError):
-        return False
-    mallopt.argtypes, mallopt.restype = [ctypes.c_int, ctypes.c_int], ctypes.c_int
-    return mallopt(_M_ARENA_MAX, int(arenas)) == 1
+    mallopt = _c_function("mallopt", [ctypes.c_int, ctypes.c_int], ctypes.c_int)
+    return mallopt is not None and mallopt(_M_ARENA_MAX, int(arenas)) == 1
 
 
 _TRIM_LOCK = threading.Lock()
