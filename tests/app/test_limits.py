@@ -26,3 +26,14 @@ def test_limits_returns_a_copy():
     got = limits("slider_mm")
     got["ge"] = 0.0
     assert FIELD_LIMITS["slider_mm"]["ge"] == -1000.0
+
+
+def test_the_console_only_narrows_a_bound_and_its_own_limits_are_closed():
+    from rehabkit.app.limits import _field
+    from rehabkit.core.bounds import Bound
+
+    b = Bound("x", "m", -4.0, 4.0, open_lower=True, open_upper=True)
+    assert _field(b, 1e3) == {"gt": -4000.0, "lt": 4000.0}
+    assert _field(b, 1e3, lower=-1000.0, upper=1000.0) == {"ge": -1000.0, "le": 1000.0}
+    assert _field(b, 1e3, lower=-5000.0, upper=5000.0) == {"gt": -4000.0, "lt": 4000.0}  # never wider
+    assert _field(b, lower=0.0) == {"ge": 0.0, "lt": 4.0}

@@ -13,6 +13,7 @@ names the check.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 from rehabkit.core.bounds import Bound
 from rehabkit.mechanisms.ankle.geometry import LENGTH_BOUNDS, SLIDER_BOUND
@@ -30,12 +31,17 @@ MAX_ECHO_CHARS = 100
 DEG = 180.0 / math.pi
 
 
-def _field(bound: Bound, factor: float = 1.0, upper: float | None = None) -> dict[str, float]:
-    """``bound`` in the request's unit (``factor`` from SI), its upper limit lowered to ``upper`` where the console is
-    tighter than the library (a job the console runs must be short; the command line allows the library's range)."""
+def _field(
+    bound: Bound, factor: float = 1.0, *, lower: float | None = None, upper: float | None = None
+) -> dict[str, float]:
+    """``bound`` in the request's unit (``factor`` from SI), its lower limit raised to ``lower`` and its upper limit
+    lowered to ``upper`` where the console is tighter than the library (a job the console runs must be short; the
+    command line allows the library's range). A limit the console sets is closed."""
     scaled = bound.scaled(factor, bound.unit)
+    if lower is not None and lower > scaled.lower:
+        scaled = replace(scaled, lower=lower, open_lower=False)
     if upper is not None and upper < scaled.upper:
-        scaled = Bound(scaled.name, scaled.unit, scaled.lower, upper, scaled.open_lower, False)
+        scaled = replace(scaled, upper=upper, open_upper=False)
     return scaled.field_limits()
 
 
@@ -47,7 +53,7 @@ FIELD_LIMITS: dict[str, dict[str, float]] = {
     "length_mm": _field(LENGTH_BOUNDS["b"], 1e3),
     # slider positions of forward kinematics (mm): the library's SLIDER_BOUND, the console's +-1000 mm (the travel of
     # any ankle geometry within the length bounds)
-    "slider_mm": _field(SLIDER_BOUND, 1e3, upper=1000.0) | {"ge": -1000.0},
+    "slider_mm": _field(SLIDER_BOUND, 1e3, lower=-1000.0, upper=1000.0),
     # therapy amplitudes (deg): PROGRAMME_BOUNDS["amplitude"], [0, 90) deg
     "amplitude_deg": _field(PROGRAMME_BOUNDS["amplitude"], DEG),
     # TherapyProgramme.repetitions: the library's [1, 10000], at most 500 at the console (its session limit)
