@@ -221,9 +221,11 @@ def test_therapy_command_with_outputs(capsys, tmp_path):
 def test_therapy_refuses_the_co_simulation_profile_unless_told(capsys):
     code, out, err = run(capsys, "ankle", "therapy", "--profile", "co-simulation", "--allow-beyond-range", "--json")
     assert code == 2 and "beyond the motor" in err and "--ignore-motor-limits" in err and out == ""
-    p = run_json(capsys, "ankle", "therapy", "--profile", "co-simulation", "--allow-beyond-range",
-                 "--ignore-motor-limits")  # fmt: skip
+    code, out, err = run(capsys, "ankle", "therapy", "--profile", "co-simulation", "--allow-beyond-range",
+                         "--ignore-motor-limits", "--json")  # fmt: skip
+    p = json.loads(out)
     assert p["motor_limits_ok"] is False and p["motor_limit_violations"]
+    assert code == 3 and p["stopped"] is True  # run anyway, the motor cannot follow: a protective stop
 
 
 @pytest.mark.parametrize("fault, reason", [("encoder-dropout@2", "sensor-missing"), ("sensor-spike@2", None),
@@ -253,9 +255,9 @@ def test_therapy_bad_input(capsys, tmp_path):
 
 
 def test_therapy_control_period(capsys):
-    fast = run_json(capsys, "ankle", "therapy", "--repetitions", "1", "--period-ms", "1")
-    slow = run_json(capsys, "ankle", "therapy", "--repetitions", "1", "--period-ms", "4")
-    assert slow["duration_s"] == pytest.approx(fast["duration_s"], abs=0.01)
+    fast = run_json(capsys, "ankle", "therapy", "--repetitions", "1", "--period-ms", "1", "--gains", "thesis")
+    slow = run_json(capsys, "ankle", "therapy", "--repetitions", "1", "--period-ms", "4", "--gains", "thesis")
+    assert slow["programme_s"] == pytest.approx(fast["programme_s"], abs=0.01)
     assert fast["max_actuator_error_mm"] < slow["max_actuator_error_mm"]
 
 

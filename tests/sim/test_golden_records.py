@@ -7,7 +7,7 @@ rebuild (commit 15f4819). Each session is run again and every column must hash t
 
 Since then the ankle's drive model gained the armature inductance, friction and the PWM bridge, and its
 stops bring the drive to rest (issue 13): the ankle sessions are run with the thesis's ideal drive
-(``ScrewActuator().ideal()``, ``IDEAL_BRIDGE``), which is (6.8) exactly, and compared over the ticks the
+(``ScrewActuator().ideal()``, ``IDEAL_BRIDGE``), which is (6.8) exactly, with Table 6.1's gains, and compared over the ticks the
 old loop and the new one share: the whole programme for a session that completed (the new record goes
 on with its tail, the drive coming to rest), the ticks before the stop for one that stopped, or before
 the fault for one given a fault (from there on, the new supervisor and stops handle it). The biped's runs are compared whole.
@@ -26,7 +26,7 @@ import pytest
 from rehabkit.actuators.dc_motor import ScrewActuator
 from rehabkit.actuators.hbridge import IDEAL_BRIDGE
 from rehabkit.mechanisms.ankle import load_ankle
-from rehabkit.mechanisms.ankle.closed_loop import ClosedLoopOptions, run_closed_loop
+from rehabkit.mechanisms.ankle.closed_loop import THESIS_GAINS, ClosedLoopOptions, run_closed_loop
 from rehabkit.mechanisms.biped.simulation import BipedGains, gait_experiment, position_experiment
 from rehabkit.sim.safety import parse_fault
 from rehabkit.trajectories.therapy import Movement, TherapyProgramme, named_profile
@@ -71,7 +71,7 @@ def _ankle_columns(spec: dict, ticks: int) -> tuple[dict[str, str], dict, int]:
         plant = MujocoPlant()
     options = ClosedLoopOptions(faults=tuple(parse_fault(f) for f in spec["faults"]),
                                 coordinate_locked=spec["coordinate_locked"], actuator=ScrewActuator().ideal(),
-                                bridge=IDEAL_BRIDGE)  # fmt: skip
+                                bridge=IDEAL_BRIDGE, gains=THESIS_GAINS)  # fmt: skip
     r = run_closed_loop(load_ankle("prototype"), mode, ref, options, plant)
     cols = {old: digest(r.record[new][:ticks]) for old, new in ANKLE_COLUMNS.items()}
     cols["sensor_status"] = digest(r.status.astype(np.int64)[:ticks])

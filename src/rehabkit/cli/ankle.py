@@ -476,6 +476,9 @@ def therapy(
         str, typer.Option(help="Plant: model (rehabkit's equations) or mujoco (the multibody model, MuJoCo).")
     ] = "model",
     period_ms: Annotated[float, typer.Option(help="Control period, ms.", min=0.1, max=50.0)] = 1.0,
+    gains_name: Annotated[
+        str, typer.Option("--gains", help="Controller gains: default (designed for the encoders) or thesis (Table 6.1).")
+    ] = "default",
     out: Annotated[str | None, typer.Option(help="Folder for the CSV, the plots and the report.")] = None,
     as_json: JsonOpt = False,
 ) -> None:
@@ -493,7 +496,7 @@ def therapy(
     faults = tuple(parse_fault(f) for f in (inject_fault or []))
     staged = prepare_out(out)
     act = ScrewActuator(transmission=transmission)
-    gains = ControllerGains(period=period_ms * 1e-3)
+    gains = ControllerGains.named(gains_name, period=period_ms * 1e-3)
     chosen = _ProgrammeOptions(programme_file=programme_file, profile=profile, mode=mode, movement=movement,
                                positive_deg=positive_deg, negative_deg=negative_deg, repetitions=repetitions,
                                rate=rate, pause=pause, duration=duration)  # fmt: skip

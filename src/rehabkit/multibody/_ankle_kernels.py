@@ -28,6 +28,27 @@ from rehabkit.sim._loop_kernels import advance
 __all__ = ["mujoco_ankle_plant_step", "advance_mujoco_mode_1", "advance_mujoco_mode_2_locked"]
 
 
+@njit(cache=True, inline="always")
+def _friction_control(j, v, control, load, p):
+    """The drive train's and the thread's Coulomb friction on slider ``j``, as control (the motor's units).
+
+    Moving: the friction of :func:`~rehabkit.mechanisms.ankle._loop_kernels.coulomb_friction` against the
+    motion. At rest (below 10 um/s): it cancels the net force of the motor and the load of the period
+    before up to that friction (static friction holds the carriage), and opposes the rest.
+    """
+    drv = p.drive
+    per_control = p.control_force  # N per unit of control
+    if abs(v) > 1e-5:
+        direction = 1.0 if v > 0.0 else -1.0
+        return -direction * coulomb_friction(j, direction, load, drv) / drv.gain_xi[j] / per_control
+    net = control * per_control - load
+    direction = 1.0 if net > 0.0 else -1.0
+    fc = coulomb_friction(j, direction, load, drv) / drv.gain_xi[j]
+    if abs(net) <= fc:
+        return -net / per_control
+    return -direction * fc / per_control
+
+
 @njit(cache=True, _nrt=False)
 def mujoco_ankle_plant_step(t, dt, x, u, params, work, aux):
     """One control period of the MuJoCo plant: voltages to the motors, M_P on the platform, ``mj_step``.
@@ -45,14 +66,6 @@ def mujoco_ankle_plant_step(t, dt, x, u, params, work, aux):
     pts = work.pts
     drv = p.drive
     for j in range(2):
-        bridge = int(u[2 + j])
-        if p.electrical == 0.0:  # (6.8) with L_a = 0: the control is the voltage (0 braking or coasting)
-            p.ctrl[j] = applied_voltage(u[j], drv) if bridge == 0 else 0.0
-        dof = ix.slider_dof[j]
-        v = qvel[dof]
-        direction = (1.0 if v > 0.0 else -1.0) if v != 0.0 else (1.0 if u[j] > 0.0 else -1.0)
-        load = aux[Aux.LOAD_1 + j]  # the load of the period before
-        p.dof_frictionloss[dof] = coulomb_friction(j, direction, load, drv) / drv.gain_xi[j]  # N
         if t >= p.stall_time[j] and not p.eq_active[ix.seize[j]]:  # a seized actuator: lock the slider
             p.eq_data[ix.seize[j], 0] = qpos[ix.slider_qpos[j]]
             p.eq_active[ix.seize[j]] = True
@@ -61,16 +74,20 @@ def mujoco_ankle_plant_step(t, dt, x, u, params, work, aux):
     for _ in range(p.substeps):
         psi_x = qpos[ix.second] if mode == 1 else 0.0  # M_P follows psi_x from step to step
         p.xfrc_applied[ix.platform_body, 3] = p.passive * passive_torque_value(p.mp_coeffs, psi_x)  # about X (4.79)
-        if p.electrical != 0.0:  # each armature current over the step, the carriage's speed held
-            for j in range(2):
-                bridge = int(u[2 + j])
+        for j in range(2):
+            bridge = int(u[2 + j])
+            v = qvel[ix.slider_dof[j]]
+            if p.electrical != 0.0:  # each armature current over the step, the carriage's speed held
                 if bridge == 2:
                     x[4 + j] = 0.0
                 else:
                     volts = applied_voltage(u[j], drv) if bridge == 0 else 0.0
-                    target = (volts - drv.ke_p[j] * qvel[ix.slider_dof[j]]) * drv.inv_r[j]
+                    target = (volts - drv.ke_p[j] * v) * drv.inv_r[j]
                     x[4 + j] = decay * x[4 + j] + (1.0 - decay) * target
-                p.ctrl[j] = x[4 + j]
+                control = x[4 + j]
+            else:  # (6.8) with L_a = 0: the control is the voltage (0 braking or coasting)
+                control = applied_voltage(u[j], drv) if bridge == 0 else 0.0
+            p.ctrl[j] = control + _friction_control(j, v, control, aux[Aux.LOAD_1 + j], p)
         call_mj_step(p.step, p.model, p.data)
         for i in range(2):  # the closure error at the start of each MuJoCo step
             s_b, s_r = ix.sites[i], ix.sites[2 + i]

@@ -504,9 +504,10 @@ class MujocoAnkleParams(NamedTuple):
         The unit of the singularity measure.
     substeps : int
         MuJoCo steps per control period.
-    dof_frictionloss : ndarray
-        View of the ``mjModel``'s ``dof_frictionloss``: the sliders' Coulomb friction (N), set each period
-        from the load (:func:`~rehabkit.mechanisms.ankle._loop_kernels.coulomb_friction`).
+    control_force : float
+        The force on a slider per unit of its motor's control: ``k_m / p`` (N/A) when the control is the
+        current, ``beta / p`` (N/V) when it is the voltage. The drive train's Coulomb friction is applied
+        through the control too, so that the sliders' constraint forces are the rods' loads alone.
     drive : DriveParams
         The motors and bridges, as the analytic plant's (:func:`~rehabkit.mechanisms.ankle.plant.make_drive`).
     electrical : float
@@ -543,7 +544,7 @@ class MujocoAnkleParams(NamedTuple):
     kin: KinematicParams
     det_scale: float
     substeps: int  # MuJoCo steps per control period
-    dof_frictionloss: NDArray  # view of the mjModel's dof_frictionloss (the sliders' Coulomb friction)
+    control_force: float  # the sliders' force per unit of control (N/A, or N/V with L_a = 0)
     drive: DriveParams  # the motors and bridges (the analytic plant's)
     electrical: float  # 1.0: the control is the current the plant integrates; 0.0: the voltage (L_a = 0)
     current_decay: float  # exp(-R_a h / L_a) over one MuJoCo step h
@@ -630,7 +631,8 @@ def mujoco_plant_component(mm: MujocoModel, stall_time: NDArray, passive_torque:
         qfrc_constraint=data.qfrc_constraint, eq_active=data.eq_active, eq_data=model.eq_data, index=index,
         stall_time=np.asarray(stall_time, dtype=float), mp_coeffs=np.array(PASSIVE_TORQUE_COEFFICIENTS),
         passive=1.0 if passive_torque else 0.0, kin=g.kinematic_params(m), det_scale=float(det_scale),
-        substeps=substeps_per_period(model, dt), dof_frictionloss=model.dof_frictionloss,
+        substeps=substeps_per_period(model, dt),
+        control_force=(act.torque_constant if h_l > 0.0 else act.beta) / act.p,
         drive=make_drive(act, bridge, dt), electrical=1.0 if act.armature_inductance > 0.0 else 0.0,
         current_decay=math.exp(-act.armature_resistance * h / act.armature_inductance) if h_l > 0.0 else 0.0,
     )  # fmt: skip

@@ -12,6 +12,7 @@ from rehabkit.mechanisms.ankle._kinematics_kernels import locked_slider_motion
 from rehabkit.mechanisms.ankle.closed_loop import (
     STOP_CATEGORIES,
     TAIL_TIME,
+    THESIS_GAINS,
     ClosedLoopOptions,
     SupervisorLimits,
     run_closed_loop,
@@ -135,8 +136,9 @@ def test_the_thesis_literal_p_is_worse_than_the_physical_one(prototype):
     (on the thesis's ideal drive, (6.8), where the comparison is the thesis's)."""
     ref = _flexion_test(6.0)
     ideal = ScrewActuator().ideal()
-    phys_run = run_closed_loop(prototype, 1, ref, ClosedLoopOptions(actuator=ideal, bridge=IDEAL_BRIDGE))
-    thesis_p = ClosedLoopOptions(actuator=ideal.with_(transmission="thesis"), bridge=IDEAL_BRIDGE)
+    phys_run = run_closed_loop(prototype, 1, ref, ClosedLoopOptions(actuator=ideal, bridge=IDEAL_BRIDGE,
+                                                                    gains=THESIS_GAINS))  # fmt: skip
+    thesis_p = ClosedLoopOptions(actuator=ideal.with_(transmission="thesis"), bridge=IDEAL_BRIDGE, gains=THESIS_GAINS)
     literal_run = run_closed_loop(prototype, 1, ref, thesis_p)
     phys, literal = phys_run.metrics, literal_run.metrics
     assert phys["max_actuator_error_mm"] < 1.0 and literal["max_actuator_error_mm"] < 1.0

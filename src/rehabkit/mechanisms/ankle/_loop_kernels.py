@@ -689,9 +689,16 @@ def _at_rest(z, params):
 
 
 @njit(cache=True, inline="always")
-def _braked(y, params, work, u):
-    """Both bridges braking; 1 once both readings have not moved for ``params.still_ticks`` (or, with a reading
-    missing, after ``params.max_brake_ticks``), at least ``params.brake_ticks`` after the brake."""
+def _braked(y, category, params, work, u):
+    """Both bridges braking; 1 once both readings have not moved for ``params.still_ticks``, at least
+    ``params.brake_ticks`` after the brake.
+
+    Standstill is monitored: if the brake has not brought the carriages still after ``params.max_brake_ticks``
+    (a load that back-drives the screw through the shorted motor: the frictionless screw of the thesis's
+    model, or a heavy load at an extreme pose), the drive holds them under control again where they are
+    (``phase[3]``), unless the stop is of category 0 (its power stays off) or a reading is missing (there
+    is nothing to hold on); then the stop is complete as it is.
+    """
     phase, last = work.phase, work.last
     _brake(u, 0)
     _brake(u, 1)
@@ -701,29 +708,56 @@ def _braked(y, params, work, u):
     for j in range(2):
         if math.isnan(y[j]):
             valid = False
-        else:
-            if y[j] != last[j]:
-                moved = True
-            last[j] = y[j]
+            continue
+        if y[j] != last[j]:
+            moved = True
+        last[j] = y[j]
     phase[2] = 0.0 if (moved or not valid) else phase[2] + 1.0
-    if phase[1] < params.brake_ticks:
-        return 0
-    if phase[2] >= params.still_ticks or phase[1] >= params.max_brake_ticks:
+    if phase[1] >= params.brake_ticks and phase[2] >= params.still_ticks:
         return 1
+    if phase[1] < params.max_brake_ticks:
+        return 0
+    if category == 0 or not valid:
+        return 1
+    phase[3] = 1.0  # the brake does not hold: hold under control where the carriages are
+    phase[4] = y[0]
+    phase[5] = y[1]
+    work.control.started[0] = 0.0  # the observers restart from the readings
     return 0
+
+
+@njit(cache=True, inline="always")
+def _hold(controller, t, y, ref, params, work, u):
+    """Hold both carriages under control where the brake began (``phase[4:6]``); 1 once at rest."""
+    row, phase = work.row, work.phase
+    for j in range(2):
+        row[j] = phase[4 + j]
+        row[2 + j] = 0.0
+        row[4 + j] = 0.0
+    for i in range(6, row.shape[0]):
+        row[i] = ref[i]
+    controller(t, y, row, params.law, work.control, u)
+    u[2] = 0.0
+    u[3] = 0.0
+    if work.control.started[0] != 0.0 and _at_rest(work.control.z, params):
+        phase[0] += 1.0
+    else:
+        phase[0] = 0.0
+    return 1 if phase[0] >= params.still_ticks else 0
 
 
 @njit(cache=True, inline="always")
 def _stop(controller, t, y, status, ref, category, elapsed, params, work, u):
     """The ankle's stopper (see :func:`ankle_stop`), for the controller function ``controller``."""
     z = work.control.z
-    phase = work.phase  # ticks at rest, ticks braked, ticks with the readings still
+    phase = work.phase  # ticks at rest, ticks braked, ticks still, holding, where the brake began (2)
     if elapsed == 0:
-        phase[0] = 0.0
-        phase[1] = 0.0
-        phase[2] = 0.0
+        for i in range(4):
+            phase[i] = 0.0
+    if phase[3] != 0.0:  # the brake did not hold
+        return _hold(controller, t, y, ref, params, work, u)
     if category == 0 or elapsed >= params.max_ticks or phase[1] > 0.0:  # braking
-        return _braked(y, params, work, u)
+        return _braked(y, category, params, work, u)
     started = work.control.started[0] != 0.0
     if category == 3:  # completion: the controller holds the last reference row
         controller(t, y, ref, params.law, work.control, u)
@@ -765,7 +799,7 @@ def _stop(controller, t, y, status, ref, category, elapsed, params, work, u):
         return 0
     if category == 2:  # held under control: the pause is complete
         return 1
-    return _braked(y, params, work, u)  # at standstill: power removed, the bridges braking
+    return _braked(y, category, params, work, u)  # at standstill: power removed, the bridges braking
 
 
 @njit(cache=True, _nrt=False)
@@ -780,7 +814,11 @@ def ankle_stop(t, y, status, ref, category, elapsed, params, work, u):
     rest, then the bridges brake. A stop not at rest after ``params.max_ticks`` brakes (category 0).
     Braking is complete once both readings have not changed for ``params.still_ticks`` ticks (at least
     ``params.brake_ticks`` after the brake; with a reading missing, after ``params.max_brake_ticks``).
-    Returns 1 when the drive is at rest.
+    Standstill is monitored while braking: if the carriages are not still after ``params.max_brake_ticks``
+    (a load back-driving the screw: the frictionless screw of the thesis's model, or a heavy load at an
+    extreme pose), the drive holds the position under control again instead (not after a category-0
+    stop). Returns 1 when the drive is
+    at rest.
     """
     return _stop(backstepping_eso_controller, t, y, status, ref, category, elapsed, params, work, u)
 

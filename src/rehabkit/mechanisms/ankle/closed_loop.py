@@ -51,6 +51,7 @@ _kin_kernels = lazy_import("rehabkit.mechanisms.ankle._kinematics_kernels")
 
 __all__ = [
     "ControllerGains",
+    "THESIS_GAINS",
     "GAIN_BOUNDS",
     "SupervisorLimits",
     "ClosedLoopOptions",
@@ -93,7 +94,7 @@ STILL_TIME = 0.02
 """How long the valid readings must not change, the bridges braking, for the carriages to count as still (s)."""
 
 MAX_BRAKE_TIME = 0.3
-"""How long a stop records with the bridges braking at most, when no reading can show the carriages still (s)."""
+"""How long the bridges may brake without the carriages coming still before the brake counts as not holding (s)."""
 
 TAIL_TIME = 1.0
 """The record's tail after the programme's end, in which the drive comes to rest (s): longer than the longest
@@ -119,7 +120,14 @@ an observer that no longer tracks. The period is bounded by the 10 kHz the loop 
 
 @dataclass(frozen=True)
 class ControllerGains:
-    """Backstepping and observer gains (Table 6.1 of the ankle thesis) and the control period.
+    """Backstepping and observer gains and the control period: rehabkit's default, or Table 6.1's (:data:`THESIS_GAINS`).
+
+    The default is designed against the encoder's resolution (deviation D31): with ``k1 = k2 = k`` the error
+    dynamics of (6.23) are ``e'' + 2k e' + (1 + k^2) e = 0``, critically damped at about ``k`` rad/s, and one
+    encoder count (6.7 um) of error is worth ``(1 + k^2) 6.7e-6 / (beta/J_eq)`` volts: 18 V at Table 6.1's
+    600/580, 0.19 V at 60. The observer's bandwidth stays at the thesis's 40 rad/s (6 Hz, well above the
+    programmes' loads, which change at the repetition rate): a faster observer differentiates the quantisation
+    into the disturbance estimate (at 180 rad/s the command's content above 50 Hz grows tenfold).
 
     Parameters
     ----------
@@ -138,15 +146,15 @@ class ControllerGains:
     Examples
     --------
     >>> ControllerGains()
-    ControllerGains(k1=600.0, k2=580.0, zeta=1.0, omega_n=40.0, period=0.001)
+    ControllerGains(k1=60.0, k2=60.0, zeta=1.0, omega_n=40.0, period=0.001)
     >>> ControllerGains(period=0.1)
     Traceback (most recent call last):
     ...
     rehabkit.errors.InvalidParameterError: control period = 0.1 s is beyond its physical bound (limit <= 0.05 s)
     """
 
-    k1: float = 600.0
-    k2: float = 580.0
+    k1: float = 60.0
+    k2: float = 60.0
     zeta: float = 1.0
     omega_n: float = 40.0
     period: float = 1e-3
@@ -154,6 +162,43 @@ class ControllerGains:
     def __post_init__(self) -> None:
         for key in ("k1", "k2", "zeta", "omega_n", "period"):
             object.__setattr__(self, key, GAIN_BOUNDS[key].check(getattr(self, key)))
+
+    @classmethod
+    def named(cls, name: str, period: float = 1e-3) -> ControllerGains:
+        """The gains by name: ``"default"`` (rehabkit's, deviation D31) or ``"thesis"`` (Table 6.1).
+
+        Parameters
+        ----------
+        name : str
+        period : float
+            The control period (s).
+
+        Returns
+        -------
+        ControllerGains
+
+        Raises
+        ------
+        InvalidParameterError
+            Another name.
+
+        Examples
+        --------
+        >>> ControllerGains.named("thesis").k1, ControllerGains.named("default").k1
+        (600.0, 60.0)
+        """
+        if name == "thesis":
+            return cls(600.0, 580.0, 1.0, 40.0, period)
+        if name == "default":
+            return cls(period=period)
+        raise InvalidParameterError(f"gains must be 'default' or 'thesis', got {name!r}")
+
+
+THESIS_GAINS = ControllerGains(600.0, 580.0, 1.0, 40.0)
+"""Table 6.1's gains: k1 = 600, k2 = 580 1/s, the observer at zeta = 1, omega_n = 40 rad/s, with a 1-ms period.
+
+With the 150 counts/mm encoders one count of position error is worth 18 V of command: the voltage chatters between
+the supply's limits (deviation D31)."""
 
 
 @dataclass(frozen=True)
@@ -590,7 +635,9 @@ class StopperParams(NamedTuple):
     brake_ticks : float
         Ticks braked at least before the stop is complete.
     max_brake_ticks : float
-        Ticks braked after which the stop is complete though no reading shows it still.
+        Ticks braked after which, the carriages still not still, the brake does not hold: the drive holds
+        them under control (category 1 and completion), or the stop is complete as it is (category 0, or
+        a reading missing).
     still_ticks : float
         Ticks without a change of the valid readings that show the braked carriages still (20 ms: one
         encoder count in 20 ms is 0.33 mm/s).
@@ -628,7 +675,7 @@ class StopperWork(NamedTuple):
     control: ObserverWork  # the controller's, shared
     plan: NDArray  # (2, 3) per carriage: position and speed at the stop, time to standstill
     row: NDArray  # (9,) the reference row the stopper drives the law on
-    phase: NDArray  # (3,) ticks at rest, ticks braked, ticks with the readings still
+    phase: NDArray  # (6,) ticks at rest, braked, still; holding after a brake that slipped; where it began
     last: NDArray  # (2,) the readings of the tick before
 
 
@@ -839,7 +886,7 @@ def make_stopper(options: ClosedLoopOptions, controller: Component) -> Component
         max_ticks=float(max(1, round(lim.max_stop_time / dt))),
         dt=dt,
     )
-    work = StopperWork(controller.work, np.zeros((2, 3)), np.zeros(len(Ref)), np.zeros(3), np.full(2, np.nan))
+    work = StopperWork(controller.work, np.zeros((2, 3)), np.zeros(len(Ref)), np.zeros(6), np.full(2, np.nan))
     return Component(params, work)
 
 
