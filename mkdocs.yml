@@ -46,6 +46,7 @@ nav:
   - Ankle robot:
       - Kinematics: ankle-kinematics.md
       - Statics, actuators, control, therapy: therapy.md
+      - Safety and stops: safety.md
   - Biped gait simulator: biped.md
   - Multibody co-simulation: multibody.md
   - Shoulder prosthesis: shoulder.md

@@ -76,9 +76,9 @@ def run_python_control(g, ref):
     z, started = data.controller.z, data.controller.started
 
     def update(t, state, r, params):
-        x = state[:4].copy()
-        z[:] = state[4:12].reshape(2, 4)
-        started[0] = state[12]
+        x = state[:6].copy()
+        z[:] = state[6:14].reshape(2, 4)
+        started[0] = state[14]
         status = k.encoder_sensor(t, x, model.sensor, data.sensor, y)
         k.backstepping_eso_controller(t, y, r, model.controller, data.controller, u)
         k.ankle_supervisor(t, y, status, u, r, aux, model.supervisor, data.supervisor)
@@ -86,11 +86,12 @@ def run_python_control(g, ref):
         return np.concatenate([x, z.ravel(), started, u])
 
     def output(t, state, r, params):
-        return state[:4]
+        return state[:6]
 
-    system = ct.nlsys(update, output, states=15, inputs=9, outputs=4, dt=dt, name="ankle-closed-loop")
-    x_init = np.concatenate([data.x, np.zeros(8), [0.0], np.zeros(2)])
-    resp = ct.input_output_response(system, ref.time, model.references.T, X0=x_init)
+    system = ct.nlsys(update, output, states=19, inputs=9, outputs=6, dt=dt, name="ankle-closed-loop")
+    x_init = np.concatenate([data.x, np.zeros(8), [0.0], np.zeros(4)])
+    n = ref.time.size  # the programme (our loop's record goes on with its tail, the drive coming to rest)
+    resp = ct.input_output_response(system, ref.time, model.references[:n].T, X0=x_init)
     return resp.outputs.T
 
 
@@ -124,7 +125,8 @@ def main() -> None:
     t_base, states = median_time(lambda: run_python_control(g, short), max(1, args.repeats // 2))
     ours_short = run_ours(g, short)
     # python-control records the state after each update: compare with our record one tick later
-    gap = float(np.max(np.abs(states[1:, :2] - ours_short.state[1:, :2]))) if states.shape[0] > 1 else math.nan
+    n = states.shape[0]
+    gap = float(np.max(np.abs(states[1:, :2] - ours_short.state[1:n, :2]))) if n > 1 else math.nan
 
     sim = ref.time.size * 1e-3
     base_rate = args.baseline_seconds / t_base  # simulated seconds per wall second

@@ -3,7 +3,8 @@
 The ``bash`` blocks of README.md are read line by line (a trailing ``#`` comment is not part of the
 command) and the ``python`` blocks as programs:
 
-* ``rehabkit ...`` and ``python -m rehabkit...`` commands run in a scratch folder and must exit 0
+* ``rehabkit ...`` and ``python -m rehabkit...`` commands run in a scratch folder and must exit 0 (3, a
+  protective stop, for a therapy given ``--inject-fault``)
   (``rehabkit serve`` must answer HTTP on its address; it is then stopped);
 * ``python benchmarks/...`` commands are the benchmarks: each must start and explain itself
   (``--help``); running them in full takes minutes and is their own business, not the test gate's;
@@ -75,7 +76,9 @@ def _argv(command: str) -> list[str]:
 def test_a_readme_command_runs_as_written(command, tmp_path):
     for part in command.split("&&"):  # a chain runs in order, in the same folder
         done = subprocess.run(_argv(part.strip()), cwd=tmp_path, capture_output=True, text=True, timeout=900)
-        assert done.returncode == 0, f"{part}\n{done.stderr[-2000:]}"
+        # a session given a fault ends in a protective stop, status 3, as the README says beside it
+        expected = 3 if "--inject-fault" in part else 0
+        assert done.returncode == expected, f"{part}\n{done.stderr[-2000:]}"
 
 
 def _free_port() -> int:

@@ -5,6 +5,8 @@ import threading
 
 import pytest
 
+from rehabkit.mechanisms.ankle.session import outcome_line
+
 pytest.importorskip("fastapi")
 pytest.importorskip("httpx")
 
@@ -84,6 +86,7 @@ def test_therapy_job_results_and_downloads(client):
     assert done["status"] == "done" and done["progress"] == 1.0
     m = done["result"]["metrics"]
     assert m["max_actuator_error_mm"] < 1.0 and not m["stopped"]
+    assert done["result"]["outcome"] == {"stopped": False, "text": outcome_line(m)}
     series, frames = done["result"]["series"], done["result"]["frames"]
     assert len(series["time_s"]) <= 1500 and len(series["q_ref_mm"][0]) == 2
     assert len(frames["time_s"]) <= 150 and len(frames["B_m"][0]) == 2
@@ -100,6 +103,9 @@ def test_fault_injection_from_the_console(client):
     job = client.post("/api/ankle/therapy", json={"repetitions": 1, "inject_fault": "encoder-dropout@2"}).json()
     done = wait(client, job)
     assert done["result"]["metrics"]["stop_reason"] == "sensor-missing"
+    outcome = done["result"]["outcome"]  # the page's headline says it stopped, when, why and how
+    assert outcome["stopped"] is True and outcome["text"].startswith("STOPPED at 2.005 s (category 1)")
+    assert "encoder stopped answering" in outcome["text"]
     assert None in [row[0] for row in done["result"]["series"]["q_encoder_mm"]]  # the dropped readings
 
 

@@ -63,6 +63,7 @@ def test_therapy_form_validates_runs_and_plots(server, browser):
     for plot in ("#plot-tracking", "#plot-angles", "#plot-voltage", "#plot-forces", "#view3d"):
         page.wait_for_selector(f"{plot} .main-svg", timeout=120000)
     assert "100 %" in page.inner_text(".progress-label")
+    assert page.inner_text("#outcome.ok").startswith("Completed")  # the headline, green
     assert "max_constraint_violation_m" in page.inner_text("#metrics")
     links = page.locator("#downloads a")
     assert links.count() == 2 and {links.nth(i).inner_text() for i in range(2)} == {"timeseries.csv", "programme.toml"}

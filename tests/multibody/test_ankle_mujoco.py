@@ -165,8 +165,7 @@ def test_the_model_and_mujoco_plants_agree_on_the_flexion_session(prototype):
 
 def test_co_simulation_profile_on_mujoco(prototype):
     """Must show: the thesis's co-simulation profile is beyond the motor (it stops); the fastest playback the
-    motor can follow meets the hardware bounds on the multibody plant (with the ideal drive (6.8) the sizing
-    assumes: the sizing does not yet count the drive train's friction)."""
+    motor can follow meets the hardware bounds on the multibody plant."""
     scale, mode, ref, report = fastest_feasible_profile(prototype, "co-simulation")
     assert report.ok and 2.0 < scale < 20.0
     too_fast = named_profile("co-simulation", 1e-3, scale * 0.97)[1]
@@ -174,8 +173,7 @@ def test_co_simulation_profile_on_mujoco(prototype):
     thesis = run_session(prototype, mode, named_profile("co-simulation")[1], allow_beyond_range=True,
                          ignore_motor_limits=True, plant=MUJOCO)  # fmt: skip
     assert thesis.result.metrics["stopped"]
-    ideal = ClosedLoopOptions(actuator=ScrewActuator().ideal(), bridge=IDEAL_BRIDGE)
-    s = run_session(prototype, mode, ref, allow_beyond_range=True, plant=MUJOCO, options=ideal)
+    s = run_session(prototype, mode, ref, allow_beyond_range=True, plant=MUJOCO)
     m = s.result.metrics
     assert not m["stopped"] and m["max_actuator_error_mm"] < 1.0 and m["max_platform_error_deg"] < 0.5
     assert m["max_constraint_violation_m"] < 1e-6
@@ -184,7 +182,7 @@ def test_co_simulation_profile_on_mujoco(prototype):
 def test_a_seized_actuator_on_mujoco_stops_the_run(prototype):
     ref = _programme(1, 13.0).reference()
     r = run_closed_loop(prototype, 1, ref, ClosedLoopOptions(faults=(Fault(FaultKind.ACTUATOR_STALL, 2.0),)), MUJOCO)
-    assert r.stop_reason is StopReason.ACTUATOR_STALLED and r.record.stop_category == 0
+    assert r.stop_reason is StopReason.ACTUATOR_STALLED and r.record.stop_category == 1
     assert r.stop_time >= 2.0 and np.all(np.isfinite(r.state))
     k = int(2.1 / 1e-3)
     assert abs(r.state[k, 2]) < 1e-4  # the seized carriage does not move

@@ -7,10 +7,11 @@ rebuild (commit 15f4819). Each session is run again and every column must hash t
 
 Since then the ankle's drive model gained the armature inductance, friction and the PWM bridge, and its
 stops bring the drive to rest (issue 13): the ankle sessions are run with the thesis's ideal drive
-(``ScrewActuator().ideal()``, ``IDEAL_BRIDGE``), which is (6.8) exactly, with Table 6.1's gains, and compared over the ticks the
-old loop and the new one share: the whole programme for a session that completed (the new record goes
-on with its tail, the drive coming to rest), the ticks before the stop for one that stopped, or before
-the fault for one given a fault (from there on, the new supervisor and stops handle it). The biped's runs are compared whole.
+(``ScrewActuator().ideal()``, ``IDEAL_BRIDGE``), which is (6.8) exactly, with Table 6.1's gains, and
+compared over the ticks the old loop and the new one share: the whole programme for a session that
+completed (the new record goes on with its tail, the drive coming to rest), the ticks before the stop
+for one that stopped, or before the fault for one given a fault (from there on, the new supervisor and
+stops handle it). The biped's runs are compared whole.
 """
 
 from __future__ import annotations

@@ -67,7 +67,7 @@ class HBridge:
     Examples
     --------
     >>> VNH2SP30.applied_voltage(5.0, 12.0), IDEAL_BRIDGE.applied_voltage(5.0, 12.0)
-    (4.998, 5.0)
+    (4.9984, 5.0)
     """
 
     pwm_frequency: float = 20e3

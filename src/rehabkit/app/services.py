@@ -323,7 +323,11 @@ def run_therapy(req: TherapyRequest, job: Job, prepared=None) -> dict:
     frames = {"time_s": _listed(r.time[fidx], 3), "B_m": _listed(pts), "A_m": _listed(guides),
               "plate_m": _listed(plates), "post_m": [[0.0, -g.c - 0.02, 0.0], [0.0, 0.0, 0.0]]}  # fmt: skip
     job.report(0.95, "done")
-    return {"metrics": session.summary(), "series": series, "frames": frames}
+    from rehabkit.mechanisms.ankle.session import outcome_line
+
+    summary = session.summary()
+    outcome = {"stopped": bool(summary.get("stopped")), "text": outcome_line(summary)}
+    return {"metrics": summary, "outcome": outcome, "series": series, "frames": frames}
 
 
 # --- ankle design ----------------------------------------------------------------------------------

@@ -14,7 +14,7 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from rehabkit.cli.common import EXIT_PROTECTIVE_STOP, console, emit, prepare_out, table
+from rehabkit.cli.common import console, emit, prepare_out, table
 from rehabkit.mechanisms.ankle import geometry, kinematics
 
 # Each command imports the rest of what it needs (the polynomial FK, screw theory, the compiled
@@ -477,7 +477,7 @@ def therapy(
     ] = "model",
     period_ms: Annotated[float, typer.Option(help="Control period, ms.", min=0.1, max=50.0)] = 1.0,
     gains_name: Annotated[
-        str, typer.Option("--gains", help="Controller gains: default (designed for the encoders) or thesis (Table 6.1).")
+        str, typer.Option("--gains", help="Controller gains: default (designed for the encoders) or thesis (Table 6.1)")
     ] = "default",
     out: Annotated[str | None, typer.Option(help="Folder for the CSV, the plots and the report.")] = None,
     as_json: JsonOpt = False,
@@ -510,11 +510,9 @@ def therapy(
         payload["files"] = staged.publish(save_session(session, staged.path))
 
     def render(p):
-        if p["stopped"]:
-            console.print(f"[bold red]STOPPED at {p['stop_time_s']:.3f} s: {p['stop_reason']} ({p['stop_category']}); "
-                          "the drive was brought to rest. A new session needs a reset.")  # fmt: skip
-        else:
-            console.print("[green]Completed: the programme ran to its end and the drive came to rest.")
+        from rehabkit.mechanisms.ankle.session import outcome_line
+
+        console.print(("[bold red]" if p["stopped"] else "[green]") + outcome_line(p), highlight=False)
         rows = [[k, _fmt(v)] for k, v in p.items() if k not in ("files", "motor_limit_violations")]
         table("Therapy session (closed loop)", ["metric", "value"], rows)
         if p["motor_limit_violations"]:
@@ -524,4 +522,6 @@ def therapy(
 
     emit(payload, as_json, render)
     if payload["stopped"]:
-        raise typer.Exit(EXIT_PROTECTIVE_STOP)
+        from rehabkit.cli.main import EXIT_STOPPED
+
+        raise typer.Exit(EXIT_STOPPED)

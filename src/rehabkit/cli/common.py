@@ -14,11 +14,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-__all__ = [
-    "EXIT_PROTECTIVE_STOP","emit", "fail", "console", "finite_json", "table", "prepare_out", "require_finite_floats"]
-
-EXIT_PROTECTIVE_STOP = 3
-"""Exit status of ``rehabkit ankle therapy`` when the session ended in a protective stop (0 when it completed)."""
+__all__ = ["emit", "fail", "console", "finite_json", "table", "prepare_out", "require_finite_floats"]
 
 #: Tables go to stdout; piped into a file or another program they keep their full width (rich would
 #: otherwise cut them at 80 columns).

@@ -24,6 +24,9 @@ anything else                                   ``error: internal error (Type: m
                                                 bug, please report it``
 ==============================================  =====================================================  ======
 
+A command that ran has its own status besides 0: ``rehabkit ankle therapy`` exits with 3 when the session ended in
+a protective stop (its record and report written; :data:`EXIT_STOPPED`).
+
 With the environment variable ``REHABKIT_DEBUG=1`` the traceback of an internal error (and of every
 other error above) is printed too, after the line. Every float option refuses NaN and infinities
 before its range check (:func:`rehabkit.cli.common.require_finite_floats`).
@@ -44,7 +47,6 @@ from typer.core import TyperGroup, TyperOption
 from typer.exceptions import Abort, Exit, TyperException
 
 from rehabkit import __version__
-from rehabkit.cli.common import EXIT_PROTECTIVE_STOP
 from rehabkit.errors import ConvergenceError, RehabkitError
 
 __all__ = ["app", "main", "COMMANDS", "EXIT_USAGE", "EXIT_CONVERGENCE", "EXIT_STOPPED", "EXIT_INTERNAL", "error_line"]
@@ -56,8 +58,9 @@ read or written."""
 EXIT_CONVERGENCE = 1
 """Exit status of a :class:`~rehabkit.errors.ConvergenceError` (not the user's input, and never a result)."""
 
-EXIT_STOPPED = EXIT_PROTECTIVE_STOP
-"""Exit status of a therapy session that ended in a protective stop (its record and report are written)."""
+EXIT_STOPPED = 3
+"""Exit status of ``rehabkit ankle therapy`` when the session ended in a protective stop (its record and report are
+written); 0 when it completed."""
 
 EXIT_INTERNAL = 70
 """Exit status of an unexpected exception: a bug (``EX_SOFTWARE`` of ``sysexits.h``)."""

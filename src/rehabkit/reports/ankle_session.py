@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from rehabkit.io import atomic_write_text, write_csv
-from rehabkit.mechanisms.ankle.session import Session
+from rehabkit.mechanisms.ankle.session import Session, outcome_line
 from rehabkit.mechanisms.ankle.signals import Ref
 from rehabkit.reports.html import write_html_report
 from rehabkit.viz.therapy import plot_closed_loop
@@ -116,11 +116,9 @@ def save_session(
         files["multibody_frames"] = str(frames)
     if session.programme is not None:
         files["programme"] = str(atomic_write_text(out / "programme.toml", session.programme.to_toml()))
-    notes = []
+    notes = [outcome_line(r.metrics)]  # the headline: how the session ended
     if not session.sizing.ok:
         notes.append("Beyond the motor: " + "; ".join(session.sizing.violations))
-    if r.stop_reason.value:
-        notes.append(f"The supervisor stopped the run at {r.stop_time:.3f} s: {r.stop_reason.label}.")
     if r.plant == "mujoco":
         notes.append(f"Plant: the MuJoCo multibody model (frames drawn by {renderer}); largest loop-closure error "
                      f"{r.metrics['max_constraint_violation_m']:.2e} m.")  # fmt: skip

@@ -1,6 +1,7 @@
 """The compiled fixed-rate loop: :func:`advance` runs ticks of any four components (see :mod:`rehabkit.sim.loop`).
 
-:func:`advance` takes the five components (plant, sensor, controller, supervisor, stopper) as compiled functions, so it is specialised for each set of
+:func:`advance` takes the five components (plant, sensor, controller, supervisor, stopper) as compiled
+functions, so it is specialised for each set of
 them. It is never called from Python: each mechanism defines, at module level, one small cached
 kernel per component set that calls it (``advance_mode_1`` in
 :mod:`rehabkit.mechanisms.ankle._loop_kernels`, for instance). numba caches such a kernel with
@@ -69,7 +70,8 @@ def advance(plant_step, sensor_read, controller_update, supervisor_check, stop_u
     input's) is kept, and from then on the stopper alone commands the drive. From the programme's end
     (``model.end_tick``) the stopper commands the drive too, bringing it to rest over the held last
     reference row (category ``COMPLETION``), while the supervisor goes on checking each tick (on the
-    command of the tick before); a stop then still latches as above. The tick is recorded; the run ends once the stopper reports the drive at rest (or the
+    command of the tick before); a stop then still latches as above. The tick is recorded; the run ends once
+    the stopper reports the drive at rest (or the
     rows run out); otherwise the plant advances ``x`` over ``[t, t + dt]`` with ``u`` held (zero-order
     hold) and writes ``aux``. All state stays in ``data``: calling this with k ticks N/k times gives
     the same bits as calling it once with N.

@@ -122,7 +122,6 @@ class NoWork(NamedTuple):
     """
 
 
-
 @dataclass
 class PlantBuild:
     """A plant ready for a loop, as a plant factory's ``build`` returns it (the mechanisms' ``ModelPlant``,
@@ -155,6 +154,7 @@ class PlantBuild:
     x0: NDArray | None = None
     aux0: NDArray | None = None
     keepalive: tuple = ()
+
 
 class LoopModel(NamedTuple):
     """What a run is given: period (s), references ``(n_ticks, r)``, each component's params, the stops' categories.
@@ -276,15 +276,15 @@ class Loop:
     >>> programme = TherapyProgramme(mode=1, movements=(Movement("flexion-extension", 0.3),), repetitions=1,
     ...                              rate=20.0, start_delay=0.5)
     >>> loop = build_closed_loop(load_ankle("prototype"), 1, programme.reference())
-    >>> loop.n_ticks, loop.tick, loop.finished
-    (4000, 0, False)
+    >>> loop.n_ticks, loop.end_tick, loop.tick, loop.finished  # the programme's 4000 ticks and a 1-s tail
+    (5000, 4000, 0, False)
     >>> while not loop.finished:
     ...     _ = loop.advance(1000)  # exchange I/O with a device here
-    >>> loop.tick, loop.stop_reason.label, loop.stop_tick
-    (4000, 'none', None)
+    >>> loop.tick - loop.end_tick < 100, loop.stop_reason.label, loop.stop_category.label  # at rest soon after
+    (True, 'none', 'completion')
     >>> record = loop.record()
-    >>> len(record), record.names.state
-    (4000, ('q1', 'q2', 'q1_dot', 'q2_dot'))
+    >>> len(record) == loop.tick, record.names.state
+    (True, ('q1', 'q2', 'q1_dot', 'q2_dot', 'i1', 'i2'))
     """
 
     kernel: LoopKernel
@@ -372,7 +372,9 @@ class Loop:
             The drive is still coming to rest (the stop has not finished).
         """
         if not self.finished:
-            raise InvalidParameterError("a stop can be reset only once the drive is at rest (the stop has not finished)")
+            raise InvalidParameterError(
+                "a stop can be reset only once the drive is at rest (the stop has not finished)"
+            )
         self.data.inputs[:] = 0.0
         self.data.counters[Counter.STOP_REASON] = 0
 

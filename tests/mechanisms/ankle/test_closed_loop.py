@@ -245,3 +245,26 @@ def test_mode_2_sessions_refuse_abduction_adduction(prototype):
     # sized as built, through the singular home
     report = validate_session(prototype, 2, prog.reference(), programme=prog)
     assert report.ok
+
+
+@pytest.mark.parametrize("session", ["default", "flexion-test"])
+def test_the_default_gains_do_not_chatter_deviation_d23(prototype, session):
+    """Must show: Table 6.1's gains chatter between the supply's limits (one encoder count is 18 V of command);
+    the default gains keep the voltage implementable: at most 1 % of the time at the limit and 10 sign changes
+    per second, with the flexion test within 1 mm and 0.5 deg."""
+    from rehabkit.mechanisms.ankle.closed_loop import ControllerGains
+    from rehabkit.trajectories.therapy import Movement, TherapyProgramme, named_profile
+
+    if session == "default":  # `rehabkit ankle therapy` without options
+        programme = TherapyProgramme(mode=1, movements=(Movement("flexion-extension", np.radians(30), np.radians(20)),),
+                                     repetitions=3, rate=5.0)  # fmt: skip
+        mode, ref = 1, programme.reference(DT)
+    else:
+        mode, ref = named_profile("flexion-test")
+    thesis = run_closed_loop(prototype, mode, ref, ClosedLoopOptions(gains=THESIS_GAINS)).metrics
+    new = run_closed_loop(prototype, mode, ref, ClosedLoopOptions(gains=ControllerGains())).metrics
+    assert thesis["time_at_voltage_limit_pct"] > 10.0 and thesis["voltage_sign_changes_per_s"] > 100.0
+    assert new["time_at_voltage_limit_pct"] <= 1.0 and new["voltage_sign_changes_per_s"] <= 10.0
+    assert new["voltage_rms_above_50hz_V"] < 0.1 * thesis["voltage_rms_above_50hz_V"]
+    assert new["copper_loss_J"] < thesis["copper_loss_J"]
+    assert not new["stopped"] and new["max_actuator_error_mm"] < 1.0 and new["max_platform_error_deg"] < 0.5

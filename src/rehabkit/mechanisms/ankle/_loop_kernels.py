@@ -594,8 +594,10 @@ def _signal_checks(y, status, u, ref, params, work):
     A missing or rejected reading (NaN) is counted, not stopped on: the run stops once a channel has
     been without a valid reading for more than ``params.reject_ticks`` ticks in a row (sensor-missing
     for a dropout, sensor-absurd for rejected jumps). The tracking error is checked on valid readings.
-    A carriage commanded at ``params.stall_voltage`` or more, in one direction, whose reading moves
-    less than two counts over ``params.stall_ticks`` ticks has stalled.
+    A carriage commanded at ``params.stall_voltage`` or more, in one direction, ``params.stall_error`` or
+    more from its reference, whose reading moves less than two counts over ``params.stall_ticks`` ticks
+    has stalled (the error tells a seized carriage from one that static friction holds a few counts off
+    its reference while the observer winds the command up).
     """
     invalid, sat_time, stall = work.invalid, work.sat_time, work.stall
     for j in range(2):
@@ -609,7 +611,8 @@ def _signal_checks(y, status, u, ref, params, work):
                 return StopReason.TRACKING_ERROR
             # stall: (ticks, the reading where it began, the command's sign)
             sign = 1.0 if u[j] > 0.0 else -1.0
-            if abs(u[j]) < params.stall_voltage or sign != stall[j, 2] or abs(y[j] - stall[j, 1]) > params.stall_travel:
+            pushing = abs(u[j]) >= params.stall_voltage and abs(y[j] - ref[j]) >= params.stall_error
+            if not pushing or sign != stall[j, 2] or abs(y[j] - stall[j, 1]) > params.stall_travel:
                 stall[j, 0] = 0.0
                 stall[j, 1] = y[j]
                 stall[j, 2] = sign
@@ -709,9 +712,9 @@ def _braked(y, category, params, work, u):
         if math.isnan(y[j]):
             valid = False
             continue
-        if y[j] != last[j]:
+        if math.isnan(last[j]) or abs(y[j] - last[j]) > params.still_tolerance:  # half a count (mode 2's wobble)
             moved = True
-        last[j] = y[j]
+            last[j] = y[j]
     phase[2] = 0.0 if (moved or not valid) else phase[2] + 1.0
     if phase[1] >= params.brake_ticks and phase[2] >= params.still_ticks:
         return 1
@@ -747,7 +750,7 @@ def _hold(controller, t, y, ref, params, work, u):
 
 
 @njit(cache=True, inline="always")
-def _stop(controller, t, y, status, ref, category, elapsed, params, work, u):
+def _stop(controller, t, y, ref, category, elapsed, params, work, u):
     """The ankle's stopper (see :func:`ankle_stop`), for the controller function ``controller``."""
     z = work.control.z
     phase = work.phase  # ticks at rest, ticks braked, ticks still, holding, where the brake began (2)
@@ -791,8 +794,8 @@ def _stop(controller, t, y, status, ref, category, elapsed, params, work, u):
             controller(t, y, row, params.law, work.control, u)
         for j in range(2):
             u[2 + j] = 0.0  # BridgeMode.DRIVE
-            if math.isnan(y[j]):  # no valid reading of this carriage: it brakes, the other stops under control
-                _brake(u, j)
+            if planned and math.isnan(y[j]):  # a carriage without a reading, decelerated on the observer's
+                _brake(u, j)  # prediction, brakes once its deceleration is done
         rest = planned and started and _at_rest(z, params)
     phase[0] = phase[0] + 1.0 if rest else 0.0
     if phase[0] < params.settle_ticks:
@@ -808,7 +811,8 @@ def ankle_stop(t, y, status, ref, category, elapsed, params, work, u):
 
     Category 0: both bridges brake at once (dynamic braking). Category 1: each carriage decelerates at
     ``params.deceleration`` from the observer's position and speed to standstill under the closed loop
-    (a carriage without a valid reading brakes), until both observers read below ``params.rest_speed``
+    (a carriage without a valid reading on its observer's prediction, dead reckoning for the few tens of
+    milliseconds of the deceleration, and then it brakes), until both observers read below ``params.rest_speed``
     for ``params.settle_ticks``; then the bridges brake. Category 2: the same deceleration, then the
     position held under control. Completion: the controller holds the programme's last row until at
     rest, then the bridges brake. A stop not at rest after ``params.max_ticks`` brakes (category 0).
@@ -820,13 +824,13 @@ def ankle_stop(t, y, status, ref, category, elapsed, params, work, u):
     stop). Returns 1 when the drive is
     at rest.
     """
-    return _stop(backstepping_eso_controller, t, y, status, ref, category, elapsed, params, work, u)
+    return _stop(backstepping_eso_controller, t, y, ref, category, elapsed, params, work, u)
 
 
 @njit(cache=True, _nrt=False)
 def locked_ankle_stop(t, y, status, ref, category, elapsed, params, work, u):
     """The stopper of mode 2 with psi_y locked: :func:`ankle_stop` with the locked controller."""
-    return _stop(locked_backstepping_eso_controller, t, y, status, ref, category, elapsed, params, work, u)
+    return _stop(locked_backstepping_eso_controller, t, y, ref, category, elapsed, params, work, u)
 
 
 # --- loop kernels: the components bound, cached ---------------------------------------------------------

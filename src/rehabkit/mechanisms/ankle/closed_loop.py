@@ -41,7 +41,7 @@ from rehabkit.mechanisms.ankle.kinematics import slider_motion, solve_inverse_ki
 from rehabkit.mechanisms.ankle.plant import ModelPlant, PlantStart, locked_transmission_scale, pose_history
 from rehabkit.mechanisms.ankle.signals import ANKLE_SIGNALS, Aux, Ref
 from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES, AnkleMassModel
-from rehabkit.sim.loop import Component, Loop, NoWork, PlantBuild, make_loop
+from rehabkit.sim.loop import Component, Loop, PlantBuild, make_loop
 from rehabkit.sim.metrics import max_abs, rms, time_at_limit
 from rehabkit.sim.record import Record, RecordedRun
 from rehabkit.sim.safety import Fault, FaultKind, StopCategory, StopReason
@@ -84,6 +84,9 @@ __all__ = [
 SPIKE_SIZE = 0.05
 """The absurd jump of a "sensor-spike" fault (m)."""
 
+STALL_ERROR = 2e-4
+"""How far from its reference a carriage that does not move, pushed hard, must be to count as stalled (m)."""
+
 SETTLE_TIME = 0.005
 """How long both carriages must be below the rest speed before the bridges brake (s)."""
 
@@ -120,9 +123,9 @@ an observer that no longer tracks. The period is bounded by the 10 kHz the loop 
 
 @dataclass(frozen=True)
 class ControllerGains:
-    """Backstepping and observer gains and the control period: rehabkit's default, or Table 6.1's (:data:`THESIS_GAINS`).
+    """Backstepping and observer gains and the control period: rehabkit's default, or Table 6.1's (``THESIS_GAINS``).
 
-    The default is designed against the encoder's resolution (deviation D31): with ``k1 = k2 = k`` the error
+    The default is designed against the encoder's resolution (deviation D23): with ``k1 = k2 = k`` the error
     dynamics of (6.23) are ``e'' + 2k e' + (1 + k^2) e = 0``, critically damped at about ``k`` rad/s, and one
     encoder count (6.7 um) of error is worth ``(1 + k^2) 6.7e-6 / (beta/J_eq)`` volts: 18 V at Table 6.1's
     600/580, 0.19 V at 60. The observer's bandwidth stays at the thesis's 40 rad/s (6 Hz, well above the
@@ -165,7 +168,7 @@ class ControllerGains:
 
     @classmethod
     def named(cls, name: str, period: float = 1e-3) -> ControllerGains:
-        """The gains by name: ``"default"`` (rehabkit's, deviation D31) or ``"thesis"`` (Table 6.1).
+        """The gains by name: ``"default"`` (rehabkit's, deviation D23) or ``"thesis"`` (Table 6.1).
 
         Parameters
         ----------
@@ -198,7 +201,7 @@ THESIS_GAINS = ControllerGains(600.0, 580.0, 1.0, 40.0)
 """Table 6.1's gains: k1 = 600, k2 = 580 1/s, the observer at zeta = 1, omega_n = 40 rad/s, with a 1-ms period.
 
 With the 150 counts/mm encoders one count of position error is worth 18 V of command: the voltage chatters between
-the supply's limits (deviation D31)."""
+the supply's limits (deviation D23)."""
 
 
 @dataclass(frozen=True)
@@ -222,10 +225,12 @@ class SupervisorLimits:
         Longest time a channel may go without a valid reading (rejected or missing) before the run
         stops (s); shorter gaps are bridged by the observer's prediction and counted.
     stall_time : float
-        How long a carriage commanded at half the supply or more, in one direction, may move less than
-        two encoder counts before it counts as stalled (s).
+        How long a carriage commanded at half the supply or more, in one direction, 0.2 mm or more from
+        its reference, may move less than two encoder counts before it counts as stalled (s).
     stop_deceleration : float
-        The carriages' deceleration in a controlled stop (m/s^2).
+        The carriages' deceleration in a controlled stop (m/s^2): 2.5, about what the motor gives at the
+        flexion test's top speed (41 mm/s: 12 V with the back-EMF's 6.9 V, 2.4 m/s^2), so that a stop
+        from there takes 16 ms and 0.34 mm of reference (the command at its limit for a few ms).
     rest_speed : float
         Below this speed (the observers', m/s) a carriage is at rest and its bridge may brake: the shorted
         motor and the drive train's friction stop it from there within a few milliseconds.
@@ -240,7 +245,7 @@ class SupervisorLimits:
     Examples
     --------
     >>> SupervisorLimits().reject_time, SupervisorLimits().stop_deceleration
-    (0.005, 1.5)
+    (0.005, 2.5)
     """
 
     tracking_error: float = 5e-3
@@ -249,7 +254,7 @@ class SupervisorLimits:
     sensor_jump: float = 5e-3
     reject_time: float = 5e-3
     stall_time: float = 0.1
-    stop_deceleration: float = 1.5
+    stop_deceleration: float = 2.5
     rest_speed: float = 2e-3
     max_stop_time: float = 0.5
 
@@ -459,7 +464,7 @@ class ControllerParams(NamedTuple):
     --------
     >>> controller = make_controller(ClosedLoopOptions())
     >>> controller.params.k1, controller.params.vmax, controller.params.ad.shape
-    (600.0, 12.0, (4, 4))
+    (60.0, 12.0, (4, 4))
     """
 
     ad: NDArray  # (4, 4) the observer's discrete state matrix
@@ -533,6 +538,8 @@ class SupervisorParams(NamedTuple):
         A command at or above which a carriage that does not move is stalling (V).
     stall_travel : float
         Travel below which it does not move (m): two encoder counts.
+    stall_error : float
+        Distance from the reference from which a carriage that does not move is stalling (m): 0.2 mm.
     stall_ticks : float
         Ticks a stall lasts before the run stops.
     dt : float
@@ -557,6 +564,7 @@ class SupervisorParams(NamedTuple):
     reject_ticks: float  # ticks a channel may go without a valid reading
     stall_voltage: float  # V
     stall_travel: float  # m
+    stall_error: float  # m
     stall_ticks: float
     dt: float
     kin: KinematicParams
@@ -641,6 +649,8 @@ class StopperParams(NamedTuple):
     still_ticks : float
         Ticks without a change of the valid readings that show the braked carriages still (20 ms: one
         encoder count in 20 ms is 0.33 mm/s).
+    still_tolerance : float
+        A change of a reading below which it has not moved (m): half a count.
     max_ticks : float
         Ticks after which a stop brakes regardless.
     dt : float
@@ -659,6 +669,7 @@ class StopperParams(NamedTuple):
     brake_ticks: float
     max_brake_ticks: float
     still_ticks: float
+    still_tolerance: float
     max_ticks: float
     dt: float
 
@@ -690,14 +701,16 @@ STOP_CATEGORIES: dict[StopReason, StopCategory] = {
     StopReason.JOINT_LIMIT: StopCategory.STOP_1,
     StopReason.STATE_INVALID: StopCategory.STOP_0,
     StopReason.EMERGENCY_STOP: StopCategory.STOP_1,
-    StopReason.ACTUATOR_STALLED: StopCategory.STOP_0,
+    StopReason.ACTUATOR_STALLED: StopCategory.STOP_1,
 }
 """The category of the ankle robot's stop for each reason; ``docs/safety.md`` gives the reasoning.
 
-Every stop whose cause leaves the encoders of the moving carriages valid is category 1: the per-actuator
-loop works in actuator space and can decelerate each carriage to standstill (a carriage that lost its
-reading brakes). A stalled actuator is category 0: the chain is closed, so driving the other carriage
-against a seized one would twist the platform. The emergency-stop input is category 1 unless it asks for 0.
+Every stop is category 1 but an invalid state (NaN in the plant's signals: nothing can be trusted, power off):
+the per-actuator loop works in actuator space and decelerates each carriage to standstill on its encoder (a
+carriage that lost its reading on its observer's prediction), which stops the platform sooner and closer than
+the shorted motors' braking (47 ms time constant) would. A stalled actuator is category 1 too: its carriage
+is already still, and decelerating the other one under control is what stops the platform twisting about the
+seized one. The emergency-stop input is category 1 unless it asks for 0.
 """
 
 
@@ -842,6 +855,7 @@ def make_supervisor(
         reject_ticks=float(round(lim.reject_time / dt)),
         stall_voltage=0.5 * options.actuator.voltage_limit,
         stall_travel=2.0 / encoder_counts_per_metre(options.actuator),
+        stall_error=STALL_ERROR,
         stall_ticks=float(max(1, round(lim.stall_time / dt))),
         dt=dt,
         kin=geometry.kinematic_params(mode),
@@ -872,7 +886,7 @@ def make_stopper(options: ClosedLoopOptions, controller: Component) -> Component
     Examples
     --------
     >>> make_stopper(ClosedLoopOptions(), make_controller(ClosedLoopOptions())).params.deceleration
-    1.5
+    2.5
     """
     lim, dt = options.limits, options.gains.period
     params = StopperParams(
@@ -883,6 +897,7 @@ def make_stopper(options: ClosedLoopOptions, controller: Component) -> Component
         brake_ticks=float(max(1, round(BRAKE_HOLD_TIME / dt))),
         max_brake_ticks=float(max(1, round(MAX_BRAKE_TIME / dt))),
         still_ticks=float(max(1, round(STILL_TIME / dt))),
+        still_tolerance=0.5 / encoder_counts_per_metre(options.actuator),
         max_ticks=float(max(1, round(lim.max_stop_time / dt))),
         dt=dt,
     )
@@ -899,8 +914,8 @@ def stop_categories() -> NDArray:
 
     Examples
     --------
-    >>> stop_categories()[int(StopReason.ACTUATOR_STALLED)]
-    0
+    >>> stop_categories()[[StopReason.ACTUATOR_STALLED, StopReason.STATE_INVALID]].tolist()
+    [1, 0]
     """
     return np.array([int(STOP_CATEGORIES[r]) for r in StopReason], dtype=np.int64)
 
@@ -1063,13 +1078,14 @@ def run_closed_loop(
     >>> result.stop_reason.label, round(result.metrics["max_actuator_error_mm"], 3) < 0.1
     ('none', True)
 
-    An encoder that stops answering at 2 s stops the run, and the command ramps down over 0.2 s:
+    An encoder that stops answering at 2 s is bridged for 5 ms, then stops the run (category 1): the drive
+    decelerates to rest and the bridges brake:
 
     >>> from rehabkit.sim.safety import parse_fault
     >>> faulty = ClosedLoopOptions(faults=(parse_fault("encoder-dropout@2"),))
     >>> result = run_closed_loop(load_ankle("prototype"), 1, prog.reference(), faulty)
-    >>> result.stop_reason.label, result.stop_time, len(result.record)
-    ('sensor-missing', 2.0, 2201)
+    >>> result.stop_reason.label, result.stop_time, result.metrics["stop_category"], result.metrics["ended_braked"]
+    ('sensor-missing', 2.005, 'category 1', True)
     """
     loop = build_closed_loop(geometry, mode, reference, options, plant)
     loop.run()
@@ -1105,20 +1121,16 @@ class ClosedLoopResult(RecordedRun):
     >>> programme = TherapyProgramme(mode=2, movements=(Movement("inversion-eversion", 0.2, 0.2),), repetitions=1,
     ...                              rate=10.0)
     >>> result = run_closed_loop(load_ankle("prototype"), 2, programme.reference())  # mode 2 as built
-    >>> result.stop_reason.label, result.state.shape, result.voltage.shape, result.platform_angles.shape
-    ('none', (7500, 4), (7500, 2), (7500, 3))
-    >>> metrics = result.metrics
-    >>> round(metrics["max_actuator_error_mm"], 3) < 0.01, round(metrics["max_platform_error_deg"], 3)
-    (True, 0.01)
+    >>> result.stop_reason.label, result.record.end_tick, result.state.shape[1], result.voltage.shape[1]
+    ('none', 7500, 6, 2)
+    >>> metrics = result.metrics  # the programme's 7500 ticks, then the drive coming to rest
+    >>> metrics["max_actuator_error_mm"] < 1.0, metrics["max_platform_error_deg"] < 0.5, metrics["stop_category"]
+    (True, True, 'completion')
     """
 
     record: Record
     metrics: dict = field(default_factory=dict)
     plant: str = "model"
-
-
-
-
 
     @property
     def voltage(self) -> NDArray:
@@ -1134,10 +1146,6 @@ class ClosedLoopResult(RecordedRun):
     def currents(self) -> NDArray:
         """(n, 2): the motors' armature currents (A)."""
         return self.record.state[:, 4:6]
-
-
-
-
 
     @property
     def platform_angles(self) -> NDArray:
@@ -1186,6 +1194,42 @@ def result_from_record(loop: Loop) -> ClosedLoopResult:
     return result
 
 
+STANDSTILL_SPEED = 5e-4
+"""Both carriages below this speed (m/s, 0.5 mm/s) on the true plant: the drive is at standstill."""
+
+
+def _rest_metrics(r: ClosedLoopResult, dt: float) -> dict:
+    """How the drive came to rest from the halt (a stop, or the programme's end), on the TRUE plant state."""
+    halt = r.record.halt_tick
+    if halt is None:
+        return {"standstill_s": None, "travel_after_halt_mm": None, "platform_travel_after_halt_deg": None}
+    speed = np.abs(r.state[halt:, 2:4]).max(axis=1)
+    moving = np.flatnonzero(speed >= STANDSTILL_SPEED)
+    still = (
+        None if (moving.size and moving[-1] == speed.size - 1) else float((moving[-1] + 1 if moving.size else 0) * dt)
+    )
+    travel = np.abs(r.state[halt:, :2] - r.state[halt, :2]).max()
+    turn = np.abs(r.platform_angles[halt:] - r.platform_angles[halt]).max()
+    return {"standstill_s": still, "travel_after_halt_mm": float(travel) * 1e3,
+            "platform_travel_after_halt_deg": math.degrees(float(turn))}  # fmt: skip
+
+
+def _drive_metrics(r: ClosedLoopResult, act: ScrewActuator, dt: float, n: int) -> dict:
+    """What the motors see over the programme (its first ``n`` ticks): the command's chatter and the copper losses."""
+    u = r.voltage[:n]
+    sign = np.sign(u)
+    changes = np.count_nonzero(sign[1:] * sign[:-1] < 0) / u.shape[1]
+    spectrum = np.fft.rfft(u - u.mean(axis=0), axis=0)
+    spectrum[np.fft.rfftfreq(n, dt) <= 50.0] = 0.0
+    high = np.fft.irfft(spectrum, n=n, axis=0) if n > 1 else np.zeros_like(u)
+    return {
+        "time_at_voltage_limit_pct": 100.0 * float(np.mean(np.abs(u).max(axis=1) >= act.voltage_limit * (1 - 1e-9))),
+        "voltage_sign_changes_per_s": float(changes / (n * dt)),
+        "voltage_rms_above_50hz_V": float(np.sqrt(np.mean(high**2))),
+        "copper_loss_J": float(np.sum(r.currents[: len(r.record)] ** 2) * act.armature_resistance * dt),
+    }
+
+
 def _metrics(r: ClosedLoopResult, act: ScrewActuator, dt: float) -> dict:
     rec = r.record
     # tracking is measured over the programme, before the drive began coming to rest (a stop's own
@@ -1206,7 +1250,7 @@ def _metrics(r: ClosedLoopResult, act: ScrewActuator, dt: float) -> dict:
     category = rec.stop_category
     return {
         "duration_s": float(r.time[-1] + dt - r.time[0]),
-        "programme_s": float(min(len(rec), rec.end_tick if rec.end_tick is not None else len(rec)) * dt),
+        "programme_s": float(n * dt),
         "max_actuator_error_mm": max_abs(err) * 1e3,
         "rms_actuator_error_mm": float(rms(err)) * 1e3,
         "max_true_actuator_error_mm": max_abs(true_err) * 1e3,
@@ -1221,5 +1265,7 @@ def _metrics(r: ClosedLoopResult, act: ScrewActuator, dt: float) -> dict:
         "stop_time_s": r.stop_time,
         "stop_category": None if category is None else category.label,
         "ended_braked": bool(np.all(r.bridge_modes[-1] == 1.0)),
+        **_rest_metrics(r, dt),
+        **_drive_metrics(r, act, dt, n),
         "plant": r.plant,
     } | ({"max_constraint_violation_m": max_abs(r.constraint_violation)} if r.plant == "mujoco" else {})

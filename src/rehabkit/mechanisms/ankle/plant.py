@@ -364,7 +364,6 @@ class PlantStart(NamedTuple):
     --------
     >>> from rehabkit.mechanisms.ankle import load_ankle
     >>> from rehabkit.actuators.dc_motor import ScrewActuator
-from rehabkit.actuators.hbridge import VNH2SP30, HBridge
     >>> from rehabkit.mechanisms.ankle import solve_inverse_kinematics
     >>> from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES
     >>> g = load_ankle("prototype")
@@ -613,7 +612,6 @@ def make_plant(start: PlantStart) -> Component:
     --------
     >>> from rehabkit.mechanisms.ankle import load_ankle
     >>> from rehabkit.actuators.dc_motor import ScrewActuator
-from rehabkit.actuators.hbridge import VNH2SP30, HBridge
     >>> from rehabkit.mechanisms.ankle import solve_inverse_kinematics
     >>> from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES
     >>> g = load_ankle("prototype")
@@ -621,8 +619,8 @@ from rehabkit.actuators.hbridge import VNH2SP30, HBridge
     ...                    dt=1e-3, first_pose=np.zeros(3), stall_time=np.full(2, np.inf), passive_torque=True,
     ...                    det_scale=g.e13 * g.e23 * g.c, first_sliders=solve_inverse_kinematics(g, 1, [0.0, 0.0, 0.0]))
     >>> plant = make_plant(start)
-    >>> type(plant.params).__name__, plant.params.gain_u.round(4).tolist()
-    ('PlantParams', [0.1257, 0.1257])
+    >>> type(plant.params).__name__, plant.params.drive.gain_xi.round(4).tolist()  # p/J_eq (m/s^2 per N)
+    ('PlantParams', [0.0032, 0.0032])
     """
     act, dt = start.actuator, start.dt
     params = PlantParams(
@@ -653,7 +651,6 @@ def make_locked_plant(start: PlantStart) -> Component:
     --------
     >>> from rehabkit.mechanisms.ankle import load_ankle
     >>> from rehabkit.actuators.dc_motor import ScrewActuator
-from rehabkit.actuators.hbridge import VNH2SP30, HBridge
     >>> from rehabkit.mechanisms.ankle import solve_inverse_kinematics
     >>> from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES
     >>> g = load_ankle("prototype")
@@ -702,7 +699,6 @@ def analytic_start(start: PlantStart) -> tuple[Component, NDArray, NDArray]:
     --------
     >>> from rehabkit.mechanisms.ankle import load_ankle
     >>> from rehabkit.actuators.dc_motor import ScrewActuator
-from rehabkit.actuators.hbridge import VNH2SP30, HBridge
     >>> from rehabkit.mechanisms.ankle import solve_inverse_kinematics
     >>> from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES
     >>> g = load_ankle("prototype")
@@ -734,7 +730,6 @@ class ModelPlant:
     --------
     >>> from rehabkit.mechanisms.ankle import load_ankle
     >>> from rehabkit.actuators.dc_motor import ScrewActuator
-from rehabkit.actuators.hbridge import VNH2SP30, HBridge
     >>> from rehabkit.mechanisms.ankle import solve_inverse_kinematics
     >>> from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES
     >>> g = load_ankle("prototype")

@@ -26,6 +26,8 @@ from rehabkit.sim.safety import Fault, check_faults
 from rehabkit.trajectories.therapy import MOVEMENTS, AngleReference, TherapyProgramme, named_profile
 
 __all__ = [
+    "STOP_EXPLANATIONS",
+    "outcome_line",
     "MODE_MOVEMENTS",
     "Session",
     "check_programme",
@@ -151,6 +153,53 @@ class Session:
         out["motor_limits_ok"] = self.sizing.ok
         out["motor_limit_violations"] = self.sizing.violations
         return out
+
+
+STOP_EXPLANATIONS: dict[str, str] = {
+    "tracking-error": "an encoder read the carriage farther from its reference than the tracking limit",
+    "voltage-saturated": "a motor was at its voltage limit for longer than allowed: it could not follow",
+    "near-singularity": "the platform came too close to a singular pose",
+    "sensor-missing": "an encoder stopped answering",
+    "sensor-absurd": "an encoder's readings jumped more than a carriage can move",
+    "pose-unsolvable": "no platform pose explains the encoders' readings",
+    "joint-limit": "a joint reached its limit",
+    "state-invalid": "the drive's signals became invalid",
+    "emergency-stop": "the emergency stop was pressed",
+    "actuator-stalled": "a carriage did not move although its motor pushed hard: the actuator stalled",
+}
+"""What each stop reason means, in words, for the report's headline and the console's banner."""
+
+
+def outcome_line(metrics: dict) -> str:
+    """One sentence on how a session ended, for the report's headline, the console and the command line.
+
+    Parameters
+    ----------
+    metrics : dict
+        :attr:`~rehabkit.mechanisms.ankle.closed_loop.ClosedLoopResult.metrics`.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> outcome_line({"stopped": True, "stop_time_s": 2.0, "stop_reason": "emergency-stop",
+    ...               "stop_category": "category 1", "standstill_s": 0.07, "travel_after_halt_mm": 0.6})
+    'STOPPED at 2.000 s (category 1): the emergency stop was pressed. The drive was brought to rest 0.070 s ...'
+    >>> outcome_line({"stopped": False, "standstill_s": 0.02, "travel_after_halt_mm": 0.001})
+    'Completed: the programme ran to its end and the drive came to rest on its last pose.'
+    """
+    if not metrics.get("stopped"):
+        return "Completed: the programme ran to its end and the drive came to rest on its last pose."
+    reason = metrics.get("stop_reason") or "unknown"
+    what = STOP_EXPLANATIONS.get(reason, reason)
+    line = f"STOPPED at {metrics.get('stop_time_s', 0.0):.3f} s ({metrics.get('stop_category')}): {what}."
+    still = metrics.get("standstill_s")
+    if still is None:
+        return line + " The record ends before the drive was at rest."
+    return line + (f" The drive was brought to rest {still:.3f} s later, the carriages "
+                   f"{metrics.get('travel_after_halt_mm', 0.0):.2f} mm on.")  # fmt: skip
 
 
 def session_length(reference: AngleReference) -> float:
@@ -358,6 +407,7 @@ def fastest_feasible_profile(
     >>> scale, mode, sizing.ok
     (7.18, 1, True)
     """
+
     def sized(scale):
         mode, ref = named_profile(name, dt, scale)
         return mode, ref, size_actuators(geometry, mode, ref, actuator)

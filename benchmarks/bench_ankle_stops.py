@@ -1,0 +1,106 @@
+"""The ankle robot's stops and its command's chatter: the tables of ``docs/safety.md`` and deviation D23.
+
+Stops: each fault kind (encoder dropout, actuator stall, sensor spike, emergency stop) injected 0.15 s into
+the flexion test's first movement, at its top speed, and 0.15 s before its last movement ends, on the model
+plant and on MuJoCo. Each row gives the reason and category of the stop and, on the TRUE plant state, the
+time from the fault to standstill (both carriages below 0.5 mm/s for good; target <= 0.3 s), the carriages'
+travel after the stop (target <= 1 mm) and the platform's rotation after it (target <= 1 deg).
+
+Chatter: Table 6.1's gains against rehabkit's default on the default session (``rehabkit ankle therapy``)
+and on the flexion test: time at the voltage limit (target <= 1 %), voltage sign changes per second (target
+<= 10), the RMS of the voltage above 50 Hz, the copper losses and the tracking.
+
+Run: ``python benchmarks/bench_ankle_stops.py`` (``--model-only`` skips MuJoCo).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+
+from rehabkit.mechanisms.ankle.closed_loop import THESIS_GAINS, ClosedLoopOptions, ControllerGains, run_closed_loop
+from rehabkit.mechanisms.ankle.geometry import load_ankle
+from rehabkit.sim.safety import Fault, FaultKind
+from rehabkit.trajectories.therapy import Movement, TherapyProgramme, named_profile
+
+DT = 1e-3
+KINDS = (FaultKind.ENCODER_DROPOUT, FaultKind.ACTUATOR_STALL, FaultKind.SENSOR_SPIKE, FaultKind.EMERGENCY_STOP)
+
+
+def timings(reference) -> dict[str, float]:
+    """Early, at peak speed and near the end of a reference's movement (s)."""
+    speed = np.abs(np.asarray(reference.rates)).max(axis=1)
+    moving = np.flatnonzero(speed > 0.02 * speed.max())
+    return {"early": (moving[0] + 150) * DT, "peak": int(np.argmax(speed)) * DT, "near end": (moving[-1] - 150) * DT}
+
+
+def standstill_after(r, tick: int) -> float | None:
+    speed = np.abs(r.state[tick:, 2:4]).max(axis=1)
+    moving = np.flatnonzero(speed >= 5e-4)
+    if moving.size and moving[-1] == speed.size - 1:
+        return None
+    return (moving[-1] + 1 if moving.size else 0) * DT
+
+
+def stop_rows(plant_name: str) -> list[str]:
+    g = load_ankle("prototype")
+    mode, ref = named_profile("flexion-test")
+    plant = None
+    if plant_name == "mujoco":
+        from rehabkit.multibody.ankle import MujocoPlant
+
+        plant = MujocoPlant()
+    rows = []
+    for kind in KINDS:
+        for when, t in timings(ref).items():
+            r = run_closed_loop(g, mode, ref, ClosedLoopOptions(faults=(Fault(kind, t),)), plant)
+            m = r.metrics
+            still = standstill_after(r, int(round(t / DT)))
+            rows.append(
+                f"| {plant_name} | {kind.value} | {when} ({t:.2f} s) | {m['stop_reason'] or 'none (completed)'} | "
+                f"{m['stop_category']} | {'-' if still is None else f'{still:.3f}'} | "
+                f"{m['travel_after_halt_mm']:.3f} | {m['platform_travel_after_halt_deg']:.3f} | "
+                f"{'yes' if m['ended_braked'] else 'no'} |"
+            )
+    return rows
+
+
+def chatter_rows() -> list[str]:
+    g = load_ankle("prototype")
+    default = TherapyProgramme(mode=1, movements=(Movement("flexion-extension", math.radians(30), math.radians(20)),),
+                               repetitions=3, rate=5.0)  # fmt: skip
+    sessions = {"default session": (1, default.reference(DT)), "flexion test": named_profile("flexion-test")}
+    rows = []
+    for name, (mode, ref) in sessions.items():
+        for label, gains in (("thesis (Table 6.1)", THESIS_GAINS), ("default", ControllerGains())):
+            m = run_closed_loop(g, mode, ref, ClosedLoopOptions(gains=gains)).metrics
+            rows.append(
+                f"| {name} | {label} | {m['time_at_voltage_limit_pct']:.1f} | {m['voltage_sign_changes_per_s']:.1f} | "
+                f"{m['voltage_rms_above_50hz_V']:.2f} | {m['copper_loss_J']:.1f} | {m['max_actuator_error_mm']:.3f} | "
+                f"{m['max_platform_error_deg']:.3f} | {m['stop_reason'] or 'none'} |"
+            )
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--model-only", action="store_true", help="skip the MuJoCo plant")
+    args = parser.parse_args()
+    print("| plant | fault | injected | stop | category | fault to standstill (s) | travel after (mm) | "
+          "platform after (deg) | ends braked |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|")
+    for plant in ("model",) if args.model_only else ("model", "mujoco"):
+        for row in stop_rows(plant):
+            print(row, flush=True)
+    print()
+    print("| session | gains | at the limit (%) | sign changes (1/s) | RMS > 50 Hz (V) | copper losses (J) | "
+          "max error (mm) | max platform error (deg) | stop |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|")
+    for row in chatter_rows():
+        print(row, flush=True)
+
+
+if __name__ == "__main__":
+    main()
