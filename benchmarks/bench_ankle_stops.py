@@ -60,7 +60,7 @@ def stop_rows(plant_name: str) -> list[str]:
             still = standstill_after(r, int(round(t / DT)))
             rows.append(
                 f"| {plant_name} | {kind.value} | {when} ({t:.2f} s) | {m['stop_reason'] or 'none (completed)'} | "
-                f"{m['stop_category']} | {'-' if still is None else f'{still:.3f}'} | "
+                f"{m['stop_category']} | {'-' if still is None or m['stop_reason'] is None else f'{still:.3f}'} | "
                 f"{m['travel_after_halt_mm']:.3f} | {m['platform_travel_after_halt_deg']:.3f} | "
                 f"{'yes' if m['ended_braked'] else 'no'} |"
             )
