@@ -158,8 +158,9 @@ def test_the_model_and_mujoco_plants_agree_on_the_flexion_session(prototype):
     ideal = ClosedLoopOptions(actuator=ScrewActuator().ideal(), bridge=IDEAL_BRIDGE)
     a = run_closed_loop(prototype, 1, ref, ideal)
     b = run_closed_loop(prototype, 1, ref, ideal, plant=MUJOCO)
-    assert np.max(np.abs(a.platform_angles - b.platform_angles)) < math.radians(0.01)
-    assert np.max(np.abs(a.loads - b.loads)) < 0.05 * np.max(np.abs(a.loads))
+    n = a.record.end_tick  # over the programme: each plant comes to rest after it in its own time
+    assert np.max(np.abs(a.platform_angles[:n] - b.platform_angles[:n])) < math.radians(0.01)
+    assert np.max(np.abs(a.loads[:n] - b.loads[:n])) < 0.05 * np.max(np.abs(a.loads[:n]))
     assert "max_constraint_violation_m" not in a.metrics
 
 

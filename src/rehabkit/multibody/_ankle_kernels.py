@@ -101,9 +101,10 @@ def mujoco_ankle_plant_step(t, dt, x, u, params, work, aux):
     for j in range(2):
         x[j] = qpos[ix.slider_qpos[j]]
         x[2 + j] = qvel[ix.slider_dof[j]]
-        if p.electrical == 0.0:  # the current (6.4) with L_a = 0
-            volts = p.ctrl[j]
-            x[4 + j] = (volts - drv.ke_p[j] * x[2 + j]) * drv.inv_r[j] if int(u[2 + j]) != 2 else 0.0
+        if p.electrical == 0.0:  # the current (6.4) with L_a = 0 (the bridge's voltage, not the friction's share)
+            bridge = int(u[2 + j])
+            volts = applied_voltage(u[j], drv) if bridge == 0 else 0.0
+            x[4 + j] = (volts - drv.ke_p[j] * x[2 + j]) * drv.inv_r[j] if bridge != 2 else 0.0
         aux[Aux.LOAD_1 + j] = -p.qfrc_constraint[ix.slider_dof[j]]
         if not (math.isfinite(x[j]) and math.isfinite(x[2 + j])):
             finite = False

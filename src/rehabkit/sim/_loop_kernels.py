@@ -102,21 +102,27 @@ def advance(plant_step, sensor_read, controller_update, supervisor_check, stop_u
                 counters[Counter.STOP_REASON] = reason
                 counters[Counter.STOP_TICK] = k
                 counters[Counter.CATEGORY] = category
-                counters[Counter.HALT_TICK] = k
+                counters[Counter.LATCHED] = 1
+                counters[Counter.STOPPER_TICK] = k
+                if counters[Counter.HALT_TICK] < 0:
+                    counters[Counter.HALT_TICK] = k
             elif completing and counters[Counter.HALT_TICK] < 0:
                 counters[Counter.CATEGORY] = StopCategory.COMPLETION
                 counters[Counter.HALT_TICK] = k
+                counters[Counter.STOPPER_TICK] = k
         elif pressed and requested < counters[Counter.CATEGORY]:  # an emergency stop overrides a milder stop
             counters[Counter.CATEGORY] = requested
-            counters[Counter.HALT_TICK] = k
+            counters[Counter.STOPPER_TICK] = k  # the stopper starts over; the halt stays where it began
         at_rest = 0
         if counters[Counter.HALT_TICK] >= 0:
-            at_rest = stop_update(t, data.y, status, ref, counters[Counter.CATEGORY], k - counters[Counter.HALT_TICK],
-                                  model.stopper, data.stopper, data.u)  # fmt: skip
+            elapsed = k - counters[Counter.STOPPER_TICK]
+            at_rest = stop_update(t, data.y, status, ref, counters[Counter.CATEGORY], elapsed, model.stopper,
+                                  data.stopper, data.u)  # fmt: skip
         _record_tick(data, k, status)
         done += 1
         counters[Counter.TICK] = k + 1
         if at_rest != 0:
+            counters[Counter.AT_REST] = 1
             counters[Counter.FINISHED] = 1
             break
         plant_step(t, model.dt, data.x, data.u, model.plant, data.plant, data.aux)

@@ -1,6 +1,6 @@
 """A fixed-rate control loop with zero-order hold: compiled, deterministic, steppable, every signal recorded.
 
-A loop is four components and a reference (python-control's ``NonlinearIOSystem`` has names for
+A loop is five components and a reference (python-control's ``NonlinearIOSystem`` has names for
 its signals; ours do too). Each tick k at ``t_k = k dt``:
 
 1. the **sensor** reads the plant state ``x`` into the measurement ``y`` and reports a status
@@ -76,8 +76,8 @@ class Counter(enum.IntEnum):
 
     Examples
     --------
-    >>> [c.name for c in Counter]
-    ['TICK', 'STOP_REASON', 'STOP_TICK', 'FINISHED', 'CATEGORY', 'HALT_TICK']
+    >>> [c.name for c in Counter][4:]
+    ['CATEGORY', 'HALT_TICK', 'STOPPER_TICK', 'AT_REST', 'LATCHED']
     """
 
     TICK = 0  # the next tick to run
@@ -86,6 +86,9 @@ class Counter(enum.IntEnum):
     FINISHED = 3  # 1 once the run has ended (the drive at rest, or the rows ran out)
     CATEGORY = 4  # the StopCategory of the stop (or COMPLETION at the programme's end), -1 before
     HALT_TICK = 5  # the tick at which the drive began coming to rest (a stop or the programme's end), -1 before
+    STOPPER_TICK = 6  # the tick from which the stopper counts (a later, stronger stop starts it over), -1 before
+    AT_REST = 7  # 1 once the stopper reported the drive at rest
+    LATCHED = 8  # 1 from a stop until the reset
 
 
 class Component(NamedTuple):
@@ -206,8 +209,9 @@ class LoopData(NamedTuple):
         The command.
     inputs : ndarray, shape (2,)
         The emergency-stop input: the category it asks for plus one (0: not pressed), and from when (s).
-    counters : ndarray of int64, shape (6,)
-        :class:`Counter`: next tick, stop reason, stop tick, finished flag, category, halt tick.
+    counters : ndarray of int64, shape (9,)
+        :class:`Counter`: next tick, stop reason, stop tick, finished flag, category, halt tick, the stopper's
+        first tick, at rest, latched.
     plant, sensor, controller, supervisor, stopper : NamedTuple
         Each component's work (:attr:`Component.work`).
     rec_x, rec_y, rec_u, rec_aux : ndarray, shape (n_ticks, ...)
@@ -307,7 +311,7 @@ class Loop:
 
     @property
     def finished(self) -> bool:
-        """True once the run has ended: all its ticks ran, or a stop's ramp completed."""
+        """True once the run has ended: the drive reported at rest, or all its rows ran."""
         return bool(self.data.counters[Counter.FINISHED])
 
     @property
@@ -334,8 +338,13 @@ class Loop:
 
     @property
     def latched(self) -> bool:
-        """True once a stop (or an emergency stop) has latched: no programme runs again until :meth:`reset`."""
-        return int(self.data.counters[Counter.STOP_REASON]) != 0
+        """True from a stop (or an emergency stop) until :meth:`reset`."""
+        return int(self.data.counters[Counter.LATCHED]) != 0
+
+    @property
+    def at_rest(self) -> bool:
+        """True once the stopper reported the drive at rest (after a stop or at the programme's end)."""
+        return int(self.data.counters[Counter.AT_REST]) != 0
 
     def emergency_stop(self, category: StopCategory | int = StopCategory.STOP_1) -> None:
         """Press the emergency-stop input: from the next tick, a latched stop of ``category`` (0 or 1).
@@ -359,24 +368,24 @@ class Loop:
         self.data.inputs[1] = self.tick * float(self.model.dt)
 
     def reset(self) -> None:
-        """Clear a latched stop once the drive is at rest, so that a new programme may start.
+        """Clear a latched stop once the drive is at rest: the explicit act IEC 60204-1 asks for before a new start.
 
-        A latched loop runs no more of its programme: :meth:`advance` returns 0. The reset is the
-        explicit act IEC 60204-1 asks for after a protective or emergency stop; it releases the
-        emergency-stop input too. The programme itself does not resume (a new session starts from the
-        platform's pose).
+        A stopped loop runs no more of its programme (:meth:`advance` returns 0) and its record keeps the
+        stop (reason, tick, category). The reset releases the latch and the emergency-stop input, so that
+        whoever drives the machine (the live session of a device) may start a new programme from the
+        platform's pose; the programme of this loop does not resume.
 
         Raises
         ------
         InvalidParameterError
-            The drive is still coming to rest (the stop has not finished).
+            Nothing latched, or the drive not reported at rest (still stopping, or the rows ran out first).
         """
-        if not self.finished:
-            raise InvalidParameterError(
-                "a stop can be reset only once the drive is at rest (the stop has not finished)"
-            )
+        if not self.latched:
+            raise InvalidParameterError("there is no latched stop to reset")
+        if not self.at_rest:
+            raise InvalidParameterError("a stop can be reset only once the drive is at rest (it is not reported so)")
         self.data.inputs[:] = 0.0
-        self.data.counters[Counter.STOP_REASON] = 0
+        self.data.counters[Counter.LATCHED] = 0
 
     def advance(self, ticks: int) -> int:
         """Run up to ``ticks`` more ticks (fewer if the run ends); returns how many ran.
@@ -514,7 +523,7 @@ def make_loop(
     ----------
     kernel : callable
         A compiled ``kernel(model, data, ticks) -> ticks_run`` that calls
-        :func:`rehabkit.sim._loop_kernels.advance` with its four components.
+        :func:`rehabkit.sim._loop_kernels.advance` with its five components.
     references : ndarray, shape (n_ticks, r)
         One reference row per tick (C-contiguous float64).
     dt : float
@@ -611,7 +620,7 @@ def make_loop(
         y=np.zeros(ny),
         u=np.zeros(nu),
         inputs=np.zeros(2),
-        counters=np.array([0, 0, -1, 0, -1, -1], dtype=np.int64),
+        counters=np.array([0, 0, -1, 0, -1, -1, -1, 0, 0], dtype=np.int64),
         plant=plant.work,
         sensor=sensor.work,
         controller=controller.work,

@@ -125,8 +125,8 @@ class Record:
     halt_tick : int or None
         The tick at which the drive began coming to rest (the stop, or the programme's end).
     end_tick : int or None
-        The programme's end: the rows from here on are the tail in which the drive came to rest
-        (None: the record has no tail).
+        The programme's end: the rows from here on are the tail in which the drive came to rest (a record
+        that stopped before it: its length).
 
     Examples
     --------

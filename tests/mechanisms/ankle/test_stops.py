@@ -107,11 +107,13 @@ def test_an_emergency_stop_latches_and_needs_a_reset(prototype):
     with pytest.raises(InvalidParameterError, match="only once the drive is at rest"):
         loop.reset()
     loop.run()
-    assert loop.finished and loop.advance(100) == 0  # a latched loop runs no more of its programme
+    assert loop.finished and loop.at_rest and loop.advance(100) == 0  # no more of its programme
     record = loop.record()
     assert np.all(record.command[loop.stop_tick :, 2:4] == BridgeMode.BRAKE)  # braking from the stop on
     loop.reset()
-    assert not loop.latched
+    assert not loop.latched and loop.stop_reason is StopReason.EMERGENCY_STOP  # the record keeps the stop
+    with pytest.raises(InvalidParameterError, match="no latched stop"):
+        loop.reset()
     with pytest.raises(InvalidParameterError, match="category 0 or 1"):
         loop.emergency_stop(2)
 
@@ -128,3 +130,24 @@ def test_a_fault_after_the_session_is_refused_when_the_programme_is_validated(pr
     length = float(FLEXION.time[-1])
     with pytest.raises(InvalidParameterError, match="after the end of the session"):
         check_faults([Fault(FaultKind.ACTUATOR_STALL, length + 0.5)], length)
+
+
+@pytest.mark.parametrize("faults", [(), (Fault(FaultKind.EMERGENCY_STOP, 0.5),)])
+def test_where_the_brake_does_not_hold_the_drive_holds_the_platform_under_control(prototype, faults):
+    """At full extension (-30 deg) each carriage carries 122 N; braked, the screw back-drives (it holds up to
+    51 N). The standstill monitor catches the creep and holds the platform under control: at rest, within the
+    bounds, the power on (ended_braked false), and the headline says so."""
+    from rehabkit.mechanisms.ankle.session import outcome_line
+    from rehabkit.trajectories.therapy import AngleReference
+
+    t = np.arange(0.0, 1.0, DT)
+    angles = np.zeros((t.size, 3))
+    angles[:, 0] = math.radians(-30.0)
+    ref = AngleReference(t, angles, np.zeros_like(angles), np.zeros_like(angles))
+    r = run_closed_loop(prototype, 1, ref, ClosedLoopOptions(faults=faults))
+    m = r.metrics
+    assert m["max_load_N"] > 100.0 and m["ended_braked"] is False
+    assert np.all(r.bridge_modes[-1] == BridgeMode.DRIVE) and np.all(np.abs(r.state[-1, 2:4]) < 5e-4)
+    assert m["standstill_s"] <= 0.3 and m["travel_after_halt_mm"] <= 1.0
+    if not faults:
+        assert "holds it under control" in outcome_line(m)

@@ -155,6 +155,8 @@ def actuator_zoh_step(q, v, coeffs, drive):
 def applied_voltage(u, drv):
     """The bridge's average voltage for the command ``u`` (V): saturated, the duty quantised to its steps."""
     supply = drv.supply
+    if not math.isfinite(u):  # never full voltage for a command that is not a number
+        return 0.0
     if drv.duty_steps <= 0.0:
         return max(-supply, min(supply, u))
     duty = max(-1.0, min(1.0, u / supply))
@@ -396,8 +398,12 @@ def locked_plant_step(t, dt, x, u, params, work, aux):
     fric1, fc1 = _locked_friction(1, s1, direction, xi[1], drv)
     held = abs(s0) * m0 * fc0 + abs(s1) * m1 * fc1
     if held > 0.0 and om == 0.0 and abs(load) <= held:  # static friction holds the platform
-        xi[0] = (motor0 + extra0) / gain_xi[0]
-        xi[1] = (motor1 + extra1) / gain_xi[1]
+        # the friction that balances the net moment, shared by each carriage's capacity |s_i| m_i fc_i, so
+        # that the loads keep the power balance sum s_i xi_i = -M_z
+        f0 = -load * (1.0 if s0 > 0.0 else -1.0) * fc0 / held
+        f1 = -load * (1.0 if s1 > 0.0 else -1.0) * fc1 / held
+        xi[0] = (motor0 + extra0 + f0) / gain_xi[0]
+        xi[1] = (motor1 + extra1 + f1) / gain_xi[1]
         x[4] = end_current(0, dt, x[4], volts0, 0.0, drv)
         x[5] = end_current(1, dt, x[5], volts1, 0.0, drv)
         locked_plant_output(x, params, work, aux)
@@ -441,6 +447,10 @@ def _encoder_readings(t, x, enc, last, y):
             status = 1
             continue
         reading = np.round(x[j] * enc.counts) / enc.counts
+        if not math.isfinite(reading):  # no count from a state that is not a number: a missing reading
+            y[j] = np.nan
+            status = 1
+            continue
         if abs(t - enc.spike_time[j]) < 0.5 * enc.dt:
             reading += enc.spike_size
         if abs(reading - last[j]) > enc.jump:
@@ -600,6 +610,8 @@ def _signal_checks(y, status, u, ref, params, work):
     its reference while the observer winds the command up).
     """
     invalid, sat_time, stall = work.invalid, work.sat_time, work.stall
+    if not (math.isfinite(u[0]) and math.isfinite(u[1])):  # the controller's own state is broken
+        return StopReason.STATE_INVALID
     for j in range(2):
         if math.isnan(y[j]):
             invalid[j] += 1.0
@@ -692,20 +704,9 @@ def _at_rest(z, params):
 
 
 @njit(cache=True, inline="always")
-def _braked(y, category, params, work, u):
-    """Both bridges braking; 1 once both readings have not moved for ``params.still_ticks``, at least
-    ``params.brake_ticks`` after the brake.
-
-    Standstill is monitored: if the brake has not brought the carriages still after ``params.max_brake_ticks``
-    (a load that back-drives the screw through the shorted motor: the frictionless screw of the thesis's
-    model, or a heavy load at an extreme pose), the drive holds them under control again where they are
-    (``phase[3]``), unless the stop is of category 0 (its power stays off) or a reading is missing (there
-    is nothing to hold on); then the stop is complete as it is.
-    """
+def _still(y, params, work):
+    """Count the ticks both readings have stayed within half a count (``phase[2]``); False with a reading missing."""
     phase, last = work.phase, work.last
-    _brake(u, 0)
-    _brake(u, 1)
-    phase[1] += 1.0
     moved = False
     valid = True
     for j in range(2):
@@ -716,22 +717,53 @@ def _braked(y, category, params, work, u):
             moved = True
             last[j] = y[j]
     phase[2] = 0.0 if (moved or not valid) else phase[2] + 1.0
+    return valid
+
+
+@njit(cache=True, inline="always")
+def _braked(y, category, params, work, u):
+    """Both bridges braking; 1 once both readings have not moved for ``params.still_ticks``, at least
+    ``params.brake_ticks`` after the brake.
+
+    Standstill is monitored: if a carriage creeps more than ``params.creep`` (five counts) after twice
+    ``params.brake_ticks``, or the carriages are not still after ``params.max_brake_ticks`` (a load that
+    back-drives the screw through the shorted motor: the frictionless screw of the thesis's model, or a
+    heavy load at an extreme pose), the drive holds them under control again where they are then
+    (``phase[3]``), unless the stop is of category 0 (its power stays off) or a reading is missing (there
+    is nothing to hold on); such a stop is complete after ``params.max_brake_ticks``.
+    """
+    phase = work.phase
+    _brake(u, 0)
+    _brake(u, 1)
+    phase[1] += 1.0
+    valid = _still(y, params, work)
+    if phase[1] == 2.0 * params.brake_ticks:  # braked long enough to have stopped: from here on it must not creep
+        phase[4] = y[0]
+        phase[5] = y[1]
     if phase[1] >= params.brake_ticks and phase[2] >= params.still_ticks:
         return 1
-    if phase[1] < params.max_brake_ticks:
+    creeping = False
+    if phase[1] > 2.0 * params.brake_ticks:
+        for j in range(2):
+            if not (math.isnan(y[j]) or math.isnan(phase[4 + j])) and abs(y[j] - phase[4 + j]) > params.creep:
+                creeping = True
+    if phase[1] < params.max_brake_ticks and not creeping:
         return 0
     if category == 0 or not valid:
-        return 1
+        return 1 if phase[1] >= params.max_brake_ticks else 0
     phase[3] = 1.0  # the brake does not hold: hold under control where the carriages are
     phase[4] = y[0]
     phase[5] = y[1]
+    phase[0] = 0.0
+    phase[2] = 0.0
     work.control.started[0] = 0.0  # the observers restart from the readings
     return 0
 
 
 @njit(cache=True, inline="always")
 def _hold(controller, t, y, ref, params, work, u):
-    """Hold both carriages under control where the brake began (``phase[4:6]``); 1 once at rest."""
+    """Hold both carriages under control where the brake let them go (``phase[4:6]``); 1 once the readings
+    have been still for ``params.still_ticks`` (the power on: the drive holds the platform)."""
     row, phase = work.row, work.phase
     for j in range(2):
         row[j] = phase[4 + j]
@@ -742,11 +774,8 @@ def _hold(controller, t, y, ref, params, work, u):
     controller(t, y, row, params.law, work.control, u)
     u[2] = 0.0
     u[3] = 0.0
-    if work.control.started[0] != 0.0 and _at_rest(work.control.z, params):
-        phase[0] += 1.0
-    else:
-        phase[0] = 0.0
-    return 1 if phase[0] >= params.still_ticks else 0
+    _still(y, params, work)
+    return 1 if work.control.started[0] != 0.0 and phase[2] >= params.still_ticks else 0
 
 
 @njit(cache=True, inline="always")
@@ -794,8 +823,8 @@ def _stop(controller, t, y, ref, category, elapsed, params, work, u):
             controller(t, y, row, params.law, work.control, u)
         for j in range(2):
             u[2 + j] = 0.0  # BridgeMode.DRIVE
-            if planned and math.isnan(y[j]):  # a carriage without a reading, decelerated on the observer's
-                _brake(u, j)  # prediction, brakes once its deceleration is done
+            if tau >= plan[j, 2] and math.isnan(y[j]):  # a carriage without a reading, decelerated on its
+                _brake(u, j)  # observer's prediction, brakes once its own deceleration is done
         rest = planned and started and _at_rest(z, params)
     phase[0] = phase[0] + 1.0 if rest else 0.0
     if phase[0] < params.settle_ticks:

@@ -4,7 +4,8 @@ The control structure of thesis Ch. 6: platform angle references go through the 
 kinematics to slider references ``(q*, q*', q*'')``; each actuator is controlled independently by
 backstepping (6.23) with the extended state observer (6.27) estimating its velocity and the lumped
 disturbance; encoders quantise the slider positions at 150 counts/mm; a supervisor stops the run
-with a voltage ramp-down when something is wrong. The loop is :mod:`rehabkit.sim.loop`; the plant
+when something is wrong, and a stopper brings the drive to rest in the stop's category (IEC 60204-1,
+``docs/safety.md``), as it does at the programme's end. The loop is :mod:`rehabkit.sim.loop`; the plant
 is handed in (:class:`~rehabkit.mechanisms.ankle.plant.ModelPlant` by default, or the MuJoCo
 multibody plant :class:`rehabkit.multibody.ankle.MujocoPlant`).
 
@@ -100,8 +101,8 @@ MAX_BRAKE_TIME = 0.3
 """How long the bridges may brake without the carriages coming still before the brake counts as not holding (s)."""
 
 TAIL_TIME = 1.0
-"""The record's tail after the programme's end, in which the drive comes to rest (s): longer than the longest
-stop (:attr:`SupervisorLimits.max_stop_time`) with its braking."""
+"""The record's tail after the programme's end, in which the drive comes to rest (s), at least: the longest stop
+(:attr:`SupervisorLimits.max_stop_time`) with its braking and 0.2 s to spare, when that is longer."""
 
 
 GAIN_BOUNDS: dict[str, Bound] = {
@@ -651,6 +652,9 @@ class StopperParams(NamedTuple):
         encoder count in 20 ms is 0.33 mm/s).
     still_tolerance : float
         A change of a reading below which it has not moved (m): half a count.
+    creep : float
+        Travel of a braked carriage, after twice ``brake_ticks``, beyond which the brake does not hold (m):
+        five counts.
     max_ticks : float
         Ticks after which a stop brakes regardless.
     dt : float
@@ -670,6 +674,7 @@ class StopperParams(NamedTuple):
     max_brake_ticks: float
     still_ticks: float
     still_tolerance: float
+    creep: float
     max_ticks: float
     dt: float
 
@@ -898,6 +903,7 @@ def make_stopper(options: ClosedLoopOptions, controller: Component) -> Component
         max_brake_ticks=float(max(1, round(MAX_BRAKE_TIME / dt))),
         still_ticks=float(max(1, round(STILL_TIME / dt))),
         still_tolerance=0.5 / encoder_counts_per_metre(options.actuator),
+        creep=5.0 / encoder_counts_per_metre(options.actuator),
         max_ticks=float(max(1, round(lim.max_stop_time / dt))),
         dt=dt,
     )
@@ -987,7 +993,7 @@ def build_closed_loop(
     dt = opts.gains.period
     if t.ndim != 1 or t.size < 2 or not np.allclose(np.diff(t), dt, rtol=1e-6, atol=1e-12):
         raise InvalidParameterError(f"time must be a grid with the control period {dt} s")
-    tail = int(round(TAIL_TIME / dt))
+    tail = int(round(max(TAIL_TIME, opts.limits.max_stop_time + MAX_BRAKE_TIME + 0.2) / dt))
     ref = _references(geometry, m, reference, tail)
     end_tick = ref.shape[0] - tail
     if m is OperatingMode.MODE_2:  # the built robot: psi_y locked, one DOF (D21)
@@ -1098,8 +1104,10 @@ class ClosedLoopResult(RecordedRun):
 
     The arrays (:class:`~rehabkit.sim.record.RecordedRun`): ``time`` (n,); ``reference`` (n, 9), the slider
     references q*, q*', q*'' (two each) and the desired angles (:class:`~rehabkit.mechanisms.ankle.signals.Ref`);
-    ``state`` (n, 4) q1, q2, q1', q2'; ``measured`` (n, 2) the encoder readings; ``command`` = ``voltage``
-    (n, 2) the motor voltages; ``aux`` (n, 12) (:class:`~rehabkit.mechanisms.ankle.signals.Aux`); ``status``.
+    ``state`` (n, 6) q1, q2, q1', q2', i1, i2; ``measured`` (n, 2) the encoder readings; ``command`` (n, 4)
+    the voltages (``voltage``) and the bridges' modes (``bridge_modes``); ``aux`` (n, 12)
+    (:class:`~rehabkit.mechanisms.ankle.signals.Aux`); ``status``. The rows after ``record.end_tick`` are
+    the tail in which the drive came to rest.
 
     Attributes
     ----------
@@ -1110,7 +1118,11 @@ class ClosedLoopResult(RecordedRun):
         ``max_true_actuator_error_mm``, ``max_platform_error_deg`` (forward kinematics of the
         encoders, thesis Fig. 6.10c), ``max_voltage_V``, ``max_load_N``, ``time_at_voltage_limit_s``,
         ``max_speed_mm_s``, ``max_motor_speed_rpm``, ``stopped``, ``stop_reason``, ``stop_time_s``,
-        ``plant``, and ``max_constraint_violation_m`` on the MuJoCo plant.
+        ``stop_category``, ``ended_braked``, ``programme_s`` (the tracking figures are over it), ``standstill_s``,
+        ``travel_after_halt_mm``, ``platform_travel_after_halt_deg`` (from the halt, on the true state),
+        ``time_at_voltage_limit_pct``, ``voltage_sign_changes_per_s``, ``voltage_rms_above_50hz_V`` (over the
+        programme), ``copper_loss_J`` (over the record), ``plant``, and ``max_constraint_violation_m`` on the
+        MuJoCo plant.
     plant : str
         The plant's name.
 
@@ -1201,7 +1213,8 @@ STANDSTILL_SPEED = 5e-4
 def _rest_metrics(r: ClosedLoopResult, dt: float) -> dict:
     """How the drive came to rest from the halt (a stop, or the programme's end), on the TRUE plant state."""
     halt = r.record.halt_tick
-    if halt is None:
+    after = r.state[halt:] if halt is not None else r.state[:0]
+    if halt is None or not (np.isfinite(after).all() and np.isfinite(r.platform_angles[halt:]).all()):
         return {"standstill_s": None, "travel_after_halt_mm": None, "platform_travel_after_halt_deg": None}
     speed = np.abs(r.state[halt:, 2:4]).max(axis=1)
     moving = np.flatnonzero(speed >= STANDSTILL_SPEED)
@@ -1215,7 +1228,8 @@ def _rest_metrics(r: ClosedLoopResult, dt: float) -> dict:
 
 
 def _drive_metrics(r: ClosedLoopResult, act: ScrewActuator, dt: float, n: int) -> dict:
-    """What the motors see over the programme (its first ``n`` ticks): the command's chatter and the copper losses."""
+    """What the motors see: the command's chatter over the programme (its first ``n`` ticks), the copper losses
+    over the whole record."""
     u = r.voltage[:n]
     sign = np.sign(u)
     changes = np.count_nonzero(sign[1:] * sign[:-1] < 0) / u.shape[1]

@@ -691,7 +691,8 @@ def analytic_start(start: PlantStart) -> tuple[Component, NDArray, NDArray]:
     component : Component
         The plant of the mode (:func:`make_plant` or :func:`make_locked_plant`).
     x : ndarray, shape (6,)
-        ``(q1, q2, q1', q2', i1, i2)``: at rest, each motor's current holding its carriage's load.
+        ``(q1, q2, q1', q2', i1, i2)``: at rest, no current (the friction holds the first pose, or the
+        first command takes over).
     aux : ndarray, shape (12,)
         :class:`~rehabkit.mechanisms.ankle.signals.Aux`.
 

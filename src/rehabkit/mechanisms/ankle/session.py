@@ -191,6 +191,11 @@ def outcome_line(metrics: dict) -> str:
     'Completed: the programme ran to its end and the drive came to rest on its last pose.'
     """
     if not metrics.get("stopped"):
+        if metrics.get("standstill_s", 0.0) is None:
+            return "Completed: the programme ran to its end; the record ends before the drive was at rest."
+        if metrics.get("ended_braked") is False:
+            return ("Completed: the programme ran to its end; the brake does not hold the last pose, so the drive "
+                    "holds it under control.")  # fmt: skip
         return "Completed: the programme ran to its end and the drive came to rest on its last pose."
     reason = metrics.get("stop_reason") or "unknown"
     what = STOP_EXPLANATIONS.get(reason, reason)
