@@ -21,10 +21,13 @@ from pathlib import Path
 
 import pytest
 
+import rehabkit
 from rehabkit.io import RUN_MARKER, OutputFolderBusyError, OutputFolderError, atomic_write_text, output_folder
 
-SRC = str(Path(__file__).resolve().parents[2] / "src")
-ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (SRC, os.environ.get("PYTHONPATH")) if p)}
+#: The runs are of the rehabkit these tests import (a source tree, or an installed copy): the same code, and the
+#: same numba cache beside it (a source tree put first for an installed copy would compile every kernel again).
+PACKAGE_ROOT = str(Path(rehabkit.__file__).resolve().parents[1])
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (PACKAGE_ROOT, os.environ.get("PYTHONPATH")) if p)}
 
 #: Short runs: a therapy session of one repetition (13.5 s simulated, a few seconds of computing and
 #: writing), a biped position experiment of half a second with its GIF.
