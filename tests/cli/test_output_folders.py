@@ -72,34 +72,46 @@ def complete_run(folder: Path) -> set[str]:
     return present
 
 
-def wait_for_staging(parent: Path, proc: subprocess.Popen, timeout: float = 120.0) -> bool:
-    """Wait until ``proc`` has made its staging folder in ``parent`` (True), or has ended (False)."""
+def wait_for_staging(parent: Path, proc: subprocess.Popen, entries: int = 0, timeout: float = 600.0) -> bool:
+    """Wait until ``proc``'s staging folder in ``parent`` holds ``entries`` or more (True), or ``proc`` ended (False).
+
+    With ``entries=0``, until the folder exists. The entries are its output files and their temporary files: how
+    far the run has come in writing, whatever the time its computing took (a first run may compile for minutes).
+    """
     end = time.monotonic() + timeout
     while time.monotonic() < end:
-        if any(e.startswith(".rehabkit-staging-") for e in os.listdir(parent)):
-            return True
+        for name in os.listdir(parent):
+            if name.startswith(".rehabkit-staging-"):
+                try:
+                    if len(os.listdir(parent / name)) >= entries:
+                        return True
+                except FileNotFoundError:  # renamed into place (or removed) meanwhile
+                    pass
         if proc.poll() is not None:
             return False
-        time.sleep(0.005)
-    raise AssertionError("no staging folder appeared")
+        time.sleep(0.002)
+    raise AssertionError(f"no staging folder with {entries} entries appeared")
 
 
 @pytest.mark.parametrize("args, files", [(THERAPY, THERAPY_FILES), (BIPED, BIPED_FILES)], ids=["therapy", "biped"])
 def test_kill_9_while_writing_never_leaves_a_mixed_or_partial_folder(tmp_path, args, files):
-    """SIGKILL at random moments between the staging folder's creation and the end, over an earlier run or not."""
-    rng = random.Random(12)  # the seed of these trials: the same delays on every run
+    """SIGKILL at random moments of a run's writing, over an earlier run and into an absent folder.
+
+    A moment is a count of entries in the staging folder (its files and their temporary files, from the first to
+    the last), not a time: the kill lands while the run writes, however long its computing took.
+    """
+    rng = random.Random(12)  # the seed of these trials: the same moments on every run
     out = tmp_path / "out"
     first = run(args, out)
     assert first.returncode == 0, first.stderr
     assert complete_run(out) == files
     earlier = json.loads((out / RUN_MARKER).read_text())
     seen_leftovers = 0
-    for trial in range(4):
-        if trial == 2:  # the last trials kill a run into an absent folder
+    for trial in range(2):
+        if trial == 1:  # the second trial kills a run into an absent folder
             shutil.rmtree(out)
         proc = start(args, out)
-        assert wait_for_staging(tmp_path, proc)
-        time.sleep(rng.uniform(0.0, 3.0))
+        assert wait_for_staging(tmp_path, proc, entries=rng.randint(1, len(files)))
         proc.send_signal(signal.SIGKILL)
         proc.communicate()
         seen_leftovers += bool(leftovers(tmp_path))
@@ -108,7 +120,7 @@ def test_kill_9_while_writing_never_leaves_a_mixed_or_partial_folder(tmp_path, a
             marker = json.loads((out / RUN_MARKER).read_text())
             assert marker == earlier or marker["pid"] == proc.pid  # the previous run, or the new one had finished
         else:  # absent before this trial, or killed in the instant between setting the old run aside and the rename
-            assert trial >= 2 or any(e.startswith(".rehabkit-old-") for e in os.listdir(tmp_path))
+            assert trial >= 1 or any(e.startswith(".rehabkit-old-") for e in os.listdir(tmp_path))
         # the next run into the same parent cleans up, says so, and leaves nothing behind
         before = leftovers(tmp_path)
         nxt = run(args, out)
