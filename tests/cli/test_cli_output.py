@@ -33,12 +33,19 @@ def test_tables_are_not_cut_when_piped():
     assert all("…" not in line for line in done.stdout.splitlines())
 
 
+#: A command that compiles a few small kernels (four, in a second or two) into an empty cache: the notice is the
+#: command line's, the same for every command, so the test need not pay for the largest compilation (``ankle fk``,
+#: a minute). That every command's second run compiles nothing is test_compile_once.py's, on the shared cache.
+FIRST_RUN = ("biped", "dynamics", "--q", "0.17,-0.52,0.3,0,0,0", "--qd", "0.5,-1,0.8,0,0,0", "--json")
+
+
 def test_the_first_run_after_install_says_it_is_compiling(tmp_path):
     """With an empty numba cache the first run compiles, and says so once on stderr; the next run does not."""
     env = {"NUMBA_CACHE_DIR": str(tmp_path / "cache")}
-    first = _run("ankle", "fk", "--q1", "-20", "--q2", "-25", "--json", env=env)
+    first = _run(*FIRST_RUN, env=env)
     assert first.returncode == 0, first.stderr
     assert first.stderr.count("compiling kernels, first run only") == 1
-    second = _run("ankle", "fk", "--q1", "-20", "--q2", "-25", "--json", env=env)
+    assert len(list((tmp_path / "cache").rglob("*.nbi"))) > 1  # several kernels compiled, one notice
+    second = _run(*FIRST_RUN, env=env)
     assert second.returncode == 0 and "compiling" not in second.stderr
     assert first.stdout == second.stdout
