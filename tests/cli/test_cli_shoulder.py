@@ -139,9 +139,13 @@ def test_the_command_module_imports_only_light_modules():
     assert probe.loaded_by_shoulder() == {}
 
 
-def test_a_fresh_process_loads_the_compiled_solver_from_numbas_cache(tmp_path):
-    """The first synthesis of a process compiles only on the very first run; later processes load the cache."""
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path), NUMBA_DEBUG_CACHE="1")
+def test_a_fresh_process_loads_the_compiled_solver_from_numbas_cache():
+    """The first synthesis of a process compiles only on the very first run; later processes load the cache.
+
+    The cache is numba's own (beside the installed sources), the one a user's runs share: the first run here
+    fills it if no earlier test did, and the second must load everything from it.
+    """
+    env = dict(os.environ, NUMBA_DEBUG_CACHE="1")
     command = [sys.executable, "-m", "rehabkit.cli.main", "shoulder", "synthesize", "--kind", "kinematic", "--json"]
     first = subprocess.run(command, capture_output=True, text=True, env=env, timeout=600)
     assert first.returncode == 0, first.stderr
