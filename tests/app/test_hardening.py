@@ -307,6 +307,9 @@ def test_the_end_of_a_burst_is_always_trimmed():
     if compute._MALLOC_TRIM is None:
         pytest.skip("no glibc malloc_trim on this system")
     interval = 2.0
+    earlier = compute._pending_trim
+    if earlier is not None:  # a trim an earlier test's request deferred: it would fire in the middle of this one
+        earlier.join(timeout=60)
     time.sleep(0.1)
     compute.release_memory(min_interval=0.0)  # a trim now: the interval starts when it ends
     before = compute._last_trim
