@@ -166,4 +166,3 @@ def test_metrics_and_csv(tmp_path):
     assert time_at_limit(s, 12.0, 0.5) == 0.5  # one sample at the limit
     path = write_csv(tmp_path / "x.csv", {"t_s": np.array([0.0, 0.5]), "u_V": np.array([1.25, -2.0])})
     assert path.read_text() == "t_s,u_V\n0,1.25\n0.5,-2\n"
-

@@ -261,13 +261,18 @@ def ankle_mjcf(
     else:
         armature, damping = act.rotor_inertia / p**2, act.alpha / p
     if electrical:  # the control is the armature current (A): force k_m i / p
-        motors = [f'''
+        motors = [
+            f'''
     <motor name="motor{i}" joint="slider{i}" gear="{act.torque_constant / p:.17g}" ctrllimited="false"/>'''
-                  for i in (1, 2)]
+            for i in (1, 2)
+        ]
     else:  # the control is the voltage: (6.8) with L_a = 0, force beta u / p
-        motors = [f'''
+        motors = [
+            f'''
     <motor name="motor{i}" joint="slider{i}" gear="{act.beta / p:.17g}" ctrllimited="true"
-           ctrlrange="{-act.voltage_limit:g} {act.voltage_limit:g}"/>''' for i in (1, 2)]
+           ctrlrange="{-act.voltage_limit:g} {act.voltage_limit:g}"/>'''
+            for i in (1, 2)
+        ]
     legs = []
     for i in range(2):
         rod_l = geometry.rod_lengths[i]
@@ -687,8 +692,9 @@ class MujocoPlant:
         _, x0, aux0 = analytic_start(start)  # the same start as the analytic plant
         mm = build_ankle(start.geometry, start.mode, masses=start.masses, actuator=start.actuator)
         set_ankle_pose(mm, start.first_pose)
-        component = mujoco_plant_component(mm, start.stall_time, start.passive_torque, start.det_scale, start.dt,
-                                           start.actuator, start.bridge)
+        component = mujoco_plant_component(
+            mm, start.stall_time, start.passive_torque, start.det_scale, start.dt, start.actuator, start.bridge
+        )
         if start.mode is OperatingMode.MODE_2:
             kernel = _kernels.advance_mujoco_mode_2_locked
         else:
