@@ -320,3 +320,23 @@ def test_the_end_of_a_burst_is_always_trimmed():
     while compute._last_trim == before and time.monotonic() < deadline:
         time.sleep(0.05)
     assert compute._last_trim > before and compute._pending_trim is None
+
+
+def test_a_trim_now_cancels_the_trim_an_earlier_call_deferred():
+    """Once a trim has run, the one an earlier call deferred would trim a second time within the interval."""
+    from rehabkit.app import compute
+
+    if compute._MALLOC_TRIM is None:
+        pytest.skip("no glibc malloc_trim on this system")
+    earlier = compute._pending_trim
+    if earlier is not None:
+        earlier.join(timeout=60)
+    compute.release_memory(min_interval=0.0)
+    assert not compute.release_memory(min_interval=0.5)  # deferred
+    deferred = compute._pending_trim
+    assert deferred is not None
+    assert compute.release_memory(min_interval=0.0)  # a trim now
+    after = compute._last_trim
+    deferred.join(timeout=10)
+    time.sleep(0.8)  # past the deferred trim's time
+    assert deferred.finished.is_set() and compute._pending_trim is None and compute._last_trim == after

@@ -102,6 +102,9 @@ _pending_trim: threading.Timer | None = None
 def _trim_now() -> None:
     global _last_trim, _pending_trim
     with _TRIM_LOCK:
+        pending = _pending_trim
+        if pending is not None and pending is not threading.current_thread():
+            pending.cancel()  # a trim now stands for the one an earlier call deferred: not a second one so soon
         _pending_trim = None
         gc.collect()  # cycles (an exception's traceback holding a frame's arrays) first, then the C heap
         _MALLOC_TRIM(0)
