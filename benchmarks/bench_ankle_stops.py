@@ -20,7 +20,13 @@ import math
 
 import numpy as np
 
-from rehabkit.mechanisms.ankle.closed_loop import THESIS_GAINS, ClosedLoopOptions, ControllerGains, run_closed_loop
+from rehabkit.mechanisms.ankle.closed_loop import (
+    THESIS_GAINS,
+    ClosedLoopOptions,
+    ControllerGains,
+    run_closed_loop,
+    time_to_standstill,
+)
 from rehabkit.mechanisms.ankle.geometry import load_ankle
 from rehabkit.sim.safety import Fault, FaultKind
 from rehabkit.trajectories.therapy import Movement, TherapyProgramme, named_profile
@@ -36,14 +42,6 @@ def timings(reference) -> dict[str, float]:
     return {"early": (moving[0] + 150) * DT, "peak": int(np.argmax(speed)) * DT, "near end": (moving[-1] - 150) * DT}
 
 
-def standstill_after(r, tick: int) -> float | None:
-    speed = np.abs(r.state[tick:, 2:4]).max(axis=1)
-    moving = np.flatnonzero(speed >= 5e-4)
-    if moving.size and moving[-1] == speed.size - 1:
-        return None
-    return (moving[-1] + 1 if moving.size else 0) * DT
-
-
 def stop_rows(plant_name: str) -> list[str]:
     g = load_ankle("prototype")
     mode, ref = named_profile("flexion-test")
@@ -57,7 +55,7 @@ def stop_rows(plant_name: str) -> list[str]:
         for when, t in timings(ref).items():
             r = run_closed_loop(g, mode, ref, ClosedLoopOptions(faults=(Fault(kind, t),)), plant)
             m = r.metrics
-            still = standstill_after(r, int(round(t / DT)))
+            still = time_to_standstill(r, int(round(t / DT)))
             rows.append(
                 f"| {plant_name} | {kind.value} | {when} ({t:.2f} s) | {m['stop_reason'] or 'none (completed)'} | "
                 f"{m['stop_category']} | {'-' if still is None or m['stop_reason'] is None else f'{still:.3f}'} | "

@@ -10,7 +10,6 @@ from rehabkit.mechanisms.ankle._kinematics_kernels import rotate_mode
 from rehabkit.mechanisms.ankle._loop_kernels import (
     ankle_stop,
     ankle_supervisor,
-    applied_voltage,
     backstepping_eso_controller,
     coulomb_friction,
     det_a_of_pose,
@@ -20,6 +19,7 @@ from rehabkit.mechanisms.ankle._loop_kernels import (
     locked_encoder_sensor,
     locked_supervisor,
     passive_torque_value,
+    terminal_voltage,
 )
 from rehabkit.mechanisms.ankle.signals import Aux
 from rehabkit.multibody._engine_kernels import call_mj_step
@@ -77,16 +77,16 @@ def mujoco_ankle_plant_step(t, dt, x, u, params, work, aux):
         for j in range(2):
             bridge = int(u[2 + j])
             v = qvel[ix.slider_dof[j]]
+            volts = terminal_voltage(u[j], bridge, drv)
             if p.electrical != 0.0:  # each armature current over the step, the carriage's speed held
-                if bridge == 2:
+                if math.isnan(volts):  # coasting
                     x[4 + j] = 0.0
                 else:
-                    volts = applied_voltage(u[j], drv) if bridge == 0 else 0.0
                     target = (volts - drv.ke_p[j] * v) * drv.inv_r[j]
                     x[4 + j] = decay * x[4 + j] + (1.0 - decay) * target
                 control = x[4 + j]
             else:  # (6.8) with L_a = 0: the control is the voltage (0 braking or coasting)
-                control = applied_voltage(u[j], drv) if bridge == 0 else 0.0
+                control = 0.0 if math.isnan(volts) else volts
             p.ctrl[j] = control + _friction_control(j, v, control, aux[Aux.LOAD_1 + j], p)
         call_mj_step(p.step, p.model, p.data)
         for i in range(2):  # the closure error at the start of each MuJoCo step
@@ -102,9 +102,8 @@ def mujoco_ankle_plant_step(t, dt, x, u, params, work, aux):
         x[j] = qpos[ix.slider_qpos[j]]
         x[2 + j] = qvel[ix.slider_dof[j]]
         if p.electrical == 0.0:  # the current (6.4) with L_a = 0 (the bridge's voltage, not the friction's share)
-            bridge = int(u[2 + j])
-            volts = applied_voltage(u[j], drv) if bridge == 0 else 0.0
-            x[4 + j] = (volts - drv.ke_p[j] * x[2 + j]) * drv.inv_r[j] if bridge != 2 else 0.0
+            volts = terminal_voltage(u[j], int(u[2 + j]), drv)
+            x[4 + j] = 0.0 if math.isnan(volts) else (volts - drv.ke_p[j] * x[2 + j]) * drv.inv_r[j]
         aux[Aux.LOAD_1 + j] = -p.qfrc_constraint[ix.slider_dof[j]]
         if not (math.isfinite(x[j]) and math.isfinite(x[2 + j])):
             finite = False

@@ -164,6 +164,16 @@ def applied_voltage(u, drv):
 
 
 @njit(cache=True, inline="always")
+def terminal_voltage(u, bridge, drv):
+    """The voltage on the motor's terminals for the command ``u`` through a bridge in mode ``bridge``
+    (:class:`~rehabkit.actuators.hbridge.BridgeMode`): the duty's average driving, 0 braking, NaN coasting
+    (the bridge open: no current flows)."""
+    if bridge == 2:
+        return np.nan
+    return 0.0 if bridge == 1 else applied_voltage(u, drv)
+
+
+@njit(cache=True, inline="always")
 def coulomb_friction(j, direction, xi, drv):
     """The friction (m/s^2, >= 0) against a motion of carriage ``j`` in ``direction`` (+-1) under its load ``xi``.
 
@@ -182,9 +192,9 @@ def motor_acceleration(j, u, bridge, i0, drv):
     ``bridge`` is a :class:`~rehabkit.actuators.hbridge.BridgeMode` value: drive (the duty's average),
     brake (terminals shorted, 0 V) or coast (no current: returns NaN as the voltage).
     """
-    if bridge == 2:
-        return 0.0, np.nan
-    volts = 0.0 if bridge == 1 else applied_voltage(u, drv)
+    volts = terminal_voltage(u, bridge, drv)
+    if math.isnan(volts):
+        return 0.0, volts
     acc = drv.gain_u[j] * volts
     if drv.gain_i[j] != 0.0:
         acc += drv.gain_i[j] * i0
@@ -336,10 +346,9 @@ def locked_plant_start(x, params, work, aux):
 def _locked_actuator(j, u, x, drv):
     """Actuator ``j`` of the locked plant over a period: its damping rate, terminal voltage (NaN coasting),
     the motor's acceleration and the start current's part of it."""
-    bridge = int(u[2 + j])
-    if bridge == 2:
-        return drv.rate[j, 1], np.nan, 0.0, 0.0
-    volts = 0.0 if bridge == 1 else applied_voltage(u[j], drv)
+    volts = terminal_voltage(u[j], int(u[2 + j]), drv)
+    if math.isnan(volts):
+        return drv.rate[j, 1], volts, 0.0, 0.0
     extra = drv.gain_i[j] * x[4 + j] if drv.gain_i[j] != 0.0 else 0.0
     return drv.rate[j, 0], volts, drv.gain_u[j] * volts, extra
 
@@ -847,11 +856,11 @@ def ankle_stop(t, y, status, ref, category, elapsed, params, work, u):
     rest, then the bridges brake. A stop not at rest after ``params.max_ticks`` brakes (category 0).
     Braking is complete once both readings have not changed for ``params.still_ticks`` ticks (at least
     ``params.brake_ticks`` after the brake; with a reading missing, after ``params.max_brake_ticks``).
-    Standstill is monitored while braking: if the carriages are not still after ``params.max_brake_ticks``
-    (a load back-driving the screw: the frictionless screw of the thesis's model, or a heavy load at an
-    extreme pose), the drive holds the position under control again instead (not after a category-0
-    stop). Returns 1 when the drive is
-    at rest.
+    Standstill is monitored while braking (:func:`_braked`): if a carriage creeps after the brake, or the
+    carriages are not still after ``params.max_brake_ticks`` (a load back-driving the screw: the
+    frictionless screw of the thesis's model, or a heavy load at an extreme pose), the drive holds the
+    position under control again instead (not after a category-0 stop). Returns 1 when the drive is at
+    rest.
     """
     return _stop(backstepping_eso_controller, t, y, ref, category, elapsed, params, work, u)
 

@@ -73,6 +73,8 @@ __all__ = [
     "STOP_CATEGORIES",
     "stop_categories",
     "make_stopper",
+    "time_to_standstill",
+    "STANDSTILL_SPEED",
     "make_encoder",
     "make_controller",
     "make_supervisor",
@@ -1210,17 +1212,45 @@ STANDSTILL_SPEED = 5e-4
 """Both carriages below this speed (m/s, 0.5 mm/s) on the true plant: the drive is at standstill."""
 
 
-def _rest_metrics(r: ClosedLoopResult, dt: float) -> dict:
+def time_to_standstill(result: ClosedLoopResult, tick: int) -> float | None:
+    """Seconds from ``tick`` until both TRUE carriage speeds stay below :data:`STANDSTILL_SPEED` to the record's end.
+
+    Parameters
+    ----------
+    result : ClosedLoopResult
+    tick : int
+        Where to count from (a fault's tick, the halt).
+
+    Returns
+    -------
+    float or None
+        None when the record ends with a carriage still moving.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.sim.safety import parse_fault
+    >>> from rehabkit.trajectories.therapy import named_profile
+    >>> mode, reference = named_profile("flexion-test")
+    >>> faulty = ClosedLoopOptions(faults=(parse_fault("emergency-stop@2.5"),))
+    >>> result = run_closed_loop(load_ankle("prototype"), mode, reference, faulty)
+    >>> time_to_standstill(result, 2500) <= 0.3
+    True
+    """
+    speed = np.abs(result.state[tick:, 2:4]).max(axis=1)
+    moving = np.flatnonzero(~(speed < STANDSTILL_SPEED))  # NaN counts as moving
+    if moving.size and moving[-1] == speed.size - 1:
+        return None
+    return float((moving[-1] + 1 if moving.size else 0) * result.record.dt)
+
+
+def _rest_metrics(r: ClosedLoopResult) -> dict:
     """How the drive came to rest from the halt (a stop, or the programme's end), on the TRUE plant state."""
     halt = r.record.halt_tick
     after = r.state[halt:] if halt is not None else r.state[:0]
     if halt is None or not (np.isfinite(after).all() and np.isfinite(r.platform_angles[halt:]).all()):
         return {"standstill_s": None, "travel_after_halt_mm": None, "platform_travel_after_halt_deg": None}
-    speed = np.abs(r.state[halt:, 2:4]).max(axis=1)
-    moving = np.flatnonzero(speed >= STANDSTILL_SPEED)
-    still = (
-        None if (moving.size and moving[-1] == speed.size - 1) else float((moving[-1] + 1 if moving.size else 0) * dt)
-    )
+    still = time_to_standstill(r, halt)
     travel = np.abs(r.state[halt:, :2] - r.state[halt, :2]).max()
     turn = np.abs(r.platform_angles[halt:] - r.platform_angles[halt]).max()
     return {"standstill_s": still, "travel_after_halt_mm": float(travel) * 1e3,
@@ -1279,7 +1309,7 @@ def _metrics(r: ClosedLoopResult, act: ScrewActuator, dt: float) -> dict:
         "stop_time_s": r.stop_time,
         "stop_category": None if category is None else category.label,
         "ended_braked": bool(np.all(r.bridge_modes[-1] == 1.0)),
-        **_rest_metrics(r, dt),
+        **_rest_metrics(r),
         **_drive_metrics(r, act, dt, n),
         "plant": r.plant,
     } | ({"max_constraint_violation_m": max_abs(r.constraint_violation)} if r.plant == "mujoco" else {})
