@@ -310,7 +310,7 @@ def run_therapy(req: TherapyRequest, job: Job, prepared=None) -> dict:
     series = {
         "time_s": _listed(r.time[idx], 4),
         "q_ref_mm": _listed(r.reference[idx, :2] * 1e3, 4),
-        "q_encoder_mm": _listed(r.measured[idx] * 1e3, 4),
+        "q_encoder_mm": _listed(r.encoders[idx] * 1e3, 4),
         "psi_ref_deg": _listed(deg(r.reference[idx, 6:9]), 4),
         "psi_deg": _listed(deg(r.platform_angles[idx]), 4),
         "voltage_V": _listed(r.voltage[idx], 3),

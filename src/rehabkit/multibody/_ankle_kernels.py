@@ -21,7 +21,7 @@ from rehabkit.mechanisms.ankle._loop_kernels import (
     passive_torque_value,
     terminal_voltage,
 )
-from rehabkit.mechanisms.ankle.signals import Aux
+from rehabkit.mechanisms.ankle.signals import Aux, Platform
 from rehabkit.multibody._engine_kernels import call_mj_step
 from rehabkit.sim._loop_kernels import advance
 
@@ -122,6 +122,11 @@ def mujoco_ankle_plant_step(t, dt, x, u, params, work, aux):
         pts[i, 0], pts[i, 1], pts[i, 2] = p0, p1, p2
     aux[Aux.DET_A] = det_a_of_pose(pts, x[:2], kin) / p.det_scale
     aux[Aux.FK_FAILED] = 0.0 if finite else 1.0
+    platform = work.platform  # the IMU site's gyro and accelerometer (signals.Platform), from the last step
+    for i in range(3):
+        platform[Platform.OMEGA_X + i] = p.sensordata[p.imu_sensors[0] + i]
+        platform[Platform.FORCE_X + i] = p.sensordata[p.imu_sensors[1] + i]
+        platform[Platform.PSI_X + i] = aux[Aux.PSI_X + i]
 
 
 @njit(cache=True, _nrt=False, nogil=True)

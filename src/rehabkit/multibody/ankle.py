@@ -65,7 +65,9 @@ from rehabkit.core.lazy import lazy_import
 from rehabkit.errors import InvalidParameterError
 from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, KinematicParams, OperatingMode, check_mode, check_pose
 from rehabkit.mechanisms.ankle.kinematics import platform_points, slider_motion, solve_inverse_kinematics
-from rehabkit.mechanisms.ankle.plant import DriveParams, PlantStart, analytic_start, make_drive
+from rehabkit.mechanisms.ankle.plant import DriveParams, PlantStart, analytic_start, make_drive, platform_motion
+from rehabkit.mechanisms.ankle.platform_imu import imu_mount
+from rehabkit.mechanisms.ankle.signals import PLATFORM_SIZE, Platform
 from rehabkit.mechanisms.ankle.statics import GRAVITY, PASSIVE_TORQUE_COEFFICIENTS, PROTOTYPE_MASSES, AnkleMassModel
 from rehabkit.multibody.engine import (
     MujocoModel,
@@ -177,6 +179,7 @@ def ankle_mjcf(
     solref: tuple[float, float] | None = None,
     solimp: tuple[float, ...] = SOLIMP,
     include_motor: bool = True,
+    imu_point: ArrayLike | None = None,
 ) -> str:
     """The MJCF text of the ankle robot (see the module docstring).
 
@@ -202,6 +205,10 @@ def ankle_mjcf(
         False leaves the motor's reflected inertia and damping out of the
         slider joints (the mechanism alone, as the Newton-Euler inverse
         dynamics sees it).
+    imu_point : array_like, shape (3,), optional
+        Where the platform IMU's site is, in the platform's frame (m); by default
+        :func:`~rehabkit.mechanisms.ankle.platform_imu.imu_mount`. Its gyro and accelerometer sensors give
+        the loop's IMU the platform's motion there.
 
     Returns
     -------
@@ -244,6 +251,7 @@ def ankle_mjcf(
           <geom type="capsule" fromto="0 0 0 0 0 {geometry.home_points[0, 2]:.6g}" size="0.006" {invisible}/>
           <site name="B1" pos="{_vec(geometry.home_points[0])}" size="0.006"/>
           <site name="B2" pos="{_vec(geometry.home_points[1])}" size="0.006"/>
+          <site name="imu" pos="{_vec(imu_mount(geometry) if imu_point is None else imu_point)}" size="0.005"/>
         </body>"""
     if lock:
         rr = platform
@@ -313,6 +321,10 @@ def ankle_mjcf(
   </equality>
   <actuator>{"".join(motors)}
   </actuator>
+  <sensor>
+    <gyro name="imu_gyro" site="imu"/>
+    <accelerometer name="imu_accel" site="imu"/>
+  </sensor>
 </mujoco>
 """
     )
@@ -334,7 +346,8 @@ def build_ankle(geometry: AnkleGeometry, mode: OperatingMode | int = 1, **kwargs
     -------
     MujocoModel
         ``info`` holds ``geometry``, ``mode``, the ``qpos`` and ``dof`` addresses by joint name, the
-        ``sites`` B1, B2, rod_end1, rod_end2, ``platform_body``, ``locked`` and the ``seize_eq`` equalities.
+        ``sites`` B1, B2, rod_end1, rod_end2, ``platform_body``, ``locked``, the ``seize_eq`` equalities and
+        ``imu_sensors``, the addresses in ``sensordata`` of the platform IMU's gyro and accelerometer.
 
     Raises
     ------
@@ -368,6 +381,10 @@ def build_ankle(geometry: AnkleGeometry, mode: OperatingMode | int = 1, **kwargs
         "locked": "psi_y" not in names,
         "seize_eq": [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, f"seize{i}") for i in (1, 2)],
         "actuator": kwargs.get("actuator") or ScrewActuator(),
+        "imu_sensors": [
+            int(model.sensor_adr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, n)])
+            for n in ("imu_gyro", "imu_accel")
+        ],
     }
     mm.info.update(info)
     return mm
@@ -520,6 +537,10 @@ class MujocoAnkleParams(NamedTuple):
         MuJoCo step and the control is the current; 0.0: the control is the voltage, (6.8) with ``L_a = 0``.
     current_decay : float
         ``exp(-R_a h / L_a)`` over one MuJoCo step ``h``.
+    sensordata : ndarray
+        View of the ``mjData``'s ``sensordata``.
+    imu_sensors : ndarray of int64, shape (2,)
+        Where the IMU's gyro and accelerometer readings start in it.
 
     Examples
     --------
@@ -553,6 +574,8 @@ class MujocoAnkleParams(NamedTuple):
     drive: DriveParams  # the motors and bridges (the analytic plant's)
     electrical: float  # 1.0: the control is the current the plant integrates; 0.0: the voltage (L_a = 0)
     current_decay: float  # exp(-R_a h / L_a) over one MuJoCo step h
+    sensordata: NDArray
+    imu_sensors: NDArray  # (2,) where the IMU's gyro and accelerometer start in sensordata
 
 
 class MujocoAnkleWork(NamedTuple):
@@ -562,20 +585,24 @@ class MujocoAnkleWork(NamedTuple):
     ----------
     pts : ndarray, shape (2, 3)
         Platform points of the current pose (m).
+    platform : ndarray, shape (10,)
+        The platform's motion the IMU reads (:class:`~rehabkit.mechanisms.ankle.signals.Platform`): MuJoCo's
+        gyro and accelerometer at the IMU's site.
 
     Examples
     --------
     >>> import numpy as np
-    >>> MujocoAnkleWork(np.zeros((2, 3))).pts.shape
+    >>> MujocoAnkleWork(np.zeros((2, 3)), np.zeros(10)).pts.shape
     (2, 3)
     """
 
     pts: NDArray  # (2, 3) platform points of the current pose
+    platform: NDArray  # (10,) the platform's motion the IMU reads (signals.Platform)
 
 
 def mujoco_plant_component(mm: MujocoModel, stall_time: NDArray, passive_torque: bool, det_scale: float,
                            dt: float = 1e-3, actuator: ScrewActuator | None = None,
-                           bridge: HBridge = VNH2SP30) -> Component:  # fmt: skip
+                           bridge: HBridge = VNH2SP30, platform: NDArray | None = None) -> Component:  # fmt: skip
     """Parameters and work of the MuJoCo plant for the compiled loop (``_ankle_kernels.mujoco_ankle_plant_step``).
 
     Parameters
@@ -594,6 +621,8 @@ def mujoco_plant_component(mm: MujocoModel, stall_time: NDArray, passive_torque:
         The motors the model was built with (``ScrewActuator()`` by default).
     bridge : HBridge, optional
         The motor drivers.
+    platform : ndarray, shape (10,), optional
+        The platform-motion array the plant writes for the IMU (a new one by default).
 
     Returns
     -------
@@ -640,8 +669,12 @@ def mujoco_plant_component(mm: MujocoModel, stall_time: NDArray, passive_torque:
         control_force=(act.torque_constant if h_l > 0.0 else act.beta) / act.p,
         drive=make_drive(act, bridge, dt), electrical=1.0 if act.armature_inductance > 0.0 else 0.0,
         current_decay=math.exp(-act.armature_resistance * h / act.armature_inductance) if h_l > 0.0 else 0.0,
+        sensordata=data.sensordata, imu_sensors=np.array(info["imu_sensors"], dtype=np.int64),
     )  # fmt: skip
-    return Component(params, MujocoAnkleWork(np.zeros((2, 3))))
+    if platform is None:
+        platform = np.zeros(PLATFORM_SIZE)
+    platform[Platform.SENSED] = 1.0
+    return Component(params, MujocoAnkleWork(np.zeros((2, 3)), platform))
 
 
 class MujocoPlant:
@@ -693,7 +726,14 @@ class MujocoPlant:
         mm = build_ankle(start.geometry, start.mode, masses=start.masses, actuator=start.actuator)
         set_ankle_pose(mm, start.first_pose)
         component = mujoco_plant_component(
-            mm, start.stall_time, start.passive_torque, start.det_scale, start.dt, start.actuator, start.bridge
+            mm,
+            start.stall_time,
+            start.passive_torque,
+            start.det_scale,
+            start.dt,
+            start.actuator,
+            start.bridge,
+            platform_motion(start),
         )
         if start.mode is OperatingMode.MODE_2:
             kernel = _kernels.advance_mujoco_mode_2_locked

@@ -39,7 +39,15 @@ from numpy.typing import ArrayLike, NDArray
 from rehabkit.core.bounds import Bound
 from rehabkit.errors import InvalidParameterError
 
-__all__ = ["Mpu6050", "ImuCounts", "MPU6050_DATASHEET", "IMU_BOUNDS", "STANDARD_GRAVITY", "DLPF_BANDWIDTH_HZ"]
+__all__ = [
+    "Mpu6050",
+    "ImuParams",
+    "ImuCounts",
+    "MPU6050_DATASHEET",
+    "IMU_BOUNDS",
+    "STANDARD_GRAVITY",
+    "DLPF_BANDWIDTH_HZ",
+]
 
 #: Standard gravity (m/s^2): the datasheet's g.
 STANDARD_GRAVITY = 9.80665
@@ -69,6 +77,38 @@ IMU_BOUNDS: dict[str, Bound] = {
 }
 """Sample rates from 4 Hz to the gyroscope's 8 kHz; offsets within the full scales (the datasheet's tolerances are
 ±20 °/s and ±80 mg, an offset beyond the full scale would saturate the output)."""
+
+
+class ImuParams(NamedTuple):
+    """An :class:`Mpu6050` as the compiled kernels take it (:func:`rehabkit.sensors._imu_kernels.imu_sample`).
+
+    Attributes
+    ----------
+    gyro_lsb, accel_lsb : float
+        One count (rad/s, m/s^2).
+    gyro_noise_std, accel_noise_std : float
+        The noise per sample (rad/s, m/s^2).
+    filter_coefficient : float
+        The low-pass's weight of a new sample.
+    gyro_offset, accel_offset : ndarray, shape (3,)
+        The device's offsets (rad/s, m/s^2).
+    noise : float
+        1.0 to add the noise, 0.0 not to.
+
+    Examples
+    --------
+    >>> Mpu6050(noise=False).kernel_params().noise
+    0.0
+    """
+
+    gyro_lsb: float
+    accel_lsb: float
+    gyro_noise_std: float
+    accel_noise_std: float
+    filter_coefficient: float
+    gyro_offset: NDArray
+    accel_offset: NDArray
+    noise: float
 
 
 class ImuCounts(NamedTuple):
@@ -161,6 +201,22 @@ class Mpu6050:
     def filter_coefficient(self) -> float:
         """The first-order low-pass's weight of a new sample, ``1 - exp(-2 pi f_c / f_s)``."""
         return 1.0 - math.exp(-2.0 * math.pi * self.bandwidth / self.sample_rate)
+
+    def kernel_params(self) -> ImuParams:
+        """This device as the compiled kernels take it.
+
+        Returns
+        -------
+        ImuParams
+
+        Examples
+        --------
+        >>> round(Mpu6050(dlpf_cfg=3, sample_rate=200.0).kernel_params().filter_coefficient, 4)
+        0.7327
+        """
+        return ImuParams(self.gyro_lsb, self.accel_lsb, self.gyro_noise_std, self.accel_noise_std,
+                         self.filter_coefficient, np.array(self.gyro_offset, dtype=float),
+                         np.array(self.accel_offset, dtype=float), 1.0 if self.noise else 0.0)  # fmt: skip
 
     # -- what the registers read --------------------------------------------------------------------------------
 

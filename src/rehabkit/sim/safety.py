@@ -45,6 +45,8 @@ class StopReason(enum.IntEnum):
     STATE_INVALID = 8
     EMERGENCY_STOP = 9
     ACTUATOR_STALLED = 10
+    IMU_FAULT = 11
+    POSE_DISAGREES = 12
 
     @property
     def label(self) -> str:
@@ -89,13 +91,16 @@ class FaultKind(enum.StrEnum):
     Examples
     --------
     >>> FaultKind("sensor-spike"), [k.value for k in FaultKind]
-    (<FaultKind.SENSOR_SPIKE: 'sensor-spike'>, ['encoder-dropout', 'actuator-stall', 'sensor-spike', 'emergency-stop'])
+    (<FaultKind.SENSOR_SPIKE: 'sensor-spike'>, ['encoder-dropout', 'actuator-stall', 'sensor-spike', 'emergency-stop',
+    'coupling-slip', 'imu-stuck'])
     """
 
     ENCODER_DROPOUT = "encoder-dropout"  # the encoder of actuator 1 stops answering
     ACTUATOR_STALL = "actuator-stall"  # actuator 1 seizes: its carriage stops
     SENSOR_SPIKE = "sensor-spike"  # one absurd reading of encoder 1 (a 50 mm jump)
     EMERGENCY_STOP = "emergency-stop"  # the emergency-stop input is pressed (a category-1 stop)
+    COUPLING_SLIP = "coupling-slip"  # encoder 1's coupling slips a quarter turn: it reads 2 mm off the carriage
+    IMU_STUCK = "imu-stuck"  # the platform IMU's output registers freeze at their last values
 
 
 @dataclass(frozen=True)
@@ -165,7 +170,7 @@ def parse_fault(text: str) -> Fault:
     Traceback (most recent call last):
     ...
     rehabkit.errors.InvalidParameterError: fault kind must be one of ['encoder-dropout', 'actuator-stall',
-    'sensor-spike', 'emergency-stop'], got 'brownout' (a fault is KIND@SECONDS)
+    'sensor-spike', 'emergency-stop', 'coupling-slip', 'imu-stuck'], got 'brownout' (a fault is KIND@SECONDS)
     """
     kind, sep, when = str(text).partition("@")
     if not sep:

@@ -68,7 +68,7 @@ def test_recording_is_complete_and_consistent(flexion_run, prototype):
     np.testing.assert_allclose(solve_inverse_kinematics(prototype, 1, r.platform_angles[k], True), r.state[k, :2],
                                atol=1e-11)  # fmt: skip
     # encoder quantisation: readings are whole counts of 1/150 mm
-    np.testing.assert_allclose(np.round(r.measured * 150_000) / 150_000, r.measured, atol=1e-12)
+    np.testing.assert_allclose(np.round(r.encoders * 150_000) / 150_000, r.encoders, atol=1e-12)
 
 
 def test_plant_loads_agree_with_the_stacked_newton_euler_statics(prototype):

@@ -20,8 +20,16 @@ from numba import njit
 
 from rehabkit.control._kernels import backstepping_voltage, eso_step, saturate
 from rehabkit.core._kernels import cross3
-from rehabkit.mechanisms.ankle._kinematics_kernels import locked_slider_motion, newton_kernel
-from rehabkit.mechanisms.ankle.signals import Aux, Estimate
+from rehabkit.mechanisms.ankle._kinematics_kernels import locked_slider_motion, newton_kernel, rotate_mode
+from rehabkit.mechanisms.ankle.signals import Aux, Estimate, Platform
+from rehabkit.sensors._imu_kernels import (
+    attitude_update,
+    imu_sample,
+    motion_from_poses,
+    quaternion_to_matrix,
+    rotation_angle,
+    rotation_into,
+)
 from rehabkit.sim._loop_kernels import advance
 from rehabkit.sim.safety import StopReason
 
@@ -251,10 +259,13 @@ def plant_output(x, params, work, aux):
         aux[Aux.FK_FAILED] = 1.0
         xi[0] = 0.0
         xi[1] = 0.0
+        for i in range(3):
+            work.platform[i] = np.nan  # no pose: the IMU model gives no sample
     else:
         aux[Aux.FK_FAILED] = 0.0
         for i in range(3):
             aux[Aux.PSI_X + i] = work.psi[i]
+            work.platform[i] = work.psi[i]  # Platform.PSI_X ...: the IMU model differentiates the pose
         det = platform_load(kin, params.load, work.pts, work.psi, q, xi)
         aux[Aux.DET_A] = det / params.det_scale
     aux[Aux.LOAD_1] = xi[0]
@@ -315,8 +326,12 @@ def locked_plant_output(x, params, work, aux):
     motion, qs, xi = work.motion, work.qs, work.xi
     if not locked_slider_motion(params.kin, motion[0], work.d, qs):
         aux[Aux.FK_FAILED] = 1.0
+        work.platform[2] = np.nan  # no pose: the IMU model gives no sample
         return
     aux[Aux.FK_FAILED] = 0.0
+    work.platform[0] = 0.0  # Platform.PSI_X ...: the IMU model differentiates the pose
+    work.platform[1] = 0.0
+    work.platform[2] = motion[0]
     x[0] = qs[0]
     x[1] = qs[1]
     x[2] = qs[2] * motion[1]
@@ -444,7 +459,8 @@ def locked_plant_step(t, dt, x, u, params, work, aux):
 
 @njit(cache=True, inline="always")
 def _encoder_readings(t, x, enc, last, y):
-    """Quantised slider positions; a dropped encoder reads NaN (status 1); a spike adds its size once.
+    """Quantised slider positions; a dropped encoder reads NaN (status 1); a spike adds its size once; a slipped
+    coupling reads ``enc.slip_size`` off its carriage from ``enc.slip_time`` on.
 
     A reading that jumps from the last accepted one by more than ``enc.jump`` (a speed no carriage can
     reach) is rejected: it reads NaN with status 4. ``last`` (2,) holds the last accepted readings.
@@ -455,7 +471,8 @@ def _encoder_readings(t, x, enc, last, y):
             y[j] = np.nan
             status = 1
             continue
-        reading = np.round(x[j] * enc.counts) / enc.counts
+        position = x[j] + enc.slip_size if t >= enc.slip_time[j] else x[j]
+        reading = np.round(position * enc.counts) / enc.counts
         if not math.isfinite(reading):  # no count from a state that is not a number: a missing reading
             y[j] = np.nan
             status = 1
@@ -472,16 +489,149 @@ def _encoder_readings(t, x, enc, last, y):
     return status
 
 
+# --- the platform IMU (mechanisms.ankle.platform_imu) ------------------------------------------------
+
+
+@njit(cache=True, inline="always")
+def imu_read(t, p, platform, w, y):
+    """Sample the platform IMU when its period comes (every ``p.every`` ticks) and update its attitude.
+
+    The true motion is the plant's (``platform``, :class:`~rehabkit.mechanisms.ankle.signals.Platform`): a
+    multibody plant's sensed rate and force, or the analytic plant's pose, differentiated over the last three
+    samples. The registers (:func:`~rehabkit.sensors._imu_kernels.imu_sample`) freeze from ``p.stuck_time``;
+    ``y[2:8]`` get the rate and force the registers read (SI), held between samples. A sample that is not a
+    number has status 1; registers unchanged for ``p.stuck_samples`` samples (impossible with the device's
+    noise) status 5, stuck; neither updates the attitude. ``w.state[FRESH]`` is 1.0 in a tick with a new
+    estimate.
+    """
+    st = w.state
+    st[3] = 0.0  # ImuState.FRESH
+    if p.enabled == 0.0:
+        for i in range(6):
+            y[2 + i] = np.nan
+        st[1] = 1.0
+        return
+    if st[0] > 0.0:  # ImuState.WAIT
+        st[0] -= 1.0
+        return
+    st[0] = p.every - 1.0
+    if platform[Platform.SENSED] != 0.0:
+        for i in range(3):
+            w.omega[i] = platform[Platform.OMEGA_X + i]
+            w.force[i] = platform[Platform.FORCE_X + i]
+    else:
+        for k in range(2):
+            for i in range(3):
+                for j in range(3):
+                    w.poses[k, i, j] = w.poses[k + 1, i, j]
+        if p.mode == 1:
+            rotation_into(1, platform[Platform.PSI_X], platform[Platform.PSI_Y], w.poses[2])
+        else:
+            rotation_into(2, platform[Platform.PSI_Y], platform[Platform.PSI_Z], w.poses[2])
+        motion_from_poses(w.poses[0], w.poses[1], w.poses[2], p.point, p.gravity, p.h, w.omega, w.force)
+    if t < p.stuck_time:
+        imu_sample(w.omega, w.force, p.device, w.filt, w.rng, w.counts)
+    counts = w.counts
+    same = True
+    for i in range(6):
+        if not math.isfinite(counts[i]):
+            for k in range(6):
+                y[2 + k] = np.nan
+            st[1] = 1.0
+            st[2] = 0.0
+            return
+        if counts[i] != w.last[i]:
+            same = False
+        w.last[i] = counts[i]
+    st[2] = st[2] + 1.0 if same else 0.0
+    for i in range(3):
+        y[2 + i] = counts[i] * p.device.gyro_lsb
+        y[5 + i] = counts[3 + i] * p.device.accel_lsb
+    if p.device.noise != 0.0 and st[2] + 1.0 >= p.stuck_samples:
+        st[1] = 5.0
+        return
+    st[1] = 0.0
+    for i in range(3):
+        w.rates[i] = y[2 + i] - w.bias[i]
+        w.spec[i] = y[5 + i] - w.bias[3 + i]
+    attitude_update(w.q, w.rates, w.spec, p.up, w.correction, p.attitude, p.h)
+    quaternion_to_matrix(w.q, w.rot)
+    st[3] = 1.0
+    st[4] += 1.0
+
+
+@njit(cache=True, inline="always")
+def _leg_slider(kin, leg, a, b):
+    """Mode 1: slider ``leg`` at psi_x = ``a``, psi_y = ``b`` (minus branch, 4.48) and its derivative in ``b``."""
+    ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
+    home = kin.home_points
+    x, y, z, _, _, _, xb, yb, zb = rotate_mode(0, ca, sa, cb, sb, home[leg, 0], home[leg, 1], home[leg, 2])
+    dx, dy = x - kin.guide_x[leg], y + kin.c
+    rad = kin.rod_lengths[leg] ** 2 - dx * dx - dy * dy
+    if not rad > 0.0:
+        return np.nan, np.nan
+    root = math.sqrt(rad)
+    return z - root, zb + (dx * xb + dy * yb) / root
+
+
+@njit(cache=True, inline="always")
+def imu_fill(y, p, w, fill):
+    """With one encoder's reading missing, the lost carriage's position from the other encoder and the IMU.
+
+    Mode 1: the IMU's tilt gives psi_x (gravity shows it); the other encoder then fixes psi_y (Newton on its
+    slider, seeded with the IMU's psi_y), and the kinematics the lost slider. Mode 2 (psi_y locked): the other
+    encoder alone fixes psi_z (seeded with the IMU's). ``fill`` (2,) is NaN otherwise, or when the IMU has no
+    valid estimate.
+    """
+    fill[0] = np.nan
+    fill[1] = np.nan
+    missing0, missing1 = math.isnan(y[0]), math.isnan(y[1])
+    if missing0 == missing1 or w.state[1] != 0.0 or w.state[4] == 0.0:
+        return
+    lost = 0 if missing0 else 1
+    other = 1 - lost
+    r = w.rot
+    kin = p.kin
+    if p.mode == 1:
+        a = math.atan2(-r[1, 2], r[1, 1])
+        b = math.atan2(-r[2, 0], r[0, 0])
+        for _ in range(20):
+            q, slope = _leg_slider(kin, other, a, b)
+            if not (math.isfinite(q) and slope != 0.0):
+                return
+            step = (q - y[other]) / slope
+            b -= step
+            if abs(step) < 1e-12:
+                break
+        q, _ = _leg_slider(kin, lost, a, b)
+        fill[lost] = q
+    else:
+        th = math.atan2(r[1, 0], r[1, 1])
+        for _ in range(20):
+            if not locked_slider_motion(kin, th, w.d, w.qs) or w.qs[2 + other] == 0.0:
+                return
+            step = (w.qs[other] - y[other]) / w.qs[2 + other]
+            th -= step
+            if abs(step) < 1e-12:
+                break
+        if locked_slider_motion(kin, th, w.d, w.qs):
+            fill[lost] = w.qs[lost]
+
+
 @njit(cache=True, _nrt=False)
 def encoder_sensor(t, x, params, work, y):
-    """The two encoders (150 counts/mm): quantised slider positions; status 1 when a reading is missing, 4 when
-    one was rejected as a jump no carriage can make (its reading NaN)."""
-    return _encoder_readings(t, x, params, work.last, y)
+    """The two encoders (150 counts/mm) and the platform IMU: quantised slider positions (status 1 when a
+    reading is missing, 4 when one was rejected as a jump no carriage can make, its reading NaN), the IMU's
+    rate and force (:func:`imu_read`), and with one reading missing the kinematic fill (:func:`imu_fill`)."""
+    status = _encoder_readings(t, x, params.encoder, work.last, y)
+    imu_read(t, params.imu, params.platform, work.imu, y)
+    imu_fill(y, params.imu, work.imu, work.fill)
+    return status
 
 
 @njit(cache=True, _nrt=False)
 def locked_encoder_sensor(t, x, params, work, y):
-    """Mode 2 with psi_y locked: both encoders, projected onto the one-DOF mechanism.
+    """Mode 2 with psi_y locked: both encoders, projected onto the one-DOF mechanism, and the platform IMU.
 
     The quantised readings of :func:`encoder_sensor` give psi_z by least squares (Gauss-Newton on
     ``q_i(psi_z) = y_i``, seeded by extrapolating the last two estimates), and the readings become
@@ -491,9 +641,12 @@ def locked_encoder_sensor(t, x, params, work, y):
     Status: 0 valid, 1 a reading missing, 4 one rejected (as :func:`encoder_sensor`), 2 readings that
     no psi_z explains to within the limit (the encoders disagree about the rigid mechanism), 3 no psi_z
     found. ``work.estimate`` (:class:`~rehabkit.mechanisms.ankle.signals.Estimate`) is shared with
-    :func:`locked_backstepping_eso_controller` and :func:`locked_supervisor`.
+    :func:`locked_backstepping_eso_controller` and :func:`locked_supervisor`. The IMU is read as in
+    :func:`encoder_sensor`.
     """
     status = _encoder_readings(t, x, params.encoder, work.last, y)
+    imu_read(t, params.imu, params.platform, work.imu, y)
+    imu_fill(y, params.imu, work.imu, work.fill)
     if status != 0:
         return status
     est, d, qs = work.estimate, work.d, work.qs
@@ -543,10 +696,13 @@ def _start_observers(z, started, y, ref):
 
 
 @njit(cache=True, inline="always")
-def _reading(y, z, j):
-    """Actuator ``j``'s position for the law: the reading, or the observer's own estimate when it is missing
-    (the observer then predicts without a correction)."""
-    return z[j, 0] if math.isnan(y[j]) else y[j]
+def _reading(y, z, fill, j):
+    """Actuator ``j``'s position for the law: the reading; when it is missing, the kinematic fill of the other
+    encoder and the IMU (:func:`imu_fill`), or without one the observer's own estimate (the observer then
+    predicts without a correction)."""
+    if not math.isnan(y[j]):
+        return y[j]
+    return z[j, 0] if math.isnan(fill[j]) else fill[j]
 
 
 @njit(cache=True, _nrt=False)
@@ -563,7 +719,7 @@ def backstepping_eso_controller(t, y, ref, params, work, u):
         return
     _start_observers(z, started, y, ref)
     for j in range(2):
-        yj = _reading(y, z, j)
+        yj = _reading(y, z, work.fill, j)
         v = backstepping_voltage(yj, z[j, 1], z[j, 2], ref[j], ref[2 + j], ref[4 + j], p.k1, p.k2, p.gain)
         u[j] = saturate(v, p.vmax)
         eso_step(z[j], p.ad, p.bd, yj, u[j])
@@ -587,7 +743,7 @@ def locked_backstepping_eso_controller(t, y, ref, params, work, u):
         return
     _start_observers(z, started, y, ref)
     for j in range(2):
-        yj = _reading(y, z, j)
+        yj = _reading(y, z, work.fill, j)
         u[j] = backstepping_voltage(yj, z[j, 1], z[j, 2], ref[j], ref[2 + j], ref[4 + j], p.k1, p.k2, p.gain)
     if params.project != 0.0:
         s0, s1 = params.estimate[Estimate.SLOPE_1], params.estimate[Estimate.SLOPE_2]
@@ -600,7 +756,7 @@ def locked_backstepping_eso_controller(t, y, ref, params, work, u):
         for j in range(2):
             u[j] = saturate(u[j] * (vmax / peak), vmax)
     for j in range(2):
-        eso_step(z[j], p.ad, p.bd, _reading(y, z, j), u[j])
+        eso_step(z[j], p.ad, p.bd, _reading(y, z, work.fill, j), u[j])
 
 
 # --- supervisors -------------------------------------------------------------------------------------
@@ -651,6 +807,54 @@ def _signal_checks(y, status, u, ref, params, work):
     return StopReason.NONE
 
 
+@njit(cache=True, inline="always")
+def _imu_checks(a, b, pose_valid, aux, params, w):
+    """The platform IMU's checks, given the encoders' pose in the mode's angles ``(a, b)`` when ``pose_valid``.
+
+    An IMU without a valid sample (none, or stuck) for more than ``params.reject_ticks`` ticks stops the run
+    (imu-fault). With a new estimate: its pose goes to aux, and with the encoders' pose the angle between
+    the two orientations (aux ``IMU_DISAGREEMENT``) must stay within ``params.pose_disagreement``
+    (pose-disagrees); the encoders' correction of the estimate about the vertical is left for the next sample.
+    """
+    p = params.imu
+    if p.enabled == 0.0:
+        return StopReason.NONE
+    st = w.state
+    if st[1] != 0.0:  # ImuState.STATUS
+        st[5] += 1.0
+        if st[5] > params.reject_ticks:
+            return StopReason.IMU_FAULT
+        return StopReason.NONE
+    st[5] = 0.0
+    if st[3] == 0.0:  # not a fresh estimate
+        return StopReason.NONE
+    r = w.rot
+    if p.mode == 1:
+        aux[Aux.PSI_X_IMU] = math.atan2(-r[1, 2], r[1, 1])
+        aux[Aux.PSI_Y_IMU] = math.atan2(-r[2, 0], r[0, 0])
+        aux[Aux.PSI_Z_IMU] = 0.0
+    else:
+        aux[Aux.PSI_X_IMU] = 0.0
+        aux[Aux.PSI_Y_IMU] = math.atan2(r[0, 2], r[2, 2])
+        aux[Aux.PSI_Z_IMU] = math.atan2(r[1, 0], r[1, 1])
+    c = w.correction
+    if not pose_valid:
+        c[0] = c[1] = c[2] = 0.0
+        return StopReason.NONE
+    e = w.enc
+    rotation_into(p.mode, a, b, e)
+    angle = rotation_angle(e, r)
+    aux[Aux.IMU_DISAGREEMENT] = angle
+    for i in range(3):  # vee of the skew part of e r^T: the world-frame turn from the estimate to the encoders
+        j, k = (i + 1) % 3, (i + 2) % 3
+        m_kj = e[k, 0] * r[j, 0] + e[k, 1] * r[j, 1] + e[k, 2] * r[j, 2]
+        m_jk = e[j, 0] * r[k, 0] + e[j, 1] * r[k, 1] + e[j, 2] * r[k, 2]
+        c[i] = 0.5 * (m_kj - m_jk)
+    if angle > params.pose_disagreement:
+        return StopReason.POSE_DISAGREES
+    return StopReason.NONE
+
+
 @njit(cache=True, _nrt=False)
 def ankle_supervisor(t, y, status, u, ref, aux, params, work):
     """Stop reasons (:class:`~rehabkit.sim.safety.StopReason`): the common checks, then the pose estimated
@@ -659,7 +863,7 @@ def ankle_supervisor(t, y, status, u, ref, aux, params, work):
     if reason != StopReason.NONE:
         return reason
     if math.isnan(y[0]) or math.isnan(y[1]):  # a reading being bridged: no pose this tick
-        return StopReason.NONE
+        return _imu_checks(0.0, 0.0, False, aux, params, work.imu)
     if track_pose(params.kin, y, work.history, work.psi, work.pts) < 0:
         return StopReason.POSE_UNSOLVABLE
     for i in range(3):
@@ -668,7 +872,7 @@ def ankle_supervisor(t, y, status, u, ref, aux, params, work):
     aux[Aux.DET_A_ESTIMATED] = det
     if abs(det) < params.det_limit:
         return StopReason.NEAR_SINGULARITY
-    return StopReason.NONE
+    return _imu_checks(work.psi[0], work.psi[1], True, aux, params, work.imu)
 
 
 @njit(cache=True, _nrt=False)
@@ -687,7 +891,7 @@ def locked_supervisor(t, y, status, u, ref, aux, params, work):
     if reason != StopReason.NONE:
         return reason
     if status != 0:
-        return StopReason.NONE
+        return _imu_checks(0.0, 0.0, False, aux, params, work.imu)
     est = work.estimate
     aux[Aux.PSI_X_ESTIMATED] = 0.0
     aux[Aux.PSI_Y_ESTIMATED] = 0.0
@@ -695,7 +899,7 @@ def locked_supervisor(t, y, status, u, ref, aux, params, work):
     aux[Aux.DET_A_ESTIMATED] = est[Estimate.TRANSMISSION] / params.det_scale
     if aux[Aux.DET_A_ESTIMATED] < params.det_limit:
         return StopReason.NEAR_SINGULARITY
-    return StopReason.NONE
+    return _imu_checks(0.0, est[Estimate.LAST], True, aux, params, work.imu)
 
 
 # --- stoppers: bringing the drive to rest (sim.safety.StopCategory) ------------------------------------
@@ -809,7 +1013,9 @@ def _stop(controller, t, y, ref, category, elapsed, params, work, u):
         plan, row = work.plan, work.row
         if elapsed == 0:  # decelerate each carriage from where the observer has it, at params.deceleration
             for j in range(2):
-                plan[j, 0] = _reading(y, z, j) if started else ref[j]
+                if started and not math.isnan(y[j]):  # the observer's position at the reading: a reading
+                    z[j, 0] = y[j]  # that stepped (a slipped coupling) must not drive the deceleration
+                plan[j, 0] = _reading(y, z, work.control.fill, j) if started else ref[j]
                 plan[j, 1] = z[j, 1] if started else 0.0
                 plan[j, 2] = abs(plan[j, 1]) / params.deceleration
         tau = elapsed * params.dt
@@ -832,8 +1038,9 @@ def _stop(controller, t, y, ref, category, elapsed, params, work, u):
             controller(t, y, row, params.law, work.control, u)
         for j in range(2):
             u[2 + j] = 0.0  # BridgeMode.DRIVE
-            if tau >= plan[j, 2] and math.isnan(y[j]):  # a carriage without a reading, decelerated on its
-                _brake(u, j)  # observer's prediction, brakes once its own deceleration is done
+            if tau >= plan[j, 2] and math.isnan(y[j]) and math.isnan(work.control.fill[j]):  # a carriage
+                _brake(u, j)  # without a reading or a fill, decelerated on its observer's prediction, brakes once
+                # its own deceleration is done
         rest = planned and started and _at_rest(z, params)
     phase[0] = phase[0] + 1.0 if rest else 0.0
     if phase[0] < params.settle_ticks:

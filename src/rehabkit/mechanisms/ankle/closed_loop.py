@@ -40,8 +40,17 @@ from rehabkit.mechanisms.ankle.geometry import (
 )
 from rehabkit.mechanisms.ankle.kinematics import slider_motion, solve_inverse_kinematics
 from rehabkit.mechanisms.ankle.plant import ModelPlant, PlantStart, locked_transmission_scale, pose_history
-from rehabkit.mechanisms.ankle.signals import ANKLE_SIGNALS, Aux, Ref
+from rehabkit.mechanisms.ankle.platform_imu import (
+    PLATFORM_IMU,
+    SLIP_SIZE,
+    PlatformImuParams,
+    PlatformImuWork,
+    make_platform_imu,
+)
+from rehabkit.mechanisms.ankle.signals import ANKLE_SIGNALS, PLATFORM_SIZE, Aux, Ref
 from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES, AnkleMassModel
+from rehabkit.sensors.attitude import ComplementaryFilter
+from rehabkit.sensors.imu import Mpu6050
 from rehabkit.sim.loop import Component, Loop, PlantBuild, make_loop
 from rehabkit.sim.metrics import max_abs, rms, time_at_limit
 from rehabkit.sim.record import Record, RecordedRun
@@ -49,6 +58,7 @@ from rehabkit.sim.safety import Fault, FaultKind, StopCategory, StopReason
 from rehabkit.trajectories.therapy import AngleReference
 
 _kin_kernels = lazy_import("rehabkit.mechanisms.ankle._kinematics_kernels")
+_imu_kernels = lazy_import("rehabkit.sensors._imu_kernels")
 
 __all__ = [
     "ControllerGains",
@@ -59,6 +69,7 @@ __all__ = [
     "ClosedLoopResult",
     "AnklePlant",
     "EncoderParams",
+    "SensorParams",
     "LockedEncoderParams",
     "LockedEncoderWork",
     "ControllerParams",
@@ -78,6 +89,7 @@ __all__ = [
     "make_encoder",
     "make_controller",
     "make_supervisor",
+    "rotation_between",
     "build_closed_loop",
     "run_closed_loop",
     "result_from_record",
@@ -239,6 +251,11 @@ class SupervisorLimits:
         motor and the drive train's friction stop it from there within a few milliseconds.
     max_stop_time : float
         Longest a controlled stop may take before the bridges brake regardless (s).
+    pose_disagreement : float
+        Largest angle between the platform IMU's orientation and the encoders' forward kinematics (rad):
+        beyond it the encoders no longer describe the platform (a slipped coupling, a broken encoder, a foot
+        that moved the platform against a dead actuator) and the run stops. ``docs/safety.md`` gives how it
+        was chosen.
 
     Raises
     ------
@@ -260,10 +277,11 @@ class SupervisorLimits:
     stop_deceleration: float = 2.5
     rest_speed: float = 2e-3
     max_stop_time: float = 0.5
+    pose_disagreement: float = math.radians(0.5)
 
     def __post_init__(self) -> None:
         for key in ("tracking_error", "saturation_time", "sensor_jump", "reject_time", "stall_time",
-                    "stop_deceleration", "rest_speed", "max_stop_time"):  # fmt: skip
+                    "stop_deceleration", "rest_speed", "max_stop_time", "pose_disagreement"):  # fmt: skip
             v = getattr(self, key)
             if not (math.isfinite(v) and v > 0):
                 raise InvalidParameterError(f"supervisor limit {key} must be positive and finite, got {v!r}")
@@ -295,6 +313,13 @@ class ClosedLoopOptions:
     bridge : HBridge
         The motor drivers (:data:`~rehabkit.actuators.hbridge.VNH2SP30`; ``IDEAL_BRIDGE`` applies any
         voltage exactly).
+    imu : Mpu6050 or None
+        The platform IMU (:data:`~rehabkit.mechanisms.ankle.platform_imu.PLATFORM_IMU`); None runs the
+        encoders alone, without the cross-check.
+    attitude : ComplementaryFilter
+        The IMU's attitude filter.
+    imu_seed : int
+        The seed of the IMU's noise (a run reproduces bit for bit).
 
     Examples
     --------
@@ -313,6 +338,15 @@ class ClosedLoopOptions:
     faults: tuple[Fault, ...] = ()
     coordinate_locked: bool = True
     bridge: HBridge = VNH2SP30
+    imu: Mpu6050 | None = PLATFORM_IMU
+    attitude: ComplementaryFilter = field(default_factory=ComplementaryFilter)
+    imu_seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.imu is not None and not isinstance(self.imu, Mpu6050):
+            raise InvalidParameterError(f"imu must be an Mpu6050 or None, got {self.imu!r}")
+        if isinstance(self.imu_seed, bool) or not isinstance(self.imu_seed, int) or self.imu_seed < 0:
+            raise InvalidParameterError(f"imu_seed must be an integer >= 0, got {self.imu_seed!r}")
 
 
 class AnklePlant(Protocol):
@@ -369,13 +403,17 @@ class EncoderParams(NamedTuple):
         The control period (s).
     jump : float
         A change from the last accepted reading beyond which a reading is rejected (m).
+    slip_time : ndarray, shape (2,)
+        When each encoder's coupling slips (s; inf: never).
+    slip_size : float
+        How far off its carriage a slipped encoder reads from then on (m).
 
     Examples
     --------
     >>> from rehabkit.mechanisms.ankle import load_ankle
-    >>> encoder, estimate = make_encoder(load_ankle("prototype"), OperatingMode.MODE_1, ClosedLoopOptions(),
-    ...                                  np.zeros(3))
-    >>> encoder.params.counts, estimate is None
+    >>> sensor, estimate = make_encoder(load_ankle("prototype"), OperatingMode.MODE_1, ClosedLoopOptions(),
+    ...                                 np.zeros(3))
+    >>> sensor.params.encoder.counts, estimate is None
     (150000.0, True)
     """
 
@@ -385,18 +423,44 @@ class EncoderParams(NamedTuple):
     spike_size: float  # that reading's error (m)
     dt: float  # the control period (s)
     jump: float  # a change from the last accepted reading beyond which a reading is rejected (m)
+    slip_time: NDArray  # (2,) when each encoder's coupling slips (s; inf: never)
+    slip_size: float  # how far off its carriage a slipped encoder reads (m)
 
 
-class EncoderWork(NamedTuple):
-    """The encoders' mutable arrays: the last accepted readings (m), starting at the first reference.
+class SensorParams(NamedTuple):
+    """Mode 1's sensor: the encoders, the platform IMU, and the platform's true motion the plant writes.
+
+    Attributes
+    ----------
+    encoder : EncoderParams
+    imu : PlatformImuParams
+    platform : ndarray, shape (10,)
+        :class:`~rehabkit.mechanisms.ankle.signals.Platform`, shared with the plant.
 
     Examples
     --------
-    >>> EncoderWork(np.zeros(2)).last.shape
-    (2,)
+    >>> SensorParams._fields
+    ('encoder', 'imu', 'platform')
+    """
+
+    encoder: EncoderParams
+    imu: PlatformImuParams
+    platform: NDArray
+
+
+class EncoderWork(NamedTuple):
+    """The sensor's mutable arrays: the last accepted readings (m), starting at the first reference; the IMU's
+    work; and the kinematic fill of a missing reading (m; NaN), shared with the controller.
+
+    Examples
+    --------
+    >>> EncoderWork._fields
+    ('last', 'imu', 'fill')
     """
 
     last: NDArray  # (2,) the last accepted readings
+    imu: PlatformImuWork  # the platform IMU's arrays, shared with the supervisor
+    fill: NDArray  # (2,) the lost carriage's position from the other encoder and the IMU (NaN: none)
 
 
 class LockedEncoderParams(NamedTuple):
@@ -408,16 +472,21 @@ class LockedEncoderParams(NamedTuple):
     kin : KinematicParams
     limit : float
         Largest reading a psi_z may leave unexplained (m).
+    imu : PlatformImuParams
+    platform : ndarray, shape (10,)
+        As :class:`SensorParams`.
 
     Examples
     --------
     >>> LockedEncoderParams._fields
-    ('encoder', 'kin', 'limit')
+    ('encoder', 'kin', 'limit', 'imu', 'platform')
     """
 
     encoder: EncoderParams
     kin: KinematicParams
     limit: float  # largest reading a psi_z may leave unexplained (m)
+    imu: PlatformImuParams
+    platform: NDArray
 
 
 class LockedEncoderWork(NamedTuple):
@@ -434,17 +503,22 @@ class LockedEncoderWork(NamedTuple):
         Scratch.
     last : ndarray, shape (2,)
         The last accepted readings (m).
+    imu : PlatformImuWork
+    fill : ndarray, shape (2,)
+        As :class:`EncoderWork`.
 
     Examples
     --------
     >>> LockedEncoderWork._fields
-    ('estimate', 'd', 'qs', 'last')
+    ('estimate', 'd', 'qs', 'last', 'imu', 'fill')
     """
 
     estimate: NDArray  # (5,) Estimate, shared with the controller and the supervisor
     d: NDArray  # (6, 3) scratch
     qs: NDArray  # (6,) scratch
     last: NDArray  # (2,) the last accepted readings
+    imu: PlatformImuWork
+    fill: NDArray
 
 
 class ControllerParams(NamedTuple):
@@ -487,6 +561,9 @@ class ObserverWork(NamedTuple):
         Each actuator's observer state ``(y1, y2, eta1, eta2)``.
     started : ndarray, shape (1,)
         1.0 once the observers have been initialised.
+    fill : ndarray, shape (2,)
+        The sensor's kinematic fill of a missing reading (m; NaN: none), which the law uses instead of the
+        observer's prediction.
 
     Examples
     --------
@@ -496,6 +573,7 @@ class ObserverWork(NamedTuple):
 
     z: NDArray  # (2, 4) each actuator's observer state (y1, y2, eta1, eta2)
     started: NDArray  # (1,) 1.0 once the observers have been initialised
+    fill: NDArray  # (2,) the sensor's kinematic fill of a missing reading (NaN: none)
 
 
 class LockedControllerParams(NamedTuple):
@@ -550,6 +628,10 @@ class SupervisorParams(NamedTuple):
     kin : KinematicParams
     det_scale : float
         The singularity measure's unit.
+    imu : PlatformImuParams
+        The platform IMU (its mode and whether there is one).
+    pose_disagreement : float
+        The largest angle between the IMU's orientation and the encoders' (rad).
 
     Examples
     --------
@@ -572,6 +654,8 @@ class SupervisorParams(NamedTuple):
     dt: float
     kin: KinematicParams
     det_scale: float
+    imu: PlatformImuParams
+    pose_disagreement: float  # rad
 
 
 class SupervisorWork(NamedTuple):
@@ -591,11 +675,13 @@ class SupervisorWork(NamedTuple):
         Scratch.
     psi : ndarray, shape (3,)
         The estimated pose (rad).
+    imu : PlatformImuWork
+        The sensor's platform IMU (shared).
 
     Examples
     --------
     >>> SupervisorWork._fields
-    ('invalid', 'sat_time', 'stall', 'history', 'pts', 'psi')
+    ('invalid', 'sat_time', 'stall', 'history', 'pts', 'psi', 'imu')
     """
 
     invalid: NDArray  # (2,) ticks in a row without a valid reading
@@ -604,6 +690,7 @@ class SupervisorWork(NamedTuple):
     history: NDArray  # (3, 3) pose_history of the estimated pose
     pts: NDArray  # (2, 3) scratch
     psi: NDArray  # (3,) the estimated pose
+    imu: PlatformImuWork  # the sensor's platform IMU (shared)
 
 
 class LockedSupervisorWork(NamedTuple):
@@ -617,17 +704,20 @@ class LockedSupervisorWork(NamedTuple):
         As :class:`SupervisorWork`.
     estimate : ndarray, shape (5,)
         The sensor's :class:`~rehabkit.mechanisms.ankle.signals.Estimate` (read here).
+    imu : PlatformImuWork
+        The sensor's platform IMU (shared).
 
     Examples
     --------
     >>> LockedSupervisorWork._fields
-    ('invalid', 'sat_time', 'stall', 'estimate')
+    ('invalid', 'sat_time', 'stall', 'estimate', 'imu')
     """
 
     invalid: NDArray
     sat_time: NDArray
     stall: NDArray
     estimate: NDArray  # the sensor's Estimate (read here)
+    imu: PlatformImuWork  # the sensor's platform IMU (shared)
 
 
 class StopperParams(NamedTuple):
@@ -709,6 +799,8 @@ STOP_CATEGORIES: dict[StopReason, StopCategory] = {
     StopReason.STATE_INVALID: StopCategory.STOP_0,
     StopReason.EMERGENCY_STOP: StopCategory.STOP_1,
     StopReason.ACTUATOR_STALLED: StopCategory.STOP_1,
+    StopReason.IMU_FAULT: StopCategory.STOP_1,
+    StopReason.POSE_DISAGREES: StopCategory.STOP_1,
 }
 """The category of the ankle robot's stop for each reason; ``docs/safety.md`` gives the reasoning.
 
@@ -717,7 +809,10 @@ the per-actuator loop works in actuator space and decelerates each carriage to s
 carriage that lost its reading on its observer's prediction), which stops the platform sooner and closer than
 the shorted motors' braking (47 ms time constant) would. A stalled actuator is category 1 too: its carriage
 is already still, and decelerating the other one under control is what stops the platform twisting about the
-seized one. The emergency-stop input is category 1 unless it asks for 0.
+seized one. The emergency-stop input is category 1 unless it asks for 0. A failed IMU and an IMU that disagrees
+with the encoders are category 1 on the encoders: the one leaves them valid, and the other's likely cause, a
+slipped coupling, leaves the slipped encoder reading the carriage's motion at an offset, which does not change
+the speeds a deceleration works on.
 """
 
 
@@ -737,6 +832,7 @@ def make_encoder(
     options: ClosedLoopOptions,
     first_pose: NDArray,
     first_sliders: NDArray | None = None,
+    platform: NDArray | None = None,
 ) -> tuple[Component, NDArray | None]:
     """The encoder sensor; in mode 2 locked also the shared one-DOF estimate (else None).
 
@@ -751,11 +847,14 @@ def make_encoder(
         The first pose (rad).
     first_sliders : ndarray, shape (2,), optional
         The sliders there (m), which the first readings are checked against (by default from ``first_pose``).
+    platform : ndarray, shape (10,), optional
+        The platform's true motion, which the plant writes (a new array by default).
 
     Returns
     -------
     sensor : Component
-        :class:`EncoderParams` (mode 1) or :class:`LockedEncoderParams` with their work.
+        :class:`SensorParams` (mode 1) or :class:`LockedEncoderParams` with their work: the encoders and
+        the platform IMU.
     estimate : ndarray or None
         Mode 2: the :class:`~rehabkit.mechanisms.ankle.signals.Estimate` array that the controller
         and the supervisor read.
@@ -769,23 +868,30 @@ def make_encoder(
     """
     if first_sliders is None:
         first_sliders = solve_inverse_kinematics(geometry, mode, first_pose)
+    if platform is None:
+        platform = np.zeros(PLATFORM_SIZE)
     times = _fault_times(options.faults)
     dt = options.gains.period
     counts = encoder_counts_per_metre(options.actuator) if options.quantize else 1e15
     encoder = EncoderParams(counts, times[FaultKind.ENCODER_DROPOUT], times[FaultKind.SENSOR_SPIKE], SPIKE_SIZE, dt,
-                            options.limits.sensor_jump)  # fmt: skip
+                            options.limits.sensor_jump, times[FaultKind.COUPLING_SLIP], SLIP_SIZE)  # fmt: skip
+    imu = make_platform_imu(geometry, mode, options.imu, options.attitude, first_pose, dt,
+                            stuck_time=float(times[FaultKind.IMU_STUCK].min()), seed=options.imu_seed)  # fmt: skip
+    fill = np.full(2, np.nan)
     last = np.array(first_sliders, dtype=float)
     if mode is not OperatingMode.MODE_2:
-        return Component(encoder, EncoderWork(last)), None
+        return Component(SensorParams(encoder, imu.params, platform), EncoderWork(last, imu.work, fill)), None
     kin = geometry.kinematic_params(mode)
     qs0 = np.zeros(6)
     _kin_kernels.locked_slider_motion(kin, first_pose[2], np.zeros((6, 3)), qs0)
     estimate = np.array([np.nan, first_pose[2], math.hypot(qs0[2], qs0[3]), qs0[2], qs0[3]])
-    params = LockedEncoderParams(encoder, kin, options.limits.sensor_jump)
-    return Component(params, LockedEncoderWork(estimate, np.zeros((6, 3)), np.zeros(6), last)), estimate
+    params = LockedEncoderParams(encoder, kin, options.limits.sensor_jump, imu.params, platform)
+    work = LockedEncoderWork(estimate, np.zeros((6, 3)), np.zeros(6), last, imu.work, fill)
+    return Component(params, work), estimate
 
 
-def make_controller(options: ClosedLoopOptions, estimate: NDArray | None = None) -> Component:
+def make_controller(options: ClosedLoopOptions, estimate: NDArray | None = None,
+                    fill: NDArray | None = None) -> Component:  # fmt: skip
     """Backstepping (6.23) + ESO (6.27) of the ankle thesis for both actuators; with mode 2's estimate, locked.
 
     Parameters
@@ -794,6 +900,8 @@ def make_controller(options: ClosedLoopOptions, estimate: NDArray | None = None)
         The gains and the actuator (its input gain and voltage limit).
     estimate : ndarray, optional
         Mode 2's shared estimate (:func:`make_encoder`).
+    fill : ndarray, shape (2,), optional
+        The sensor's kinematic fill (``sensor.work.fill``; by default none: NaN).
 
     Returns
     -------
@@ -808,7 +916,7 @@ def make_controller(options: ClosedLoopOptions, estimate: NDArray | None = None)
     act, gains = options.actuator, options.gains
     ad, bd = discretize_eso(gains.zeta, gains.omega_n, act.input_gain, gains.period)
     law = ControllerParams(ad, bd, gains.k1, gains.k2, act.input_gain, act.voltage_limit)
-    work = ObserverWork(np.zeros((2, 4)), np.zeros(1))
+    work = ObserverWork(np.zeros((2, 4)), np.zeros(1), np.full(2, np.nan) if fill is None else fill)
     if estimate is None:
         return Component(law, work)
     return Component(LockedControllerParams(law, estimate, 1.0 if options.coordinate_locked else 0.0), work)
@@ -821,6 +929,7 @@ def make_supervisor(
     det_scale: float,
     first_pose: NDArray,
     estimate: NDArray | None = None,
+    imu: Component | None = None,
 ) -> Component:
     """The supervisor of ``options.limits``; with mode 2's ``estimate``, the locked form.
 
@@ -837,6 +946,9 @@ def make_supervisor(
         The first pose (rad).
     estimate : ndarray, optional
         Mode 2's shared estimate (:func:`make_encoder`).
+    imu : Component, optional
+        The sensor's platform IMU (``Component(sensor.params.imu, sensor.work.imu)``); by default one
+        without a device (no IMU checks).
 
     Returns
     -------
@@ -854,6 +966,8 @@ def make_supervisor(
     """
     lim = options.limits
     dt = options.gains.period
+    if imu is None:
+        imu = make_platform_imu(geometry, mode, None, options.attitude, first_pose, dt)
     params = SupervisorParams(
         tracking_error=lim.tracking_error,
         vmax=options.actuator.voltage_limit,
@@ -867,11 +981,14 @@ def make_supervisor(
         dt=dt,
         kin=geometry.kinematic_params(mode),
         det_scale=det_scale,
+        imu=imu.params,
+        pose_disagreement=lim.pose_disagreement,
     )
     stall = np.zeros((2, 3))
     if estimate is not None:
-        return Component(params, LockedSupervisorWork(np.zeros(2), np.zeros(1), stall, estimate))
-    work = SupervisorWork(np.zeros(2), np.zeros(1), stall, pose_history(first_pose), np.zeros((2, 3)), np.zeros(3))
+        return Component(params, LockedSupervisorWork(np.zeros(2), np.zeros(1), stall, estimate, imu.work))
+    work = SupervisorWork(np.zeros(2), np.zeros(1), stall, pose_history(first_pose), np.zeros((2, 3)), np.zeros(3),
+                          imu.work)  # fmt: skip
     return Component(params, work)
 
 
@@ -1004,6 +1121,7 @@ def build_closed_loop(
     else:
         det_scale = geometry.e13 * geometry.e23 * geometry.c
     first_pose = ref[0, Ref.PSI_X : Ref.PSI_Z + 1].copy()
+    platform = np.zeros(PLATFORM_SIZE)  # the plant writes the platform's motion, the IMU reads it
     start = PlantStart(
         geometry=geometry,
         mode=m,
@@ -1016,11 +1134,13 @@ def build_closed_loop(
         det_scale=det_scale,
         first_sliders=ref[0, Ref.Q1 : Ref.Q2 + 1].copy(),
         bridge=opts.bridge,
+        platform=platform,
     )
     built = plant.build(start)
-    sensor, estimate = make_encoder(geometry, m, opts, first_pose, ref[0, Ref.Q1 : Ref.Q2 + 1])
-    controller = make_controller(opts, estimate)
-    supervisor = make_supervisor(geometry, m, opts, det_scale, first_pose, estimate)
+    sensor, estimate = make_encoder(geometry, m, opts, first_pose, ref[0, Ref.Q1 : Ref.Q2 + 1], platform)
+    controller = make_controller(opts, estimate, sensor.work.fill)
+    imu = Component(sensor.params.imu, sensor.work.imu)
+    supervisor = make_supervisor(geometry, m, opts, det_scale, first_pose, estimate, imu)
     loop = make_loop(
         built.kernel,
         ref,
@@ -1037,7 +1157,7 @@ def build_closed_loop(
         end_tick=end_tick,
         time=np.concatenate([t, t[-1] + dt * np.arange(1, tail + 1)]),
         keepalive=tuple(built.keepalive),
-        meta={"plant": built.name, "actuator": opts.actuator},
+        meta={"plant": built.name, "actuator": opts.actuator, "imu_every": int(sensor.params.imu.every)},
     )
     for fault in opts.faults:  # the emergency-stop input, pressed at its time (a category-1 stop)
         if fault.kind is FaultKind.EMERGENCY_STOP:
@@ -1123,8 +1243,10 @@ class ClosedLoopResult(RecordedRun):
         ``stop_category``, ``ended_braked``, ``programme_s`` (the tracking figures are over it), ``standstill_s``,
         ``travel_after_halt_mm``, ``platform_travel_after_halt_deg`` (from the halt, on the true state),
         ``time_at_voltage_limit_pct``, ``voltage_sign_changes_per_s``, ``voltage_rms_above_50hz_V`` (over the
-        programme), ``copper_loss_J`` (over the record), ``plant``, and ``max_constraint_violation_m`` on the
-        MuJoCo plant.
+        programme), ``copper_loss_J`` (over the record), ``imu_orientation_error_rms_deg``,
+        ``imu_orientation_error_max_deg`` (the IMU's estimate against the true platform) and
+        ``max_imu_disagreement_deg`` (against the encoders) over the programme (None without an IMU),
+        ``plant``, and ``max_constraint_violation_m`` on the MuJoCo plant.
     plant : str
         The plant's name.
 
@@ -1172,6 +1294,26 @@ class ClosedLoopResult(RecordedRun):
         return self.aux[:, Aux.PSI_X_ESTIMATED : Aux.PSI_Z_ESTIMATED + 1]
 
     @property
+    def encoders(self) -> NDArray:
+        """(n, 2): the encoders' readings (m; NaN when missing or rejected)."""
+        return self.record.measured[:, :2]
+
+    @property
+    def imu_readings(self) -> NDArray:
+        """(n, 6): the platform IMU's gyroscope (rad/s) and accelerometer (m/s^2) readings, X, Y, Z each."""
+        return self.record.measured[:, 2:8]
+
+    @property
+    def imu_angles(self) -> NDArray:
+        """(n, 3): the platform pose of the IMU's attitude estimate (rad)."""
+        return self.aux[:, Aux.PSI_X_IMU : Aux.PSI_Z_IMU + 1]
+
+    @property
+    def imu_orientation_error(self) -> NDArray:
+        """(n,): the angle between the IMU's orientation estimate and the true platform's (rad)."""
+        return rotation_between(self.platform_angles, self.imu_angles)
+
+    @property
     def loads(self) -> NDArray:
         """(n, 2) carriage loads (N)."""
         return self.aux[:, Aux.LOAD_1 : Aux.LOAD_2 + 1]
@@ -1204,8 +1346,43 @@ def result_from_record(loop: Loop) -> ClosedLoopResult:
     (2000, 2.0)
     """
     result = ClosedLoopResult(record=loop.record(), plant=loop.meta.get("plant", "model"))
-    result.metrics = _metrics(result, loop.meta.get("actuator") or ScrewActuator(), float(loop.model.dt))
+    result.metrics = _metrics(result, loop.meta.get("actuator") or ScrewActuator(), float(loop.model.dt),
+                              int(loop.meta.get("imu_every", 1)))  # fmt: skip
     return result
+
+
+def rotation_between(a: NDArray, b: NDArray) -> NDArray:
+    """(n,): the angle (rad) of the rotation between the platform poses ``a`` and ``b`` (n, 3) of either mode.
+
+    Examples
+    --------
+    >>> round(float(np.degrees(rotation_between(np.zeros((1, 3)), np.radians([[3.0, 4.0, 0.0]]))[0])), 4)
+    4.9996
+    """
+    a, b = np.ascontiguousarray(a, dtype=float), np.ascontiguousarray(b, dtype=float)
+    if a.ndim != 2 or a.shape[1] != 3 or b.shape != a.shape:
+        raise InvalidParameterError(f"poses must be (n, 3) each, got {a.shape} and {b.shape}")
+    out = np.empty(a.shape[0])
+    _imu_kernels.rotation_errors(a, b, out)
+    return out
+
+
+def _imu_metrics(r: ClosedLoopResult, n: int, every: int) -> dict:
+    """The IMU's orientation error against the true platform, at its samples (every ``every`` ticks: the
+    estimate is held between them), and its disagreement with the encoders, over the programme (its first
+    ``n`` ticks); None without an IMU."""
+    rows = np.arange(0, n, every)
+    angles = r.imu_angles[rows]
+    ok = np.isfinite(angles).all(axis=1) & np.isfinite(r.imu_readings[rows]).all(axis=1)
+    if not ok.any():
+        return {"imu_orientation_error_rms_deg": None, "imu_orientation_error_max_deg": None,
+                "max_imu_disagreement_deg": None}  # fmt: skip
+    err = rotation_between(r.platform_angles[rows][ok], angles[ok])
+    return {
+        "imu_orientation_error_rms_deg": math.degrees(float(np.sqrt(np.mean(err**2)))),
+        "imu_orientation_error_max_deg": math.degrees(float(err.max())),
+        "max_imu_disagreement_deg": math.degrees(float(np.nanmax(r.aux[:n, Aux.IMU_DISAGREEMENT]))),
+    }
 
 
 STANDSTILL_SPEED = 5e-4
@@ -1263,25 +1440,30 @@ def _drive_metrics(r: ClosedLoopResult, act: ScrewActuator, dt: float, n: int) -
     u = r.voltage[:n]
     sign = np.sign(u)
     changes = np.count_nonzero(sign[1:] * sign[:-1] < 0) / u.shape[1]
-    spectrum = np.fft.rfft(u - u.mean(axis=0), axis=0)
-    spectrum[np.fft.rfftfreq(n, dt) <= 50.0] = 0.0
-    high = np.fft.irfft(spectrum, n=n, axis=0) if n > 1 else np.zeros_like(u)
+    # the mean square above 50 Hz from the one-sided spectrum (Parseval): each bin but 0 and Nyquist counts twice
+    power = np.abs(np.fft.rfft(u - u.mean(axis=0), axis=0)) ** 2
+    weight = np.full(power.shape[0], 2.0)
+    weight[0] = 1.0
+    if n % 2 == 0:
+        weight[-1] = 1.0
+    weight[np.fft.rfftfreq(n, dt) <= 50.0] = 0.0
+    high_ms = float((weight @ power).sum()) / (n * n * u.shape[1])
     return {
         "time_at_voltage_limit_pct": 100.0 * float(np.mean(np.abs(u).max(axis=1) >= act.voltage_limit * (1 - 1e-9))),
         "voltage_sign_changes_per_s": float(changes / (n * dt)),
-        "voltage_rms_above_50hz_V": float(np.sqrt(np.mean(high**2))),
+        "voltage_rms_above_50hz_V": math.sqrt(high_ms),
         "copper_loss_J": float(np.sum(r.currents[: len(r.record)] ** 2) * act.armature_resistance * dt),
     }
 
 
-def _metrics(r: ClosedLoopResult, act: ScrewActuator, dt: float) -> dict:
+def _metrics(r: ClosedLoopResult, act: ScrewActuator, dt: float, every: int = 1) -> dict:
     rec = r.record
     # tracking is measured over the programme, before the drive began coming to rest (a stop's own
     # reference, and the tail after the programme's end, are not the programme's)
     n = min(len(rec), rec.end_tick if rec.end_tick is not None else len(rec))
     if rec.halt_tick is not None:
         n = max(1, min(n, rec.halt_tick))
-    measured, reference = r.measured[:n], r.reference[:n]
+    measured, reference = r.encoders[:n], r.reference[:n]
     valid = ~np.isnan(measured).any(axis=1)
     err = measured - reference[:, :2]
     true_err = r.state[:n, :2] - reference[:, :2]
@@ -1311,5 +1493,6 @@ def _metrics(r: ClosedLoopResult, act: ScrewActuator, dt: float) -> dict:
         "ended_braked": bool(np.all(r.bridge_modes[-1] == 1.0)),
         **_rest_metrics(r),
         **_drive_metrics(r, act, dt, n),
+        **_imu_metrics(r, n, every),
         "plant": r.plant,
     } | ({"max_constraint_violation_m": max_abs(r.constraint_violation)} if r.plant == "mujoco" else {})

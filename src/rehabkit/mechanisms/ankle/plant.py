@@ -41,7 +41,7 @@ from rehabkit.core.lazy import lazy_import
 from rehabkit.core.rotations import rotation_from_angles
 from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, KinematicParams, OperatingMode, check_mode
 from rehabkit.mechanisms.ankle.kinematics import ROTATION_ORDER, platform_points, solve_inverse_kinematics
-from rehabkit.mechanisms.ankle.signals import AUX_SIZE, Aux
+from rehabkit.mechanisms.ankle.signals import AUX_SIZE, PLATFORM_SIZE, Aux
 from rehabkit.mechanisms.ankle.statics import (
     GRAVITY,
     PASSIVE_TORQUE_COEFFICIENTS,
@@ -264,17 +264,20 @@ class PlantWork(NamedTuple):
         The current pose (rad).
     xi : ndarray, shape (2,)
         Carriage loads held over the next period (N).
+    platform : ndarray, shape (10,)
+        The platform's true motion for the IMU (:class:`~rehabkit.mechanisms.ankle.signals.Platform`).
 
     Examples
     --------
     >>> PlantWork._fields
-    ('history', 'pts', 'psi', 'xi')
+    ('history', 'pts', 'psi', 'xi', 'platform')
     """
 
     history: NDArray  # (3, 3) pose_history of the forward kinematics along the run
     pts: NDArray  # (2, 3) platform points of the current pose
     psi: NDArray  # (3,) the current pose
     xi: NDArray  # (2,) carriage loads held over the next period (N)
+    platform: NDArray  # (10,) the platform's true motion for the IMU (signals.Platform)
 
 
 class LockedPlantParams(NamedTuple):
@@ -322,17 +325,20 @@ class LockedPlantWork(NamedTuple):
         Sliders and their first two derivatives with respect to psi_z.
     xi : ndarray, shape (2,)
         Carriage loads (N).
+    platform : ndarray, shape (10,)
+        The platform's true motion for the IMU (:class:`~rehabkit.mechanisms.ankle.signals.Platform`).
 
     Examples
     --------
     >>> LockedPlantWork._fields
-    ('motion', 'd', 'qs', 'xi')
+    ('motion', 'd', 'qs', 'xi', 'platform')
     """
 
     motion: NDArray  # (theta, theta') = (psi_z, psi_z')
     d: NDArray  # (6, 3) scratch of locked_slider_motion
     qs: NDArray  # (6,) sliders and their derivatives with respect to psi_z
     xi: NDArray  # (2,) carriage loads (N)
+    platform: NDArray  # (10,) the platform's true motion for the IMU (signals.Platform)
 
 
 class PlantStart(NamedTuple):
@@ -359,6 +365,9 @@ class PlantStart(NamedTuple):
         Slider positions of the reference's first row (m).
     bridge : HBridge
         The motor drivers (the VNH2SP30 by default).
+    platform : ndarray, shape (10,), optional
+        The platform's true motion (:class:`~rehabkit.mechanisms.ankle.signals.Platform`), which the plant
+        writes every period and the IMU model reads; a new one by default.
 
     Examples
     --------
@@ -385,6 +394,18 @@ class PlantStart(NamedTuple):
     det_scale: float  # the singularity measure's unit (see PlantParams.det_scale, LockedPlantParams.trans_scale)
     first_sliders: NDArray  # (2,) slider positions of the reference's first row (m)
     bridge: HBridge = VNH2SP30
+    platform: NDArray | None = None
+
+
+def platform_motion(start: PlantStart) -> NDArray:
+    """The platform-motion array of ``start`` (a new one, zeros, when it has none).
+
+    Examples
+    --------
+    >>> platform_motion(PlantStart(*([None] * 10))).shape
+    (10,)
+    """
+    return np.zeros(PLATFORM_SIZE) if start.platform is None else start.platform
 
 
 def zoh_coefficients(rate: float, dt: float) -> NDArray:
@@ -630,7 +651,7 @@ def make_plant(start: PlantStart) -> Component:
         stall_time=np.asarray(start.stall_time, dtype=float),
         det_scale=float(start.det_scale),
     )
-    work = PlantWork(pose_history(start.first_pose), np.zeros((2, 3)), np.zeros(3), np.zeros(2))
+    work = PlantWork(pose_history(start.first_pose), np.zeros((2, 3)), np.zeros(3), np.zeros(2), platform_motion(start))
     return Component(params, work)
 
 
@@ -672,7 +693,8 @@ def make_locked_plant(start: PlantStart) -> Component:
         stall_time=np.asarray(start.stall_time, dtype=float),
         trans_scale=float(start.det_scale),
     )
-    work = LockedPlantWork(np.array([start.first_pose[2], 0.0]), np.zeros((6, 3)), np.zeros(6), np.zeros(2))
+    work = LockedPlantWork(np.array([start.first_pose[2], 0.0]), np.zeros((6, 3)), np.zeros(6), np.zeros(2),
+                           platform_motion(start))  # fmt: skip
     return Component(params, work)
 
 

@@ -4,7 +4,9 @@ The loop (:mod:`rehabkit.sim.loop`) moves five vectors per tick; their layouts a
 
 * state ``x`` = (q1, q2, q1', q2', i1, i2): the true slider positions (m) and rates (m/s), and the
   motors' armature currents (A);
-* measurement ``y`` = (q1, q2) as the encoders read them (m; NaN when a reading is missing or rejected);
+* measurement ``y`` = (q1, q2) as the encoders read them (m; NaN when a reading is missing or rejected),
+  then the platform IMU's gyroscope (rad/s) and accelerometer (m/s^2) on its X, Y, Z, converted from its
+  registers (held between its samples; NaN when it gives none);
 * command ``u`` = (u1, u2, bridge1, bridge2): the motor voltages the controller asks for (V), and each
   H-bridge's :class:`~rehabkit.actuators.hbridge.BridgeMode` (0 drive, 1 brake, 2 coast);
 * auxiliary ``aux``: :class:`Aux`, written by the plant (true pose, loads, det A, the multibody
@@ -19,7 +21,7 @@ import enum
 
 from rehabkit.sim.record import SignalNames
 
-__all__ = ["Aux", "Ref", "Estimate", "AUX_SIZE", "ANKLE_SIGNALS"]
+__all__ = ["Aux", "Ref", "Estimate", "Platform", "AUX_SIZE", "PLATFORM_SIZE", "ANKLE_SIGNALS"]
 
 
 class Aux(enum.IntEnum):
@@ -31,7 +33,9 @@ class Aux(enum.IntEnum):
     sliders cannot be assembled; ``PSI_X_ESTIMATED`` ... ``PSI_Z_ESTIMATED``: the pose the supervisor
     estimates from the encoder readings (rad); ``DET_A_ESTIMATED``: the supervisor's singularity
     measure there; ``LOOP_CLOSURE_ERROR``: a multibody plant's largest loop-closure error (m), 0 for
-    the model.
+    the model; ``PSI_X_IMU`` ... ``PSI_Z_IMU``: the pose of the platform IMU's attitude estimate in the
+    mode's angles (rad; NaN before its first sample); ``IMU_DISAGREEMENT``: the angle between that
+    orientation and the one of the encoders' forward kinematics (rad), the supervisor's cross-check.
 
     Examples
     --------
@@ -51,6 +55,10 @@ class Aux(enum.IntEnum):
     PSI_Z_ESTIMATED = 9
     DET_A_ESTIMATED = 10  # the supervisor's singularity measure at the estimated pose
     LOOP_CLOSURE_ERROR = 11  # a multibody plant's largest loop-closure error (m); 0 for the model
+    PSI_X_IMU = 12  # the pose the platform IMU's attitude filter estimates (rad), in the mode's angles
+    PSI_Y_IMU = 13
+    PSI_Z_IMU = 14
+    IMU_DISAGREEMENT = 15  # the angle between the IMU's orientation and the encoders' (rad)
 
 
 class Ref(enum.IntEnum):
@@ -93,12 +101,41 @@ class Estimate(enum.IntEnum):
     SLOPE_2 = 4  # dq2/dpsi_z, m/rad
 
 
+class Platform(enum.IntEnum):
+    """The platform's true motion as a plant tells the IMU model: an array the plant writes every period.
+
+    ``PSI_X`` ... ``PSI_Z``: the true pose (rad), which the analytic plants write (the IMU model
+    differentiates it); ``OMEGA_X`` ... and ``FORCE_X`` ...: the angular velocity (rad/s) and specific force
+    (m/s^2) at the IMU in the platform's frame, which a multibody plant's own sensors give, with ``SENSED``
+    1.0 then (0.0: differentiate the pose).
+
+    Examples
+    --------
+    >>> PLATFORM_SIZE, int(Platform.SENSED)
+    (10, 9)
+    """
+
+    PSI_X = 0
+    PSI_Y = 1
+    PSI_Z = 2
+    OMEGA_X = 3
+    OMEGA_Y = 4
+    OMEGA_Z = 5
+    FORCE_X = 6
+    FORCE_Y = 7
+    FORCE_Z = 8
+    SENSED = 9
+
+
+PLATFORM_SIZE = len(Platform)
+"""The length of the platform-motion array (10)."""
+
 AUX_SIZE = len(Aux)
-"""The number of auxiliary signals (12)."""
+"""The number of auxiliary signals."""
 
 ANKLE_SIGNALS = SignalNames(
     state=("q1", "q2", "q1_dot", "q2_dot", "i1", "i2"),
-    measured=("q1_encoder", "q2_encoder"),
+    measured=("q1_encoder", "q2_encoder", "gyro_x", "gyro_y", "gyro_z", "accel_x", "accel_y", "accel_z"),
     command=("u1", "u2", "bridge1", "bridge2"),
     aux=tuple(a.name.lower() for a in Aux),
     reference=tuple(f"{r.name.lower()}_ref" for r in Ref),
