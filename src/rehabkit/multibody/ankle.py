@@ -80,6 +80,7 @@ from rehabkit.multibody.engine import (
 from rehabkit.sim.loop import Component, PlantBuild
 
 _kernels = lazy_import("rehabkit.multibody._ankle_kernels")
+_imu_kernels = lazy_import("rehabkit.sensors._imu_kernels")
 
 __all__ = [
     "ankle_mjcf",
@@ -673,6 +674,14 @@ def mujoco_plant_component(mm: MujocoModel, stall_time: NDArray, passive_torque:
     )  # fmt: skip
     if platform is None:
         platform = np.zeros(PLATFORM_SIZE)
+    # before the first step, what the sensors read at rest at the model's pose: no rate, gravity's specific force
+    a, b = data.qpos[index.psi_y] if index.psi_y >= 0 else 0.0, data.qpos[index.second]
+    pose = np.array([b, a, 0.0]) if m is OperatingMode.MODE_1 else np.array([0.0, a, b])
+    rot = np.empty((3, 3))
+    _imu_kernels.pose_rotation_into(pose[0], pose[1], pose[2], rot)
+    platform[Platform.PSI_X : Platform.PSI_Z + 1] = pose
+    platform[Platform.OMEGA_X : Platform.OMEGA_Z + 1] = 0.0
+    platform[Platform.FORCE_X : Platform.FORCE_Z + 1] = -rot.T @ np.asarray(GRAVITY, dtype=float)
     platform[Platform.SENSED] = 1.0
     return Component(params, MujocoAnkleWork(np.zeros((2, 3)), platform))
 

@@ -119,20 +119,26 @@ def rotation_into(mode, a, b, out):
 
 
 @njit(cache=True, inline="always")
+def _rate_between(ra, rb, h, i):
+    """Component ``i`` of the body-frame angular velocity turning ``ra`` into ``rb`` over ``h``: the skew part
+    of ``ra^T rb`` over ``h`` (``sin(w h)/h``, second order in ``w h``)."""
+    j, k = (i + 1) % 3, (i + 2) % 3
+    m_kj = ra[0, k] * rb[0, j] + ra[1, k] * rb[1, j] + ra[2, k] * rb[2, j]
+    m_jk = ra[0, j] * rb[0, k] + ra[1, j] * rb[1, k] + ra[2, j] * rb[2, k]
+    return (m_kj - m_jk) / (2.0 * h)
+
+
+@njit(cache=True, inline="always")
 def motion_from_poses(r0, r1, r2, point, gravity, h, omega, force):
     """Angular velocity and specific force at ``point`` (body frame) of a body turning about a fixed point.
 
     ``r0, r1, r2`` (3, 3) are its orientations one sample period ``h`` apart, the newest last. The angular
-    velocity in the body frame is the rotation from ``r1`` to ``r2`` over ``h`` (the skew part of
-    ``r1^T r2``); the point's acceleration the second difference of ``R point`` over the three, and the
-    specific force ``R2^T (a - g)``. Both are the motion over the last period (half a period and a period
-    old: the finite differences' delay).
+    velocity in the body frame is the newest's, extrapolated to second order from the rotations over the two
+    periods (``1.5 w_12 - 0.5 w_01``, each the skew part of ``r^T r'``); the point's acceleration is the second
+    difference of ``R point`` over the three (a period old), and the specific force ``R2^T (a - g)``.
     """
-    for i in range(3):  # omega_body = vee(r1^T r2 - r2^T r1) / (2 h)
-        j, k = (i + 1) % 3, (i + 2) % 3
-        m_kj = r1[0, k] * r2[0, j] + r1[1, k] * r2[1, j] + r1[2, k] * r2[2, j]
-        m_jk = r1[0, j] * r2[0, k] + r1[1, j] * r2[1, k] + r1[2, j] * r2[2, k]
-        omega[i] = (m_kj - m_jk) / (2.0 * h)
+    for i in range(3):
+        omega[i] = 1.5 * _rate_between(r1, r2, h, i) - 0.5 * _rate_between(r0, r1, h, i)
     for i in range(3):
         p0 = r0[i, 0] * point[0] + r0[i, 1] * point[1] + r0[i, 2] * point[2]
         p1 = r1[i, 0] * point[0] + r1[i, 1] * point[1] + r1[i, 2] * point[2]

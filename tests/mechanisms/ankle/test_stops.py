@@ -33,6 +33,7 @@ EXPECTED = {
     FaultKind.ACTUATOR_STALL: StopReason.ACTUATOR_STALLED,
     FaultKind.SENSOR_SPIKE: StopReason.NONE,
     FaultKind.EMERGENCY_STOP: StopReason.EMERGENCY_STOP,
+    FaultKind.IMU_STUCK: StopReason.IMU_FAULT,
 }
 
 

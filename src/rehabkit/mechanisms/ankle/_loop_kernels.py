@@ -552,10 +552,13 @@ def imu_read(t, p, platform, w, y):
         return
     st[1] = 0.0
     for i in range(3):
-        w.rates[i] = y[2 + i] - w.bias[i]
+        rate = y[2 + i] - w.bias[i]
+        w.mean_rates[i] = 0.5 * (rate + w.rates[i])  # the trapezoid over the period (the rectangle leads by h/2)
+        w.rates[i] = rate
         w.spec[i] = y[5 + i] - w.bias[3 + i]
-    attitude_update(w.q, w.rates, w.spec, p.up, w.correction, p.attitude, p.h)
-    quaternion_to_matrix(w.q, w.rot)
+    if st[4] > 0.0:  # the first sample is at the first pose, where the filter starts: nothing to integrate yet
+        attitude_update(w.q, w.mean_rates, w.spec, p.up, w.correction, p.attitude, p.h)
+        quaternion_to_matrix(w.q, w.rot)
     st[3] = 1.0
     st[4] += 1.0
 
@@ -575,47 +578,67 @@ def _leg_slider(kin, leg, a, b):
 
 
 @njit(cache=True, inline="always")
-def imu_fill(y, p, w, fill):
-    """With one encoder's reading missing, the lost carriage's position from the other encoder and the IMU.
+def _kinematic_slider(p, w, y, lost):
+    """The slider ``lost`` from the other encoder's reading and the IMU's estimate (NaN when it cannot be had).
 
-    Mode 1: the IMU's tilt gives psi_x (gravity shows it); the other encoder then fixes psi_y (Newton on its
-    slider, seeded with the IMU's psi_y), and the kinematics the lost slider. Mode 2 (psi_y locked): the other
-    encoder alone fixes psi_z (seeded with the IMU's). ``fill`` (2,) is NaN otherwise, or when the IMU has no
-    valid estimate.
+    Mode 1: the IMU's tilt gives psi_x (gravity shows it), advanced by its rate over the low-pass's delay
+    ``p.lag``; the other encoder then fixes psi_y (Newton on its slider, seeded with the IMU's psi_y), and the
+    kinematics the lost slider. Mode 2 (psi_y locked): the other encoder alone fixes psi_z (seeded with the
+    IMU's).
     """
-    fill[0] = np.nan
-    fill[1] = np.nan
-    missing0, missing1 = math.isnan(y[0]), math.isnan(y[1])
-    if missing0 == missing1 or w.state[1] != 0.0 or w.state[4] == 0.0:
-        return
-    lost = 0 if missing0 else 1
     other = 1 - lost
     r = w.rot
     kin = p.kin
     if p.mode == 1:
-        a = math.atan2(-r[1, 2], r[1, 1])
+        a = math.atan2(-r[1, 2], r[1, 1]) + w.rates[0] * p.lag  # psi_x' is the body's X rate in mode 1
         b = math.atan2(-r[2, 0], r[0, 0])
         for _ in range(20):
             q, slope = _leg_slider(kin, other, a, b)
             if not (math.isfinite(q) and slope != 0.0):
-                return
+                return np.nan
             step = (q - y[other]) / slope
             b -= step
             if abs(step) < 1e-12:
                 break
         q, _ = _leg_slider(kin, lost, a, b)
-        fill[lost] = q
-    else:
-        th = math.atan2(r[1, 0], r[1, 1])
-        for _ in range(20):
-            if not locked_slider_motion(kin, th, w.d, w.qs) or w.qs[2 + other] == 0.0:
-                return
-            step = (w.qs[other] - y[other]) / w.qs[2 + other]
-            th -= step
-            if abs(step) < 1e-12:
-                break
-        if locked_slider_motion(kin, th, w.d, w.qs):
-            fill[lost] = w.qs[lost]
+        return q
+    th = math.atan2(r[1, 0], r[1, 1])
+    for _ in range(20):
+        if not locked_slider_motion(kin, th, w.d, w.qs) or w.qs[2 + other] == 0.0:
+            return np.nan
+        step = (w.qs[other] - y[other]) / w.qs[2 + other]
+        th -= step
+        if abs(step) < 1e-12:
+            break
+    if locked_slider_motion(kin, th, w.d, w.qs):
+        return w.qs[lost]
+    return np.nan
+
+
+@njit(cache=True, inline="always")
+def imu_fill(y, p, w):
+    """With one encoder's reading missing, the lost carriage's position from the other encoder and the IMU
+    (:func:`_kinematic_slider`) into ``w.fill`` (NaN otherwise, or when the IMU has no valid estimate). An
+    encoder the cross-check distrusts (``ImuState.DISTRUSTED``) reads as missing from then on."""
+    fill = w.fill
+    distrusted = int(w.state[6]) - 1
+    fill[3] = w.state[6]
+    if distrusted >= 0:
+        y[distrusted] = np.nan
+    w.raw[0] = y[0]
+    w.raw[1] = y[1]
+    missing0, missing1 = math.isnan(y[0]), math.isnan(y[1])
+    fill[2] = 0.0
+    if missing0 == missing1 or w.state[1] != 0.0 or w.state[4] == 0.0:
+        fill[0] = np.nan
+        fill[1] = np.nan
+        return
+    if w.state[3] == 0.0:  # between the IMU's samples the fill is held (and not fresh: the observer predicts)
+        return
+    lost = 0 if missing0 else 1
+    fill[1 - lost] = np.nan
+    fill[lost] = _kinematic_slider(p, w, y, lost)
+    fill[2] = 1.0
 
 
 @njit(cache=True, _nrt=False)
@@ -625,7 +648,7 @@ def encoder_sensor(t, x, params, work, y):
     rate and force (:func:`imu_read`), and with one reading missing the kinematic fill (:func:`imu_fill`)."""
     status = _encoder_readings(t, x, params.encoder, work.last, y)
     imu_read(t, params.imu, params.platform, work.imu, y)
-    imu_fill(y, params.imu, work.imu, work.fill)
+    imu_fill(y, params.imu, work.imu)
     return status
 
 
@@ -646,7 +669,7 @@ def locked_encoder_sensor(t, x, params, work, y):
     """
     status = _encoder_readings(t, x, params.encoder, work.last, y)
     imu_read(t, params.imu, params.platform, work.imu, y)
-    imu_fill(y, params.imu, work.imu, work.fill)
+    imu_fill(y, params.imu, work.imu)
     if status != 0:
         return status
     est, d, qs = work.estimate, work.d, work.qs
@@ -698,11 +721,11 @@ def _start_observers(z, started, y, ref):
 @njit(cache=True, inline="always")
 def _reading(y, z, fill, j):
     """Actuator ``j``'s position for the law: the reading; when it is missing, the kinematic fill of the other
-    encoder and the IMU (:func:`imu_fill`), or without one the observer's own estimate (the observer then
-    predicts without a correction)."""
+    encoder and the IMU at the IMU's samples (:func:`imu_fill`; ``fill[2]`` 1.0 then), or else the observer's
+    own estimate (the observer then predicts without a correction)."""
     if not math.isnan(y[j]):
         return y[j]
-    return z[j, 0] if math.isnan(fill[j]) else fill[j]
+    return z[j, 0] if (fill[2] == 0.0 or math.isnan(fill[j])) else fill[j]
 
 
 @njit(cache=True, _nrt=False)
@@ -808,13 +831,16 @@ def _signal_checks(y, status, u, ref, params, work):
 
 
 @njit(cache=True, inline="always")
-def _imu_checks(a, b, pose_valid, aux, params, w):
+def _imu_checks(a, b, pose_valid, y, aux, params, w):
     """The platform IMU's checks, given the encoders' pose in the mode's angles ``(a, b)`` when ``pose_valid``.
 
     An IMU without a valid sample (none, or stuck) for more than ``params.reject_ticks`` ticks stops the run
     (imu-fault). With a new estimate: its pose goes to aux, and with the encoders' pose the angle between
     the two orientations (aux ``IMU_DISAGREEMENT``) must stay within ``params.pose_disagreement``
     (pose-disagrees); the encoders' correction of the estimate about the vertical is left for the next sample.
+    At a disagreement the encoder whose reading is further from the one the IMU and the other encoder give
+    is distrusted from then on (``ImuState.DISTRUSTED``: a slipped coupling, a broken encoder): its reading
+    becomes missing and the stop works on the fill.
     """
     p = params.imu
     if p.enabled == 0.0:
@@ -850,7 +876,16 @@ def _imu_checks(a, b, pose_valid, aux, params, w):
         m_kj = e[k, 0] * r[j, 0] + e[k, 1] * r[j, 1] + e[k, 2] * r[j, 2]
         m_jk = e[j, 0] * r[k, 0] + e[j, 1] * r[k, 1] + e[j, 2] * r[k, 2]
         c[i] = 0.5 * (m_kj - m_jk)
-    if angle > params.pose_disagreement:
+    if angle > params.pose_disagreement:  # the encoder off the pose of the IMU and the other encoder is distrusted
+        raw = w.raw  # the readings as they came (mode 2's projection mixes them)
+        off0 = abs(raw[0] - _kinematic_slider(p, w, raw, 0))
+        off1 = abs(raw[1] - _kinematic_slider(p, w, raw, 1))
+        if math.isfinite(off0) and math.isfinite(off1):
+            bad = 0 if off0 >= off1 else 1
+            w.state[6] = bad + 1.0
+            y[0] = raw[0]
+            y[1] = raw[1]
+            imu_fill(y, p, w)  # this tick's stop works on the fill already
         return StopReason.POSE_DISAGREES
     return StopReason.NONE
 
@@ -863,7 +898,7 @@ def ankle_supervisor(t, y, status, u, ref, aux, params, work):
     if reason != StopReason.NONE:
         return reason
     if math.isnan(y[0]) or math.isnan(y[1]):  # a reading being bridged: no pose this tick
-        return _imu_checks(0.0, 0.0, False, aux, params, work.imu)
+        return _imu_checks(0.0, 0.0, False, y, aux, params, work.imu)
     if track_pose(params.kin, y, work.history, work.psi, work.pts) < 0:
         return StopReason.POSE_UNSOLVABLE
     for i in range(3):
@@ -872,7 +907,7 @@ def ankle_supervisor(t, y, status, u, ref, aux, params, work):
     aux[Aux.DET_A_ESTIMATED] = det
     if abs(det) < params.det_limit:
         return StopReason.NEAR_SINGULARITY
-    return _imu_checks(work.psi[0], work.psi[1], True, aux, params, work.imu)
+    return _imu_checks(work.psi[0], work.psi[1], True, y, aux, params, work.imu)
 
 
 @njit(cache=True, _nrt=False)
@@ -891,7 +926,7 @@ def locked_supervisor(t, y, status, u, ref, aux, params, work):
     if reason != StopReason.NONE:
         return reason
     if status != 0:
-        return _imu_checks(0.0, 0.0, False, aux, params, work.imu)
+        return _imu_checks(0.0, 0.0, False, y, aux, params, work.imu)
     est = work.estimate
     aux[Aux.PSI_X_ESTIMATED] = 0.0
     aux[Aux.PSI_Y_ESTIMATED] = 0.0
@@ -899,7 +934,7 @@ def locked_supervisor(t, y, status, u, ref, aux, params, work):
     aux[Aux.DET_A_ESTIMATED] = est[Estimate.TRANSMISSION] / params.det_scale
     if aux[Aux.DET_A_ESTIMATED] < params.det_limit:
         return StopReason.NEAR_SINGULARITY
-    return _imu_checks(0.0, est[Estimate.LAST], True, aux, params, work.imu)
+    return _imu_checks(0.0, est[Estimate.LAST], True, y, aux, params, work.imu)
 
 
 # --- stoppers: bringing the drive to rest (sim.safety.StopCategory) ------------------------------------
@@ -1013,8 +1048,14 @@ def _stop(controller, t, y, ref, category, elapsed, params, work, u):
         plan, row = work.plan, work.row
         if elapsed == 0:  # decelerate each carriage from where the observer has it, at params.deceleration
             for j in range(2):
-                if started and not math.isnan(y[j]):  # the observer's position at the reading: a reading
-                    z[j, 0] = y[j]  # that stepped (a slipped coupling) must not drive the deceleration
+                fill = work.control.fill
+                if started and not math.isnan(y[j]):  # the observer's position at the reading: a reading that
+                    z[j, 0] = y[j]  # stepped (a slipped coupling, on the other carriage) must not drive the stop
+                elif started and int(fill[3]) - 1 == j and not math.isnan(fill[j]):  # the distrusted carriage:
+                    z[j, 0] = fill[j]  # its observer absorbed the false step; it starts over at the fill, at the
+                    z[j, 1] = ref[2 + j]  # speed it tracked until then, its disturbance to be learnt again
+                    z[j, 2] = 0.0
+                    z[j, 3] = 0.0
                 plan[j, 0] = _reading(y, z, work.control.fill, j) if started else ref[j]
                 plan[j, 1] = z[j, 1] if started else 0.0
                 plan[j, 2] = abs(plan[j, 1]) / params.deceleration

@@ -460,7 +460,7 @@ class EncoderWork(NamedTuple):
 
     last: NDArray  # (2,) the last accepted readings
     imu: PlatformImuWork  # the platform IMU's arrays, shared with the supervisor
-    fill: NDArray  # (2,) the lost carriage's position from the other encoder and the IMU (NaN: none)
+    fill: NDArray  # (4,) the lost carriage's position from the other encoder and the IMU (NaN: none), ...
 
 
 class LockedEncoderParams(NamedTuple):
@@ -504,7 +504,7 @@ class LockedEncoderWork(NamedTuple):
     last : ndarray, shape (2,)
         The last accepted readings (m).
     imu : PlatformImuWork
-    fill : ndarray, shape (2,)
+    fill : ndarray, shape (4,)
         As :class:`EncoderWork`.
 
     Examples
@@ -561,7 +561,7 @@ class ObserverWork(NamedTuple):
         Each actuator's observer state ``(y1, y2, eta1, eta2)``.
     started : ndarray, shape (1,)
         1.0 once the observers have been initialised.
-    fill : ndarray, shape (2,)
+    fill : ndarray, shape (4,)
         The sensor's kinematic fill of a missing reading (m; NaN: none), which the law uses instead of the
         observer's prediction.
 
@@ -573,7 +573,7 @@ class ObserverWork(NamedTuple):
 
     z: NDArray  # (2, 4) each actuator's observer state (y1, y2, eta1, eta2)
     started: NDArray  # (1,) 1.0 once the observers have been initialised
-    fill: NDArray  # (2,) the sensor's kinematic fill of a missing reading (NaN: none)
+    fill: NDArray  # (4,) the sensor's kinematic fill of a missing reading (PlatformImuWork.fill)
 
 
 class LockedControllerParams(NamedTuple):
@@ -877,7 +877,7 @@ def make_encoder(
                             options.limits.sensor_jump, times[FaultKind.COUPLING_SLIP], SLIP_SIZE)  # fmt: skip
     imu = make_platform_imu(geometry, mode, options.imu, options.attitude, first_pose, dt,
                             stuck_time=float(times[FaultKind.IMU_STUCK].min()), seed=options.imu_seed)  # fmt: skip
-    fill = np.full(2, np.nan)
+    fill = imu.work.fill
     last = np.array(first_sliders, dtype=float)
     if mode is not OperatingMode.MODE_2:
         return Component(SensorParams(encoder, imu.params, platform), EncoderWork(last, imu.work, fill)), None
@@ -900,7 +900,7 @@ def make_controller(options: ClosedLoopOptions, estimate: NDArray | None = None,
         The gains and the actuator (its input gain and voltage limit).
     estimate : ndarray, optional
         Mode 2's shared estimate (:func:`make_encoder`).
-    fill : ndarray, shape (2,), optional
+    fill : ndarray, shape (4,), optional
         The sensor's kinematic fill (``sensor.work.fill``; by default none: NaN).
 
     Returns
@@ -916,7 +916,7 @@ def make_controller(options: ClosedLoopOptions, estimate: NDArray | None = None,
     act, gains = options.actuator, options.gains
     ad, bd = discretize_eso(gains.zeta, gains.omega_n, act.input_gain, gains.period)
     law = ControllerParams(ad, bd, gains.k1, gains.k2, act.input_gain, act.voltage_limit)
-    work = ObserverWork(np.zeros((2, 4)), np.zeros(1), np.full(2, np.nan) if fill is None else fill)
+    work = ObserverWork(np.zeros((2, 4)), np.zeros(1), np.array([np.nan, np.nan, 0.0, 0.0]) if fill is None else fill)
     if estimate is None:
         return Component(law, work)
     return Component(LockedControllerParams(law, estimate, 1.0 if options.coordinate_locked else 0.0), work)

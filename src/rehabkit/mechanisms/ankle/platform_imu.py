@@ -87,12 +87,13 @@ class ImuState(enum.IntEnum):
     ``WAIT``: periods until the next sample; ``STATUS``: 0 valid, 1 no sample (a motion that is not a
     number), 5 stuck; ``SAME``: samples in a row with unchanged registers; ``FRESH``: 1.0 in a period with a
     new estimate; ``SAMPLES``: valid samples so far; ``INVALID``: periods in a row without a valid sample
-    (the supervisor's count).
+    (the supervisor's count); ``DISTRUSTED``: 1 + the encoder the cross-check found off the IMU's pose at a
+    pose-disagrees stop (0: none), whose readings are no longer used: the fill replaces them.
 
     Examples
     --------
     >>> int(ImuState.STATUS), len(ImuState)
-    (1, 6)
+    (1, 7)
     """
 
     WAIT = 0
@@ -101,6 +102,7 @@ class ImuState(enum.IntEnum):
     FRESH = 3
     SAMPLES = 4
     INVALID = 5
+    DISTRUSTED = 6
 
 
 class PlatformImuParams(NamedTuple):
@@ -129,6 +131,8 @@ class PlatformImuParams(NamedTuple):
     kin : KinematicParams
     enabled : float
         1.0 with an IMU, 0.0 without (the loop of the thesis, encoders only).
+    lag : float
+        The low-pass's delay, ``1 / (2 pi f_c)`` (s): the fill advances the IMU's psi_x by its rate over it.
 
     Examples
     --------
@@ -151,6 +155,7 @@ class PlatformImuParams(NamedTuple):
     mode: int
     kin: KinematicParams
     enabled: float
+    lag: float
 
 
 class PlatformImuWork(NamedTuple):
@@ -176,6 +181,8 @@ class PlatformImuWork(NamedTuple):
         The true motion at the IMU this sample.
     rates, spec : ndarray, shape (3,)
         The calibrated rate (rad/s) and specific force (m/s^2) of this sample.
+    mean_rates : ndarray, shape (3,)
+        The mean of this sample's rate and the last one's, which the attitude integrates (rad/s).
     bias : ndarray, shape (6,)
         The calibration: the gyroscope's bias and the accelerometer's offset (SI).
     correction : ndarray, shape (3,)
@@ -184,7 +191,13 @@ class PlatformImuWork(NamedTuple):
         Scratch of the locked kinematics.
     qs : ndarray, shape (6,)
         Scratch of the locked kinematics.
-    state : ndarray, shape (6,)
+    fill : ndarray, shape (4,)
+        A lost carriage's position from the other encoder and the IMU (m; NaN: none), held between the IMU's
+        samples; 1.0 in ``fill[2]`` at a sample (fresh); ``fill[3]`` the ``DISTRUSTED`` state. Shared with the
+        controller and the stopper.
+    raw : ndarray, shape (2,)
+        The encoders' readings of this tick as they came (m; mode 2 projects them afterwards).
+    state : ndarray, shape (7,)
         :class:`ImuState`.
 
     Examples
@@ -205,10 +218,13 @@ class PlatformImuWork(NamedTuple):
     force: NDArray
     rates: NDArray
     spec: NDArray
+    mean_rates: NDArray
     bias: NDArray
     correction: NDArray
     d: NDArray
     qs: NDArray
+    fill: NDArray
+    raw: NDArray
     state: NDArray
 
 
@@ -320,12 +336,14 @@ def make_platform_imu(
         mode=int(mode),
         kin=geometry.kinematic_params(mode),
         enabled=0.0 if device is None else 1.0,
+        lag=0.0,
     )
     work = PlatformImuWork(
         filt=np.full(6, np.nan), rng=np.array([seed & 0xFFFFFFFFFFFFFFFF], dtype=np.uint64), counts=np.zeros(6),
         last=np.full(6, np.nan), q=np.zeros(4), rot=np.eye(3), enc=np.eye(3), poses=np.zeros((3, 3, 3)),
-        omega=np.zeros(3), force=np.zeros(3), rates=np.zeros(3), spec=np.zeros(3), bias=np.zeros(6),
-        correction=np.zeros(3), d=np.zeros((6, 3)), qs=np.zeros(6), state=np.zeros(len(ImuState)),
+        omega=np.zeros(3), force=np.zeros(3), rates=np.zeros(3), spec=np.zeros(3), mean_rates=np.zeros(3), bias=np.zeros(6),
+        correction=np.zeros(3), d=np.zeros((6, 3)), qs=np.zeros(6), fill=np.array([np.nan, np.nan, 0.0, 0.0]),
+        raw=np.full(2, np.nan), state=np.zeros(len(ImuState)),
     )  # fmt: skip
     a, b = mode_angles(mode, first_pose)
     for i in range(3):
