@@ -341,9 +341,9 @@ def make_platform_imu(
     work = PlatformImuWork(
         filt=np.full(6, np.nan), rng=np.array([seed & 0xFFFFFFFFFFFFFFFF], dtype=np.uint64), counts=np.zeros(6),
         last=np.full(6, np.nan), q=np.zeros(4), rot=np.eye(3), enc=np.eye(3), poses=np.zeros((3, 3, 3)),
-        omega=np.zeros(3), force=np.zeros(3), rates=np.zeros(3), spec=np.zeros(3), mean_rates=np.zeros(3), bias=np.zeros(6),
-        correction=np.zeros(3), d=np.zeros((6, 3)), qs=np.zeros(6), fill=np.array([np.nan, np.nan, 0.0, 0.0]),
-        raw=np.full(2, np.nan), state=np.zeros(len(ImuState)),
+        omega=np.zeros(3), force=np.zeros(3), rates=np.zeros(3), spec=np.zeros(3), mean_rates=np.zeros(3),
+        bias=np.zeros(6), correction=np.zeros(3), d=np.zeros((6, 3)), qs=np.zeros(6),
+        fill=np.array([np.nan, np.nan, 0.0, 0.0]), raw=np.full(2, np.nan), state=np.zeros(len(ImuState)),
     )  # fmt: skip
     a, b = mode_angles(mode, first_pose)
     for i in range(3):
