@@ -8,7 +8,7 @@ import numpy as np
 
 from rehabkit.io import atomic_write_text, write_csv
 from rehabkit.mechanisms.ankle.session import Session, outcome_line
-from rehabkit.mechanisms.ankle.signals import Ref
+from rehabkit.mechanisms.ankle.signals import Aux, Ref
 from rehabkit.reports.html import write_html_report
 from rehabkit.viz.therapy import plot_closed_loop
 
@@ -40,7 +40,7 @@ def session_columns(session: Session) -> dict[str, np.ndarray]:
     >>> session = run_session(load_ankle("prototype"), 1, prog.reference(), programme=prog)
     >>> columns = session_columns(session)
     >>> len(columns), list(columns)[:4]
-    (23, ['time_s', 'q1_ref_mm', 'q1_encoder_mm', 'q1_true_mm'])
+    (27, ['time_s', 'q1_ref_mm', 'q1_encoder_mm', 'q1_true_mm'])
     """
     r = session.result
     deg = np.degrees
@@ -56,6 +56,8 @@ def session_columns(session: Session) -> dict[str, np.ndarray]:
         cols[f"{name}_ref_deg"] = deg(r.reference[:, Ref.PSI_X + k])
         cols[f"{name}_true_deg"] = deg(r.platform_angles[:, k])
         cols[f"{name}_fk_deg"] = deg(r.estimated_angles[:, k])
+        cols[f"{name}_imu_deg"] = deg(r.imu_angles[:, k])
+    cols["imu_disagreement_deg"] = deg(r.aux[:, Aux.IMU_DISAGREEMENT])
     cols["sensor_status"] = r.status
     if r.plant == "mujoco":
         cols["loop_closure_error_m"] = r.constraint_violation

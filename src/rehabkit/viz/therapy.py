@@ -87,6 +87,8 @@ def plot_closed_loop(result: ClosedLoopResult, out_dir: str | Path) -> list[Path
             ax.plot(*envelope(t, np.degrees(result.reference[:, 6 + k])), "--", linewidth=1,
                     label=f"{names[k]} desired")  # fmt: skip
             ax.plot(*envelope(t, np.degrees(result.estimated_angles[:, k])), label=f"{names[k]} from encoders (FK)")
+            if np.isfinite(result.imu_angles[:, k]).any() and np.any(result.imu_angles[:, k] != 0.0):
+                ax.plot(*envelope(t, np.degrees(result.imu_angles[:, k])), ":", label=f"{names[k]} from the IMU")
     mark_stop(ax)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("angle (deg)")

@@ -166,6 +166,9 @@ STOP_EXPLANATIONS: dict[str, str] = {
     "state-invalid": "the drive's signals became invalid",
     "emergency-stop": "the emergency stop was pressed",
     "actuator-stalled": "a carriage did not move although its motor pushed hard: the actuator stalled",
+    "imu-fault": "the platform IMU failed",
+    "pose-disagrees": "the IMU and the encoders disagree about the platform's pose (an encoder's coupling may have "
+    "slipped)",
 }
 """What each stop reason means, in words, for the report's headline and the console's banner."""
 
