@@ -116,7 +116,7 @@ def save_session(
         files["multibody_frames"] = str(frames)
     if session.programme is not None:
         files["programme"] = str(atomic_write_text(out / "programme.toml", session.programme.to_toml()))
-    notes = [outcome_line(r.metrics)]  # the headline: how the session ended
+    notes = [outcome_line(r.metrics)]  # the headline: how the session ended (and whether a soft band slowed it)
     if not session.sizing.ok:
         notes.append("Beyond the motor: " + "; ".join(session.sizing.violations))
     if r.plant == "mujoco":
@@ -124,5 +124,9 @@ def save_session(
                      f"{r.metrics['max_constraint_violation_m']:.2e} m.")  # fmt: skip
     notes.extend(extra_notes)
     summary = {k: v for k, v in session.summary().items() if not isinstance(v, list)}
-    files["report"] = str(write_html_report(out / "report.html", title, summary, figs, notes))
+    tables = [("Supervised limits (hard: the run stops; soft: the programme slows and a warning is recorded)",
+               ["quantity", "hard", "soft", "unit"],
+               [[row["quantity"], row["hard"], "off" if row["soft"] is None else row["soft"], row["unit"]]
+                for row in r.limits])] if r.limits else []  # fmt: skip
+    files["report"] = str(write_html_report(out / "report.html", title, summary, figs, notes, tables=tables))
     return files

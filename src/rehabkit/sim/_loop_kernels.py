@@ -22,7 +22,7 @@ from numba import njit
 from rehabkit.sim.loop import Counter
 from rehabkit.sim.safety import StopCategory, StopReason
 
-__all__ = ["advance", "ramp_stop"]
+__all__ = ["advance", "ramp_stop", "reference_row"]
 
 
 @njit(_nrt=False, inline="always")
@@ -36,6 +36,40 @@ def _record_tick(data, k, status):
     for i in range(data.aux.shape[0]):
         data.rec_aux[k, i] = data.aux[i]
     data.rec_status[k] = status
+
+
+@njit(_nrt=False, inline="always")
+def reference_row(model, data, s, kappa):
+    """The reference row at the programme's phase ``s`` (ticks, >= 0) played at the rate ``kappa``.
+
+    At an integer phase and ``kappa == 1`` this is the row ``references[s]`` itself (no copy, no arithmetic);
+    otherwise ``data.ref_row``, filled with the rows around ``s`` interpolated linearly, each column scaled as
+    ``model.reference_scaling`` says (0: a position, as interpolated; 1: a rate, times ``kappa``; 2: an
+    acceleration, times ``kappa**2``). Past the last row, the last row. Its readable twin is
+    :func:`rehabkit.sim.loop.reference_rows`.
+    """
+    refs = model.references
+    last = refs.shape[0] - 1
+    i = int(s)
+    frac = s - i
+    if i >= last:
+        i = last
+        frac = 0.0
+    if frac == 0.0 and kappa == 1.0:
+        return refs[i]
+    row = data.ref_row
+    scaling = model.reference_scaling
+    kappa2 = kappa * kappa
+    for c in range(row.shape[0]):
+        v = refs[i, c]
+        if frac != 0.0:
+            v = v + frac * (refs[i + 1, c] - v)
+        if scaling[c] == 1:
+            v = v * kappa
+        elif scaling[c] == 2:
+            v = v * kappa2
+        row[c] = v
+    return row
 
 
 @njit(_nrt=False)
@@ -63,21 +97,25 @@ def ramp_stop(t, y, status, ref, category, elapsed, params, work, u):
 def advance(plant_step, sensor_read, controller_update, supervisor_check, stop_update, model, data, ticks):
     """Run up to ``ticks`` ticks of the loop ``(model, data)``; returns how many ran.
 
-    Each tick k, at ``t = k dt``: the sensor reads ``x`` into ``y`` (a status, 0 when valid); unless
-    the run has stopped, the controller computes ``u`` from ``y`` and ``references[k]`` and the
+    Each tick k, at ``t = k dt``: the reference row is the programme's at its phase ``s = data.phase[0]``
+    played at the rate ``kappa = data.phase[1]`` (:func:`reference_row`: ``references[k]`` itself while
+    ``kappa`` is 1); the sensor reads ``x`` into ``y`` (a status, 0 when valid); unless
+    the run has stopped, the controller computes ``u`` from ``y`` and that row and the
     supervisor checks the tick (a :class:`~rehabkit.sim.safety.StopReason`; the emergency-stop input,
     ``data.inputs``, is one too). A stop latches: its category (``model.categories[reason]``, or the
     input's) is kept, and from then on the stopper alone commands the drive. From the programme's end
-    (``model.end_tick``) the stopper commands the drive too, bringing it to rest over the held last
+    (the phase reaching ``model.end_tick``) the stopper commands the drive too, bringing it to rest over the held last
     reference row (category ``COMPLETION``), while the supervisor goes on checking each tick (on the
     command of the tick before); a stop then still latches as above. The tick is recorded; the run ends once
     the stopper reports the drive at rest (or the
     rows run out); otherwise the plant advances ``x`` over ``[t, t + dt]`` with ``u`` held (zero-order
-    hold) and writes ``aux``. All state stays in ``data``: calling this with k ticks N/k times gives
-    the same bits as calling it once with N.
+    hold) and writes ``aux``. The phase then advances by ``kappa``, the rate a component (the supervisor) may
+    have set for the next tick in ``data.phase[1]``. All state stays in ``data``: calling this with k ticks N/k
+    times gives the same bits as calling it once with N.
     """
     counters = data.counters
-    n_ticks = model.references.shape[0]
+    phase = data.phase
+    n_ticks = data.rec_status.shape[0]
     done = 0
     while done < ticks and counters[Counter.FINISHED] == 0:
         k = counters[Counter.TICK]
@@ -85,12 +123,14 @@ def advance(plant_step, sensor_read, controller_update, supervisor_check, stop_u
             counters[Counter.FINISHED] = 1
             break
         t = k * model.dt
-        ref = model.references[k]
+        s = phase[0]
+        kappa = phase[1]
+        ref = reference_row(model, data, s, kappa)
         status = sensor_read(t, data.x, model.sensor, data.sensor, data.y)
         pressed = data.inputs[0] > 0.0 and t >= data.inputs[1]
         requested = int(data.inputs[0]) - 1
         if counters[Counter.STOP_REASON] == 0:
-            completing = k >= model.end_tick
+            completing = s >= model.end_tick
             if not completing:
                 controller_update(t, data.y, ref, model.controller, data.controller, data.u)
             reason = supervisor_check(t, data.y, status, data.u, ref, data.aux, model.supervisor, data.supervisor)
@@ -119,6 +159,9 @@ def advance(plant_step, sensor_read, controller_update, supervisor_check, stop_u
             at_rest = stop_update(t, data.y, status, ref, counters[Counter.CATEGORY], elapsed, model.stopper,
                                   data.stopper, data.u)  # fmt: skip
         _record_tick(data, k, status)
+        data.rec_phase[k, 0] = s
+        data.rec_phase[k, 1] = kappa
+        phase[0] = s + kappa
         done += 1
         counters[Counter.TICK] = k + 1
         if at_rest != 0:

@@ -5,8 +5,8 @@ its signals; ours do too). Each tick k at ``t_k = k dt``:
 
 1. the **sensor** reads the plant state ``x`` into the measurement ``y`` and reports a status
    (0 valid, otherwise a fault code: the reading is missing or absurd);
-2. the **controller** computes the command ``u`` from ``y`` and the reference row ``references[k]``,
-   updating its own work (an observer's state);
+2. the **controller** computes the command ``u`` from ``y`` and the reference row (``references[k]``, or the
+   programme's row at its phase when it is slowed, below), updating its own work (an observer's state);
 3. the **supervisor** checks the tick and returns a :class:`~rehabkit.sim.safety.StopReason`;
 4. once the run is stopping, the **stopper** commands the drive and says when it is at rest;
 5. everything is recorded;
@@ -20,6 +20,15 @@ At the programme's end (``end_tick``) the stopper brings the drive to rest over 
 row (category ``COMPLETION``), the supervisor still checking; the rows after ``end_tick`` are the tail
 the record has for that. :func:`ramp_stopper` is the simplest stopper: a linear ramp of the command
 to zero, no tail.
+
+The programme is played by a **phase** ``s`` (:attr:`LoopData.phase`, in ticks) that advances each tick by a
+rate ``kappa`` in (0, 1], 1 unless a component (the ankle's supervisor, inside a soft band) sets a lower one for
+the next tick: the row of tick k is the programme's at ``s_k`` (rows interpolated, rates scaled by ``kappa``,
+accelerations by ``kappa**2``, as :attr:`LoopModel.reference_scaling` marks the columns), and the programme
+ends when the phase reaches ``end_tick``. With ``kappa = 1`` throughout, ``s_k = k`` and the row is
+``references[k]`` itself, bit for bit. The record may then be longer than the references (``record_ticks``):
+a slowed programme takes more ticks; it keeps the phase and the rate of each tick, and its reference is the
+rows as played.
 
 Model and data, as in Pinocchio: the immutable :class:`LoopModel` holds the period, the references
 and each component's named parameters; the mutable :class:`LoopData` holds the signals, each
@@ -68,6 +77,7 @@ __all__ = [
     "ramp_stopper",
     "make_loop",
     "loop_kernel",
+    "reference_rows",
 ]
 
 
@@ -160,7 +170,7 @@ class PlantBuild:
 
 
 class LoopModel(NamedTuple):
-    """What a run is given: period (s), references ``(n_ticks, r)``, each component's params, the stops' categories.
+    """What a run is given: period (s), references ``(n_refs, r)``, each component's params, the stops' categories.
 
     Immutable during a run; :func:`make_loop` builds it.
 
@@ -168,19 +178,22 @@ class LoopModel(NamedTuple):
     ----------
     dt : float
         The control period (s).
-    references : ndarray, shape (n_ticks, r)
-        One reference row per tick, the tail after ``end_tick`` included.
+    references : ndarray, shape (n_refs, r)
+        One reference row per tick of the programme played as programmed, the tail after ``end_tick`` included.
     plant, sensor, controller, supervisor, stopper : NamedTuple
         Each component's parameters (:attr:`Component.params`).
     categories : ndarray of int64
         The :class:`~rehabkit.sim.safety.StopCategory` of each :class:`~rehabkit.sim.safety.StopReason`.
     end_tick : int
-        The programme's end: the first tick of the tail.
+        The programme's end: the first row of the tail (the phase at which the programme ends).
+    reference_scaling : ndarray of int64, shape (r,)
+        How each reference column is played at a rate ``kappa``: 0 a position (interpolated), 1 a rate
+        (times ``kappa``), 2 an acceleration (times ``kappa**2``).
 
     Examples
     --------
-    >>> LoopModel._fields
-    ('dt', 'references', 'plant', 'sensor', 'controller', 'supervisor', 'stopper', 'categories', 'end_tick')
+    >>> LoopModel._fields[-3:]
+    ('categories', 'end_tick', 'reference_scaling')
     """
 
     dt: float
@@ -192,6 +205,7 @@ class LoopModel(NamedTuple):
     stopper: Any
     categories: NDArray
     end_tick: int
+    reference_scaling: NDArray
 
 
 class LoopData(NamedTuple):
@@ -218,11 +232,19 @@ class LoopData(NamedTuple):
         The recorded state, measurement, command and auxiliary signals, one row per tick.
     rec_status : ndarray of int64, shape (n_ticks,)
         The sensor's status per tick.
+    phase : ndarray, shape (2,)
+        The programme's phase ``s`` (ticks: the reference row the next tick plays) and the rate ``kappa`` at
+        which it advances that tick (1: as programmed); a component may hold this array in its work and set the
+        rate.
+    ref_row : ndarray, shape (r,)
+        Scratch: the reference row played between two rows or at a rate below 1.
+    rec_phase : ndarray, shape (n_ticks, 2)
+        The phase and the rate of each tick.
 
     Examples
     --------
-    >>> LoopData._fields[:6]
-    ('x', 'aux', 'y', 'u', 'inputs', 'counters')
+    >>> LoopData._fields[:6], LoopData._fields[-3:]
+    (('x', 'aux', 'y', 'u', 'inputs', 'counters'), ('phase', 'ref_row', 'rec_phase'))
     """
 
     x: NDArray
@@ -241,6 +263,9 @@ class LoopData(NamedTuple):
     rec_u: NDArray
     rec_aux: NDArray
     rec_status: NDArray
+    phase: NDArray
+    ref_row: NDArray
+    rec_phase: NDArray
 
 
 LoopKernel = Callable[[LoopModel, LoopData, int], int]
@@ -301,8 +326,14 @@ class Loop:
 
     @property
     def n_ticks(self) -> int:
-        """The length of the reference: the most ticks the run can have."""
-        return int(self.model.references.shape[0])
+        """The length of the record: the most ticks the run can have (the references' rows, or more for a
+        programme that may be slowed)."""
+        return int(self.data.rec_status.shape[0])
+
+    @property
+    def phase(self) -> float:
+        """The programme's phase (ticks): the reference row the next tick plays (the tick itself at full rate)."""
+        return float(self.data.phase[0])
 
     @property
     def tick(self) -> int:
@@ -434,22 +465,73 @@ class Loop:
         n = self.tick
         d = self.data
         halt = int(d.counters[Counter.HALT_TICK])
+        phase, rate = d.rec_phase[:n, 0], d.rec_phase[:n, 1]
+        refs = self.model.references
+        if n <= refs.shape[0] and np.all(rate == 1.0) and np.array_equal(phase, np.arange(n)):
+            reference = refs[:n]  # played as programmed: the rows themselves
+        else:
+            reference = reference_rows(refs, phase, rate, self.model.reference_scaling)
         return Record(
             stop_category=self.stop_category,
             halt_tick=halt if halt >= 0 else None,
-            end_tick=min(self.end_tick, n),
+            end_tick=int(np.searchsorted(phase, self.end_tick, side="left")),  # the tick the phase reached the end
             time=self.time[:n],
             state=d.rec_x[:n],
             measured=d.rec_y[:n],
             command=d.rec_u[:n],
             aux=d.rec_aux[:n],
-            reference=self.model.references[:n],
+            reference=reference,
             status=d.rec_status[:n],
             names=self.names,
             stop_reason=self.stop_reason,
             stop_tick=self.stop_tick,
             dt=float(self.model.dt),
         )
+
+
+def reference_rows(references: NDArray, phase: NDArray, rate: NDArray, scaling: NDArray) -> NDArray:
+    """The reference rows played at the phases ``phase`` and rates ``rate``: the readable twin of
+    :func:`rehabkit.sim._loop_kernels.reference_row`, the same bits.
+
+    Parameters
+    ----------
+    references : ndarray, shape (n_refs, r)
+    phase : ndarray, shape (n,)
+        The phases (ticks, >= 0).
+    rate : ndarray, shape (n,)
+        The rates ``kappa``.
+    scaling : ndarray of int, shape (r,)
+        Per column: 0 a position, 1 a rate (times ``kappa``), 2 an acceleration (times ``kappa**2``).
+
+    Returns
+    -------
+    ndarray, shape (n, r)
+        Linearly interpolated between the rows around each phase (past the last row, the last row) and scaled.
+
+    Examples
+    --------
+    >>> refs = np.array([[0.0, 1.0], [1.0, 1.0], [2.0, 1.0]])
+    >>> reference_rows(refs, np.array([0.5, 1.0, 5.0]), np.array([0.5, 1.0, 0.5]), np.array([0, 1])).tolist()
+    [[0.5, 0.5], [1.0, 1.0], [2.0, 0.5]]
+    """
+    refs = np.asarray(references, dtype=float)
+    s = np.asarray(phase, dtype=float)
+    kappa = np.asarray(rate, dtype=float)
+    last = refs.shape[0] - 1
+    i = s.astype(np.int64)
+    frac = s - i
+    beyond = i >= last
+    i[beyond] = last
+    frac[beyond] = 0.0
+    rows = refs[i].copy()
+    between = frac != 0.0
+    if between.any():
+        j = np.flatnonzero(between)
+        rows[j] = rows[j] + frac[j, None] * (refs[i[j] + 1] - rows[j])
+    sc = np.asarray(scaling)
+    rows[:, sc == 1] = rows[:, sc == 1] * kappa[:, None]
+    rows[:, sc == 2] = rows[:, sc == 2] * (kappa * kappa)[:, None]
+    return rows
 
 
 class RampStopParams(NamedTuple):
@@ -516,6 +598,9 @@ def make_loop(
     time: NDArray | None = None,
     keepalive: tuple = (),
     meta: dict | None = None,
+    record_ticks: int | None = None,
+    phase: NDArray | None = None,
+    reference_scaling: NDArray | None = None,
 ) -> Loop:
     """Allocate a loop's data (signals, counters, record of ``len(references)`` ticks) and bind it to ``kernel``.
 
@@ -545,11 +630,18 @@ def make_loop(
         The programme's end: the rows of ``references`` from here on are the tail in which the drive
         comes to rest. All of them by default (no tail).
     time : ndarray, optional
-        The time of each tick (s) as the caller's reference has it; ``k dt`` by default.
+        The time of each tick (s) as the caller's reference has it, one per record row; ``k dt`` by default.
     keepalive : tuple
         Objects that must outlive the loop (memory the kernel reads through addresses).
     meta : dict, optional
         Anything the builder wants to keep with the run (the plant's name, the actuator).
+    record_ticks : int, optional
+        The record's rows, at least the references' (the default): more for a programme a component may slow.
+    phase : ndarray, shape (2,), optional
+        The array the loop keeps the phase and the rate in (:attr:`LoopData.phase`), for a component that sets
+        the rate to hold it in its work; ``[0, 1]`` (its values are reset to these).
+    reference_scaling : ndarray of int, shape (r,), optional
+        :attr:`LoopModel.reference_scaling`; every column a position by default.
 
     Returns
     -------
@@ -560,7 +652,8 @@ def make_loop(
     ------
     InvalidParameterError
         If a signal's size disagrees with its names, the references are not a 2-D array with one
-        column per reference name, or ``time`` has not one entry per reference row.
+        column per reference name, ``record_ticks`` is below their rows, or ``time`` has not one entry per
+        record row.
 
     Examples
     --------
@@ -603,17 +696,26 @@ def make_loop(
     for what, value, expected in (("state", x, names.state), ("aux", aux, names.aux)):
         if value.shape != (len(expected),):
             raise InvalidParameterError(f"{what} has shape {value.shape}, its names {len(expected)}")
-    n = ref.shape[0]
+    n = ref.shape[0] if record_ticks is None else int(record_ticks)
+    if n < ref.shape[0]:
+        raise InvalidParameterError(f"record_ticks must be at least the references' {ref.shape[0]} rows, got {n}")
     ny, nu = len(names.measured), len(names.command)
     stop = ramp_stopper(1, nu) if stopper is None else stopper
     cats = np.zeros(len(StopReason), dtype=np.int64) if categories is None else np.asarray(categories, np.int64)
     if cats.shape != (len(StopReason),):
         raise InvalidParameterError(f"categories must give one per stop reason ({len(StopReason)}), got {cats.shape}")
-    end = n if end_tick is None else int(end_tick)
-    if not 1 <= end <= n:
-        raise InvalidParameterError(f"end_tick must be within the references' {n} rows, got {end}")
+    end = ref.shape[0] if end_tick is None else int(end_tick)
+    if not 1 <= end <= ref.shape[0]:
+        raise InvalidParameterError(f"end_tick must be within the references' {ref.shape[0]} rows, got {end}")
+    scaling = np.zeros(ref.shape[1], np.int64) if reference_scaling is None else np.asarray(reference_scaling, np.int64)
+    if scaling.shape != (ref.shape[1],) or not np.isin(scaling, (0, 1, 2)).all():
+        raise InvalidParameterError(f"reference_scaling must be 0, 1 or 2 per reference column, got {scaling!r}")
+    ph = np.zeros(2) if phase is None else phase
+    if not (isinstance(ph, np.ndarray) and ph.dtype == np.float64 and ph.shape == (2,)):
+        raise InvalidParameterError("phase must be a float64 array of shape (2,)")
+    ph[0], ph[1] = 0.0, 1.0
     model = LoopModel(float(dt), ref, plant.params, sensor.params, controller.params, supervisor.params,
-                      stop.params, cats, end)  # fmt: skip
+                      stop.params, cats, end, scaling)  # fmt: skip
     data = LoopData(
         x=x,
         aux=aux,
@@ -631,10 +733,13 @@ def make_loop(
         rec_u=np.zeros((n, nu)),
         rec_aux=np.zeros((n, aux.size)),
         rec_status=np.zeros(n, dtype=np.int64),
+        phase=ph,
+        ref_row=np.zeros(ref.shape[1]),
+        rec_phase=np.zeros((n, 2)),
     )
     t = np.arange(n) * float(dt) if time is None else np.asarray(time, dtype=float)
     if t.shape != (n,):
-        raise InvalidParameterError(f"time has shape {t.shape}, the references {n} rows")
+        raise InvalidParameterError(f"time has shape {t.shape}, the record {n} rows")
     return Loop(kernel=kernel, model=model, data=data, names=names, time=t, keepalive=tuple(keepalive),
                 meta=dict(meta or {}))  # fmt: skip
 

@@ -6,11 +6,22 @@ import enum
 import re
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import Any
 
 from rehabkit.core.bounds import Bound, check_finite
 from rehabkit.errors import InvalidParameterError
 
-__all__ = ["StopReason", "StopCategory", "FaultKind", "Fault", "parse_fault", "check_faults", "FAULT_TIME_BOUND"]
+__all__ = [
+    "StopReason",
+    "StopCategory",
+    "SoftLimit",
+    "check_limit_pair",
+    "FaultKind",
+    "Fault",
+    "parse_fault",
+    "check_faults",
+    "FAULT_TIME_BOUND",
+]
 
 FAULT_TIME_BOUND = Bound("fault time", "s", 0.0, 7200.0)
 """When a fault may be injected (s from the start of a run): in [0, 7200] s, the longest session a programme may
@@ -45,6 +56,10 @@ class StopReason(enum.IntEnum):
     STATE_INVALID = 8
     EMERGENCY_STOP = 9
     ACTUATOR_STALLED = 10
+    IMU_FAULT = 11
+    POSE_DISAGREES = 12
+    SPEED_LIMIT = 13
+    INTERACTION_LOAD = 14
 
     @property
     def label(self) -> str:
@@ -81,6 +96,97 @@ class StopCategory(enum.IntEnum):
     def label(self) -> str:
         """``"category 0"`` ... ``"category 2"``, or ``"completion"``."""
         return "completion" if self is StopCategory.COMPLETION else f"category {int(self)}"
+
+
+class SoftLimit(enum.IntEnum):
+    """The supervised quantities that have a soft band inside their hard limit; the bit ``1 << value`` of a mask.
+
+    Inside its soft band a quantity slows the programme and is warned about; beyond its hard limit it stops
+    the run (``docs/safety.md``, "Soft and hard limits").
+
+    Examples
+    --------
+    >>> SoftLimit.SPEED.label, SoftLimit.SPEED.bit, SoftLimit.from_mask(0b10001)
+    ('speed', 2, [<SoftLimit.RANGE_OF_MOTION: 0>, <SoftLimit.INTERACTION_LOAD: 4>])
+    """
+
+    RANGE_OF_MOTION = 0
+    SPEED = 1
+    TRACKING_ERROR = 2
+    VOLTAGE = 3
+    INTERACTION_LOAD = 4
+
+    @property
+    def label(self) -> str:
+        """The quantity as metrics and reports print it: ``"range-of-motion"``, ``"speed"``."""
+        return self.name.lower().replace("_", "-")
+
+    @property
+    def bit(self) -> int:
+        """This limit's bit in a mask of active soft bands."""
+        return 1 << int(self)
+
+    @classmethod
+    def from_mask(cls, mask: int) -> list[SoftLimit]:
+        """The limits whose bits are set in ``mask``, in order."""
+        return [limit for limit in cls if int(mask) & limit.bit]
+
+
+def check_limit_pair(
+    name: str, unit: str, hard: Any, soft: Any, *, scale: float = 1.0, soft_is_margin: bool = False
+) -> tuple[float, float | None]:
+    """A hard limit and its optional soft band, validated: both positive and finite, the soft one strictly inside.
+
+    Parameters
+    ----------
+    name : str
+        The quantity, as a user knows it (``"speed"``).
+    unit : str
+        The unit in which the message shows the values.
+    hard : float
+        The hard limit (SI).
+    soft : float or None
+        The soft band's edge (SI; None: no soft band): below ``hard``; with ``soft_is_margin``, a margin
+        inside ``hard`` (``0 < soft < hard``: the band begins at ``hard - soft``).
+    scale : float
+        SI to ``unit`` (1e3 for mm from m).
+    soft_is_margin : bool
+        Whether ``soft`` is a margin inside the hard limit rather than the band's edge.
+
+    Returns
+    -------
+    tuple
+        ``(hard, soft)`` as floats (``soft`` None when disabled).
+
+    Raises
+    ------
+    InvalidParameterError
+        One line naming the quantity, the value and the limit it breaks.
+
+    Examples
+    --------
+    >>> check_limit_pair("speed", "mm/s", 0.1, 0.08, scale=1e3)
+    (0.1, 0.08)
+    >>> check_limit_pair("speed", "mm/s", 0.1, 0.12, scale=1e3)
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.InvalidParameterError: soft speed limit = 120 mm/s is not inside its hard limit (limit < 100 mm/s)
+    """
+    h = check_finite(f"hard {name} limit", hard, unit)
+    if not h > 0.0:
+        raise InvalidParameterError(f"hard {name} limit = {h * scale:.6g} {unit} must be positive (limit > 0 {unit})")
+    if soft is None:
+        return h, None
+    what = f"soft {name} margin" if soft_is_margin else f"soft {name} limit"
+    v = check_finite(what, soft, unit)
+    if not v > 0.0:
+        raise InvalidParameterError(f"{what} = {v * scale:.6g} {unit} must be positive (limit > 0 {unit})")
+    if not v < h:
+        where = "narrower than" if soft_is_margin else "inside"
+        raise InvalidParameterError(
+            f"{what} = {v * scale:.6g} {unit} is not {where} its hard limit (limit < {h * scale:.6g} {unit})"
+        )
+    return h, v
 
 
 class FaultKind(enum.StrEnum):

@@ -651,14 +651,98 @@ def _signal_checks(y, status, u, ref, params, work):
     return StopReason.NONE
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always")
+def _band(value, edge, hard, bit, soft):
+    """Enter ``value`` into the soft bands' tally ``soft`` (depth, mask): past ``edge``, its depth toward ``hard``."""
+    if value > edge:
+        depth = (value - edge) / (hard - edge)
+        if depth > soft[0]:
+            soft[0] = depth if depth < 1.0 else 1.0
+        soft[1] = float(int(soft[1]) | bit)
+
+
+@njit(cache=True, inline="always")
+def _drive_limits(y, u, ref, params, work):
+    """The hard limits of the carriages' speed and load, from the controller's observers; with soft bands, the
+    tally of the speed's, the load's, the tracking error's and the voltage's (``work.soft``: depth, mask, the
+    smoothed |u|).
+
+    The load on carriage j is the observer's disturbance as a force, ``-(J_eq eta1 + alpha y2)/p``, from
+    ``Phi = (-alpha q' - p xi)/J_eq`` of (6.8)-(6.9).
+    """
+    z = work.observers
+    tally = work.soft
+    for j in range(2):
+        speed = abs(z[j, 1])
+        load = abs(params.load_eta * z[j, 2] + params.load_speed * z[j, 1])
+        if speed > params.speed_limit:
+            return StopReason.SPEED_LIMIT
+        if load > params.load_limit:
+            return StopReason.INTERACTION_LOAD
+        if params.soft_enabled != 0:
+            _band(speed, params.soft_speed, params.speed_limit, 2, tally)
+            _band(load, params.soft_load, params.load_limit, 16, tally)
+            if not math.isnan(y[j]):
+                _band(abs(y[j] - ref[j]), params.soft_tracking, params.tracking_error, 4, tally)
+    if params.soft_enabled != 0:
+        peak = max(abs(u[0]), abs(u[1]))
+        tally[2] += (peak - tally[2]) * params.voltage_smoothing
+        _band(tally[2], params.soft_voltage, params.vmax, 8, tally)
+    return StopReason.NONE
+
+
+@njit(cache=True, inline="always")
+def _range_limits(psi, params, tally):
+    """JOINT_LIMIT when the estimated pose ``psi`` is beyond the hard range of motion; the soft band's tally."""
+    for i in range(3):
+        if psi[i] > params.rom_upper[i] or psi[i] < params.rom_lower[i]:
+            return StopReason.JOINT_LIMIT
+        if params.soft_enabled != 0 and params.rom_margin != math.inf:
+            hi, lo = params.rom_upper[i], params.rom_lower[i]
+            _band(psi[i], hi - params.rom_margin, hi, 1, tally)
+            _band(-psi[i], -lo - params.rom_margin, -lo, 1, tally)
+    return StopReason.NONE
+
+
+@njit(cache=True, inline="always")
+def _set_rate(aux, params, work):
+    """Record this tick's rate and soft bands in ``aux``, and set the programme's rate for the next tick.
+
+    The rate's target is ``1 - (1 - min_rate) depth`` (depth: how far the deepest active band is toward its
+    hard limit, 0 to 1); kappa falls toward it by at most ``params.rate_fall`` per tick and recovers toward it
+    with the time constant of ``params.rate_rise`` (a rate within :data:`RATE_SNAP` of its target is the target).
+    """
+    phase, tally = work.phase, work.soft
+    kappa = phase[1]
+    aux[Aux.REFERENCE_RATE] = kappa
+    aux[Aux.SOFT_LIMITS] = tally[1]
+    if params.soft_enabled == 0:
+        return
+    target = 1.0 - (1.0 - params.min_rate) * tally[0]
+    if target < kappa:
+        kappa = max(target, kappa - params.rate_fall)
+    else:
+        kappa += (target - kappa) * params.rate_rise
+        if target - kappa < 1e-3:  # closer than RATE_SNAP: the target
+            kappa = target
+    phase[1] = kappa
+    tally[0] = 0.0
+    tally[1] = 0.0
+
+
+@njit(cache=True, _nrt=False, inline="always")
 def ankle_supervisor(t, y, status, u, ref, aux, params, work):
-    """Stop reasons (:class:`~rehabkit.sim.safety.StopReason`): the common checks, then the pose estimated
-    from the encoders (written to aux) must be solvable and away from the type-2 singularity."""
+    """Stop reasons (:class:`~rehabkit.sim.safety.StopReason`): the common checks, the carriages' speed and load,
+    then the pose estimated from the encoders (written to aux) must be solvable, away from the type-2
+    singularity and within the range of motion. Inside a soft band the programme's rate is lowered."""
     reason = _signal_checks(y, status, u, ref, params, work)
     if reason != StopReason.NONE:
         return reason
+    reason = _drive_limits(y, u, ref, params, work)
+    if reason != StopReason.NONE:
+        return reason
     if math.isnan(y[0]) or math.isnan(y[1]):  # a reading being bridged: no pose this tick
+        _set_rate(aux, params, work)
         return StopReason.NONE
     if track_pose(params.kin, y, work.history, work.psi, work.pts) < 0:
         return StopReason.POSE_UNSOLVABLE
@@ -668,16 +752,21 @@ def ankle_supervisor(t, y, status, u, ref, aux, params, work):
     aux[Aux.DET_A_ESTIMATED] = det
     if abs(det) < params.det_limit:
         return StopReason.NEAR_SINGULARITY
+    reason = _range_limits(work.psi, params, work.soft)
+    if reason != StopReason.NONE:
+        return reason
+    _set_rate(aux, params, work)
     return StopReason.NONE
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def locked_supervisor(t, y, status, u, ref, aux, params, work):
     """The supervisor of mode 2 with psi_y locked, on the readings of :func:`locked_encoder_sensor`.
 
     Sensor status 2 (encoders that disagree about the rigid mechanism) is absurd, 3 unsolvable; then
     the common checks; then the transmission |dq/dpsi_z| relative to home below the ``det_limit`` is
-    near a singularity. Writes (0, 0, psi_z) and the transmission to aux.
+    near a singularity, and psi_z beyond the range of motion at the joint limit. Writes (0, 0, psi_z) and the
+    transmission to aux. Inside a soft band the programme's rate is lowered (as :func:`ankle_supervisor`).
     """
     if status == 2:
         return StopReason.SENSOR_ABSURD
@@ -686,7 +775,11 @@ def locked_supervisor(t, y, status, u, ref, aux, params, work):
     reason = _signal_checks(y, status, u, ref, params, work)
     if reason != StopReason.NONE:
         return reason
+    reason = _drive_limits(y, u, ref, params, work)
+    if reason != StopReason.NONE:
+        return reason
     if status != 0:
+        _set_rate(aux, params, work)
         return StopReason.NONE
     est = work.estimate
     aux[Aux.PSI_X_ESTIMATED] = 0.0
@@ -695,6 +788,14 @@ def locked_supervisor(t, y, status, u, ref, aux, params, work):
     aux[Aux.DET_A_ESTIMATED] = est[Estimate.TRANSMISSION] / params.det_scale
     if aux[Aux.DET_A_ESTIMATED] < params.det_limit:
         return StopReason.NEAR_SINGULARITY
+    psi = work.soft[3:6]
+    psi[0] = 0.0
+    psi[1] = 0.0
+    psi[2] = est[Estimate.LAST]
+    reason = _range_limits(psi, params, work.soft)
+    if reason != StopReason.NONE:
+        return reason
+    _set_rate(aux, params, work)
     return StopReason.NONE
 
 

@@ -35,6 +35,7 @@ from rehabkit.mechanisms.ankle.geometry import (
     AnkleGeometry,
     KinematicParams,
     OperatingMode,
+    RangeOfMotion,
     check_locked_pose,
     check_mode,
 )
@@ -45,7 +46,7 @@ from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES, AnkleMassModel
 from rehabkit.sim.loop import Component, Loop, PlantBuild, make_loop
 from rehabkit.sim.metrics import max_abs, rms, time_at_limit
 from rehabkit.sim.record import Record, RecordedRun
-from rehabkit.sim.safety import Fault, FaultKind, StopCategory, StopReason
+from rehabkit.sim.safety import Fault, FaultKind, SoftLimit, StopCategory, StopReason, check_limit_pair
 from rehabkit.trajectories.therapy import AngleReference
 
 _kin_kernels = lazy_import("rehabkit.mechanisms.ankle._kinematics_kernels")
@@ -55,6 +56,8 @@ __all__ = [
     "THESIS_GAINS",
     "GAIN_BOUNDS",
     "SupervisorLimits",
+    "limits_table",
+    "soft_limit_warnings",
     "ClosedLoopOptions",
     "ClosedLoopResult",
     "AnklePlant",
@@ -101,6 +104,28 @@ STILL_TIME = 0.02
 
 MAX_BRAKE_TIME = 0.3
 """How long the bridges may brake without the carriages coming still before the brake counts as not holding (s)."""
+
+SLOWDOWN_TIME = 0.1
+"""The shortest time in which a soft band may take the programme's rate from 1 down to its least (s): quick
+enough to act within a repetition, slow enough that the reference's rates change smoothly (the acceleration the
+change of rate adds, ``kappa' q*'``, is at most 5 1/s times the programme's rate, which the law's feedback
+absorbs)."""
+
+RECOVERY_TIME = 0.2
+"""The time constant with which the programme's rate recovers toward 1 once out of the soft bands (s)."""
+
+RATE_SNAP = 1e-3
+"""A rate this close to its target (1 - kappa below this) is the target: the programme runs as programmed again."""
+
+VOLTAGE_SMOOTHING_TIME = 0.02
+"""The time constant of the command's magnitude that the voltage's soft band watches (s): the PWM steps and
+the encoder counts' chatter filtered out, the programme's demand kept."""
+
+RANGE_OVERTRAVEL = math.radians(1.0)
+"""By default the hard range-of-motion limit lies this far beyond the geometry's range of motion (rad): the
+programme is validated against the range itself, and the estimated pose of a programme that ends on the boundary
+passes it by the tracking error (hundredths of a degree); the thesis's co-simulation profile asks for 46 deg of
+flexion against the 45.8 deg of the range."""
 
 TAIL_TIME = 1.0
 """The record's tail after the programme's end, in which the drive comes to rest (s), at least: the longest stop
@@ -209,16 +234,20 @@ the supply's limits (deviation D23)."""
 
 @dataclass(frozen=True)
 class SupervisorLimits:
-    """When the supervisor stops a run (SI).
+    """When the supervisor stops a run, and when it slows the programme and warns (SI).
 
-    The table of ``docs/therapy.md`` ("Closed loop") lists them with their defaults.
+    Every supervised quantity has a hard limit that stops the run (category 1) and an optional soft band inside
+    it (None: none) in which the programme is slowed (its phase advances at a rate kappa in
+    ``[min_reference_rate, 1]`` per tick instead of 1) and a warning recorded. The table of ``docs/therapy.md``
+    ("Closed loop") lists them with their defaults; ``docs/safety.md`` ("Soft and hard limits") gives the
+    reasoning.
 
     Parameters
     ----------
     tracking_error : float
         Largest encoder - reference distance (m).
     saturation_time : float
-        Longest time a command may stay at the voltage limit (s).
+        Longest time a command may stay at the voltage limit (s): the voltage's hard limit.
     det_a : float
         The near-singularity limit, in [0, 1): of |det A| / (e13 e23 c) in mode 1, of the transmission
         |dq/dpsi_z| relative to home in mode 2 with psi_y locked; 0 disables that check.
@@ -239,16 +268,42 @@ class SupervisorLimits:
         motor and the drive train's friction stop it from there within a few milliseconds.
     max_stop_time : float
         Longest a controlled stop may take before the bridges brake regardless (s).
+    range_of_motion : RangeOfMotion, optional
+        The hard range-of-motion limit per direction, on the pose estimated from the encoders; by default the
+        geometry's range of motion widened by :data:`RANGE_OVERTRAVEL` (1 deg).
+    soft_range_margin : float, optional
+        The soft band of the range of motion: this far (rad) inside the hard limit of each direction.
+    speed : float
+        Largest carriage speed, the observers' estimate (m/s).
+    soft_speed : float, optional
+        The speed above which the programme slows (m/s).
+    soft_tracking_error : float, optional
+        The tracking error above which the programme slows (m).
+    soft_voltage : float, optional
+        The fraction of the supply that the command's magnitude (smoothed over
+        :data:`VOLTAGE_SMOOTHING_TIME`) may reach before the programme slows, in (0, 1).
+    interaction_load : float
+        Largest load estimated on a carriage (N): the extended state observer's disturbance as a force,
+        ``-(J_eq eta1 + alpha y2)/p``, the load of (6.8) with the drive train's friction in it.
+    soft_interaction_load : float, optional
+        The estimated load above which the programme slows (N).
+    min_reference_rate : float
+        The least rate kappa a soft band may slow the programme to, in (0, 1] (1: warn, never slow).
 
     Raises
     ------
     InvalidParameterError
-        A limit is not positive and finite (``det_a``: outside [0, 1)).
+        A limit is not positive and finite (``det_a``: outside [0, 1)), or a soft band is not strictly inside
+        its hard limit; the message names the quantity, its value and the limit.
 
     Examples
     --------
-    >>> SupervisorLimits().reject_time, SupervisorLimits().stop_deceleration
-    (0.005, 2.5)
+    >>> SupervisorLimits().reject_time, SupervisorLimits().stop_deceleration, SupervisorLimits().soft_speed
+    (0.005, 2.5, None)
+    >>> SupervisorLimits(soft_speed=0.12)
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.InvalidParameterError: soft speed limit = 120 mm/s is not inside its hard limit (limit < 100 mm/s)
     """
 
     tracking_error: float = 5e-3
@@ -260,6 +315,15 @@ class SupervisorLimits:
     stop_deceleration: float = 2.5
     rest_speed: float = 2e-3
     max_stop_time: float = 0.5
+    range_of_motion: RangeOfMotion | None = None
+    soft_range_margin: float | None = None
+    speed: float = 0.1
+    soft_speed: float | None = None
+    soft_tracking_error: float | None = None
+    soft_voltage: float | None = None
+    interaction_load: float = 1000.0
+    soft_interaction_load: float | None = None
+    min_reference_rate: float = 0.5
 
     def __post_init__(self) -> None:
         for key in ("tracking_error", "saturation_time", "sensor_jump", "reject_time", "stall_time",
@@ -269,6 +333,124 @@ class SupervisorLimits:
                 raise InvalidParameterError(f"supervisor limit {key} must be positive and finite, got {v!r}")
         if not (math.isfinite(self.det_a) and 0 <= self.det_a < 1):
             raise InvalidParameterError(f"supervisor det_a limit must be in [0, 1), got {self.det_a}")
+        if self.range_of_motion is not None and not isinstance(self.range_of_motion, RangeOfMotion):
+            raise InvalidParameterError(f"range_of_motion must be a RangeOfMotion, got {self.range_of_motion!r}")
+        pairs = (
+            ("tracking_error", "soft_tracking_error", "tracking-error", "mm", 1e3),
+            ("speed", "soft_speed", "speed", "mm/s", 1e3),
+            ("interaction_load", "soft_interaction_load", "interaction-load", "N", 1.0),
+        )
+        for hard, soft, name, unit, scale in pairs:
+            h, v = check_limit_pair(name, unit, getattr(self, hard), getattr(self, soft), scale=scale)
+            object.__setattr__(self, hard, h)
+            object.__setattr__(self, soft, v)
+        _, v = check_limit_pair("voltage", "% of the supply", 1.0, self.soft_voltage, scale=100.0)
+        object.__setattr__(self, "soft_voltage", v)
+        if self.soft_range_margin is not None:
+            m = check_limit_pair("range-of-motion", "deg", math.pi / 2, self.soft_range_margin,
+                                 scale=180.0 / math.pi, soft_is_margin=True)[1]  # fmt: skip
+            object.__setattr__(self, "soft_range_margin", m)
+            if self.range_of_motion is not None:
+                self.range_limits(self.range_of_motion)
+        rate = self.min_reference_rate
+        if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not (math.isfinite(rate) and 0 < rate <= 1):
+            raise InvalidParameterError(f"min_reference_rate = {rate!r} must be in (0, 1] (limit 0 < rate <= 1)")
+        object.__setattr__(self, "min_reference_rate", float(rate))
+
+    @property
+    def soft_bands(self) -> list[SoftLimit]:
+        """The quantities whose soft band is enabled."""
+        values = {SoftLimit.RANGE_OF_MOTION: self.soft_range_margin, SoftLimit.SPEED: self.soft_speed,
+                  SoftLimit.TRACKING_ERROR: self.soft_tracking_error, SoftLimit.VOLTAGE: self.soft_voltage,
+                  SoftLimit.INTERACTION_LOAD: self.soft_interaction_load}  # fmt: skip
+        return [limit for limit, v in values.items() if v is not None]
+
+    def range_limits(self, geometry_range: RangeOfMotion) -> tuple[NDArray, NDArray]:
+        """The hard range-of-motion limits of ``(psi_x, psi_y, psi_z)`` (rad): lower (<= 0) and upper (>= 0).
+
+        ``range_of_motion`` when given, else ``geometry_range`` widened by :data:`RANGE_OVERTRAVEL`.
+
+        Parameters
+        ----------
+        geometry_range : RangeOfMotion
+            The geometry's.
+
+        Returns
+        -------
+        lower, upper : ndarray, shape (3,)
+
+        Raises
+        ------
+        InvalidParameterError
+            ``soft_range_margin`` is not narrower than a direction's hard limit.
+
+        Examples
+        --------
+        >>> lower, upper = SupervisorLimits().range_limits(RangeOfMotion())
+        >>> np.degrees(upper).round(6).tolist()
+        [46.8, 37.0, 23.0]
+        """
+        rom = self.range_of_motion
+        extra = 0.0 if rom is not None else RANGE_OVERTRAVEL
+        rom = geometry_range if rom is None else rom
+        upper = rom.upper + extra
+        lower = rom.lower - extra
+        if self.soft_range_margin is not None:
+            names = (("flexion", "adduction", "eversion"), ("extension", "abduction", "inversion"))
+            for limits, directions in ((upper, names[0]), (-lower, names[1])):
+                for value, direction in zip(limits, directions, strict=True):
+                    check_limit_pair(direction, "deg", float(value), self.soft_range_margin,
+                                     scale=180.0 / math.pi, soft_is_margin=True)  # fmt: skip
+        return lower, upper
+
+
+def limits_table(limits: SupervisorLimits, geometry_range: RangeOfMotion, supply: float) -> list[dict]:
+    """The supervised quantities with their hard and soft limits, in human units, for reports and the console.
+
+    Parameters
+    ----------
+    limits : SupervisorLimits
+    geometry_range : RangeOfMotion
+        The geometry's range of motion (the default hard limit of the angles).
+    supply : float
+        The voltage limit (V).
+
+    Returns
+    -------
+    list of dict
+        ``{"quantity", "hard", "soft", "unit"}`` per row; ``soft`` is None without a soft band.
+
+    Examples
+    --------
+    >>> rows = limits_table(SupervisorLimits(soft_speed=0.08), RangeOfMotion(), 12.0)
+    >>> [(r["quantity"], r["hard"], r["soft"]) for r in rows][:2]
+    [('flexion', 46.8, None), ('extension', 30.8, None)]
+    >>> [r for r in rows if r["quantity"] == "speed"]
+    [{'quantity': 'speed', 'hard': 100.0, 'soft': 80.0, 'unit': 'mm/s'}]
+    """
+    lower, upper = limits.range_limits(geometry_range)
+    margin = limits.soft_range_margin
+    rows = []
+    for i, (plus, minus) in enumerate(
+        (("flexion", "extension"), ("adduction", "abduction"), ("eversion", "inversion"))
+    ):
+        for name, value in ((plus, upper[i]), (minus, -lower[i])):
+            deg = round(math.degrees(float(value)), 6)
+            soft = None if margin is None else round(math.degrees(float(value) - margin), 6)
+            rows.append({"quantity": name, "hard": deg, "soft": soft, "unit": "deg"})
+
+    def mm(v):
+        return None if v is None else round(v * 1e3, 6)
+
+    rows.append({"quantity": "speed", "hard": mm(limits.speed), "soft": mm(limits.soft_speed), "unit": "mm/s"})
+    tracking = {"hard": mm(limits.tracking_error), "soft": mm(limits.soft_tracking_error), "unit": "mm"}
+    rows.append({"quantity": "tracking error", **tracking})
+    soft_v = None if limits.soft_voltage is None else round(limits.soft_voltage * supply, 6)
+    rows.append({"quantity": f"voltage (hard: at the limit for {limits.saturation_time:g} s)", "hard": supply,
+                 "soft": soft_v, "unit": "V"})  # fmt: skip
+    rows.append({"quantity": "interaction load", "hard": limits.interaction_load, "soft": limits.soft_interaction_load,
+                 "unit": "N"})  # fmt: skip
+    return rows
 
 
 @dataclass(frozen=True)
@@ -550,6 +732,30 @@ class SupervisorParams(NamedTuple):
     kin : KinematicParams
     det_scale : float
         The singularity measure's unit.
+    rom_lower, rom_upper : ndarray, shape (3,)
+        The hard range-of-motion limits of (psi_x, psi_y, psi_z) (rad).
+    rom_margin : float
+        The soft band's margin inside them (rad; inf: no soft band).
+    speed_limit, soft_speed : float
+        The carriage speed's hard limit and soft edge (m/s; the soft one inf when disabled).
+    load_limit, soft_load : float
+        The estimated load's (N).
+    load_eta, load_speed : float
+        The estimated load is ``-(load_eta eta1 + load_speed y2)``: ``J_eq/p`` (kg) and ``alpha/p`` (kg/s).
+    soft_tracking : float
+        The tracking error's soft edge (m).
+    soft_voltage : float
+        The smoothed command's soft edge (V).
+    soft_enabled : int
+        1 when any soft band is enabled.
+    min_rate : float
+        The least rate kappa.
+    rate_fall : float
+        The most kappa may fall in a tick.
+    rate_rise : float
+        ``dt / RECOVERY_TIME``: kappa's first-order recovery per tick.
+    voltage_smoothing : float
+        ``dt / VOLTAGE_SMOOTHING_TIME``.
 
     Examples
     --------
@@ -572,6 +778,22 @@ class SupervisorParams(NamedTuple):
     dt: float
     kin: KinematicParams
     det_scale: float
+    rom_lower: NDArray
+    rom_upper: NDArray
+    rom_margin: float
+    speed_limit: float
+    soft_speed: float
+    load_limit: float
+    soft_load: float
+    load_eta: float
+    load_speed: float
+    soft_tracking: float
+    soft_voltage: float
+    soft_enabled: int
+    min_rate: float
+    rate_fall: float
+    rate_rise: float
+    voltage_smoothing: float
 
 
 class SupervisorWork(NamedTuple):
@@ -591,11 +813,18 @@ class SupervisorWork(NamedTuple):
         Scratch.
     psi : ndarray, shape (3,)
         The estimated pose (rad).
+    observers : ndarray, shape (2, 4)
+        The controller's observer states (:attr:`ObserverWork.z`, shared, read here): speed and load estimates.
+    phase : ndarray, shape (2,)
+        The loop's phase and rate (:attr:`rehabkit.sim.loop.LoopData.phase`, shared): the supervisor sets the rate.
+    soft : ndarray, shape (6,)
+        The soft bands' tally this tick: the depth into the deepest (0 to 1) and the mask of those active; the
+        command's smoothed magnitude (V); scratch (3).
 
     Examples
     --------
     >>> SupervisorWork._fields
-    ('invalid', 'sat_time', 'stall', 'history', 'pts', 'psi')
+    ('invalid', 'sat_time', 'stall', 'history', 'pts', 'psi', 'observers', 'phase', 'soft')
     """
 
     invalid: NDArray  # (2,) ticks in a row without a valid reading
@@ -604,6 +833,9 @@ class SupervisorWork(NamedTuple):
     history: NDArray  # (3, 3) pose_history of the estimated pose
     pts: NDArray  # (2, 3) scratch
     psi: NDArray  # (3,) the estimated pose
+    observers: NDArray  # (2, 4) the controller's observer states (shared)
+    phase: NDArray  # (2,) the loop's phase and rate (shared)
+    soft: NDArray  # (6,) the soft bands' depth and mask, the smoothed command's magnitude, scratch
 
 
 class LockedSupervisorWork(NamedTuple):
@@ -617,17 +849,22 @@ class LockedSupervisorWork(NamedTuple):
         As :class:`SupervisorWork`.
     estimate : ndarray, shape (5,)
         The sensor's :class:`~rehabkit.mechanisms.ankle.signals.Estimate` (read here).
+    observers, phase, soft : ndarray
+        As :class:`SupervisorWork`.
 
     Examples
     --------
     >>> LockedSupervisorWork._fields
-    ('invalid', 'sat_time', 'stall', 'estimate')
+    ('invalid', 'sat_time', 'stall', 'estimate', 'observers', 'phase', 'soft')
     """
 
     invalid: NDArray
     sat_time: NDArray
     stall: NDArray
     estimate: NDArray  # the sensor's Estimate (read here)
+    observers: NDArray  # (2, 4) the controller's observer states (shared)
+    phase: NDArray  # (2,) the loop's phase and rate (shared)
+    soft: NDArray  # (6,) the soft bands' depth and mask, the smoothed command's magnitude, scratch
 
 
 class StopperParams(NamedTuple):
@@ -709,6 +946,10 @@ STOP_CATEGORIES: dict[StopReason, StopCategory] = {
     StopReason.STATE_INVALID: StopCategory.STOP_0,
     StopReason.EMERGENCY_STOP: StopCategory.STOP_1,
     StopReason.ACTUATOR_STALLED: StopCategory.STOP_1,
+    StopReason.IMU_FAULT: StopCategory.STOP_1,
+    StopReason.POSE_DISAGREES: StopCategory.STOP_1,
+    StopReason.SPEED_LIMIT: StopCategory.STOP_1,
+    StopReason.INTERACTION_LOAD: StopCategory.STOP_1,
 }
 """The category of the ankle robot's stop for each reason; ``docs/safety.md`` gives the reasoning.
 
@@ -717,7 +958,9 @@ the per-actuator loop works in actuator space and decelerates each carriage to s
 carriage that lost its reading on its observer's prediction), which stops the platform sooner and closer than
 the shorted motors' braking (47 ms time constant) would. A stalled actuator is category 1 too: its carriage
 is already still, and decelerating the other one under control is what stops the platform twisting about the
-seized one. The emergency-stop input is category 1 unless it asks for 0.
+seized one. The emergency-stop input is category 1 unless it asks for 0. The hard limits of the range of motion
+(joint-limit), the speed and the interaction load are category 1: the signals are valid, and a controlled
+deceleration ends the motion soonest.
 """
 
 
@@ -821,6 +1064,8 @@ def make_supervisor(
     det_scale: float,
     first_pose: NDArray,
     estimate: NDArray | None = None,
+    observers: NDArray | None = None,
+    phase: NDArray | None = None,
 ) -> Component:
     """The supervisor of ``options.limits``; with mode 2's ``estimate``, the locked form.
 
@@ -837,11 +1082,21 @@ def make_supervisor(
         The first pose (rad).
     estimate : ndarray, optional
         Mode 2's shared estimate (:func:`make_encoder`).
+    observers : ndarray, shape (2, 4), optional
+        The controller's observer states (:attr:`ObserverWork.z`), from which the speed and the load are
+        estimated; zeros (nothing estimated) by default.
+    phase : ndarray, shape (2,), optional
+        The loop's phase and rate (``make_loop(phase=...)``), which the soft bands slow; a private one by default.
 
     Returns
     -------
     Component
         :class:`SupervisorParams` with :class:`SupervisorWork` or :class:`LockedSupervisorWork`.
+
+    Raises
+    ------
+    InvalidParameterError
+        The soft range-of-motion margin is not narrower than a direction's hard limit.
 
     Examples
     --------
@@ -854,6 +1109,12 @@ def make_supervisor(
     """
     lim = options.limits
     dt = options.gains.period
+    act = options.actuator
+    rom_lower, rom_upper = lim.range_limits(geometry.range_of_motion)
+
+    def edge(v, scale=1.0):
+        return math.inf if v is None else float(v) * scale
+
     params = SupervisorParams(
         tracking_error=lim.tracking_error,
         vmax=options.actuator.voltage_limit,
@@ -867,11 +1128,30 @@ def make_supervisor(
         dt=dt,
         kin=geometry.kinematic_params(mode),
         det_scale=det_scale,
+        rom_lower=rom_lower,
+        rom_upper=rom_upper,
+        rom_margin=edge(lim.soft_range_margin),
+        speed_limit=lim.speed,
+        soft_speed=edge(lim.soft_speed),
+        load_limit=lim.interaction_load,
+        soft_load=edge(lim.soft_interaction_load),
+        load_eta=act.j_eq / act.p,
+        load_speed=act.alpha / act.p,
+        soft_tracking=edge(lim.soft_tracking_error),
+        soft_voltage=edge(lim.soft_voltage, act.voltage_limit),
+        soft_enabled=1 if lim.soft_bands else 0,
+        min_rate=lim.min_reference_rate,
+        rate_fall=(1.0 - lim.min_reference_rate) * dt / SLOWDOWN_TIME,
+        rate_rise=min(1.0, dt / RECOVERY_TIME),
+        voltage_smoothing=min(1.0, dt / VOLTAGE_SMOOTHING_TIME),
     )
     stall = np.zeros((2, 3))
+    z = np.zeros((2, 4)) if observers is None else observers
+    ph = np.array([0.0, 1.0]) if phase is None else phase
     if estimate is not None:
-        return Component(params, LockedSupervisorWork(np.zeros(2), np.zeros(1), stall, estimate))
-    work = SupervisorWork(np.zeros(2), np.zeros(1), stall, pose_history(first_pose), np.zeros((2, 3)), np.zeros(3))
+        return Component(params, LockedSupervisorWork(np.zeros(2), np.zeros(1), stall, estimate, z, ph, np.zeros(6)))
+    work = SupervisorWork(np.zeros(2), np.zeros(1), stall, pose_history(first_pose), np.zeros((2, 3)), np.zeros(3),
+                          z, ph, np.zeros(6))  # fmt: skip
     return Component(params, work)
 
 
@@ -1020,7 +1300,14 @@ def build_closed_loop(
     built = plant.build(start)
     sensor, estimate = make_encoder(geometry, m, opts, first_pose, ref[0, Ref.Q1 : Ref.Q2 + 1])
     controller = make_controller(opts, estimate)
-    supervisor = make_supervisor(geometry, m, opts, det_scale, first_pose, estimate)
+    phase = np.array([0.0, 1.0])
+    supervisor = make_supervisor(geometry, m, opts, det_scale, first_pose, estimate, controller.work.z, phase)
+    # a programme the soft bands may slow takes up to 1/min_reference_rate times its ticks: the record has room
+    slowed = int(math.ceil(end_tick / opts.limits.min_reference_rate)) - end_tick if opts.limits.soft_bands else 0
+    n_record = ref.shape[0] + slowed
+    scaling = np.zeros(len(Ref), np.int64)
+    scaling[Ref.Q1_DOT : Ref.Q2_DOT + 1] = 1
+    scaling[Ref.Q1_DDOT : Ref.Q2_DDOT + 1] = 2
     loop = make_loop(
         built.kernel,
         ref,
@@ -1035,9 +1322,17 @@ def build_closed_loop(
         stopper=make_stopper(opts, controller),
         categories=stop_categories(),
         end_tick=end_tick,
-        time=np.concatenate([t, t[-1] + dt * np.arange(1, tail + 1)]),
+        time=np.concatenate([t, t[-1] + dt * np.arange(1, tail + slowed + 1)]),
         keepalive=tuple(built.keepalive),
-        meta={"plant": built.name, "actuator": opts.actuator},
+        meta={
+            "plant": built.name,
+            "actuator": opts.actuator,
+            "limits": opts.limits,
+            "range_of_motion": geometry.range_of_motion,
+        },  # fmt: skip
+        record_ticks=n_record,
+        phase=phase,
+        reference_scaling=scaling,
     )
     for fault in opts.faults:  # the emergency-stop input, pressed at its time (a category-1 stop)
         if fault.kind is FaultKind.EMERGENCY_STOP:
@@ -1123,10 +1418,14 @@ class ClosedLoopResult(RecordedRun):
         ``stop_category``, ``ended_braked``, ``programme_s`` (the tracking figures are over it), ``standstill_s``,
         ``travel_after_halt_mm``, ``platform_travel_after_halt_deg`` (from the halt, on the true state),
         ``time_at_voltage_limit_pct``, ``voltage_sign_changes_per_s``, ``voltage_rms_above_50hz_V`` (over the
-        programme), ``copper_loss_J`` (over the record), ``plant``, and ``max_constraint_violation_m`` on the
-        MuJoCo plant.
+        programme), ``copper_loss_J`` (over the record), ``soft_limit_warnings`` (the soft bands the run entered:
+        ``{"limit", "first_s", "duration_s"}`` each), ``min_reference_rate`` (the least rate kappa the programme
+        was played at, 1 when never slowed), ``programme_stretch_s`` (how much longer the programme took than
+        programmed), ``plant``, and ``max_constraint_violation_m`` on the MuJoCo plant.
     plant : str
         The plant's name.
+    limits : list of dict
+        The supervised quantities' hard and soft limits the run used (:func:`limits_table`; empty when not known).
 
     Examples
     --------
@@ -1145,6 +1444,7 @@ class ClosedLoopResult(RecordedRun):
     record: Record
     metrics: dict = field(default_factory=dict)
     plant: str = "model"
+    limits: list = field(default_factory=list)
 
     @property
     def voltage(self) -> NDArray:
@@ -1203,9 +1503,48 @@ def result_from_record(loop: Loop) -> ClosedLoopResult:
     >>> loop.advance(2000), result_from_record(loop).metrics["duration_s"]  # the first 2 s of the physical test
     (2000, 2.0)
     """
+    act = loop.meta.get("actuator") or ScrewActuator()
     result = ClosedLoopResult(record=loop.record(), plant=loop.meta.get("plant", "model"))
-    result.metrics = _metrics(result, loop.meta.get("actuator") or ScrewActuator(), float(loop.model.dt))
+    if loop.meta.get("limits") is not None:
+        result.limits = limits_table(loop.meta["limits"], loop.meta["range_of_motion"], act.voltage_limit)
+    result.metrics = _metrics(result, act, float(loop.model.dt))
     return result
+
+
+def soft_limit_warnings(mask: NDArray, dt: float, t0: float = 0.0) -> list[dict]:
+    """The soft bands a run entered, from its record's ``soft_limits`` column: which, when first, for how long.
+
+    Parameters
+    ----------
+    mask : ndarray, shape (n,)
+        :attr:`~rehabkit.mechanisms.ankle.signals.Aux.SOFT_LIMITS` per tick (a bitmask of
+        :class:`~rehabkit.sim.safety.SoftLimit`).
+    dt : float
+        The control period (s).
+    t0 : float
+        The time of the first tick (s).
+
+    Returns
+    -------
+    list of dict
+        ``{"limit": label, "first_s": s, "duration_s": s}`` per band entered, in :class:`SoftLimit` order.
+
+    Examples
+    --------
+    >>> soft_limit_warnings(np.array([0, 2, 2, 3, 0, 2.0]), 0.001)
+    [{'limit': 'range-of-motion', 'first_s': 0.003, 'duration_s': 0.001}, {'limit': 'speed', 'first_s': 0.001, \
+'duration_s': 0.004}]
+    """
+    bits = np.nan_to_num(np.asarray(mask, dtype=float)).astype(np.int64)
+    out = []
+    if not bits.any():
+        return out
+    for limit in SoftLimit:
+        on = np.flatnonzero(bits & limit.bit)
+        if on.size:
+            out.append({"limit": limit.label, "first_s": round(t0 + float(on[0]) * dt, 9),
+                        "duration_s": round(float(on.size) * dt, 9)})  # fmt: skip
+    return out
 
 
 STANDSTILL_SPEED = 5e-4
@@ -1292,6 +1631,11 @@ def _metrics(r: ClosedLoopResult, act: ScrewActuator, dt: float) -> dict:
         err = err[valid]
         perr = perr[valid]
     category = rec.stop_category
+    aux = r.aux
+    rate = aux[: len(rec), Aux.REFERENCE_RATE] if aux.shape[1] > Aux.SOFT_LIMITS else np.ones(len(rec))
+    mask = aux[: len(rec), Aux.SOFT_LIMITS] if aux.shape[1] > Aux.SOFT_LIMITS else np.zeros(len(rec))
+    played = rate[:n]
+    slowed = bool(np.any(played < 1.0))
     return {
         "duration_s": float(r.time[-1] + dt - r.time[0]),
         "programme_s": float(n * dt),
@@ -1311,5 +1655,8 @@ def _metrics(r: ClosedLoopResult, act: ScrewActuator, dt: float) -> dict:
         "ended_braked": bool(np.all(r.bridge_modes[-1] == 1.0)),
         **_rest_metrics(r),
         **_drive_metrics(r, act, dt, n),
+        "soft_limit_warnings": soft_limit_warnings(mask, dt, float(r.time[0])),
+        "min_reference_rate": float(played.min()) if slowed else 1.0,
+        "programme_stretch_s": float(np.sum(1.0 - played) * dt) if slowed else 0.0,
         "plant": r.plant,
     } | ({"max_constraint_violation_m": max_abs(r.constraint_violation)} if r.plant == "mujoco" else {})

@@ -28,6 +28,7 @@ from rehabkit.trajectories.therapy import MOVEMENTS, AngleReference, TherapyProg
 __all__ = [
     "STOP_EXPLANATIONS",
     "outcome_line",
+    "slowed_line",
     "MODE_MOVEMENTS",
     "Session",
     "check_programme",
@@ -162,10 +163,14 @@ STOP_EXPLANATIONS: dict[str, str] = {
     "sensor-missing": "an encoder stopped answering",
     "sensor-absurd": "an encoder's readings jumped more than a carriage can move",
     "pose-unsolvable": "no platform pose explains the encoders' readings",
-    "joint-limit": "a joint reached its limit",
+    "joint-limit": "the platform's pose, estimated from the encoders, went beyond the hard range-of-motion limit",
     "state-invalid": "the drive's signals became invalid",
     "emergency-stop": "the emergency stop was pressed",
     "actuator-stalled": "a carriage did not move although its motor pushed hard: the actuator stalled",
+    "imu-fault": "the platform IMU failed",
+    "pose-disagrees": "the IMU and the encoders disagree about the platform's pose",
+    "speed-limit": "a carriage moved faster than the hard speed limit",
+    "interaction-load": "the load estimated on a carriage exceeded the hard interaction-load limit",
 }
 """What each stop reason means, in words, for the report's headline and the console's banner."""
 
@@ -189,7 +194,45 @@ def outcome_line(metrics: dict) -> str:
     'STOPPED at 2.000 s (category 1): the emergency stop was pressed. The drive was brought to rest 0.070 s ...'
     >>> outcome_line({"stopped": False, "standstill_s": 0.02, "travel_after_halt_mm": 0.001})
     'Completed: the programme ran to its end and the drive came to rest on its last pose.'
+
+    A session that a soft band slowed says so:
+
+    >>> outcome_line({"stopped": False, "standstill_s": 0.02, "min_reference_rate": 0.8, "programme_stretch_s": 0.35,
+    ...               "soft_limit_warnings": [{"limit": "speed", "first_s": 2.1, "duration_s": 2.2}]})
+    'Completed: ... SLOWED by a soft limit: speed from 2.100 s for 2.200 s; the programme ran at 80 % of its rate ...'
     """
+    return _ending(metrics) + slowed_line(metrics)
+
+
+def slowed_line(metrics: dict) -> str:
+    """The sentence on the soft bands a session entered (with a leading space), or ``""`` when it entered none.
+
+    Parameters
+    ----------
+    metrics : dict
+        :attr:`~rehabkit.mechanisms.ankle.closed_loop.ClosedLoopResult.metrics`.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> slowed_line({"soft_limit_warnings": []})
+    ''
+    """
+    warnings = metrics.get("soft_limit_warnings") or []
+    if not warnings:
+        return ""
+    which = "; ".join(f"{w['limit']} from {w['first_s']:.3f} s for {w['duration_s']:.3f} s" for w in warnings)
+    rate = metrics.get("min_reference_rate", 1.0)
+    if rate >= 1.0:
+        return f" WARNED by a soft limit: {which} (the programme was not slowed)."
+    return (f" SLOWED by a soft limit: {which}; the programme ran at {100.0 * rate:.0f} % of its rate at the least "
+            f"and took {metrics.get('programme_stretch_s', 0.0):.3f} s longer.")  # fmt: skip
+
+
+def _ending(metrics: dict) -> str:
     if not metrics.get("stopped"):
         if metrics.get("standstill_s", 0.0) is None:
             return "Completed: the programme ran to its end; the record ends before the drive was at rest."

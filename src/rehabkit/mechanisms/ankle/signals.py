@@ -31,7 +31,11 @@ class Aux(enum.IntEnum):
     sliders cannot be assembled; ``PSI_X_ESTIMATED`` ... ``PSI_Z_ESTIMATED``: the pose the supervisor
     estimates from the encoder readings (rad); ``DET_A_ESTIMATED``: the supervisor's singularity
     measure there; ``LOOP_CLOSURE_ERROR``: a multibody plant's largest loop-closure error (m), 0 for
-    the model.
+    the model; ``PSI_X_IMU`` ... ``PSI_Z_IMU``: the platform pose the IMU gives (rad) and
+    ``IMU_DISAGREEMENT``: how far it is from the encoders' pose (rad), 0 until the IMU is modelled;
+    ``REFERENCE_RATE``: kappa, the rate at which the supervisor let the programme advance this tick (1: as
+    programmed, less while a soft band slows it); ``SOFT_LIMITS``: the soft bands active this tick, a
+    bitmask of :class:`~rehabkit.sim.safety.SoftLimit` (bit ``1 << limit``; 0: none).
 
     Examples
     --------
@@ -51,6 +55,12 @@ class Aux(enum.IntEnum):
     PSI_Z_ESTIMATED = 9
     DET_A_ESTIMATED = 10  # the supervisor's singularity measure at the estimated pose
     LOOP_CLOSURE_ERROR = 11  # a multibody plant's largest loop-closure error (m); 0 for the model
+    PSI_X_IMU = 12  # the platform pose the IMU gives (rad)
+    PSI_Y_IMU = 13
+    PSI_Z_IMU = 14
+    IMU_DISAGREEMENT = 15  # how far the IMU's pose is from the encoders' (rad)
+    REFERENCE_RATE = 16  # kappa: the rate at which the programme advances this tick (1: as programmed)
+    SOFT_LIMITS = 17  # the soft bands active this tick: a bitmask of SoftLimit (0: none)
 
 
 class Ref(enum.IntEnum):
@@ -94,7 +104,7 @@ class Estimate(enum.IntEnum):
 
 
 AUX_SIZE = len(Aux)
-"""The number of auxiliary signals (12)."""
+"""The number of auxiliary signals (18)."""
 
 ANKLE_SIGNALS = SignalNames(
     state=("q1", "q2", "q1_dot", "q2_dot", "i1", "i2"),
