@@ -1402,7 +1402,7 @@ class ClosedLoopResult(RecordedRun):
     The arrays (:class:`~rehabkit.sim.record.RecordedRun`): ``time`` (n,); ``reference`` (n, 9), the slider
     references q*, q*', q*'' (two each) and the desired angles (:class:`~rehabkit.mechanisms.ankle.signals.Ref`);
     ``state`` (n, 6) q1, q2, q1', q2', i1, i2; ``measured`` (n, 2) the encoder readings; ``command`` (n, 4)
-    the voltages (``voltage``) and the bridges' modes (``bridge_modes``); ``aux`` (n, 12)
+    the voltages (``voltage``) and the bridges' modes (``bridge_modes``); ``aux`` (n, 18)
     (:class:`~rehabkit.mechanisms.ankle.signals.Aux`); ``status``. The rows after ``record.end_tick`` are
     the tail in which the drive came to rest.
 
