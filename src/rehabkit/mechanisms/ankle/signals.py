@@ -35,7 +35,10 @@ class Aux(enum.IntEnum):
     measure there; ``LOOP_CLOSURE_ERROR``: a multibody plant's largest loop-closure error (m), 0 for
     the model; ``PSI_X_IMU`` ... ``PSI_Z_IMU``: the pose of the platform IMU's attitude estimate in the
     mode's angles (rad; NaN before its first sample); ``IMU_DISAGREEMENT``: the angle between that
-    orientation and the one of the encoders' forward kinematics (rad), the supervisor's cross-check.
+    orientation and the one of the encoders' forward kinematics (rad), the supervisor's cross-check;
+    ``REFERENCE_RATE``: kappa, the rate at which the supervisor let the programme advance this tick (1: as
+    programmed, less while a soft band slows it); ``SOFT_LIMITS``: the soft bands active this tick, a
+    bitmask of :class:`~rehabkit.sim.safety.SoftLimit` (bit ``1 << limit``; 0: none).
 
     Examples
     --------
@@ -59,6 +62,8 @@ class Aux(enum.IntEnum):
     PSI_Y_IMU = 13
     PSI_Z_IMU = 14
     IMU_DISAGREEMENT = 15  # the angle between the IMU's orientation and the encoders' (rad)
+    REFERENCE_RATE = 16  # kappa: the rate at which the programme advances this tick (1: as programmed)
+    SOFT_LIMITS = 17  # the soft bands active this tick: a bitmask of SoftLimit (0: none)
 
 
 class Ref(enum.IntEnum):
@@ -131,7 +136,7 @@ PLATFORM_SIZE = len(Platform)
 """The length of the platform-motion array (10)."""
 
 AUX_SIZE = len(Aux)
-"""The number of auxiliary signals."""
+"""The number of auxiliary signals (18)."""
 
 ANKLE_SIGNALS = SignalNames(
     state=("q1", "q2", "q1_dot", "q2_dot", "i1", "i2"),
