@@ -14,7 +14,8 @@ and on the flexion test: time at the voltage limit (target <= 1 %), voltage sign
 IMU: the attitude estimate against the TRUE platform at its samples (RMS and largest error) and its largest
 disagreement with the encoders, over the default session and the flexion test on both plants, and mode 2;
 and the detection time of a slipped coupling (from the slip to the stop) at several moments, at an IMU
-sample and between two, with the same slip left to the encoders alone (no IMU).
+sample and between two, with the same slip left to the encoders alone (no IMU: the observer reads the false
+step as a load on the carriage).
 
 Run: ``python benchmarks/bench_ankle_stops.py`` (``--model-only`` skips MuJoCo).
 """
@@ -128,12 +129,12 @@ def slip_rows(plants: tuple[str, ...]) -> list[str]:
                 m = run_closed_loop(g, mode, ref, ClosedLoopOptions(faults=(fault,)), _plant(plant)).metrics
                 blind = run_closed_loop(g, mode, ref, ClosedLoopOptions(faults=(fault,), imu=None), _plant(plant))
                 detected = "-" if m["stop_time_s"] is None else f"{(m['stop_time_s'] - fault.time) * 1e3:.0f}"
-                end = blind.record.end_tick - 1
-                off = np.abs(blind.state[end, :2] - blind.reference[end, :2]).max() * 1e3
-                unseen = blind.metrics["stop_reason"] or "none (completed)"
+                bm = blind.metrics
+                unseen = bm["stop_reason"] or "none (completed)"
+                late = "-" if bm["stop_time_s"] is None else f"{(bm['stop_time_s'] - fault.time) * 1e3:.0f}"
                 rows.append(f"| {plant} | {when} ({fault.time:.3f} s) | {m['stop_reason'] or 'none'} | {detected} | "
                             f"{m['travel_after_halt_mm']:.3f} | {m['platform_travel_after_halt_deg']:.3f} | "
-                            f"{unseen} | {off:.2f} |")  # fmt: skip
+                            f"{unseen} | {late} | {bm['travel_after_halt_mm']:.3f} |")  # fmt: skip
     return rows
 
 
@@ -160,9 +161,9 @@ def main() -> None:
     for row in imu_rows(plants):
         print(row, flush=True)
     print()
-    print("| plant | slip | stop | slip to stop (ms) | travel after (mm) | platform after (deg) | without the IMU | "
-          "carriage off its reference at the end, without the IMU (mm) |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|---|")
+    print("| plant | slip | stop | slip to stop (ms) | travel after (mm) | platform after (deg) | "
+          "without the IMU: stop | slip to stop (ms) | travel after (mm) |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|")
     for row in slip_rows(plants):
         print(row, flush=True)
 

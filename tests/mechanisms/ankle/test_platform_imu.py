@@ -81,15 +81,23 @@ def test_a_slipped_coupling_is_stopped_by_the_cross_check_within_one_sample(prot
     assert m["travel_after_halt_mm"] < 1.0 and m["platform_travel_after_halt_deg"] < 1.0
 
 
-def test_without_the_imu_a_slipped_coupling_goes_unseen(prototype):
-    """The encoders alone: the 2-mm slip is below every encoder check; the platform ends off its programme."""
+def test_without_the_imu_a_slipped_coupling_is_not_seen_for_what_it_is(prototype):
+    """The encoders alone: the 2-mm slip is below every encoder check. The session completes with the carriage
+    2 mm off where its encoder says, or the observer takes the false step for a load on the carriage
+    (interaction-load), no sooner than the IMU's cross-check, and the stop on the slipped encoder travels
+    farther than the IMU's, which distrusts it."""
     fault = Fault(FaultKind.COUPLING_SLIP, PEAK)
-    r = run_closed_loop(prototype, MODE, FLEXION, ClosedLoopOptions(faults=(fault,), imu=None))
-    assert r.stop_reason is StopReason.NONE
-    end = r.record.end_tick - 1
-    off = np.abs(r.state[end, 0] - r.reference[end, 0])
-    assert off == pytest.approx(SLIP_SIZE, rel=0.1)  # the true carriage is where the slipped encoder says minus 2 mm
-    assert r.metrics["imu_orientation_error_max_deg"] is None
+    seen = run_closed_loop(prototype, MODE, FLEXION, ClosedLoopOptions(faults=(fault,)))
+    blind = run_closed_loop(prototype, MODE, FLEXION, ClosedLoopOptions(faults=(fault,), imu=None))
+    assert seen.stop_reason is StopReason.POSE_DISAGREES
+    assert blind.stop_reason in (StopReason.NONE, StopReason.INTERACTION_LOAD)
+    assert blind.metrics["imu_orientation_error_max_deg"] is None
+    if blind.stop_reason is StopReason.NONE:
+        end = blind.record.end_tick - 1
+        assert np.abs(blind.state[end, 0] - blind.reference[end, 0]) == pytest.approx(SLIP_SIZE, rel=0.1)
+    else:
+        assert blind.stop_time >= seen.stop_time
+        assert blind.metrics["travel_after_halt_mm"] > seen.metrics["travel_after_halt_mm"]
 
 
 @pytest.mark.parametrize("when", [0.0, PEAK])

@@ -969,20 +969,32 @@ def _set_rate(aux, params, work):
     tally[1] = 0.0
 
 
-@njit(cache=True, _nrt=False, inline="always")
-def ankle_supervisor(t, y, status, u, ref, aux, params, work):
-    """Stop reasons (:class:`~rehabkit.sim.safety.StopReason`): the common checks, the carriages' speed and load,
-    then the pose estimated from the encoders (written to aux) must be solvable, away from the type-2
-    singularity and within the range of motion. Inside a soft band the programme's rate is lowered."""
-    reason = _signal_checks(y, status, u, ref, params, work)
+@njit(cache=True, inline="always")
+def _last_checks(a, b, pose_valid, y, u, ref, aux, params, work):
+    """The checks after the pose: the IMU's cross-check first (it names the faulty encoder, where the observer's
+    load and speed would only show the false step's effect), then the carriages' speed and load; then the
+    programme's rate for this tick."""
+    reason = _imu_checks(a, b, pose_valid, y, aux, params, work.imu)
     if reason != StopReason.NONE:
         return reason
     reason = _drive_limits(y, u, ref, params, work)
     if reason != StopReason.NONE:
         return reason
+    _set_rate(aux, params, work)
+    return StopReason.NONE
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def ankle_supervisor(t, y, status, u, ref, aux, params, work):
+    """Stop reasons (:class:`~rehabkit.sim.safety.StopReason`): the common checks; the pose estimated from the
+    encoders (written to aux) must be solvable, away from the type-2 singularity and within the range of motion;
+    then :func:`_last_checks`: the IMU's cross-check, the carriages' speed and load. Inside a soft band the
+    programme's rate is lowered."""
+    reason = _signal_checks(y, status, u, ref, params, work)
+    if reason != StopReason.NONE:
+        return reason
     if math.isnan(y[0]) or math.isnan(y[1]):  # a reading being bridged: no pose this tick
-        _set_rate(aux, params, work)
-        return _imu_checks(0.0, 0.0, False, y, aux, params, work.imu)
+        return _last_checks(0.0, 0.0, False, y, u, ref, aux, params, work)
     if track_pose(params.kin, y, work.history, work.psi, work.pts) < 0:
         return StopReason.POSE_UNSOLVABLE
     for i in range(3):
@@ -994,8 +1006,7 @@ def ankle_supervisor(t, y, status, u, ref, aux, params, work):
     reason = _range_limits(work.psi, params, work.soft)
     if reason != StopReason.NONE:
         return reason
-    _set_rate(aux, params, work)
-    return _imu_checks(work.psi[0], work.psi[1], True, y, aux, params, work.imu)
+    return _last_checks(work.psi[0], work.psi[1], True, y, u, ref, aux, params, work)
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -1014,12 +1025,8 @@ def locked_supervisor(t, y, status, u, ref, aux, params, work):
     reason = _signal_checks(y, status, u, ref, params, work)
     if reason != StopReason.NONE:
         return reason
-    reason = _drive_limits(y, u, ref, params, work)
-    if reason != StopReason.NONE:
-        return reason
     if status != 0:
-        _set_rate(aux, params, work)
-        return _imu_checks(0.0, 0.0, False, y, aux, params, work.imu)
+        return _last_checks(0.0, 0.0, False, y, u, ref, aux, params, work)
     est = work.estimate
     aux[Aux.PSI_X_ESTIMATED] = 0.0
     aux[Aux.PSI_Y_ESTIMATED] = 0.0
@@ -1034,8 +1041,7 @@ def locked_supervisor(t, y, status, u, ref, aux, params, work):
     reason = _range_limits(psi, params, work.soft)
     if reason != StopReason.NONE:
         return reason
-    _set_rate(aux, params, work)
-    return _imu_checks(0.0, est[Estimate.LAST], True, y, aux, params, work.imu)
+    return _last_checks(0.0, est[Estimate.LAST], True, y, u, ref, aux, params, work)
 
 
 # --- stoppers: bringing the drive to rest (sim.safety.StopCategory) ------------------------------------
