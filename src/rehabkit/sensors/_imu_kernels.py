@@ -85,7 +85,8 @@ def imu_sample(omega, force, p, filt, rng, counts):
     ``omega`` and ``force`` (3,) are the body's angular velocity and the specific force ``a - g`` in the
     sensor's frame (SI); ``p`` an :class:`~rehabkit.sensors.imu.ImuParams`; ``filt`` (6,) the low-pass's
     state (NaN before the first sample: it starts settled); ``rng`` (1,) uint64 the generator's state.
-    The noise is drawn after the filter, gyroscope first (as :meth:`Mpu6050.counts_from_series`).
+    The noise is drawn after the filter, gyroscope first (as :meth:`Mpu6050.counts_from_series`), both numbers
+    of each Box-Muller pair used.
     """
     a = p.filter_coefficient
     for i in range(6):
@@ -94,11 +95,15 @@ def imu_sample(omega, force, p, filt, rng, counts):
             filt[i] = x
         else:
             filt[i] += a * (x - filt[i])
-    for i in range(6):
-        v = filt[i]
+    for i in range(0, 6, 2):  # Box-Muller gives the noise in pairs: (gyro X, Y), (gyro Z, accel X), (accel Y, Z)
+        v0, v1 = filt[i], filt[i + 1]
         if p.noise != 0.0:
-            v += normal(rng) * (p.gyro_noise_std if i < 3 else p.accel_noise_std)
-        counts[i] = _count(v, p.gyro_lsb if i < 3 else p.accel_lsb)
+            radius = math.sqrt(-2.0 * math.log(uniform(rng)))
+            angle = 2.0 * math.pi * uniform(rng)
+            v0 += radius * math.cos(angle) * (p.gyro_noise_std if i < 3 else p.accel_noise_std)
+            v1 += radius * math.sin(angle) * (p.gyro_noise_std if i + 1 < 3 else p.accel_noise_std)
+        counts[i] = _count(v0, p.gyro_lsb if i < 3 else p.accel_lsb)
+        counts[i + 1] = _count(v1, p.gyro_lsb if i + 1 < 3 else p.accel_lsb)
 
 
 @njit(cache=True, inline="always")

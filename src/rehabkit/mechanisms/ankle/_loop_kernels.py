@@ -515,6 +515,13 @@ def imu_read(t, p, platform, w, y):
         st[0] -= 1.0
         return
     st[0] = p.every - 1.0
+    _imu_sample(t, p, platform, w, y)
+
+
+@njit(cache=True, _nrt=False)  # called, not inlined: inlined into each loop kernel it would multiply its compile time
+def _imu_sample(t, p, platform, w, y):
+    """One sample of :func:`imu_read` (compiled once, called every ``p.every`` ticks)."""
+    st = w.state
     if platform[Platform.SENSED] != 0.0:
         for i in range(3):
             w.omega[i] = platform[Platform.OMEGA_X + i]
@@ -577,7 +584,7 @@ def _leg_slider(kin, leg, a, b):
     return z - root, zb + (dx * xb + dy * yb) / root
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)  # called, not inlined: inlined into each loop kernel it would multiply its compile time
 def _kinematic_slider(p, w, y, lost):
     """The slider ``lost`` from the other encoder's reading and the IMU's estimate (NaN when it cannot be had).
 
@@ -618,6 +625,22 @@ def _kinematic_slider(p, w, y, lost):
 @njit(cache=True, inline="always")
 def imu_fill(y, p, w):
     """With one encoder's reading missing, the lost carriage's position from the other encoder and the IMU
+    (:func:`_imu_fill`); the common case, both readings there and no encoder distrusted, inline."""
+    fill = w.fill
+    if w.state[6] == 0.0 and math.isnan(y[0]) == math.isnan(y[1]):
+        w.raw[0] = y[0]
+        w.raw[1] = y[1]
+        fill[0] = np.nan
+        fill[1] = np.nan
+        fill[2] = 0.0
+        fill[3] = 0.0
+        return
+    _imu_fill(y, p, w)
+
+
+@njit(cache=True, _nrt=False)  # called, not inlined: inlined into each loop kernel it would multiply its compile time
+def _imu_fill(y, p, w):
+    """With one encoder's reading missing, the lost carriage's position from the other encoder and the IMU
     (:func:`_kinematic_slider`) into ``w.fill`` (NaN otherwise, or when the IMU has no valid estimate). An
     encoder the cross-check distrusts (``ImuState.DISTRUSTED``) reads as missing from then on."""
     fill = w.fill
@@ -641,7 +664,7 @@ def imu_fill(y, p, w):
     fill[2] = 1.0
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")  # inlined: its arguments, the IMU's arrays, are many
 def encoder_sensor(t, x, params, work, y):
     """The two encoders (150 counts/mm) and the platform IMU: quantised slider positions (status 1 when a
     reading is missing, 4 when one was rejected as a jump no carriage can make, its reading NaN), the IMU's
@@ -652,7 +675,7 @@ def encoder_sensor(t, x, params, work, y):
     return status
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")  # inlined: its arguments, the IMU's arrays, are many
 def locked_encoder_sensor(t, x, params, work, y):
     """Mode 2 with psi_y locked: both encoders, projected onto the one-DOF mechanism, and the platform IMU.
 
@@ -832,18 +855,13 @@ def _signal_checks(y, status, u, ref, params, work):
 
 @njit(cache=True, inline="always")
 def _imu_checks(a, b, pose_valid, y, aux, params, w):
-    """The platform IMU's checks, given the encoders' pose in the mode's angles ``(a, b)`` when ``pose_valid``.
+    """The platform IMU's checks: its validity every tick (inline), the cross-check at its fresh samples
+    (:func:`_imu_cross_check`).
 
     An IMU without a valid sample (none, or stuck) for more than ``params.reject_ticks`` ticks stops the run
-    (imu-fault). With a new estimate: its pose goes to aux, and with the encoders' pose the angle between
-    the two orientations (aux ``IMU_DISAGREEMENT``) must stay within ``params.pose_disagreement``
-    (pose-disagrees); the encoders' correction of the estimate about the vertical is left for the next sample.
-    At a disagreement the encoder whose reading is further from the one the IMU and the other encoder give
-    is distrusted from then on (``ImuState.DISTRUSTED``: a slipped coupling, a broken encoder): its reading
-    becomes missing and the stop works on the fill.
+    (imu-fault).
     """
-    p = params.imu
-    if p.enabled == 0.0:
+    if params.imu.enabled == 0.0:
         return StopReason.NONE
     st = w.state
     if st[1] != 0.0:  # ImuState.STATUS
@@ -854,6 +872,20 @@ def _imu_checks(a, b, pose_valid, y, aux, params, w):
     st[5] = 0.0
     if st[3] == 0.0:  # not a fresh estimate
         return StopReason.NONE
+    return _imu_cross_check(a, b, pose_valid, y, aux, params.imu, params.pose_disagreement, w)
+
+
+@njit(cache=True, _nrt=False)  # called, not inlined: inlined into each loop kernel it would multiply its compile time
+def _imu_cross_check(a, b, pose_valid, y, aux, p, limit, w):
+    """The IMU's cross-check at a fresh estimate, given the encoders' pose in the mode's angles ``(a, b)`` when
+    ``pose_valid``; ``p`` the :class:`~rehabkit.mechanisms.ankle.platform_imu.PlatformImuParams`.
+
+    The estimate's pose goes to aux, and with the encoders' pose the angle between the two orientations (aux
+    ``IMU_DISAGREEMENT``) must stay within ``limit`` (pose-disagrees); the encoders' correction of the estimate
+    about the vertical is left for the next sample. At a disagreement the encoder whose reading is further from
+    the one the IMU and the other encoder give is distrusted from then on (``ImuState.DISTRUSTED``: a slipped
+    coupling, a broken encoder): its reading becomes missing and the stop works on the fill.
+    """
     r = w.rot
     if p.mode == 1:
         aux[Aux.PSI_X_IMU] = math.atan2(-r[1, 2], r[1, 1])
@@ -876,7 +908,7 @@ def _imu_checks(a, b, pose_valid, y, aux, params, w):
         m_kj = e[k, 0] * r[j, 0] + e[k, 1] * r[j, 1] + e[k, 2] * r[j, 2]
         m_jk = e[j, 0] * r[k, 0] + e[j, 1] * r[k, 1] + e[j, 2] * r[k, 2]
         c[i] = 0.5 * (m_kj - m_jk)
-    if angle > params.pose_disagreement:  # the encoder off the pose of the IMU and the other encoder is distrusted
+    if angle > limit:  # the encoder off the pose of the IMU and the other encoder is distrusted
         raw = w.raw  # the readings as they came (mode 2's projection mixes them)
         off0 = abs(raw[0] - _kinematic_slider(p, w, raw, 0))
         off1 = abs(raw[1] - _kinematic_slider(p, w, raw, 1))

@@ -53,13 +53,14 @@ from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES, AnkleMassModel
 from rehabkit.sensors.attitude import ComplementaryFilter
 from rehabkit.sensors.imu import Mpu6050
 from rehabkit.sim.loop import Component, Loop, PlantBuild, make_loop
-from rehabkit.sim.metrics import max_abs, rms, time_at_limit
+from rehabkit.sim.metrics import max_abs, rms
 from rehabkit.sim.record import Record, RecordedRun
 from rehabkit.sim.safety import Fault, FaultKind, SoftLimit, StopCategory, StopReason, check_limit_pair
 from rehabkit.trajectories.therapy import AngleReference
 
 _kin_kernels = lazy_import("rehabkit.mechanisms.ankle._kinematics_kernels")
 _imu_kernels = lazy_import("rehabkit.sensors._imu_kernels")
+_metric_kernels = lazy_import("rehabkit.sim._metrics_kernels")
 
 __all__ = [
     "ControllerGains",
@@ -1331,10 +1332,13 @@ def _references(geometry: AnkleGeometry, mode: OperatingMode, reference: AngleRe
     rows holding the last pose at rest."""
     a = np.asarray(reference.angles, dtype=float)
     motion = slider_motion(geometry, mode, a, reference.rates, reference.accels)
-    rows = np.concatenate([motion, a], axis=1)
-    held = np.repeat(rows[-1:], tail, axis=0)
-    held[:, Ref.Q1_DOT : Ref.Q2_DDOT + 1] = 0.0
-    return np.ascontiguousarray(np.concatenate([rows, held], axis=0))
+    n = a.shape[0]
+    rows = np.empty((n + tail, len(Ref)))
+    rows[:n, : Ref.PSI_X] = motion
+    rows[:n, Ref.PSI_X :] = a
+    rows[n:] = rows[n - 1]
+    rows[n:, Ref.Q1_DOT : Ref.Q2_DDOT + 1] = 0.0
+    return rows
 
 
 def build_closed_loop(
@@ -1710,13 +1714,13 @@ def _imu_metrics(r: ClosedLoopResult, n: int, every: int) -> dict:
     """The IMU's orientation error against the true platform, at its samples (every ``every`` ticks: the
     estimate is held between them), and its disagreement with the encoders, over the programme (its first
     ``n`` ticks); None without an IMU."""
-    rows = np.arange(0, n, every)
-    angles = r.imu_angles[rows]
-    ok = np.isfinite(angles).all(axis=1) & np.isfinite(r.imu_readings[rows]).all(axis=1)
+    angles = r.imu_angles[0:n:every]
+    ok = np.isfinite(angles).all(axis=1) & np.isfinite(r.imu_readings[0:n:every]).all(axis=1)
     if not ok.any():
         return {"imu_orientation_error_rms_deg": None, "imu_orientation_error_max_deg": None,
                 "max_imu_disagreement_deg": None}  # fmt: skip
-    err = rotation_between(r.platform_angles[rows][ok], angles[ok])
+    truth = r.platform_angles[0:n:every]
+    err = rotation_between(truth, angles) if ok.all() else rotation_between(truth[ok], angles[ok])
     return {
         "imu_orientation_error_rms_deg": math.degrees(float(np.sqrt(np.mean(err**2)))),
         "imu_orientation_error_max_deg": math.degrees(float(err.max())),
@@ -1777,8 +1781,11 @@ def _drive_metrics(r: ClosedLoopResult, act: ScrewActuator, dt: float, n: int) -
     """What the motors see: the command's chatter over the programme (its first ``n`` ticks), the copper losses
     over the whole record."""
     u = r.voltage[:n]
-    sign = np.sign(u)
-    changes = np.count_nonzero(sign[1:] * sign[:-1] < 0) / u.shape[1]
+    vmax = act.voltage_limit
+    changes, at_limit, at_limit_all, square = _metric_kernels.command_statistics(
+        r.voltage, r.currents, n, vmax * (1 - 1e-9), vmax - 1e-9
+    )
+    changes /= u.shape[1]  # per channel
     # the mean square above 50 Hz from the one-sided spectrum (Parseval): each bin but 0 and Nyquist counts twice
     power = np.abs(np.fft.rfft(u - u.mean(axis=0), axis=0)) ** 2
     weight = np.full(power.shape[0], 2.0)
@@ -1788,10 +1795,11 @@ def _drive_metrics(r: ClosedLoopResult, act: ScrewActuator, dt: float, n: int) -
     weight[np.fft.rfftfreq(n, dt) <= 50.0] = 0.0
     high_ms = float((weight @ power).sum()) / (n * n * u.shape[1])
     return {
-        "time_at_voltage_limit_pct": 100.0 * float(np.mean(np.abs(u).max(axis=1) >= act.voltage_limit * (1 - 1e-9))),
+        "time_at_voltage_limit_s": at_limit_all * dt,  # over the whole record (sim.metrics.time_at_limit)
+        "time_at_voltage_limit_pct": 100.0 * at_limit / n,
         "voltage_sign_changes_per_s": float(changes / (n * dt)),
         "voltage_rms_above_50hz_V": math.sqrt(high_ms),
-        "copper_loss_J": float(np.sum(r.currents[: len(r.record)] ** 2) * act.armature_resistance * dt),
+        "copper_loss_J": float(square * act.armature_resistance * dt),
     }
 
 
@@ -1818,6 +1826,7 @@ def _metrics(r: ClosedLoopResult, act: ScrewActuator, dt: float, every: int = 1)
     mask = aux[: len(rec), Aux.SOFT_LIMITS] if aux.shape[1] > Aux.SOFT_LIMITS else np.zeros(len(rec))
     played = rate[:n]
     slowed = bool(np.any(played < 1.0))
+    speed = _metric_kernels.columns_abs_max(rec.state, 2, 4, len(rec))
     return {
         "duration_s": float(r.time[-1] + dt - r.time[0]),
         "programme_s": float(n * dt),
@@ -1825,11 +1834,10 @@ def _metrics(r: ClosedLoopResult, act: ScrewActuator, dt: float, every: int = 1)
         "rms_actuator_error_mm": float(rms(err)) * 1e3,
         "max_true_actuator_error_mm": max_abs(true_err) * 1e3,
         "max_platform_error_deg": math.degrees(max_abs(perr)),
-        "max_voltage_V": max_abs(r.voltage),
-        "max_load_N": max_abs(r.loads),
-        "time_at_voltage_limit_s": time_at_limit(r.voltage, act.voltage_limit, dt),
-        "max_speed_mm_s": max_abs(r.state[:, 2:4]) * 1e3,
-        "max_motor_speed_rpm": max_abs(r.state[:, 2:4]) * 60.0 / act.lead,
+        "max_voltage_V": _metric_kernels.columns_abs_max(rec.command, 0, 2, len(rec)),
+        "max_load_N": _metric_kernels.columns_abs_max(rec.aux, Aux.LOAD_1, Aux.LOAD_2 + 1, len(rec)),
+        "max_speed_mm_s": speed * 1e3,
+        "max_motor_speed_rpm": speed * 60.0 / act.lead,
         "stopped": r.stop_reason is not StopReason.NONE,
         "stop_reason": None if r.stop_reason is StopReason.NONE else r.stop_reason.label,
         "stop_time_s": r.stop_time,
