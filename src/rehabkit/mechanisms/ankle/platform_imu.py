@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import enum
 import math
+from dataclasses import replace
 from typing import NamedTuple
 
 import numpy as np
@@ -282,7 +283,8 @@ def make_platform_imu(
     first_pose : ndarray, shape (3,)
         Where the platform rests before the programme (rad).
     dt : float
-        The control period (s); the sample period must be a whole number of them.
+        The control period (s). The DAQ reads the IMU every whole number of control periods nearest its sample
+        period (at least one), and sets the device's sample-rate divider to match.
     stuck_time : float
         When its registers freeze (s).
     seed : int
@@ -295,11 +297,6 @@ def make_platform_imu(
     Component
         :class:`PlatformImuParams` and :class:`PlatformImuWork`.
 
-    Raises
-    ------
-    InvalidParameterError
-        The device's sample period is not a whole number of control periods.
-
     Examples
     --------
     >>> from rehabkit.mechanisms.ankle import load_ankle
@@ -308,20 +305,14 @@ def make_platform_imu(
     >>> np.degrees(imu.work.bias[:3]).round(1).tolist()  # the calibration at rest found the gyroscope's offsets
     [2.5, -1.8, 1.2]
     >>> make_platform_imu(load_ankle("prototype"), OperatingMode.MODE_1, PLATFORM_IMU, ComplementaryFilter(),
-    ...                   np.zeros(3), 3e-3)
-    Traceback (most recent call last):
-    ...
-    rehabkit.errors.InvalidParameterError: IMU sample period 5 ms must be a whole number of control periods (3 ms)
+    ...                   np.zeros(3), 4e-3).params.h  # a 4-ms loop reads it every 4 ms (250 Hz)
+    0.004
     """
-    from rehabkit.errors import InvalidParameterError
-
     dev = PLATFORM_IMU if device is None else device
-    h = 1.0 / dev.sample_rate
-    every = round(h / dt)
-    if every < 1 or abs(every * dt - h) > 1e-9 * h:
-        raise InvalidParameterError(
-            f"IMU sample period {h * 1e3:g} ms must be a whole number of control periods ({dt * 1e3:g} ms)"
-        )
+    every = max(1, round(1.0 / (dev.sample_rate * dt)))  # the DAQ reads it every so many periods
+    h = every * dt
+    if abs(h * dev.sample_rate - 1.0) > 1e-9:  # its sample-rate divider set to that period
+        dev = replace(dev, sample_rate=1.0 / h)
     kp = dev.kernel_params()
     params = PlatformImuParams(
         device=kp,
