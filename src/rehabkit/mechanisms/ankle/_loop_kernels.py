@@ -588,16 +588,15 @@ def _leg_slider(kin, leg, a, b):
 def _kinematic_slider(p, w, y, lost):
     """The slider ``lost`` from the other encoder's reading and the IMU's estimate (NaN when it cannot be had).
 
-    Mode 1: the IMU's tilt gives psi_x (gravity shows it), advanced by its rate over the low-pass's delay
-    ``p.lag``; the other encoder then fixes psi_y (Newton on its slider, seeded with the IMU's psi_y), and the
-    kinematics the lost slider. Mode 2 (psi_y locked): the other encoder alone fixes psi_z (seeded with the
-    IMU's).
+    Mode 1: the IMU's tilt gives psi_x (gravity shows it); the other encoder then fixes psi_y (Newton on its
+    slider, seeded with the IMU's psi_y), and the kinematics the lost slider. Mode 2 (psi_y locked): the other
+    encoder alone fixes psi_z (seeded with the IMU's).
     """
     other = 1 - lost
     r = w.rot
     kin = p.kin
     if p.mode == 1:
-        a = math.atan2(-r[1, 2], r[1, 1]) + w.rates[0] * p.lag  # psi_x' is the body's X rate in mode 1
+        a = math.atan2(-r[1, 2], r[1, 1])
         b = math.atan2(-r[2, 0], r[0, 0])
         for _ in range(20):
             q, slope = _leg_slider(kin, other, a, b)

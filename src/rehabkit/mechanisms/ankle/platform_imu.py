@@ -132,8 +132,6 @@ class PlatformImuParams(NamedTuple):
     kin : KinematicParams
     enabled : float
         1.0 with an IMU, 0.0 without (the loop of the thesis, encoders only).
-    lag : float
-        The low-pass's delay, ``1 / (2 pi f_c)`` (s): the fill advances the IMU's psi_x by its rate over it.
 
     Examples
     --------
@@ -156,7 +154,6 @@ class PlatformImuParams(NamedTuple):
     mode: int
     kin: KinematicParams
     enabled: float
-    lag: float
 
 
 class PlatformImuWork(NamedTuple):
@@ -327,7 +324,6 @@ def make_platform_imu(
         mode=int(mode),
         kin=geometry.kinematic_params(mode),
         enabled=0.0 if device is None else 1.0,
-        lag=0.0,
     )
     work = PlatformImuWork(
         filt=np.full(6, np.nan), rng=np.array([seed & 0xFFFFFFFFFFFFFFFF], dtype=np.uint64), counts=np.zeros(6),
