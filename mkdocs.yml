@@ -47,6 +47,7 @@ nav:
       - Kinematics: ankle-kinematics.md
       - Statics, actuators, control, therapy: therapy.md
       - Safety and stops: safety.md
+      - Device protocol: protocol.md
   - Biped gait simulator: biped.md
   - Multibody co-simulation: multibody.md
   - Shoulder prosthesis: shoulder.md

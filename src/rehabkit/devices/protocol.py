@@ -1,0 +1,377 @@
+"""The wire protocol between rehabkit (the host) and the ankle robot's DAQ: frames, messages, their codec.
+
+``docs/protocol.md`` is the specification a firmware engineer implements; this module is its Python side.
+
+A frame is one message, COBS-encoded and terminated by a zero byte, so that a receiver finds the next frame
+after any corruption by waiting for the next zero. Before COBS a frame is::
+
+    version (u8) | type (u8) | sequence (u16) | payload (per type) | CRC-16 (u16)
+
+little-endian, the CRC-16/IBM-3740 (CCITT-FALSE: polynomial 0x1021, initial value 0xFFFF, no reflection, no
+final XOR) over everything before it. Every type's payload has a fixed length, so a frame whose length does not
+match its type is refused. COBS is the ``cobs`` package's, the CRC the ``crc`` package's.
+
+Examples
+--------
+>>> frame = encode(Command(sequence=7, duty=(900, -450), brake=(False, False)))
+>>> frame[-1], len(frame)
+(0, 13)
+>>> decoder = FrameDecoder()
+>>> decoder.feed(frame)
+[Command(sequence=7, duty=(900, -450), brake=(False, False))]
+"""
+
+from __future__ import annotations
+
+import enum
+import struct
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+from cobs import cobs
+from crc import Calculator, Crc16
+
+from rehabkit.errors import InvalidParameterError
+
+__all__ = [
+    "PROTOCOL_VERSION",
+    "MAX_DUTY",
+    "MessageType",
+    "Capability",
+    "Hello",
+    "Command",
+    "Sample",
+    "Heartbeat",
+    "EmergencyStop",
+    "Reset",
+    "Message",
+    "FrameError",
+    "crc16",
+    "encode",
+    "decode",
+    "FrameDecoder",
+]
+
+PROTOCOL_VERSION = 1
+"""The protocol's version: a frame of another version is refused."""
+
+MAX_DUTY = 1875
+"""A full-scale PWM duty: the TMS570's ePWM period at 20 kHz (75 MHz / 20 kHz / 2, up-down count)."""
+
+_CRC = Calculator(Crc16.IBM_3740, optimized=True)
+_HEADER = struct.Struct("<BBH")
+_TRAILER = struct.Struct("<H")
+
+
+def crc16(data: bytes) -> int:
+    """CRC-16/IBM-3740 (CCITT-FALSE) of ``data``: the frames' integrity check.
+
+    Examples
+    --------
+    >>> hex(crc16(b"123456789"))  # the catalogue's check value
+    '0x29b1'
+    """
+    return int(_CRC.checksum(data))
+
+
+class MessageType(enum.IntEnum):
+    """The messages' type codes: host to device (``HELLO``, ``COMMAND``, ``HEARTBEAT``, ``EMERGENCY_STOP``,
+    ``RESET``) and device to host (``HELLO``, in answer, and ``SAMPLE``).
+
+    Examples
+    --------
+    >>> MessageType(3).name
+    'COMMAND'
+    """
+
+    HELLO = 1
+    SAMPLE = 2
+    COMMAND = 3
+    HEARTBEAT = 4
+    EMERGENCY_STOP = 5
+    RESET = 6
+
+
+class Capability(enum.IntFlag):
+    """What a device has, in its hello: bits of a u32.
+
+    Examples
+    --------
+    >>> Capability.ENCODERS | Capability.IMU
+    <Capability.ENCODERS|IMU: 3>
+    """
+
+    ENCODERS = 1
+    IMU = 2
+    CURRENT_SENSE = 4
+    BRAKE = 8
+
+
+class FrameError(InvalidParameterError):
+    """A frame that cannot be decoded: its reason names what was wrong (COBS, length, CRC, version, type).
+
+    Examples
+    --------
+    >>> issubclass(FrameError, InvalidParameterError)
+    True
+    """
+
+
+@dataclass(frozen=True)
+class _Message:
+    sequence: int
+    TYPE: ClassVar[MessageType]
+    FORMAT: ClassVar[struct.Struct]
+
+    def _fields(self) -> tuple:
+        return ()
+
+    @classmethod
+    def _from(cls, sequence: int, values: tuple) -> _Message:
+        return cls(sequence)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.sequence, bool) or not isinstance(self.sequence, int) or not 0 <= self.sequence <= 0xFFFF:
+            raise InvalidParameterError(f"sequence must be an integer in [0, 65535], got {self.sequence!r}")
+
+
+@dataclass(frozen=True)
+class Hello(_Message):
+    """The hello exchange: the host sends its version and control period; the device answers with its own,
+    its capabilities and its watchdog time.
+
+    Examples
+    --------
+    >>> decode(encode(Hello(0, version=1, capabilities=Capability.ENCODERS, period_us=1000, watchdog_ms=20)))
+    Hello(sequence=0, version=1, capabilities=<Capability.ENCODERS: 1>, period_us=1000, watchdog_ms=20)
+    """
+
+    version: int = PROTOCOL_VERSION
+    capabilities: Capability = Capability(0)
+    period_us: int = 1000
+    watchdog_ms: int = 20
+    TYPE: ClassVar[MessageType] = MessageType.HELLO
+    FORMAT: ClassVar[struct.Struct] = struct.Struct("<BIIH")
+
+    def _fields(self) -> tuple:
+        return (self.version, int(self.capabilities), self.period_us, self.watchdog_ms)
+
+    @classmethod
+    def _from(cls, sequence: int, values: tuple) -> Hello:
+        return cls(sequence, values[0], Capability(values[1]), values[2], values[3])
+
+
+@dataclass(frozen=True)
+class Command(_Message):
+    """Both motors' commands for the next period: a signed duty each (``-MAX_DUTY`` to ``MAX_DUTY``) and the
+    brake (both low-side switches on: the motor shorted), which overrides the duty.
+
+    Raises
+    ------
+    InvalidParameterError
+        A duty beyond full scale.
+
+    Examples
+    --------
+    >>> Command(1, duty=(2000, 0), brake=(False, False))
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.InvalidParameterError: duty 1 = 2000 is beyond full scale (limit |duty| <= 1875)
+    """
+
+    duty: tuple[int, int] = (0, 0)
+    brake: tuple[bool, bool] = (False, False)
+    TYPE: ClassVar[MessageType] = MessageType.COMMAND
+    FORMAT: ClassVar[struct.Struct] = struct.Struct("<hhB")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for j, d in enumerate(self.duty):
+            if isinstance(d, bool) or not isinstance(d, int) or abs(d) > MAX_DUTY:
+                raise InvalidParameterError(f"duty {j + 1} = {d!r} is beyond full scale (limit |duty| <= {MAX_DUTY})")
+
+    def _fields(self) -> tuple:
+        return (self.duty[0], self.duty[1], int(bool(self.brake[0])) | (int(bool(self.brake[1])) << 1))
+
+    @classmethod
+    def _from(cls, sequence: int, values: tuple) -> Command:
+        return cls(sequence, (values[0], values[1]), (bool(values[2] & 1), bool(values[2] & 2)))
+
+
+@dataclass(frozen=True)
+class Sample(_Message):
+    """One period's readings, timestamped by the device: both encoders' counts, the IMU's raw registers, both
+    bridges' current-sense ADC readings, and the device's fault flags.
+
+    Examples
+    --------
+    >>> s = Sample(3, time_us=5000, counts=(120, -7), gyro=(1, 2, 3), accel=(0, 16384, 0), current=(512, 500))
+    >>> decode(encode(s)) == s
+    True
+    """
+
+    time_us: int = 0
+    counts: tuple[int, int] = (0, 0)
+    gyro: tuple[int, int, int] = (0, 0, 0)
+    accel: tuple[int, int, int] = (0, 0, 0)
+    current: tuple[int, int] = (0, 0)
+    faults: int = 0
+    TYPE: ClassVar[MessageType] = MessageType.SAMPLE
+    FORMAT: ClassVar[struct.Struct] = struct.Struct("<Iii3h3hHHH")
+
+    def _fields(self) -> tuple:
+        return (self.time_us, *self.counts, *self.gyro, *self.accel, *self.current, self.faults)
+
+    @classmethod
+    def _from(cls, sequence: int, v: tuple) -> Sample:
+        return cls(sequence, v[0], (v[1], v[2]), (v[3], v[4], v[5]), (v[6], v[7], v[8]), (v[9], v[10]), v[11])
+
+
+@dataclass(frozen=True)
+class Heartbeat(_Message):
+    """The host is alive (sent when it has no command to send, so that the device's watchdog does not brake).
+
+    Examples
+    --------
+    >>> decode(encode(Heartbeat(65535)))
+    Heartbeat(sequence=65535)
+    """
+
+    TYPE: ClassVar[MessageType] = MessageType.HEARTBEAT
+    FORMAT: ClassVar[struct.Struct] = struct.Struct("<")
+
+
+@dataclass(frozen=True)
+class EmergencyStop(_Message):
+    """Brake both motors now and latch (category 0 on the device) until a :class:`Reset`.
+
+    Examples
+    --------
+    >>> decode(encode(EmergencyStop(2))).TYPE.name
+    'EMERGENCY_STOP'
+    """
+
+    TYPE: ClassVar[MessageType] = MessageType.EMERGENCY_STOP
+    FORMAT: ClassVar[struct.Struct] = struct.Struct("<")
+
+
+@dataclass(frozen=True)
+class Reset(_Message):
+    """Clear a latched emergency stop or watchdog brake (refused by the device while a motor moves).
+
+    Examples
+    --------
+    >>> len(encode(Reset(0)))  # header and CRC, COBS overhead and the terminator
+    8
+    """
+
+    TYPE: ClassVar[MessageType] = MessageType.RESET
+    FORMAT: ClassVar[struct.Struct] = struct.Struct("<")
+
+
+Message = Hello | Command | Sample | Heartbeat | EmergencyStop | Reset
+_BY_TYPE = {cls.TYPE: cls for cls in (Hello, Command, Sample, Heartbeat, EmergencyStop, Reset)}
+
+
+def encode(message: Message) -> bytes:
+    """The frame of ``message``: header, payload and CRC, COBS-encoded, with the terminating zero.
+
+    Examples
+    --------
+    >>> encode(Heartbeat(5)).hex()
+    '040104050341d100'
+    """
+    try:
+        body = _HEADER.pack(PROTOCOL_VERSION, int(message.TYPE), message.sequence)
+        body += message.FORMAT.pack(*message._fields())
+    except struct.error as e:
+        raise InvalidParameterError(f"{message.TYPE.name.lower()} message cannot be packed: {e}") from None
+    body += _TRAILER.pack(crc16(body))
+    return cobs.encode(body) + b"\x00"
+
+
+def decode(frame: bytes) -> Message:
+    """The message of one frame (with or without its terminating zero).
+
+    Raises
+    ------
+    FrameError
+        Not COBS, too short, a CRC mismatch, another protocol version, an unknown type or a payload of the
+        wrong length: the message says which.
+
+    Examples
+    --------
+    >>> bad = bytearray(encode(Heartbeat(5))); bad[3] ^= 0x10
+    >>> decode(bytes(bad))
+    Traceback (most recent call last):
+    ...
+    rehabkit.devices.protocol.FrameError: frame CRC mismatch (computed 0xd232, received 0xd141)
+    """
+    data = frame[:-1] if frame.endswith(b"\x00") else frame
+    try:
+        body = cobs.decode(data)
+    except cobs.DecodeError as e:
+        raise FrameError(f"frame is not COBS-encoded: {e}") from None
+    if len(body) < _HEADER.size + _TRAILER.size:
+        raise FrameError(f"frame of {len(body)} bytes is shorter than a header and a CRC ({_HEADER.size + 2})")
+    computed, (received,) = crc16(body[:-2]), _TRAILER.unpack(body[-2:])
+    if computed != received:
+        raise FrameError(f"frame CRC mismatch (computed {computed:#06x}, received {received:#06x})")
+    version, kind, sequence = _HEADER.unpack(body[: _HEADER.size])
+    if version != PROTOCOL_VERSION:
+        raise FrameError(f"protocol version {version} is not this host's (limit version == {PROTOCOL_VERSION})")
+    cls = _BY_TYPE.get(kind)
+    if cls is None:
+        raise FrameError(f"unknown message type {kind}")
+    payload = body[_HEADER.size : -2]
+    if len(payload) != cls.FORMAT.size:
+        raise FrameError(f"{cls.TYPE.name.lower()} payload of {len(payload)} bytes (expected {cls.FORMAT.size})")
+    return cls._from(sequence, cls.FORMAT.unpack(payload))
+
+
+@dataclass
+class FrameDecoder:
+    """Frames from a byte stream, fed in chunks of any size: complete messages out, bad frames counted.
+
+    A corrupted frame is dropped and counted (``errors``, the last reason in ``last_error``); decoding goes on
+    at the next zero byte. ``max_frame`` bounds the bytes kept while waiting for a zero (a stream that never
+    sends one is noise, not a frame).
+
+    Examples
+    --------
+    >>> d = FrameDecoder()
+    >>> stream = encode(Heartbeat(1)) + b"garbage\\x00" + encode(Reset(2))
+    >>> d.feed(stream[:5]), d.feed(stream[5:])
+    ([], [Heartbeat(sequence=1), Reset(sequence=2)])
+    >>> d.errors, d.last_error
+    (1, 'frame is not COBS-encoded: not enough input bytes for length code')
+    """
+
+    max_frame: int = 256
+    errors: int = 0
+    last_error: str | None = None
+    _buffer: bytearray = field(default_factory=bytearray, repr=False)
+
+    def feed(self, data: bytes) -> list[Message]:
+        """Add ``data``; return the messages completed by it, in order."""
+        out: list[Message] = []
+        self._buffer += data
+        while True:
+            end = self._buffer.find(0)
+            if end < 0:
+                if len(self._buffer) > self.max_frame:
+                    self._error(f"no frame end within {self.max_frame} bytes")
+                    self._buffer.clear()
+                return out
+            chunk = bytes(self._buffer[:end])
+            del self._buffer[: end + 1]
+            if not chunk:
+                continue  # consecutive zeros: an idle line
+            try:
+                out.append(decode(chunk))
+            except FrameError as e:
+                self._error(str(e))
+
+    def _error(self, reason: str) -> None:
+        self.errors += 1
+        self.last_error = reason
