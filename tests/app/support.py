@@ -9,8 +9,11 @@ PROTOTYPE = {"b_mm": 115.37157978, "c_mm": 100.45008479, "d1_mm": 206.0, "d2_mm"
              "e13_mm": 172.98539394, "e23_mm": 172.98539394}  # fmt: skip
 
 
-def wait(client, job, timeout=120.0, poll=0.05):
-    """Poll ``job`` (a job's public dict) until it is done or failed; its final status."""
+def wait(client, job, timeout=600.0, poll=0.05):
+    """Poll ``job`` (a job's public dict) until it is done or failed; its final status.
+
+    A liveness bound, not a speed target: the first job of a fresh environment compiles the closed loop's
+    kernels (about two minutes on a busy two-core machine) before it runs."""
     t0 = time.time()
     while time.time() - t0 < timeout:
         s = client.get(f"/api/jobs/{job['id']}").json()
