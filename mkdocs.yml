@@ -55,6 +55,7 @@ nav:
   - Console: console.md
   - Patients and records: records.md
   - Design studies: studies.md
+  - Simulated patients and assessment: assessment.md
   - Input limits and errors: limits.md
   - Corrections of the theses: deviations.md
   - API reference:
@@ -65,6 +66,7 @@ nav:
       - rehabkit.actuators: reference/actuators.md
       - rehabkit.sensors: reference/sensors.md
       - rehabkit.trajectories: reference/trajectories.md
+      - rehabkit.patient: reference/patient.md
       - rehabkit.mechanisms.ankle: reference/mechanisms.ankle.md
       - rehabkit.mechanisms.biped: reference/mechanisms.biped.md
       - rehabkit.mechanisms.shoulder: reference/mechanisms.shoulder.md

@@ -50,8 +50,21 @@ def programme(seconds: float) -> TherapyProgramme:
     )
 
 
-def run_ours(g, ref, mode=1, plant="model"):
-    return run_closed_loop(g, mode, ref, plant=ankle_plant(plant))
+def run_ours(g, ref, mode=1, plant="model", patient=None):
+    from rehabkit.mechanisms.ankle.closed_loop import ClosedLoopOptions
+
+    return run_closed_loop(g, mode, ref, ClosedLoopOptions(patient=patient), plant=ankle_plant(plant))
+
+
+def spastic_patient():
+    """The spastic patient pushing along with the programme (4 N m): passive moment, effort and reflex in the loop,
+    and the supervisor estimating the patient's torque every tick."""
+    import dataclasses
+
+    from rehabkit.patient import Effort, load_patient
+
+    p = load_patient("spastic").with_effort(Effort("flexion-extension", "follow", 4.0))
+    return dataclasses.replace(p, interaction_torque=None, soft_interaction_torque=None)
 
 
 def programme_mode_2(seconds: float) -> TherapyProgramme:
@@ -120,6 +133,9 @@ def main() -> None:
     t_ours2, result2 = median_time(lambda: run_ours(g, ref2, 2), args.repeats)
     run_ours(g, programme(13.0).reference(), 1, "mujoco")  # compile the MuJoCo adapter
     t_mj, result_mj = median_time(lambda: run_ours(g, ref, 1, "mujoco"), args.repeats)
+    patient = spastic_patient()
+    t_pat, result_pat = median_time(lambda: run_ours(g, ref, 1, "model", patient), args.repeats)
+    t_pat_mj, _ = median_time(lambda: run_ours(g, ref, 1, "mujoco", patient), args.repeats)
 
     short = programme(args.baseline_seconds).reference()
     t_base, states = median_time(lambda: run_python_control(g, short), max(1, args.repeats // 2))
@@ -137,6 +153,10 @@ def main() -> None:
     print(f"| rehabkit compiled loop | {sim:.0f} s | {t_ours * 1e3:.1f} ms | {sim / t_ours:,.0f}x |")
     print(f"| rehabkit compiled loop, MuJoCo multibody plant (4 MuJoCo steps per tick) | {sim:.0f} s | "
           f"{t_mj * 1e3:.1f} ms | {sim / t_mj:,.0f}x |")  # fmt: skip
+    print(f"| rehabkit compiled loop, a simulated spastic patient in the model plant | {sim:.0f} s | "
+          f"{t_pat * 1e3:.1f} ms | {sim / t_pat:,.0f}x |")  # fmt: skip
+    print(f"| rehabkit compiled loop, the same patient on the MuJoCo plant | {sim:.0f} s | "
+          f"{t_pat_mj * 1e3:.1f} ms | {sim / t_pat_mj:,.0f}x |")  # fmt: skip
     sim2 = ref2.time.size * 1e-3
     print(f"| rehabkit compiled loop, mode 2 as built (psi_y locked) | {sim2:.0f} s | {t_ours2 * 1e3:.1f} ms | "
           f"{sim2 / t_ours2:,.0f}x |")  # fmt: skip

@@ -27,6 +27,7 @@ PACKAGES = (
     "rehabkit.actuators",
     "rehabkit.trajectories",
     "rehabkit.mechanisms.ankle",
+    "rehabkit.patient",
     "rehabkit.devices",
     "rehabkit.records",
     "rehabkit.studies",

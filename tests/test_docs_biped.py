@@ -37,12 +37,14 @@ MODULES = [
     "rehabkit.viz.therapy",
     "rehabkit.viz.progress",
     "rehabkit.viz.design",
+    "rehabkit.viz.assessment",
     "rehabkit.reports",
     "rehabkit.reports.html",
     "rehabkit.reports.biped_run",
     "rehabkit.reports.ankle_session",
     "rehabkit.reports.progress",
     "rehabkit.reports.studies",
+    "rehabkit.reports.assessment",
 ]
 
 #: The optional packages a module's examples need (the module is skipped, with this reason, without them).

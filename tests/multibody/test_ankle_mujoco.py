@@ -206,3 +206,44 @@ def test_frames_of_the_multibody_scene(prototype, tmp_path, monkeypatch, broken)
     path, renderer = render.ankle_frames(r, prototype, 1, tmp_path / "frames.png", count=3)
     assert path.read_bytes()[:4] == b"\x89PNG"
     assert ("matplotlib" in renderer) == broken
+
+
+def test_a_simulated_patients_torque_is_estimated_on_mujoco_as_on_the_model():
+    """The patient's torque applied to MuJoCo's hinges, and estimated by the robot without a force sensor: a
+    session with effort and spasticity, RMS within 10 % of the peak and lag within 50 ms (mode 1)."""
+    import dataclasses
+    import math
+
+    from rehabkit.mechanisms.ankle.closed_loop import ClosedLoopOptions, run_closed_loop
+    from rehabkit.mechanisms.ankle.interaction import estimate_accuracy
+    from rehabkit.mechanisms.ankle.signals import Aux
+    from rehabkit.multibody.ankle import MujocoPlant
+    from rehabkit.patient import Effort, load_patient
+    from rehabkit.trajectories.therapy import Movement, TherapyProgramme
+
+    patient = load_patient("spastic").with_effort(Effort("flexion-extension", "follow", 4.0))
+    patient = dataclasses.replace(patient, interaction_torque=None, soft_interaction_torque=None)
+    prog = TherapyProgramme(mode=1, movements=(Movement("flexion-extension", math.radians(20), math.radians(12)),),
+                            repetitions=2, rate=3.0)  # fmt: skip
+    r = run_closed_loop(load_ankle("prototype"), 1, prog.reference(), ClosedLoopOptions(patient=patient),
+                        plant=MujocoPlant())  # fmt: skip
+    n = len(prog.reference().time)
+    m = estimate_accuracy(r.aux[1000:n, Aux.PATIENT_X], r.aux[1000:n, Aux.PATIENT_X_ESTIMATED], 1e-3)
+    assert r.stop_reason.label == "none"
+    assert m["peak_Nm"] > 8.0 and m["relative_rms"] <= 0.10 and m["lag_s"] <= 0.05, m
+
+
+def test_assessment_on_mujoco_finds_the_patients_range_of_motion():
+    from rehabkit.mechanisms.ankle.assessment import AssessmentOptions, assess_patient
+    from rehabkit.multibody.ankle import MujocoPlant
+    from rehabkit.patient import load_patient
+    from rehabkit.reports.assessment import truth_of
+
+    patient = load_patient("stiff")
+    a = assess_patient(load_ankle("prototype"), 1, patient, AssessmentOptions(axes=(0,), spasticity=False),
+                       plant=MujocoPlant())  # fmt: skip
+    truth = truth_of(a, patient)["directions"]
+    assert a.plant == "mujoco"
+    for d in a.directions:
+        assert abs(np.degrees(d.rom) - truth[d.name]["rom_deg"]) <= 1.0
+        assert d.stiffness == pytest.approx(truth[d.name]["stiffness_Nm_per_rad"], rel=0.10)

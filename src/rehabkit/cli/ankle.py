@@ -30,6 +30,12 @@ JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object wit
 BeyondOpt = Annotated[
     bool, typer.Option("--allow-beyond-range", help="Accept angles outside the configured range of motion.")
 ]
+SimulatedPatientOpt = Annotated[
+    str | None,
+    typer.Option("--simulated-patient", help="A simulated patient on the platform (normal, stiff, spastic or a "
+                 "patient TOML file): its torque loads the plant instead of the thesis's passive moment, and the "
+                 "report compares the robot's sensorless estimate of it with the truth."),
+]  # fmt: skip
 
 
 def _angle_opt(name: str, what: str):
@@ -516,6 +522,7 @@ def therapy(
         typer.Option("--database", help="With --patient or --template: the records database (default "
                      "$REHABKIT_DATABASE_URL, else SQLite in the user's data folder)."),
     ] = None,  # fmt: skip
+    simulated_patient: SimulatedPatientOpt = None,
     as_json: JsonOpt = False,
 ) -> None:
     """Run a therapy programme in closed loop (backstepping + ESO, encoders, supervisor) and report it.
@@ -558,7 +565,14 @@ def therapy(
     if device is not None and faults:
         raise ValueError("--inject-fault and --device: a device is given its faults by itself (rehabkit device "
                          "simulate --fault)")  # fmt: skip
-    options = ClosedLoopOptions(actuator=act, gains=gains, faults=() if device else faults)
+    sim_patient = None
+    if simulated_patient is not None:
+        if device is not None:
+            raise ValueError("--simulated-patient and --device: on a device the patient is the real one")
+        from rehabkit.patient import load_patient
+
+        sim_patient = load_patient(simulated_patient)
+    options = ClosedLoopOptions(actuator=act, gains=gains, faults=() if device else faults, patient=sim_patient)
     db = record_for = sizing = None
     if patient is not None:
         db, record_for, options, sizing = _patient_session(database, patient, g, geometry.check_mode(g, m), ref,
@@ -575,6 +589,9 @@ def therapy(
                               ignore_motor_limits=ignore_motor_limits, allow_beyond_range=allow_beyond_range,
                               plant=ankle_plant(plant), validated=sizing)  # fmt: skip
     payload = session.summary()
+    if sim_patient is not None and session.result is not None:
+        payload["simulated_patient"] = sim_patient.name
+        payload.update(_estimate_summary(session.result, geometry.check_mode(g, m)))
     from rehabkit.cli.records import actor
 
     if record_for is not None:
@@ -609,6 +626,103 @@ def therapy(
         from rehabkit.cli.main import EXIT_STOPPED
 
         raise typer.Exit(EXIT_STOPPED)
+
+
+def _estimate_summary(result, mode) -> dict:
+    """How the sensorless estimate of a simulated patient's torque followed the true one, per moving angle."""
+    from rehabkit.mechanisms.ankle.interaction import estimate_accuracy
+    from rehabkit.mechanisms.ankle.signals import Aux
+
+    out = {}
+    n = result.record.end_tick if result.record.stop_tick is None else result.record.stop_tick
+    start = min(int(round(1.0 / result.record.dt)), max(0, n - 20))
+    for axis, name in ((0, "psi_x"), (1, "psi_y"), (2, "psi_z")):
+        true = result.aux[start:n, Aux.PATIENT_X + axis]
+        if n - start < 20 or not np.abs(true).max() > 0.0:
+            continue
+        m = estimate_accuracy(true, result.aux[start:n, Aux.PATIENT_X_ESTIMATED + axis], result.record.dt)
+        out[f"patient_torque_{name}_peak_Nm"] = round(m["peak_Nm"], 4)
+        out[f"patient_torque_{name}_estimate_rms_error_Nm"] = round(m["rms_error_Nm"], 4)
+        out[f"patient_torque_{name}_estimate_lag_ms"] = round(m["lag_s"] * 1e3, 1)
+    return out
+
+
+@app.command("assess")
+def assess(
+    simulated_patient: Annotated[
+        str, typer.Option("--simulated-patient", help="The simulated patient assessed: normal, stiff, spastic or a "
+                          "patient TOML file.")
+    ] = "normal",  # fmt: skip
+    geometry_name: GeometryOpt = "prototype",
+    mode: ModeOpt = 1,
+    threshold: Annotated[float, typer.Option(help="The torque that ends a range-of-motion ramp, N m.", min=1.0,
+                                             max=50.0)] = 8.0,  # fmt: skip
+    speeds: Annotated[
+        str, typer.Option(help="The spasticity ramps' stretch speeds, deg/s, comma-separated (at most 30).")
+    ] = "3,6,9,12,15",
+    spasticity: Annotated[bool, typer.Option("--spasticity/--no-spasticity", help="Run the spasticity ramps.")] = True,
+    plant: Annotated[str, typer.Option(help="Plant: model or mujoco.")] = "model",
+    out: Annotated[str | None, typer.Option(help="Folder for assessment.json, the plots and the report.")] = None,
+    as_json: JsonOpt = False,
+) -> None:
+    """Assess a simulated patient: passive range of motion and stiffness per direction, and spasticity.
+
+    Slow ramps end at the torque threshold, faster ones find the velocity-dependent resistance; every torque is
+    estimated without a force sensor, as on the robot."""
+    from rehabkit.mechanisms.ankle.assessment import AssessmentOptions, assess_patient
+    from rehabkit.multibody.plants import ankle_plant
+    from rehabkit.patient import load_patient
+
+    if plant not in ("model", "mujoco"):
+        raise ValueError(f"--plant must be 'model' or 'mujoco', got {plant!r}")
+    try:
+        values = tuple(float(v) for v in speeds.split(",") if v.strip())
+    except ValueError:
+        raise ValueError(f"--speeds must be numbers in deg/s separated by commas, got {speeds!r}") from None
+    for v in values:
+        if not (math.isfinite(v) and 0.5 <= v <= 30.0):
+            raise ValueError(f"spasticity speed = {v:g} deg/s is beyond the drive's ramps (limit 0.5 to 30 deg/s)")
+    if not values:
+        raise ValueError("--speeds needs at least one speed")
+    patient = load_patient(simulated_patient)
+    g = geometry.load_ankle(geometry_name)
+    m = geometry.check_mode(g, mode)
+    staged = prepare_out(out)
+    opts = AssessmentOptions(threshold=threshold, speeds=tuple(math.radians(v) for v in values),
+                             spasticity=spasticity)  # fmt: skip
+    if as_json:
+        result = assess_patient(g, m, patient, opts, plant=ankle_plant(plant))
+    else:
+        from rich.progress import Progress
+
+        with Progress(console=console, transient=True) as bar:
+            task = bar.add_task(f"assessing {patient.name}: ramps", total=1)
+
+            def progress(done, total):
+                bar.update(task, completed=done, total=total)
+
+            result = assess_patient(g, m, patient, opts, plant=ankle_plant(plant), progress=progress)
+    payload = result.to_dict()
+    if out is not None:
+        from rehabkit.reports.assessment import write_assessment
+
+        payload["files"] = staged.publish(write_assessment(staged.path, result, patient))
+
+    def render(p):
+        rows = [[d["direction"], _fmt(d["rom_deg"]), _fmt(d["stiffness_Nm_per_rad"]),
+                 "yes" if d["reached_threshold"] else "no (the robot's range first)"]
+                for d in p["directions"]]  # fmt: skip
+        table(f"Assessment of {p['patient']} ({p['plant']} plant): range of motion at {p['threshold_Nm']:g} N m",
+              ["direction", "range (deg)", "stiffness (N m/rad)", "reached the threshold"], rows)  # fmt: skip
+        if p["spasticity"]:
+            rows = [[s["stretch"], "yes" if s["found"] else "no", _fmt(s["speed_threshold_deg_s"]),
+                     _fmt(s["catch_angle_deg"]), _fmt(s["gain_Nm_s_per_rad"])] for s in p["spasticity"]]  # fmt: skip
+            table("Spasticity (stretching toward)", ["direction", "reflex", "speed threshold (deg/s)", "catch (deg)",
+                                                    "gain (N m s/rad)"], rows)  # fmt: skip
+        if "files" in p:
+            console.print(f"Report: {p['files']['report']}")
+
+    emit(payload, as_json, render)
 
 
 def _patient_session(database, identifier, g, mode, ref, prog, options, ignore_motor_limits, allow_beyond_range):

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from numba import njit
 
-__all__ = ["backstepping_voltage", "saturate", "eso_step", "pd_gravity_torque_into"]
+__all__ = ["backstepping_voltage", "saturate", "eso_step", "observer3_step", "pd_gravity_torque_into"]
 
 
 @njit(cache=True, inline="always")
@@ -40,6 +40,16 @@ def eso_step(z, ad, bd, x1, u):
     n2 = ad[2, 0] * z[0] + ad[2, 1] * z[1] + ad[2, 2] * z[2] + ad[2, 3] * z[3] + bd[2, 0] * x1 + bd[2, 1] * u
     n3 = ad[3, 0] * z[0] + ad[3, 1] * z[1] + ad[3, 2] * z[2] + ad[3, 3] * z[3] + bd[3, 0] * x1 + bd[3, 1] * u
     z[0], z[1], z[2], z[3] = n0, n1, n2, n3
+
+
+@njit(cache=True, inline="always")
+def observer3_step(z, ad, bd, x1, u):
+    """Advance a third-order observer's state ``z`` (3,) in place over one period with ``x1`` and ``u`` held
+    (:func:`rehabkit.control.observers.discretize_disturbance_observer`; readable form ``ad @ z + bd @ [x1, u]``)."""
+    n0 = ad[0, 0] * z[0] + ad[0, 1] * z[1] + ad[0, 2] * z[2] + bd[0, 0] * x1 + bd[0, 1] * u
+    n1 = ad[1, 0] * z[0] + ad[1, 1] * z[1] + ad[1, 2] * z[2] + bd[1, 0] * x1 + bd[1, 1] * u
+    n2 = ad[2, 0] * z[0] + ad[2, 1] * z[1] + ad[2, 2] * z[2] + bd[2, 0] * x1 + bd[2, 1] * u
+    z[0], z[1], z[2] = n0, n1, n2
 
 
 @njit(cache=True, inline="always")

@@ -26,7 +26,14 @@ from scipy.linalg import expm
 
 from rehabkit.errors import InvalidParameterError
 
-__all__ = ["eso_gains", "eso_matrices", "discretize_eso", "eso_step"]
+__all__ = [
+    "eso_gains",
+    "eso_matrices",
+    "discretize_eso",
+    "eso_step",
+    "disturbance_observer_matrices",
+    "discretize_disturbance_observer",
+]
 
 
 def eso_gains(zeta: float, omega_n: float) -> tuple[float, float, float, float]:
@@ -170,3 +177,82 @@ def eso_step(z: ArrayLike, ad: NDArray, bd: NDArray, x1: float, u: float) -> NDA
     [0.000152, 0.008979, 0.237403, 2.361892]
     """
     return ad @ np.asarray(z, dtype=float) + bd @ np.array([x1, u], dtype=float)
+
+
+def disturbance_observer_matrices(omega: float, input_gain: float) -> tuple[np.ndarray, np.ndarray]:
+    """A third-order extended state observer for estimation: ``z' = A z + B [x1, u]``, ``z = (x1, x2, d)``.
+
+    For ``x1' = x2``, ``x2' = d + g u`` with a disturbance ``d`` modelled as constant,
+
+        x1^' = x2^ + 3w e,   x2^' = d^ + g u + 3w^2 e,   d^' = w^3 e,   e = x1 - x1^,
+
+    places the error's poles at ``(s + w)^3``. Its disturbance estimate follows the true one through
+    ``w^3 / (s + w)^3``, without a zero: a step of the load is estimated without overshoot, after a delay of
+    about ``3/w``. The control observer (6.27) of :func:`eso_matrices` follows a ramp without lag but its
+    ``(4 zeta w^3 s + w^4) / (s^2 + 2 zeta w s + w^2)^2`` overshoots a step by half at zeta = 1 and settles
+    with the slow zero's 1/(w/4) time constant: good for the control law, not for measuring a patient's reflex.
+
+    Parameters
+    ----------
+    omega : float
+        ``w`` (rad/s), positive.
+    input_gain : float
+        ``g = beta / J_eq`` (m/s^2 per volt).
+
+    Returns
+    -------
+    A : ndarray, shape (3, 3)
+    B : ndarray, shape (3, 2)
+
+    Raises
+    ------
+    InvalidParameterError
+        ``omega`` is not a positive finite number.
+
+    Examples
+    --------
+    >>> a, b = disturbance_observer_matrices(80.0, 0.126)
+    >>> np.poly(a).round(3).tolist()
+    [1.0, 240.0, 19200.0, 512000.0]
+    """
+    if not (math.isfinite(omega) and omega > 0):
+        raise InvalidParameterError(f"disturbance observer bandwidth omega must be positive, got {omega} rad/s")
+    w = omega
+    a = np.array([[-3 * w, 1, 0], [-3 * w**2, 0, 1], [-(w**3), 0, 0]], dtype=float)
+    b = np.array([[3 * w, 0], [3 * w**2, input_gain], [w**3, 0]], dtype=float)
+    return a, b
+
+
+def discretize_disturbance_observer(omega: float, input_gain: float, period: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretisation of :func:`disturbance_observer_matrices` (inputs held over a period).
+
+    Parameters
+    ----------
+    omega, input_gain : float
+    period : float
+        s, positive.
+
+    Returns
+    -------
+    Ad : ndarray, shape (3, 3)
+    Bd : ndarray, shape (3, 2)
+
+    Raises
+    ------
+    InvalidParameterError
+        A period not positive, or ``omega`` not positive.
+
+    Examples
+    --------
+    >>> ad, bd = discretize_disturbance_observer(80.0, 0.126, 1e-3)
+    >>> bool(np.allclose(np.poly(ad), np.poly([np.exp(-0.08)] * 3)))
+    True
+    """
+    if not (math.isfinite(period) and period > 0):
+        raise InvalidParameterError(f"observer period must be positive, got {period} s")
+    a, b = disturbance_observer_matrices(omega, input_gain)
+    aug = np.zeros((5, 5))
+    aug[:3, :3] = a
+    aug[:3, 3:] = b
+    e = expm(aug * period)
+    return e[:3, :3].copy(), e[:3, 3:].copy()

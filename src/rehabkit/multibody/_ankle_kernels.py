@@ -23,6 +23,7 @@ from rehabkit.mechanisms.ankle._loop_kernels import (
 )
 from rehabkit.mechanisms.ankle.signals import Aux, Platform
 from rehabkit.multibody._engine_kernels import call_mj_step
+from rehabkit.patient._kernels import patient_torque_into
 from rehabkit.sim._loop_kernels import advance
 
 __all__ = ["mujoco_ankle_plant_step", "advance_mujoco_mode_1", "advance_mujoco_mode_2_locked"]
@@ -71,9 +72,24 @@ def mujoco_ankle_plant_step(t, dt, x, u, params, work, aux):
             p.eq_active[ix.seize[j]] = True
     worst = 0.0
     decay = p.current_decay
-    for _ in range(p.substeps):
+    tau = work.patient[1:4]
+    h = dt / p.substeps
+    for step in range(p.substeps):
         psi_x = qpos[ix.second] if mode == 1 else 0.0  # M_P follows psi_x from step to step
         p.xfrc_applied[ix.platform_body, 3] = p.passive * passive_torque_value(p.mp_coeffs, psi_x)  # about X (4.79)
+        if p.patient.enabled != 0.0:  # the patient's generalised torques on the hinges, from step to step
+            a = qpos[ix.psi_y] if ix.psi_y >= 0 else 0.0
+            wa = p.qvel[ix.psi_y_dof] if ix.psi_y_dof >= 0 else 0.0
+            b, wb = qpos[ix.second], p.qvel[ix.second_dof]
+            work.patient[0] = t + step * h
+            if mode == 1:
+                patient_torque_into(t + step * h, b, a, 0.0, wb, wa, 0.0, p.patient, tau)
+                p.qfrc_applied[ix.second_dof] = tau[0]
+            else:
+                patient_torque_into(t + step * h, 0.0, a, b, 0.0, wa, wb, p.patient, tau)
+                p.qfrc_applied[ix.second_dof] = tau[2]
+            if ix.psi_y_dof >= 0:
+                p.qfrc_applied[ix.psi_y_dof] = tau[1]
         for j in range(2):
             bridge = int(u[2 + j])
             v = qvel[ix.slider_dof[j]]
@@ -97,6 +113,11 @@ def mujoco_ankle_plant_step(t, dt, x, u, params, work, aux):
                 e += dd * dd
             worst = max(worst, math.sqrt(e))
     aux[Aux.LOOP_CLOSURE_ERROR] = worst
+    mp_share = p.passive * passive_torque_value(p.mp_coeffs, qpos[ix.second]) if mode == 1 else 0.0
+    a_y = qpos[ix.psi_y] if ix.psi_y >= 0 else 0.0
+    aux[Aux.PATIENT_X] = tau[0] + mp_share * math.cos(a_y)  # M_P about X: its share on psi_x
+    aux[Aux.PATIENT_Y] = tau[1]
+    aux[Aux.PATIENT_Z] = tau[2]
     finite = True
     for j in range(2):
         x[j] = qpos[ix.slider_qpos[j]]

@@ -77,6 +77,7 @@ from rehabkit.multibody.engine import (
     mjcf_header,
     substeps_per_period,
 )
+from rehabkit.patient.model import PatientParams, no_patient_params
 from rehabkit.sim.loop import Component, PlantBuild
 
 _kernels = lazy_import("rehabkit.multibody._ankle_kernels")
@@ -480,6 +481,9 @@ class MujocoAnkleIndex(NamedTuple):
         Site ids of B1, B2, rod_end1, rod_end2.
     seize : ndarray of int64, shape (2,)
         The (inactive) equality constraints that seize each slider.
+    psi_y_dof, second_dof : int
+        The dof addresses of psi_y (-1 when it is locked) and of the second hinge, where the patient's
+        generalised torques are applied.
 
     Examples
     --------
@@ -498,6 +502,8 @@ class MujocoAnkleIndex(NamedTuple):
     platform_body: int
     sites: NDArray  # (4,) B1, B2, rod_end1, rod_end2
     seize: NDArray  # (2,) the equality constraints that seize each slider
+    psi_y_dof: int = -1  # dof address of psi_y, -1 when it is locked
+    second_dof: int = -1  # dof address of the second hinge
 
 
 class MujocoAnkleParams(NamedTuple):
@@ -542,6 +548,10 @@ class MujocoAnkleParams(NamedTuple):
         View of the ``mjData``'s ``sensordata``.
     imu_sensors : ndarray of int64, shape (2,)
         Where the IMU's gyro and accelerometer readings start in it.
+    qfrc_applied : ndarray
+        View of the ``mjData``'s ``qfrc_applied``: the patient's torques on the hinges.
+    patient : PatientParams
+        The simulated patient (:mod:`rehabkit.patient`; enabled 0.0: none), whose torque replaces M_P.
 
     Examples
     --------
@@ -577,6 +587,8 @@ class MujocoAnkleParams(NamedTuple):
     current_decay: float  # exp(-R_a h / L_a) over one MuJoCo step h
     sensordata: NDArray
     imu_sensors: NDArray  # (2,) where the IMU's gyro and accelerometer start in sensordata
+    qfrc_applied: NDArray  # the patient's torques on the hinges
+    patient: PatientParams  # the simulated patient (enabled 0.0: none); with one, M_P is off
 
 
 class MujocoAnkleWork(NamedTuple):
@@ -589,21 +601,25 @@ class MujocoAnkleWork(NamedTuple):
     platform : ndarray, shape (10,)
         The platform's motion the IMU reads (:class:`~rehabkit.mechanisms.ankle.signals.Platform`): MuJoCo's
         gyro and accelerometer at the IMU's site.
+    patient : ndarray, shape (4,)
+        The time of the last MuJoCo step (s) and the patient's torque on ``(psi_x, psi_y, psi_z)`` over it (N m).
 
     Examples
     --------
     >>> import numpy as np
-    >>> MujocoAnkleWork(np.zeros((2, 3)), np.zeros(10)).pts.shape
+    >>> MujocoAnkleWork(np.zeros((2, 3)), np.zeros(10), np.zeros(4)).pts.shape
     (2, 3)
     """
 
     pts: NDArray  # (2, 3) platform points of the current pose
     platform: NDArray  # (10,) the platform's motion the IMU reads (signals.Platform)
+    patient: NDArray  # (4,) the last step's time and the patient's torque on the three angles (N m)
 
 
 def mujoco_plant_component(mm: MujocoModel, stall_time: NDArray, passive_torque: bool, det_scale: float,
                            dt: float = 1e-3, actuator: ScrewActuator | None = None,
-                           bridge: HBridge = VNH2SP30, platform: NDArray | None = None) -> Component:  # fmt: skip
+                           bridge: HBridge = VNH2SP30, platform: NDArray | None = None,
+                           patient: PatientParams | None = None) -> Component:  # fmt: skip
     """Parameters and work of the MuJoCo plant for the compiled loop (``_ankle_kernels.mujoco_ankle_plant_step``).
 
     Parameters
@@ -624,6 +640,8 @@ def mujoco_plant_component(mm: MujocoModel, stall_time: NDArray, passive_torque:
         The motor drivers.
     platform : ndarray, shape (10,), optional
         The platform-motion array the plant writes for the IMU (a new one by default).
+    patient : PatientParams, optional
+        The simulated patient; none by default.
 
     Returns
     -------
@@ -659,18 +677,23 @@ def mujoco_plant_component(mm: MujocoModel, stall_time: NDArray, passive_torque:
         platform_body=int(info["platform_body"]),
         sites=np.array([s["B1"], s["B2"], s["rod_end1"], s["rod_end2"]], dtype=np.int64),
         seize=np.array(info["seize_eq"], dtype=np.int64),
+        psi_y_dof=int(dof.get("psi_y", -1)),
+        second_dof=int(dof[second]),
     )
+    patient = no_patient_params() if patient is None else patient
     params = MujocoAnkleParams(
         step=mj_step_address(), model=mm.model_address, data=mm.data_address, qpos=data.qpos, qvel=data.qvel,
         ctrl=data.ctrl, xfrc_applied=data.xfrc_applied, site_xpos=data.site_xpos,
         qfrc_constraint=data.qfrc_constraint, eq_active=data.eq_active, eq_data=model.eq_data, index=index,
         stall_time=np.asarray(stall_time, dtype=float), mp_coeffs=np.array(PASSIVE_TORQUE_COEFFICIENTS),
-        passive=1.0 if passive_torque else 0.0, kin=g.kinematic_params(m), det_scale=float(det_scale),
+        passive=1.0 if (passive_torque and patient.enabled == 0.0) else 0.0, kin=g.kinematic_params(m),
+        det_scale=float(det_scale),
         substeps=substeps_per_period(model, dt),
         control_force=(act.torque_constant if h_l > 0.0 else act.beta) / act.p,
         drive=make_drive(act, bridge, dt), electrical=1.0 if act.armature_inductance > 0.0 else 0.0,
         current_decay=math.exp(-act.armature_resistance * h / act.armature_inductance) if h_l > 0.0 else 0.0,
         sensordata=data.sensordata, imu_sensors=np.array(info["imu_sensors"], dtype=np.int64),
+        qfrc_applied=data.qfrc_applied, patient=patient,
     )  # fmt: skip
     if platform is None:
         platform = np.zeros(PLATFORM_SIZE)
@@ -683,7 +706,7 @@ def mujoco_plant_component(mm: MujocoModel, stall_time: NDArray, passive_torque:
     platform[Platform.OMEGA_X : Platform.OMEGA_Z + 1] = 0.0
     platform[Platform.FORCE_X : Platform.FORCE_Z + 1] = -rot.T @ np.asarray(GRAVITY, dtype=float)
     platform[Platform.SENSED] = 1.0
-    return Component(params, MujocoAnkleWork(np.zeros((2, 3)), platform))
+    return Component(params, MujocoAnkleWork(np.zeros((2, 3)), platform, np.zeros(4)))
 
 
 class MujocoPlant:
@@ -743,6 +766,7 @@ class MujocoPlant:
             start.actuator,
             start.bridge,
             platform_motion(start),
+            start.patient,
         )
         if start.mode is OperatingMode.MODE_2:
             kernel = _kernels.advance_mujoco_mode_2_locked

@@ -65,6 +65,7 @@ class StopReason(enum.IntEnum):
     DEVICE_LOST = 16
     DEADLINE_MISSED = 17
     DEVICE_FAULT = 18
+    INTERACTION_TORQUE = 19
 
     @property
     def label(self) -> str:
@@ -120,6 +121,7 @@ class SoftLimit(enum.IntEnum):
     TRACKING_ERROR = 2
     VOLTAGE = 3
     INTERACTION_LOAD = 4
+    INTERACTION_TORQUE = 5
 
     @property
     def label(self) -> str:

@@ -81,7 +81,7 @@ def test_plant_loads_agree_with_the_stacked_newton_euler_statics(prototype):
         pts = platform_points(prototype, psi)
         q = solve_inverse_kinematics(prototype, 1, psi)
         xi = np.zeros(2)
-        det_a = _loop_kernels.platform_load(prototype.kinematic_params(1), load, pts, psi, q, xi)
+        det_a = _loop_kernels.platform_load(prototype.kinematic_params(1), load, pts, psi, q, xi, np.zeros(3))
         np.testing.assert_allclose(xi, full.actuator_forces, rtol=1e-9, atol=1e-9)
         # the readable NumPy form of the same balance gives the same loads and det A
         readable, readable_det = carriage_loads(prototype, 1, psi, masses)

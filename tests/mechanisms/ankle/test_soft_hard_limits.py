@@ -62,18 +62,20 @@ def test_the_new_reasons_and_aux_columns_keep_their_places():
     assert [(r.name, int(r)) for r in StopReason][10:] == [
         ("ACTUATOR_STALLED", 10), ("IMU_FAULT", 11), ("POSE_DISAGREES", 12), ("SPEED_LIMIT", 13),
         ("INTERACTION_LOAD", 14), ("OPERATOR_STOP", 15), ("DEVICE_LOST", 16), ("DEADLINE_MISSED", 17),
-        ("DEVICE_FAULT", 18),
+        ("DEVICE_FAULT", 18), ("INTERACTION_TORQUE", 19),
     ]  # fmt: skip
     assert [int(r) for r in StopReason] == list(range(len(StopReason)))  # stop_categories() indexes by position
     assert [(a.name, int(a)) for a in Aux][11:] == [
         ("LOOP_CLOSURE_ERROR", 11), ("PSI_X_IMU", 12), ("PSI_Y_IMU", 13), ("PSI_Z_IMU", 14),
-        ("IMU_DISAGREEMENT", 15), ("REFERENCE_RATE", 16), ("SOFT_LIMITS", 17),
+        ("IMU_DISAGREEMENT", 15), ("REFERENCE_RATE", 16), ("SOFT_LIMITS", 17), ("PATIENT_X", 18),
+        ("PATIENT_Y", 19), ("PATIENT_Z", 20), ("PATIENT_X_ESTIMATED", 21), ("PATIENT_Y_ESTIMATED", 22),
+        ("PATIENT_Z_ESTIMATED", 23),
     ]  # fmt: skip
     for reason in StopReason:
         assert reason in STOP_CATEGORIES
         assert reason is StopReason.NONE or reason.label in STOP_EXPLANATIONS
     for reason in (StopReason.IMU_FAULT, StopReason.POSE_DISAGREES, StopReason.SPEED_LIMIT,
-                   StopReason.INTERACTION_LOAD, StopReason.JOINT_LIMIT):  # fmt: skip
+                   StopReason.INTERACTION_LOAD, StopReason.JOINT_LIMIT, StopReason.INTERACTION_TORQUE):  # fmt: skip
         assert STOP_CATEGORIES[reason] is StopCategory.STOP_1
 
 

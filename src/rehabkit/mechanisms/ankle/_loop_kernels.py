@@ -18,10 +18,11 @@ import math
 import numpy as np
 from numba import njit
 
-from rehabkit.control._kernels import backstepping_voltage, eso_step, saturate
+from rehabkit.control._kernels import backstepping_voltage, eso_step, observer3_step, saturate
 from rehabkit.core._kernels import cross3
 from rehabkit.mechanisms.ankle._kinematics_kernels import locked_slider_motion, newton_kernel, rotate_mode
 from rehabkit.mechanisms.ankle.signals import Aux, Estimate, Platform
+from rehabkit.patient._kernels import patient_torque_into
 from rehabkit.sensors._imu_kernels import (
     attitude_update,
     imu_sample,
@@ -90,29 +91,41 @@ def passive_torque_value(mp_coeffs, psi_x):
 
 
 @njit(cache=True, inline="always")
-def platform_load(kin, load, pts, psi, q, xi):
-    """Carriage loads ``xi`` (2,) for platform points ``pts`` (2, 3) and angles ``psi``; returns det A (m^3).
+def weight_moment(load, pts):
+    """The moment about O (3 numbers) of the platform's weight at G5 = R g5, from the rotated points ``pts``.
 
-    ``load`` is a :class:`~rehabkit.mechanisms.ankle.plant.PlatformLoad`. The platform's moment balance
-    about O, ``[B1 x u1 | B2 x u2 | n] (f1, f2, tau_c) = -(M_P(psi_x) x_hat + G5 x W5)``, solved by
-    Cramer's rule, gives the rod forces and ``xi_i = f_i u_iz``; ``det A`` is the determinant of the
-    moment block ``[B1 x u1; B2 x u2; s x c j]`` of (4.44). The readable form is
-    :func:`rehabkit.mechanisms.ankle.plant.carriage_loads`.
+    ``g5 = g5_local[0] b1 + g5_local[1] b2 + g5_local[2] (b1 x b2)`` in the home points' basis, so that ``R g5``
+    follows from the rotated points without trigonometry; ``load`` is a
+    :class:`~rehabkit.mechanisms.ankle.plant.PlatformLoad`.
     """
-    a0, a1, a2, b0, b1, b2, s0, s1, s2, u02, u12 = _moment_columns(pts, q, kin)
-    n0, n1, n2 = cross3(0.0, 1.0, 0.0, s0, s1, s2)
-    nn = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
-    n0, n1, n2 = n0 / nn, n1 / nn, n2 / nn
-    # load moment about O: passive torque along X and the platform's weight at G5 = R g5, where
-    # g5 = g5_local[0] b1 + g5_local[1] b2 + g5_local[2] (b1 x b2) in the home points' basis, so
-    # that R g5 follows from the rotated points without trigonometry
     g5_local, m5, gravity = load.g5_local, load.m5, load.gravity
     cx, cy, cz = cross3(pts[0, 0], pts[0, 1], pts[0, 2], pts[1, 0], pts[1, 1], pts[1, 2])
     gx = g5_local[0] * pts[0, 0] + g5_local[1] * pts[1, 0] + g5_local[2] * cx
     gy = g5_local[0] * pts[0, 1] + g5_local[1] * pts[1, 1] + g5_local[2] * cy
     gz = g5_local[0] * pts[0, 2] + g5_local[1] * pts[1, 2] + g5_local[2] * cz
-    w0, w1, w2 = cross3(gx, gy, gz, m5 * gravity[0], m5 * gravity[1], m5 * gravity[2])
-    r0, r1, r2 = -(load.passive * passive_torque_value(load.mp_coeffs, psi[0]) + w0), -w1, -w2
+    return cross3(gx, gy, gz, m5 * gravity[0], m5 * gravity[1], m5 * gravity[2])
+
+
+@njit(cache=True, inline="always")
+def platform_load(kin, load, pts, psi, q, xi, tau):
+    """Carriage loads ``xi`` (2,) for platform points ``pts`` (2, 3) and angles ``psi``; returns det A (m^3).
+
+    ``load`` is a :class:`~rehabkit.mechanisms.ankle.plant.PlatformLoad`, ``tau`` (3,) the patient's generalised
+    torques on ``(psi_x, psi_y, psi_z)``. The platform's moment balance about O,
+    ``[B1 x u1 | B2 x u2 | n] (f1, f2, tau_c) = -(M_P(psi_x) x_hat + tau_x e_x + tau_y y_hat + G5 x W5)``, solved by
+    Cramer's rule, gives the rod forces and ``xi_i = f_i u_iz``; ``e_x = R_y(psi_y) x_hat`` is the flexion axis
+    (mode 1's ``R = R_y(psi_y) R_x(psi_x)``), and a moment ``tau_x e_x + tau_y y_hat`` does the work
+    ``tau_x psi_x' + tau_y psi_y'``. ``det A`` is the determinant of the moment block ``[B1 x u1; B2 x u2; s x c j]``
+    of (4.44). The readable form is :func:`rehabkit.mechanisms.ankle.plant.carriage_loads`.
+    """
+    a0, a1, a2, b0, b1, b2, s0, s1, s2, u02, u12 = _moment_columns(pts, q, kin)
+    n0, n1, n2 = cross3(0.0, 1.0, 0.0, s0, s1, s2)
+    nn = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+    n0, n1, n2 = n0 / nn, n1 / nn, n2 / nn
+    w0, w1, w2 = weight_moment(load, pts)
+    cy, sy = math.cos(psi[1]), math.sin(psi[1])
+    mp = load.passive * passive_torque_value(load.mp_coeffs, psi[0])
+    r0, r1, r2 = -(mp + tau[0] * cy + w0), -(tau[1] + w1), -(w2 - tau[0] * sy)
     # Cramer's rule on [a | b | n] (f1, f2, tau) = r
     det3 = a0 * (b1 * n2 - b2 * n1) - b0 * (a1 * n2 - a2 * n1) + n0 * (a1 * b2 - a2 * b1)
     f1 = (r0 * (b1 * n2 - b2 * n1) - b0 * (r1 * n2 - r2 * n1) + n0 * (r1 * b2 - r2 * b1)) / det3
@@ -251,24 +264,39 @@ def drive_step(j, dt, q, v, i0, u, bridge, xi, drv):
 
 @njit(cache=True, _nrt=False, inline="always")
 def plant_output(x, params, work, aux):
-    """Platform pose and carriage loads of the state ``x``: fills ``aux`` (pose, loads, det A, FK flag) and
-    the held load in ``work.xi``."""
+    """Platform pose and carriage loads of the state ``x``: fills ``aux`` (pose, loads, det A, FK flag, the patient's
+    torque) and the held load in ``work.xi``. The patient's torque is at ``work.patient[0]`` (s), at the pose and its
+    rates over the last period (the pose differentiated)."""
     kin = params.kin
     xi = work.xi
     q = x[:2]
+    tau = work.patient[1:4]
     if track_pose(kin, q, work.history, work.psi, work.pts) < 0:
         aux[Aux.FK_FAILED] = 1.0
         xi[0] = 0.0
         xi[1] = 0.0
         for i in range(3):
             work.platform[i] = np.nan  # no pose: the IMU model gives no sample
+            tau[i] = 0.0
     else:
         aux[Aux.FK_FAILED] = 0.0
         for i in range(3):
             aux[Aux.PSI_X + i] = work.psi[i]
             work.platform[i] = work.psi[i]  # Platform.PSI_X ...: the IMU model differentiates the pose
-        det = platform_load(kin, params.load, work.pts, work.psi, q, xi)
+        load = params.load
+        h = work.history
+        if math.isnan(h[0, 0]):
+            r0 = r1 = r2 = 0.0
+        else:
+            r0, r1, r2 = (h[1, 0] - h[0, 0]) / load.dt, (h[1, 1] - h[0, 1]) / load.dt, (h[1, 2] - h[0, 2]) / load.dt
+        psi = work.psi
+        patient_torque_into(work.patient[0], psi[0], psi[1], psi[2], r0, r1, r2, load.patient, tau)
+        det = platform_load(kin, load, work.pts, psi, q, xi, tau)
         aux[Aux.DET_A] = det / params.det_scale
+        mp = load.passive * passive_torque_value(load.mp_coeffs, psi[0])
+        aux[Aux.PATIENT_X] = tau[0] + mp * math.cos(psi[1])  # M_P about X: its share on psi_x
+        aux[Aux.PATIENT_Y] = tau[1]
+        aux[Aux.PATIENT_Z] = 0.0
     aux[Aux.LOAD_1] = xi[0]
     aux[Aux.LOAD_2] = xi[1]
 
@@ -282,6 +310,7 @@ def plant_step(t, dt, x, u, params, work, aux):
     keeps its carriage where it is, its current building toward the stall current. On a device
     (``params.measured``) the state is the measured one and only the outputs are computed.
     """
+    work.patient[0] = t + dt  # the outputs' time
     if params.measured != 0.0:
         plant_output(x, params, work, aux)
         return
@@ -347,14 +376,29 @@ def locked_plant_output(x, params, work, aux):
     aux[Aux.LOAD_1] = xi[0]
     aux[Aux.LOAD_2] = xi[1]
     aux[Aux.DET_A] = math.sqrt(qs[2] * qs[2] + qs[3] * qs[3]) / params.trans_scale
+    aux[Aux.PATIENT_X] = 0.0
+    aux[Aux.PATIENT_Y] = 0.0
+    aux[Aux.PATIENT_Z] = work.patient[3]
+
+
+@njit(cache=True, inline="always")
+def _locked_patient(t, params, work):
+    """The patient's torque on psi_z (N m) at ``t`` and the plant's (psi_z, psi_z'), kept in ``work.patient``."""
+    tau = work.patient[1:4]
+    patient_torque_into(t, 0.0, 0.0, work.motion[0], 0.0, 0.0, work.motion[1], params.patient, tau)
+    work.patient[0] = t
+    return tau[2]
 
 
 @njit(cache=True, _nrt=False)
 def locked_plant_start(x, params, work, aux):
     """Before the first step: the outputs, and the least-squares static split of the load (a plant at rest)."""
     qs, xi = work.qs, work.xi
+    tau_z = _locked_patient(0.0, params, work)
     locked_plant_output(x, params, work, aux)
     mz = _locked_load_moment(work.motion[0], params.cog, params.m5, params.gravity)
+    if params.patient.enabled != 0.0:  # (not adding a zero: the loads keep their bits, signed zeros included)
+        mz += tau_z
     ss = qs[2] * qs[2] + qs[3] * qs[3]
     for j in range(2):
         xi[j] = -mz * qs[2 + j] / ss
@@ -404,6 +448,7 @@ def locked_plant_step(t, dt, x, u, params, work, aux):
     gain_u, gain_xi = drv.gain_u, drv.gain_xi
     motion, qs, xi = work.motion, work.qs, work.xi
     th, om = motion[0], motion[1]
+    tau_z = _locked_patient(t, params, work)  # held over the period, as the configuration's terms
     rate0, volts0, motor0, extra0 = _locked_actuator(0, u, x, drv)
     rate1, volts1, motor1, extra1 = _locked_actuator(1, u, x, drv)
     if t >= stall_time[0] or t >= stall_time[1]:
@@ -425,6 +470,8 @@ def locked_plant_step(t, dt, x, u, params, work, aux):
     force += s1 * extra1 * m1
     curv = m0 * s0 * k0 + m1 * s1 * k1
     load = force + _locked_load_moment(th, params.cog, params.m5, params.gravity) - curv * om * om
+    if params.patient.enabled != 0.0:
+        load += tau_z
     direction = (1.0 if om > 0.0 else -1.0) if om != 0.0 else (1.0 if load > 0.0 else -1.0)
     fric0, fc0 = _locked_friction(0, s0, direction, xi[0], drv)
     fric1, fc1 = _locked_friction(1, s1, direction, xi[1], drv)
@@ -1026,6 +1073,118 @@ def _drive_limits(y, u, ref, params, work):
 
 
 @njit(cache=True, inline="always")
+def _load_moving(total, d, est):
+    """The load ``xi`` (N) under the observer's load ``total`` with the friction at its full value against a motion
+    in direction ``d`` (+-1)."""
+    s = total - d * est.friction
+    if d * s >= 0.0:
+        return s / (1.0 + est.raising)
+    return s / (1.0 - est.lowering)
+
+
+@njit(cache=True, inline="always")
+def step_torque_observer(y, u, est, obs):
+    """Advance each carriage's estimation observer ``obs`` (2, 4: x1, x2, d and a started flag) over the period with
+    the reading ``y[j]`` (its own prediction when the reading is missing) and the command ``u[j]`` held
+    (:func:`rehabkit.control.observers.discretize_disturbance_observer`)."""
+    for j in range(2):
+        z = obs[j]
+        if z[3] == 0.0:
+            if math.isnan(y[j]):
+                continue
+            z[0] = y[j]  # at rest at the first reading: the load balances the command
+            z[1] = 0.0
+            z[2] = -est.input_gain * u[j]
+            z[3] = 1.0
+        reading = z[0] if math.isnan(y[j]) else y[j]
+        command = u[j] if u[2 + j] == 0.0 else 0.0  # braking or coasting: no drive voltage
+        observer3_step(z, est.ad, est.bd, reading, command)
+
+
+@njit(cache=True, inline="always")
+def _trail_moves(y, trail, est):
+    """Record the readings ``y`` in the ring ``trail`` (2, n + 1; the last column of row 0 counts the ticks) and
+    return each carriage's travel over the last ``n`` ticks (NaN until there are ``n``)."""
+    n = trail.shape[1] - 1
+    k = int(trail[0, n])
+    slot = k % n
+    d0 = y[0] - trail[0, slot] if k >= n else np.nan
+    d1 = y[1] - trail[1, slot] if k >= n else np.nan
+    trail[0, slot] = y[0]
+    trail[1, slot] = y[1]
+    trail[0, n] = k + 1.0
+    return d0, d1
+
+
+@njit(cache=True, inline="always")
+def carriage_load_estimate(z, j, est, held, travel):
+    """Carriage ``j``'s load ``xi`` (N) from its estimation observer ``z[j]``; ``held[j]`` is the estimate of the tick
+    before and the ticks the carriage has moved in a row, ``travel`` its encoder's travel over the last
+    :data:`~rehabkit.mechanisms.ankle.interaction.TRAIL_TICKS`. The readable form is
+    :func:`rehabkit.mechanisms.ankle.interaction.carriage_loads_from_observer`."""
+    v = z[j, 1]
+    total = -(est.load_eta * z[j, 2] + est.load_speed * v)
+    d = 1.0 if travel >= est.trail_travel else (-1.0 if travel <= -est.trail_travel else 0.0)
+    held[j, 1] = held[j, 1] + 1.0 if d != 0.0 else 0.0
+    if d != 0.0 and held[j, 1] > est.settle_ticks:
+        xi = _load_moving(total, d, est)
+    else:  # sticking, or just broken away (the observer still settling): within the band static friction allows
+        a, b = _load_moving(total, 1.0, est), _load_moving(total, -1.0, est)
+        lo, hi = min(a, b), max(a, b)
+        xi = held[j, 0]
+        if math.isnan(xi):
+            xi = 0.5 * (lo + hi)
+        xi = min(hi, max(lo, xi))
+    held[j, 0] = xi
+    return xi
+
+
+@njit(cache=True, _nrt=False)  # called, not inlined: inlined into each loop kernel it would multiply its compile time
+def estimate_patient_torque(y, pts, psi, z, kin, est, held, trail, aux):
+    """Mode 1: the patient's torque on (psi_x, psi_y) from the observers ``z`` at the pose ``psi`` (points ``pts``)
+    the encoders ``y`` give, into ``aux`` (:mod:`rehabkit.mechanisms.ankle.interaction`)."""
+    a0, a1, a2, b0, b1, b2, _, _, _, u02, u12 = _moment_columns(pts, y, kin)
+    d0, d1 = _trail_moves(y, trail, est)
+    f1 = carriage_load_estimate(z, 0, est, held, d0) / u02
+    f2 = carriage_load_estimate(z, 1, est, held, d1) / u12
+    w0, w1, w2 = weight_moment(est.load, pts)
+    m0 = -(f1 * a0 + f2 * b0 + w0)
+    m1 = -(f1 * a1 + f2 * b1 + w1)
+    m2 = -(f1 * a2 + f2 * b2 + w2)
+    aux[Aux.PATIENT_X_ESTIMATED] = m0 * math.cos(psi[1]) - m2 * math.sin(psi[1])
+    aux[Aux.PATIENT_Y_ESTIMATED] = m1
+    aux[Aux.PATIENT_Z_ESTIMATED] = 0.0
+
+
+@njit(cache=True, inline="always")
+def locked_estimate_patient_torque(y, est_pose, z, params, held, trail, aux):
+    """Mode 2 with psi_y locked: ``tau_z = -sum(xi_i dq_i/dpsi_z) - M_z`` at the sensor's estimate, into ``aux``."""
+    est = params.estimator
+    th = est_pose[Estimate.LAST]
+    d0, d1 = _trail_moves(y, trail, est)
+    xi0 = carriage_load_estimate(z, 0, est, held, d0)
+    xi1 = carriage_load_estimate(z, 1, est, held, d1)
+    mz = _locked_load_moment(th, est.cog, est.load.m5, est.load.gravity)
+    aux[Aux.PATIENT_X_ESTIMATED] = 0.0
+    aux[Aux.PATIENT_Y_ESTIMATED] = 0.0
+    aux[Aux.PATIENT_Z_ESTIMATED] = -(xi0 * est_pose[Estimate.SLOPE_1] + xi1 * est_pose[Estimate.SLOPE_2]) - mz
+
+
+@njit(cache=True, inline="always")
+def _torque_limits(aux, params, tally):
+    """INTERACTION_TORQUE when the estimated patient torque on an angle is beyond the patient's hard limit; the
+    soft band's tally."""
+    est = params.estimator
+    for i in range(3):
+        tau = abs(aux[Aux.PATIENT_X_ESTIMATED + i])
+        if tau > est.torque_limit:
+            return StopReason.INTERACTION_TORQUE
+        if params.soft_enabled != 0:
+            _band(tau, est.soft_torque, est.torque_limit, 32, tally)
+    return StopReason.NONE
+
+
+@njit(cache=True, inline="always")
 def _range_limits(psi, params, tally):
     """JOINT_LIMIT when the estimated pose ``psi`` is beyond the hard range of motion; the soft band's tally."""
     for i in range(3):
@@ -1075,6 +1234,9 @@ def _last_checks(a, b, pose_valid, y, u, ref, aux, params, work):
     reason = _drive_limits(y, u, ref, params, work)
     if reason != StopReason.NONE:
         return reason
+    reason = _torque_limits(aux, params, work.soft)
+    if reason != StopReason.NONE:
+        return reason
     _set_rate(aux, params, work)
     return StopReason.NONE
 
@@ -1084,7 +1246,8 @@ def ankle_supervisor(t, y, status, u, ref, aux, params, work):
     """Stop reasons (:class:`~rehabkit.sim.safety.StopReason`): the common checks; the pose estimated from the
     encoders (written to aux) must be solvable, away from the type-2 singularity and within the range of motion;
     then :func:`_last_checks`: the IMU's cross-check, the carriages' speed and load. Inside a soft band the
-    programme's rate is lowered."""
+    programme's rate is lowered. The patient's torque is estimated at the pose (:func:`estimate_patient_torque`)."""
+    step_torque_observer(y, u, params.estimator, work.torque_observer)
     reason = _signal_checks(y, status, u, ref, params, work)
     if reason != StopReason.NONE:
         return reason
@@ -1096,6 +1259,8 @@ def ankle_supervisor(t, y, status, u, ref, aux, params, work):
         aux[Aux.PSI_X_ESTIMATED + i] = work.psi[i]
     det = det_a_of_pose(work.pts, y, params.kin) / params.det_scale
     aux[Aux.DET_A_ESTIMATED] = det
+    estimate_patient_torque(y, work.pts, work.psi, work.torque_observer, params.kin, params.estimator, work.loads,
+                            work.trail, aux)  # fmt: skip
     if abs(det) < params.det_limit:
         return StopReason.NEAR_SINGULARITY
     reason = _range_limits(work.psi, params, work.soft)
@@ -1113,6 +1278,7 @@ def locked_supervisor(t, y, status, u, ref, aux, params, work):
     near a singularity, and psi_z beyond the range of motion at the joint limit. Writes (0, 0, psi_z) and the
     transmission to aux. Inside a soft band the programme's rate is lowered (as :func:`ankle_supervisor`).
     """
+    step_torque_observer(y, u, params.estimator, work.torque_observer)
     if status == 2:
         return StopReason.SENSOR_ABSURD
     if status == 3:
@@ -1127,6 +1293,7 @@ def locked_supervisor(t, y, status, u, ref, aux, params, work):
     aux[Aux.PSI_Y_ESTIMATED] = 0.0
     aux[Aux.PSI_Z_ESTIMATED] = est[Estimate.LAST]
     aux[Aux.DET_A_ESTIMATED] = est[Estimate.TRANSMISSION] / params.det_scale
+    locked_estimate_patient_torque(y, est, work.torque_observer, params, work.loads, work.trail, aux)
     if aux[Aux.DET_A_ESTIMATED] < params.det_limit:
         return StopReason.NEAR_SINGULARITY
     psi = work.soft[3:6]

@@ -39,6 +39,7 @@ from rehabkit.mechanisms.ankle.geometry import (
     check_locked_pose,
     check_mode,
 )
+from rehabkit.mechanisms.ankle.interaction import TRAIL_TICKS, EstimatorParams, make_estimator
 from rehabkit.mechanisms.ankle.kinematics import slider_motion, solve_inverse_kinematics
 from rehabkit.mechanisms.ankle.plant import ModelPlant, PlantStart, locked_transmission_scale, pose_history
 from rehabkit.mechanisms.ankle.platform_imu import (
@@ -50,6 +51,7 @@ from rehabkit.mechanisms.ankle.platform_imu import (
 )
 from rehabkit.mechanisms.ankle.signals import ANKLE_SIGNALS, PLATFORM_SIZE, Aux, Ref
 from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES, AnkleMassModel
+from rehabkit.patient.model import PatientModel, patient_params
 from rehabkit.sensors.attitude import ComplementaryFilter
 from rehabkit.sensors.imu import Mpu6050
 from rehabkit.sim.loop import Component, Loop, PlantBuild, make_loop
@@ -68,6 +70,7 @@ __all__ = [
     "GAIN_BOUNDS",
     "SupervisorLimits",
     "limits_table",
+    "interaction_torque_limits",
     "soft_limit_warnings",
     "ClosedLoopOptions",
     "ClosedLoopResult",
@@ -300,6 +303,13 @@ class SupervisorLimits:
         ``-(J_eq eta1 + alpha y2)/p``, the load of (6.8) with the drive train's friction in it.
     soft_interaction_load : float, optional
         The estimated load above which the programme slows (N).
+    interaction_torque : float, optional
+        Largest torque estimated between the patient and the platform on any of the three angles (N m), without
+        a force sensor (:mod:`rehabkit.mechanisms.ankle.interaction`). None (the default): no limit of the robot's
+        own; a patient's limit (:attr:`rehabkit.patient.PatientModel.interaction_torque`) applies, and the tighter
+        of the two when both are given. The carriages' ``interaction_load`` guards the robot itself.
+    soft_interaction_torque : float, optional
+        The estimated torque above which the programme slows (N m).
     min_reference_rate : float
         The least rate kappa a soft band may slow the programme to, in (0, 1] (1: warn, never slow).
     pose_disagreement : float
@@ -341,6 +351,8 @@ class SupervisorLimits:
     soft_voltage: float | None = None
     interaction_load: float = 1000.0
     soft_interaction_load: float | None = None
+    interaction_torque: float | None = None
+    soft_interaction_torque: float | None = None
     min_reference_rate: float = 0.5
     pose_disagreement: float = math.radians(0.5)
 
@@ -359,6 +371,8 @@ class SupervisorLimits:
             ("speed", "soft_speed", "speed", "mm/s", 1e3),
             ("interaction_load", "soft_interaction_load", "interaction-load", "N", 1.0),
         )
+        if self.interaction_torque is not None or self.soft_interaction_torque is not None:
+            pairs += (("interaction_torque", "soft_interaction_torque", "interaction-torque", "N m", 1.0),)
         for hard, soft, name, unit, scale in pairs:
             h, v = check_limit_pair(name, unit, getattr(self, hard), getattr(self, soft), scale=scale)
             object.__setattr__(self, hard, h)
@@ -381,7 +395,8 @@ class SupervisorLimits:
         """The quantities whose soft band is enabled."""
         values = {SoftLimit.RANGE_OF_MOTION: self.soft_range_margin, SoftLimit.SPEED: self.soft_speed,
                   SoftLimit.TRACKING_ERROR: self.soft_tracking_error, SoftLimit.VOLTAGE: self.soft_voltage,
-                  SoftLimit.INTERACTION_LOAD: self.soft_interaction_load}  # fmt: skip
+                  SoftLimit.INTERACTION_LOAD: self.soft_interaction_load,
+                  SoftLimit.INTERACTION_TORQUE: self.soft_interaction_torque}  # fmt: skip
         return [limit for limit, v in values.items() if v is not None]
 
     def range_limits(self, geometry_range: RangeOfMotion) -> tuple[NDArray, NDArray]:
@@ -421,6 +436,41 @@ class SupervisorLimits:
                     check_limit_pair(direction, "deg", float(value), self.soft_range_margin,
                                      scale=180.0 / math.pi, soft_is_margin=True)  # fmt: skip
         return lower, upper
+
+
+def interaction_torque_limits(options: ClosedLoopOptions) -> tuple[float, float | None]:
+    """The interaction-torque limits a run supervises: the tighter of ``options.limits``' and its patient's (N m).
+
+    Parameters
+    ----------
+    options : ClosedLoopOptions
+
+    Returns
+    -------
+    hard : float
+    soft : float or None
+
+    Examples
+    --------
+    >>> from rehabkit.patient import load_patient
+    >>> interaction_torque_limits(ClosedLoopOptions(patient=load_patient("spastic")))
+    (25.0, 20.0)
+    >>> interaction_torque_limits(ClosedLoopOptions())
+    (inf, None)
+    """
+    lim, patient = options.limits, options.patient
+    hard = math.inf if lim.interaction_torque is None else lim.interaction_torque
+    softs = [lim.soft_interaction_torque]
+    if patient is not None and patient.interaction_torque is not None:
+        hard = min(hard, patient.interaction_torque)
+        softs.append(patient.soft_interaction_torque)
+    given = [v for v in softs if v is not None]
+    soft = min(given) if given else None
+    if soft is not None and not soft < hard:
+        raise InvalidParameterError(
+            f"soft interaction-torque limit = {soft:g} N m is not inside its hard limit (limit < {hard:g} N m)"
+        )
+    return hard, soft
 
 
 def limits_table(limits: SupervisorLimits, geometry_range: RangeOfMotion, supply: float) -> list[dict]:
@@ -469,6 +519,9 @@ def limits_table(limits: SupervisorLimits, geometry_range: RangeOfMotion, supply
                  "soft": soft_v, "unit": "V"})  # fmt: skip
     rows.append({"quantity": "interaction load", "hard": limits.interaction_load, "soft": limits.soft_interaction_load,
                  "unit": "N"})  # fmt: skip
+    if limits.interaction_torque is not None:
+        rows.append({"quantity": "interaction torque (estimated, each angle)", "hard": limits.interaction_torque,
+                     "soft": limits.soft_interaction_torque, "unit": "N m"})  # fmt: skip
     return rows
 
 
@@ -503,6 +556,9 @@ class ClosedLoopOptions:
         The IMU's attitude filter.
     imu_seed : int
         The seed of the IMU's noise (a run reproduces bit for bit).
+    patient : PatientModel or None
+        A simulated patient (:mod:`rehabkit.patient`) whose torque loads the platform instead of M_P; its
+        interaction-torque limits tighten ``limits``'.
 
     Examples
     --------
@@ -524,8 +580,11 @@ class ClosedLoopOptions:
     imu: Mpu6050 | None = PLATFORM_IMU
     attitude: ComplementaryFilter = field(default_factory=ComplementaryFilter)
     imu_seed: int = 0
+    patient: PatientModel | None = None
 
     def __post_init__(self) -> None:
+        if self.patient is not None and not isinstance(self.patient, PatientModel):
+            raise InvalidParameterError(f"patient must be a PatientModel or None, got {self.patient!r}")
         if self.imu is not None and not isinstance(self.imu, Mpu6050):
             raise InvalidParameterError(f"imu must be an Mpu6050 or None, got {self.imu!r}")
         if isinstance(self.imu_seed, bool) or not isinstance(self.imu_seed, int) or self.imu_seed < 0:
@@ -839,6 +898,8 @@ class SupervisorParams(NamedTuple):
         The platform IMU (its mode and whether there is one).
     pose_disagreement : float
         The largest angle between the IMU's orientation and the encoders' (rad).
+    estimator : EstimatorParams
+        The patient's torque estimate and its limits (:mod:`rehabkit.mechanisms.ankle.interaction`).
 
     Examples
     --------
@@ -879,6 +940,7 @@ class SupervisorParams(NamedTuple):
     voltage_smoothing: float
     imu: PlatformImuParams
     pose_disagreement: float  # rad
+    estimator: EstimatorParams  # the patient's torque estimate and its limits
 
 
 class SupervisorWork(NamedTuple):
@@ -907,11 +969,19 @@ class SupervisorWork(NamedTuple):
         command's smoothed magnitude (V); scratch (3).
     imu : PlatformImuWork
         The sensor's platform IMU (shared).
+    loads : ndarray, shape (2, 2)
+        Per carriage, the load the patient's torque was last estimated from (N; NaN before the first) and the
+        ticks it has moved in a row.
+    trail : ndarray, shape (2, TRAIL_TICKS + 1)
+        The readings of the last ticks, a ring (the last column of row 0 counts them), which show a slow carriage
+        moving (:data:`~rehabkit.mechanisms.ankle.interaction.TRAIL_TICKS`).
+    torque_observer : ndarray, shape (2, 4)
+        Each carriage's estimation observer: position, speed, disturbance and a started flag.
 
     Examples
     --------
-    >>> SupervisorWork._fields
-    ('invalid', 'sat_time', 'stall', 'history', 'pts', 'psi', 'observers', 'phase', 'soft', 'imu')
+    >>> SupervisorWork._fields[-3:]
+    ('loads', 'trail', 'torque_observer')
     """
 
     invalid: NDArray  # (2,) ticks in a row without a valid reading
@@ -924,6 +994,9 @@ class SupervisorWork(NamedTuple):
     phase: NDArray  # (2,) the loop's phase and rate (shared)
     soft: NDArray  # (6,) the soft bands' depth and mask, the smoothed command's magnitude, scratch
     imu: PlatformImuWork  # the sensor's platform IMU (shared)
+    loads: NDArray  # (2, 2) the carriage loads of the last torque estimate (N; NaN before), ticks moving
+    trail: NDArray  # (2, TRAIL_TICKS + 1) the last readings, a ring; row 0's last column counts them
+    torque_observer: NDArray  # (2, 4) each carriage's estimation observer (x1, x2, d) and a started flag
 
 
 class LockedSupervisorWork(NamedTuple):
@@ -941,11 +1014,13 @@ class LockedSupervisorWork(NamedTuple):
         As :class:`SupervisorWork`.
     imu : PlatformImuWork
         The sensor's platform IMU (shared).
+    loads, trail, torque_observer : ndarray
+        As :class:`SupervisorWork`.
 
     Examples
     --------
-    >>> LockedSupervisorWork._fields
-    ('invalid', 'sat_time', 'stall', 'estimate', 'observers', 'phase', 'soft', 'imu')
+    >>> LockedSupervisorWork._fields[-4:]
+    ('imu', 'loads', 'trail', 'torque_observer')
     """
 
     invalid: NDArray
@@ -956,6 +1031,9 @@ class LockedSupervisorWork(NamedTuple):
     phase: NDArray  # (2,) the loop's phase and rate (shared)
     soft: NDArray  # (6,) the soft bands' depth and mask, the smoothed command's magnitude, scratch
     imu: PlatformImuWork  # the sensor's platform IMU (shared)
+    loads: NDArray  # (2, 2) the carriage loads of the last torque estimate (N; NaN before), ticks moving
+    trail: NDArray  # (2, TRAIL_TICKS + 1) the last readings, a ring; row 0's last column counts them
+    torque_observer: NDArray  # (2, 4) each carriage's estimation observer (x1, x2, d) and a started flag
 
 
 class StopperParams(NamedTuple):
@@ -1045,6 +1123,7 @@ STOP_CATEGORIES: dict[StopReason, StopCategory] = {
     StopReason.DEVICE_LOST: StopCategory.STOP_0,
     StopReason.DEADLINE_MISSED: StopCategory.STOP_1,
     StopReason.DEVICE_FAULT: StopCategory.STOP_0,
+    StopReason.INTERACTION_TORQUE: StopCategory.STOP_1,
 }
 """The category of the ankle robot's stop for each reason; ``docs/safety.md`` gives the reasoning.
 
@@ -1054,7 +1133,8 @@ carriage that lost its reading on its observer's prediction), which stops the pl
 the shorted motors' braking (47 ms time constant) would. A stalled actuator is category 1 too: its carriage
 is already still, and decelerating the other one under control is what stops the platform twisting about the
 seized one. The emergency-stop input is category 1 unless it asks for 0. The hard limits of the range of motion
-(joint-limit), the speed and the interaction load are category 1: the signals are valid, and a controlled
+(joint-limit), the speed, the interaction load and the patient's interaction torque are category 1: the signals are
+valid, and a controlled
 deceleration ends the motion soonest. A failed IMU and an IMU that
 disagrees with the encoders are category 1 on the encoders: the one leaves them valid, and the other's likely
 cause, a slipped coupling, leaves the slipped encoder reading the carriage's motion at an offset, which does not
@@ -1232,6 +1312,7 @@ def make_supervisor(
 
     if imu is None:
         imu = make_platform_imu(geometry, mode, None, options.attitude, first_pose, dt)
+    torque_limit, soft_torque = interaction_torque_limits(options)
     params = SupervisorParams(
         tracking_error=lim.tracking_error,
         vmax=options.actuator.voltage_limit,
@@ -1256,23 +1337,31 @@ def make_supervisor(
         load_speed=act.alpha / act.p,
         soft_tracking=edge(lim.soft_tracking_error),
         soft_voltage=edge(lim.soft_voltage, act.voltage_limit),
-        soft_enabled=1 if lim.soft_bands else 0,
+        soft_enabled=1 if (lim.soft_bands or soft_torque is not None) else 0,
         min_rate=lim.min_reference_rate,
         rate_fall=(1.0 - lim.min_reference_rate) * dt / SLOWDOWN_TIME,
         rate_rise=min(1.0, dt / RECOVERY_TIME),
         voltage_smoothing=min(1.0, dt / VOLTAGE_SMOOTHING_TIME),
         imu=imu.params,
         pose_disagreement=lim.pose_disagreement,
+        estimator=make_estimator(geometry, act, options.masses, torque_limit, soft_torque, dt),
     )
     stall = np.zeros((2, 3))
     z = np.zeros((2, 4)) if observers is None else observers
     ph = np.array([0.0, 1.0]) if phase is None else phase
     if estimate is not None:
         return Component(params, LockedSupervisorWork(np.zeros(2), np.zeros(1), stall, estimate, z, ph, np.zeros(6),
-                                                       imu.work))  # fmt: skip
+                                                       imu.work, _no_loads(), np.zeros((2, TRAIL_TICKS + 1)),
+                                                       np.zeros((2, 4))))  # fmt: skip
     work = SupervisorWork(np.zeros(2), np.zeros(1), stall, pose_history(first_pose), np.zeros((2, 3)), np.zeros(3),
-                          z, ph, np.zeros(6), imu.work)  # fmt: skip
+                          z, ph, np.zeros(6), imu.work, _no_loads(), np.zeros((2, TRAIL_TICKS + 1)),
+                          np.zeros((2, 4)))  # fmt: skip
     return Component(params, work)
+
+
+def _no_loads() -> NDArray:
+    """The estimate's carriage loads before the first: none (NaN), not moving."""
+    return np.array([[np.nan, 0.0], [np.nan, 0.0]])
 
 
 def make_stopper(options: ClosedLoopOptions, controller: Component) -> Component:
@@ -1408,6 +1497,12 @@ def build_closed_loop(
         det_scale = geometry.e13 * geometry.e23 * geometry.c
     first_pose = ref[0, Ref.PSI_X : Ref.PSI_Z + 1].copy()
     platform = np.zeros(PLATFORM_SIZE)  # the plant writes the platform's motion, the IMU reads it
+    phase = np.array([0.0, 1.0])  # the loop's phase and rate: the supervisor slows it, a patient follows it
+    patient = None
+    if opts.patient is not None:  # the programme's angle rates, which a patient's "follow" effort reads at the phase
+        rates = np.zeros((ref.shape[0], 3))
+        rates[: len(t)] = np.asarray(reference.rates, dtype=float)
+        patient = patient_params(opts.patient, rates, phase)
     start = PlantStart(
         geometry=geometry,
         mode=m,
@@ -1421,12 +1516,12 @@ def build_closed_loop(
         first_sliders=ref[0, Ref.Q1 : Ref.Q2 + 1].copy(),
         bridge=opts.bridge,
         platform=platform,
+        patient=patient,
     )
     built = plant.build(start)
     sensor, estimate = make_encoder(geometry, m, opts, first_pose, ref[0, Ref.Q1 : Ref.Q2 + 1], platform)
     controller = make_controller(opts, estimate, sensor.work.fill)
     imu = Component(sensor.params.imu, sensor.work.imu)
-    phase = np.array([0.0, 1.0])
     supervisor = make_supervisor(geometry, m, opts, det_scale, first_pose, estimate, controller.work.z, phase,
                                  imu=imu)  # fmt: skip
     # a programme the soft bands may slow takes up to 1/min_reference_rate times its ticks: the record has room

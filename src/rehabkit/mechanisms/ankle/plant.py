@@ -48,6 +48,7 @@ from rehabkit.mechanisms.ankle.statics import (
     AnkleMassModel,
     passive_ankle_torque,
 )
+from rehabkit.patient.model import PatientParams, no_patient_params
 from rehabkit.sim.loop import Component, PlantBuild
 
 # compiled on first use (building a loop), so that importing this module needs no numba
@@ -63,6 +64,7 @@ __all__ = [
     "LockedPlantParams",
     "LockedPlantWork",
     "PlantStart",
+    "start_patient",
     "ModelPlant",
     "DevicePlant",
     "make_plant",
@@ -92,14 +94,18 @@ class PlatformLoad(NamedTuple):
         Platform mass (kg).
     gravity : ndarray, shape (3,)
         m/s^2.
+    patient : PatientParams
+        The simulated patient (:mod:`rehabkit.patient`), whose torque replaces M_P when it is enabled.
+    dt : float
+        The control period (s): the plant differentiates the pose over it for the patient's angle rates.
 
     Examples
     --------
     >>> from rehabkit.mechanisms.ankle import load_ankle
     >>> from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES
     >>> load = platform_load_params(load_ankle("prototype"), PROTOTYPE_MASSES)
-    >>> load.passive, round(load.m5, 4), load.g5_local.round(6).tolist()
-    (1.0, 0.3449, [0.333333, 0.333333, 0.0])
+    >>> load.passive, round(load.m5, 4), load.g5_local.round(6).tolist(), load.patient.enabled
+    (1.0, 0.3449, [0.333333, 0.333333, 0.0], 0.0)
     """
 
     mp_coeffs: NDArray  # M_P(psi_x) polynomial, eq. (4.79), highest power first, in degrees -> N m
@@ -107,6 +113,8 @@ class PlatformLoad(NamedTuple):
     g5_local: NDArray  # (3,) the platform's centre of gravity in the basis of cog_coordinates
     m5: float  # platform mass (kg)
     gravity: NDArray  # (3,) m/s^2
+    patient: PatientParams  # the simulated patient (enabled 0.0: none); with one, M_P is off
+    dt: float = 1e-3  # the control period (s), over which the pose is differentiated for the patient's rates
 
 
 class DriveParams(NamedTuple):
@@ -271,11 +279,13 @@ class PlantWork(NamedTuple):
         Carriage loads held over the next period (N).
     platform : ndarray, shape (10,)
         The platform's true motion for the IMU (:class:`~rehabkit.mechanisms.ankle.signals.Platform`).
+    patient : ndarray, shape (4,)
+        The time of the outputs (s) and the patient's torque on ``(psi_x, psi_y, psi_z)`` there (N m).
 
     Examples
     --------
     >>> PlantWork._fields
-    ('history', 'pts', 'psi', 'xi', 'platform')
+    ('history', 'pts', 'psi', 'xi', 'platform', 'patient')
     """
 
     history: NDArray  # (3, 3) pose_history of the forward kinematics along the run
@@ -283,6 +293,7 @@ class PlantWork(NamedTuple):
     psi: NDArray  # (3,) the current pose
     xi: NDArray  # (2,) carriage loads held over the next period (N)
     platform: NDArray  # (10,) the platform's true motion for the IMU (signals.Platform)
+    patient: NDArray  # (4,) the outputs' time (s) and the patient's torque on the three angles there (N m)
 
 
 class LockedPlantParams(NamedTuple):
@@ -303,11 +314,13 @@ class LockedPlantParams(NamedTuple):
         ``|dq/dpsi_z|`` at home (m/rad): the transmission is reported relative to it.
     measured : float
         As :class:`PlantParams`.
+    patient : PatientParams
+        The simulated patient (:mod:`rehabkit.patient`; enabled 0.0: none): its torque on psi_z loads the platform.
 
     Examples
     --------
     >>> LockedPlantParams._fields[-3:]
-    ('stall_time', 'trans_scale', 'measured')
+    ('trans_scale', 'measured', 'patient')
     """
 
     kin: KinematicParams
@@ -318,6 +331,7 @@ class LockedPlantParams(NamedTuple):
     stall_time: NDArray
     trans_scale: float  # |dq/dpsi_z| at home (m/rad): the transmission is reported relative to it
     measured: float = 0.0  # 1.0: the robot itself, its state measured (DevicePlant)
+    patient: PatientParams | None = None  # the simulated patient (enabled 0.0: none)
 
 
 class LockedPlantWork(NamedTuple):
@@ -335,11 +349,13 @@ class LockedPlantWork(NamedTuple):
         Carriage loads (N).
     platform : ndarray, shape (10,)
         The platform's true motion for the IMU (:class:`~rehabkit.mechanisms.ankle.signals.Platform`).
+    patient : ndarray, shape (4,)
+        As :attr:`PlantWork.patient`.
 
     Examples
     --------
     >>> LockedPlantWork._fields
-    ('motion', 'd', 'qs', 'xi', 'platform')
+    ('motion', 'd', 'qs', 'xi', 'platform', 'patient')
     """
 
     motion: NDArray  # (theta, theta') = (psi_z, psi_z')
@@ -347,6 +363,7 @@ class LockedPlantWork(NamedTuple):
     qs: NDArray  # (6,) sliders and their derivatives with respect to psi_z
     xi: NDArray  # (2,) carriage loads (N)
     platform: NDArray  # (10,) the platform's true motion for the IMU (signals.Platform)
+    patient: NDArray  # (4,) the time (s) and the patient's torque on the three angles (N m)
 
 
 class PlantStart(NamedTuple):
@@ -376,6 +393,8 @@ class PlantStart(NamedTuple):
     platform : ndarray, shape (10,), optional
         The platform's true motion (:class:`~rehabkit.mechanisms.ankle.signals.Platform`), which the plant
         writes every period and the IMU model reads; a new one by default.
+    patient : PatientParams, optional
+        The simulated patient (:func:`rehabkit.patient.patient_params`); none by default (M_P loads the platform).
 
     Examples
     --------
@@ -403,6 +422,23 @@ class PlantStart(NamedTuple):
     first_sliders: NDArray  # (2,) slider positions of the reference's first row (m)
     bridge: HBridge = VNH2SP30
     platform: NDArray | None = None
+    patient: PatientParams | None = None
+
+
+def start_patient(start: PlantStart) -> PatientParams:
+    """The patient of ``start``: its own, or :func:`~rehabkit.patient.no_patient_params` when it has none.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES
+    >>> g = load_ankle("prototype")
+    >>> start = PlantStart(g, OperatingMode.MODE_1, PROTOTYPE_MASSES, ScrewActuator(), 1e-3, np.zeros(3),
+    ...                    np.full(2, np.inf), True, 1.0, np.zeros(2))
+    >>> start_patient(start).enabled
+    0.0
+    """
+    return no_patient_params() if start.patient is None else start.patient
 
 
 def platform_motion(start: PlantStart) -> NDArray:
@@ -500,7 +536,8 @@ def pose_history(start: ArrayLike) -> NDArray:
     return h
 
 
-def platform_load_params(geometry: AnkleGeometry, masses: AnkleMassModel, passive_torque: bool = True) -> PlatformLoad:
+def platform_load_params(geometry: AnkleGeometry, masses: AnkleMassModel, passive_torque: bool = True,
+                         patient: PatientParams | None = None, dt: float = 1e-3) -> PlatformLoad:  # fmt: skip
     """The platform's loads for the compiled balance: M_P and the platform's weight, eq. (4.79) of the ankle thesis.
 
     Parameters
@@ -508,7 +545,11 @@ def platform_load_params(geometry: AnkleGeometry, masses: AnkleMassModel, passiv
     geometry : AnkleGeometry
     masses : AnkleMassModel
     passive_torque : bool
-        Apply M_P.
+        Apply M_P (ignored with an enabled ``patient``, whose own passive moment replaces it).
+    patient : PatientParams, optional
+        The simulated patient; none by default.
+    dt : float
+        The control period (s).
 
     Returns
     -------
@@ -521,12 +562,15 @@ def platform_load_params(geometry: AnkleGeometry, masses: AnkleMassModel, passiv
     >>> platform_load_params(load_ankle("prototype"), MASSLESS, passive_torque=False).passive
     0.0
     """
+    patient = no_patient_params() if patient is None else patient
     return PlatformLoad(
         mp_coeffs=np.array(PASSIVE_TORQUE_COEFFICIENTS),
-        passive=1.0 if passive_torque else 0.0,
+        passive=1.0 if (passive_torque and patient.enabled == 0.0) else 0.0,
         g5_local=cog_coordinates(geometry.home_points, masses.platform_cog),
         m5=masses.platform_mass,
         gravity=GRAVITY.copy(),
+        patient=patient,
+        dt=float(dt),
     )
 
 
@@ -654,12 +698,13 @@ def make_plant(start: PlantStart) -> Component:
     act, dt = start.actuator, start.dt
     params = PlantParams(
         kin=start.geometry.kinematic_params(start.mode),
-        load=platform_load_params(start.geometry, start.masses, start.passive_torque),
+        load=platform_load_params(start.geometry, start.masses, start.passive_torque, start_patient(start), dt),
         drive=make_drive(act, start.bridge, dt),
         stall_time=np.asarray(start.stall_time, dtype=float),
         det_scale=float(start.det_scale),
     )
-    work = PlantWork(pose_history(start.first_pose), np.zeros((2, 3)), np.zeros(3), np.zeros(2), platform_motion(start))
+    work = PlantWork(pose_history(start.first_pose), np.zeros((2, 3)), np.zeros(3), np.zeros(2), platform_motion(start),
+                     np.zeros(4))  # fmt: skip
     return Component(params, work)
 
 
@@ -700,9 +745,10 @@ def make_locked_plant(start: PlantStart) -> Component:
         drive=make_drive(act, start.bridge, start.dt),
         stall_time=np.asarray(start.stall_time, dtype=float),
         trans_scale=float(start.det_scale),
+        patient=start_patient(start),
     )
     work = LockedPlantWork(np.array([start.first_pose[2], 0.0]), np.zeros((6, 3)), np.zeros(6), np.zeros(2),
-                           platform_motion(start))  # fmt: skip
+                           platform_motion(start), np.zeros(4))  # fmt: skip
     return Component(params, work)
 
 

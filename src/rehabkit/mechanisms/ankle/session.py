@@ -180,6 +180,8 @@ STOP_EXPLANATIONS: dict[str, str] = {
     "device-lost": "the device stopped sending samples: it braked by its own watchdog",
     "deadline-missed": "the host missed its control deadlines beyond the budget",
     "device-fault": "the device braked on its own (its watchdog, an emergency stop or a bridge fault)",
+    "interaction-torque": "the torque estimated between the patient and the platform exceeded the patient's hard "
+    "interaction-torque limit",
 }
 """What each stop reason means, in words, for the report's headline and the console's banner."""
 

@@ -38,7 +38,11 @@ class Aux(enum.IntEnum):
     orientation and the one of the encoders' forward kinematics (rad), the supervisor's cross-check;
     ``REFERENCE_RATE``: kappa, the rate at which the supervisor let the programme advance this tick (1: as
     programmed, less while a soft band slows it); ``SOFT_LIMITS``: the soft bands active this tick, a
-    bitmask of :class:`~rehabkit.sim.safety.SoftLimit` (bit ``1 << limit``; 0: none).
+    bitmask of :class:`~rehabkit.sim.safety.SoftLimit` (bit ``1 << limit``; 0: none); ``PATIENT_X`` ...
+    ``PATIENT_Z``: the torque the plant applies to the platform besides gravity, as generalised torques on
+    the three angles (N m): the simulated patient's (:mod:`rehabkit.patient`), or M_P without one; the
+    plant knows it, a robot does not; ``PATIENT_X_ESTIMATED`` ...: the supervisor's estimate of that torque
+    from the observers' disturbances, without a force sensor (:mod:`rehabkit.mechanisms.ankle.interaction`).
 
     Examples
     --------
@@ -64,6 +68,12 @@ class Aux(enum.IntEnum):
     IMU_DISAGREEMENT = 15  # the angle between the IMU's orientation and the encoders' (rad)
     REFERENCE_RATE = 16  # kappa: the rate at which the programme advances this tick (1: as programmed)
     SOFT_LIMITS = 17  # the soft bands active this tick: a bitmask of SoftLimit (0: none)
+    PATIENT_X = 18  # the patient's (or M_P's) true torque on psi_x, psi_y, psi_z (N m), from the plant
+    PATIENT_Y = 19
+    PATIENT_Z = 20
+    PATIENT_X_ESTIMATED = 21  # the supervisor's sensorless estimate of that torque (N m)
+    PATIENT_Y_ESTIMATED = 22
+    PATIENT_Z_ESTIMATED = 23
 
 
 class Ref(enum.IntEnum):
@@ -137,7 +147,7 @@ PLATFORM_SIZE = len(Platform)
 """The length of the platform-motion array (10)."""
 
 AUX_SIZE = len(Aux)
-"""The number of auxiliary signals (18)."""
+"""The number of auxiliary signals (24)."""
 
 ANKLE_SIGNALS = SignalNames(
     state=("q1", "q2", "q1_dot", "q2_dot", "i1", "i2"),
