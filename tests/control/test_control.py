@@ -80,3 +80,27 @@ def test_compiled_control_laws_equal_their_readable_forms():
             tau = np.zeros(6)
             _kernels.pd_gravity_torque_into(q, qd, qr, qdr, kp, kv, int(law), g, tau)
             np.testing.assert_allclose(tau, pd_gravity_torque(q, qd, qr, qdr, kp, kv, law, g), rtol=1e-13, atol=1e-13)
+
+
+def test_the_estimation_observer_follows_a_load_step_without_the_control_observers_overshoot():
+    """A load steps onto a carriage the motor holds still (x'' = d + g u = 0, u = -d/g from t = 0): the third-order
+    observer's estimate of d rises to it without overshoot, about 3/w late; the control law's GPI observer (6.27)
+    overshoots it by half (why the patient's torque has an observer of its own)."""
+    from rehabkit.control.observers import discretize_disturbance_observer, discretize_eso
+
+    dt, n, g = 1e-3, 1500, 0.1
+    u = -1.0 / g  # the command that holds the carriage against the unit disturbance
+    ad3, bd3 = discretize_disturbance_observer(80.0, g, dt)
+    ad4, bd4 = discretize_eso(1.0, 40.0, g, dt)
+    z3, z4 = np.zeros(3), np.zeros(4)
+    d3, d4 = [], []
+    for _ in range(n):
+        d3.append(z3[2])
+        d4.append(z4[2])
+        z3 = ad3 @ z3 + bd3 @ np.array([0.0, u])
+        z4 = ad4 @ z4 + bd4 @ np.array([0.0, u])
+    d3, d4 = np.array(d3), np.array(d4)
+    assert d3.max() < 1.0 + 1e-9 and abs(d3[-1] - 1.0) < 1e-6
+    half = int(np.argmax(d3 >= 0.5)) * dt
+    assert 0.02 < half < 0.05  # the delay of w^3 / (s + w)^3 at 80 rad/s: its median 2.67/w = 33 ms
+    assert d4.max() > 1.3  # the GPI observer's zero overshoots

@@ -300,6 +300,11 @@ def _fmt(v) -> str:
     return str(v)
 
 
+def _dash(v) -> str:
+    """A value for a table, ``-`` where there is none."""
+    return "-" if v is None else _fmt(v)
+
+
 __all__ = ["app", "math"]
 
 
@@ -709,14 +714,14 @@ def assess(
         payload["files"] = staged.publish(write_assessment(staged.path, result, patient))
 
     def render(p):
-        rows = [[d["direction"], _fmt(d["rom_deg"]), _fmt(d["stiffness_Nm_per_rad"]),
+        rows = [[d["direction"], _dash(d["rom_deg"]), _dash(d["stiffness_Nm_per_rad"]),
                  "yes" if d["reached_threshold"] else "no (the robot's range first)"]
                 for d in p["directions"]]  # fmt: skip
         table(f"Assessment of {p['patient']} ({p['plant']} plant): range of motion at {p['threshold_Nm']:g} N m",
               ["direction", "range (deg)", "stiffness (N m/rad)", "reached the threshold"], rows)  # fmt: skip
         if p["spasticity"]:
-            rows = [[s["stretch"], "yes" if s["found"] else "no", _fmt(s["speed_threshold_deg_s"]),
-                     _fmt(s["catch_angle_deg"]), _fmt(s["gain_Nm_s_per_rad"])] for s in p["spasticity"]]  # fmt: skip
+            rows = [[s["stretch"], "yes" if s["found"] else "no", _dash(s["speed_threshold_deg_s"]),
+                     _dash(s["catch_angle_deg"]), _dash(s["gain_Nm_s_per_rad"])] for s in p["spasticity"]]  # fmt: skip
             table("Spasticity (stretching toward)", ["direction", "reflex", "speed threshold (deg/s)", "catch (deg)",
                                                     "gain (N m s/rad)"], rows)  # fmt: skip
         if "files" in p:

@@ -142,12 +142,17 @@ def discretize_eso(zeta: float, omega_n: float, input_gain: float, period: float
     """
     if not (math.isfinite(period) and period > 0):
         raise InvalidParameterError(f"observer period must be positive, got {period} s")
-    a, b = eso_matrices(zeta, omega_n, input_gain)
-    aug = np.zeros((6, 6))
-    aug[:4, :4] = a
-    aug[:4, 4:] = b
+    return _zero_order_hold(*eso_matrices(zeta, omega_n, input_gain), period)
+
+
+def _zero_order_hold(a: NDArray, b: NDArray, period: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(Ad, Bd)`` of ``z' = A z + B v`` with ``v`` held over ``period``: the exponential of the augmented matrix."""
+    n, m = b.shape
+    aug = np.zeros((n + m, n + m))
+    aug[:n, :n] = a
+    aug[:n, n:] = b
     e = expm(aug * period)
-    return e[:4, :4].copy(), e[:4, 4:].copy()
+    return e[:n, :n].copy(), e[:n, n:].copy()
 
 
 def eso_step(z: ArrayLike, ad: NDArray, bd: NDArray, x1: float, u: float) -> NDArray:
@@ -250,9 +255,4 @@ def discretize_disturbance_observer(omega: float, input_gain: float, period: flo
     """
     if not (math.isfinite(period) and period > 0):
         raise InvalidParameterError(f"observer period must be positive, got {period} s")
-    a, b = disturbance_observer_matrices(omega, input_gain)
-    aug = np.zeros((5, 5))
-    aug[:3, :3] = a
-    aug[:3, 3:] = b
-    e = expm(aug * period)
-    return e[:3, :3].copy(), e[:3, 3:].copy()
+    return _zero_order_hold(*disturbance_observer_matrices(omega, input_gain), period)

@@ -405,8 +405,8 @@ def passive_elastic_torque(joint: PassiveJoint, angle: ArrayLike) -> NDArray:
     Examples
     --------
     >>> j = PassiveJoint(stiffness=10.0)
-    >>> float(passive_elastic_torque(j, 0.0))
-    0.0
+    >>> round(float(passive_elastic_torque(j, 0.1)), 4)  # the spring's -1 N m, the walls' pull toward the middle
+    -1.0061
     """
     a = np.asarray(angle, dtype=float)
     walls = np.exp((a - joint.upper) / joint.wall_width) - np.exp((joint.lower - a) / joint.wall_width)
@@ -441,8 +441,8 @@ def patient_torque(params: PatientParams, t: float, angles: ArrayLike, rates: Ar
     Examples
     --------
     >>> params = patient_params(load_patient("normal"))
-    >>> patient_torque(params, 0.0, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]).round(3).tolist()
-    [0.0, 0.0, 0.0]
+    >>> patient_torque(params, 0.0, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]).round(3).tolist()  # toward psi_x's neutral 5 deg
+    [0.719, -0.0, 0.025]
     """
     out = np.zeros(3)
     if params.enabled == 0.0:

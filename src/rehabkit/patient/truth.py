@@ -14,7 +14,7 @@ Examples
 >>> from rehabkit.patient import load_patient
 >>> p = load_patient("normal")
 >>> round(math.degrees(true_range_of_motion(p.joints[0], +1, 8.0)), 2)
-33.23
+32.88
 """
 
 from __future__ import annotations
@@ -68,7 +68,7 @@ def true_range_of_motion(joint: PassiveJoint, direction: int, threshold: float, 
     --------
     >>> from rehabkit.patient import load_patient
     >>> round(math.degrees(true_range_of_motion(load_patient("stiff").joints[0], -1, 8.0)), 2)
-    -8.75
+    -4.92
     """
     if direction not in (1, -1):
         raise InvalidParameterError(f"direction must be +1 or -1, got {direction!r}")

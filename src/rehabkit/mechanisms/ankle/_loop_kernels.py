@@ -287,10 +287,11 @@ def plant_output(x, params, work, aux):
         h = work.history
         if math.isnan(h[0, 0]):
             r0 = r1 = r2 = 0.0
-        else:
+        else:  # the pose's rates over the last period, for the patient's damping and reflex
             r0, r1, r2 = (h[1, 0] - h[0, 0]) / load.dt, (h[1, 1] - h[0, 1]) / load.dt, (h[1, 2] - h[0, 2]) / load.dt
         psi = work.psi
-        patient_torque_into(work.patient[0], psi[0], psi[1], psi[2], r0, r1, r2, load.patient, tau)
+        if load.patient.enabled != 0.0:
+            patient_torque_into(work.patient[0], psi[0], psi[1], psi[2], r0, r1, r2, load.patient, tau)
         det = platform_load(kin, load, work.pts, psi, q, xi, tau)
         aux[Aux.DET_A] = det / params.det_scale
         mp = load.passive * passive_torque_value(load.mp_coeffs, psi[0])
@@ -384,6 +385,8 @@ def locked_plant_output(x, params, work, aux):
 @njit(cache=True, inline="always")
 def _locked_patient(t, params, work):
     """The patient's torque on psi_z (N m) at ``t`` and the plant's (psi_z, psi_z'), kept in ``work.patient``."""
+    if params.patient.enabled == 0.0:
+        return 0.0
     tau = work.patient[1:4]
     patient_torque_into(t, 0.0, 0.0, work.motion[0], 0.0, 0.0, work.motion[1], params.patient, tau)
     work.patient[0] = t
@@ -1139,7 +1142,7 @@ def carriage_load_estimate(z, j, est, held, travel):
     return xi
 
 
-@njit(cache=True, _nrt=False)  # called, not inlined: inlined into each loop kernel it would multiply its compile time
+@njit(cache=True, _nrt=False, inline="always")  # inlined: called, its arguments' copies cost 15 % of a tick
 def estimate_patient_torque(y, pts, psi, z, kin, est, held, trail, aux):
     """Mode 1: the patient's torque on (psi_x, psi_y) from the observers ``z`` at the pose ``psi`` (points ``pts``)
     the encoders ``y`` give, into ``aux`` (:mod:`rehabkit.mechanisms.ankle.interaction`)."""

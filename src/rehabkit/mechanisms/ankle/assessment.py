@@ -230,6 +230,15 @@ class DirectionResult:
     reached_threshold : bool
     angles, torques, true_torques : ndarray
         The encoders' angle and the estimated and true resisting torques over the constant-speed part.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.patient import load_patient
+    >>> options = AssessmentOptions(axes=(0,), spasticity=False)
+    >>> d = assess_patient(load_ankle("prototype"), 1, load_patient("stiff"), options).directions[0]
+    >>> d.name, round(math.degrees(d.rom), 1), round(d.stiffness)
+    ('plantarflexion', 14.9, 43)
     """
 
     axis: int
@@ -265,6 +274,15 @@ class SpasticityResult:
         The fitted reflex (rad/s, N m s/rad, rad, N m s/rad); NaN when fewer than two speeds caught.
     curves : list of (angles, resistance)
         The resistance against the angle of each ramp, for the report's plot.
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.patient import load_patient
+    >>> a = assess_patient(load_ankle("prototype"), 1, load_patient("spastic"), AssessmentOptions(axes=(0,)))
+    >>> s = a.spasticity[1]
+    >>> s.name, s.found, round(math.degrees(s.speed_threshold), 1), round(math.degrees(s.catch_angle), 1)
+    ('dorsiflexion', True, 4.1, -5.2)
     """
 
     axis: int
