@@ -120,6 +120,24 @@ def test_therapy_job_results_and_downloads(client):
         assert client.get(f"/api/jobs/{job['id']}/files/{name}").status_code == 404
 
 
+def test_a_simulated_patient_from_the_console(client):
+    """The therapy page's simulated patient: the session runs with its torque, and the results give the true torque,
+    the robot's estimate of it and how well the one followed the other."""
+    body = {"repetitions": 1, "positive_deg": 20, "negative_deg": 12, "rate_rep_per_min": 3,
+            "simulated_patient": "spastic"}  # fmt: skip
+    done = wait(client, client.post("/api/ankle/therapy", json=body).json())
+    m = done["result"]["metrics"]
+    assert m["simulated_patient"] == "spastic" and not m["stopped"]
+    assert m["patient_torque_psi_x_estimate_rms_error_Nm"] < 0.15 * m["patient_torque_psi_x_peak_Nm"]
+    series = done["result"]["series"]
+    assert len(series["patient_torque_Nm"]) == len(series["time_s"]) == len(series["patient_torque_estimated_Nm"])
+    plain = wait(client, client.post("/api/ankle/therapy", json={"repetitions": 1}).json())
+    assert "patient_torque_Nm" not in plain["result"]["series"]
+    assert "simulated_patient" not in plain["result"]["metrics"]
+    refused = client.post("/api/ankle/therapy", json={"repetitions": 1, "simulated_patient": "nobody"})
+    assert refused.status_code == 422
+
+
 def test_fault_injection_from_the_console(client):
     job = client.post("/api/ankle/therapy", json={"repetitions": 1, "inject_fault": "encoder-dropout@2"}).json()
     done = wait(client, job)
@@ -267,3 +285,20 @@ def test_a_key_being_prepared_is_not_claimed_twice(tmp_path):
             assert earlier is job
     finally:
         jobs.shutdown()
+
+
+def test_the_assessment_page_and_its_job(client):
+    """The Assessment page is served; its job assesses a simulated patient and serves the report, the plots and the
+    results beside the patient's true values; a speed beyond the drive's ramps is refused with the field named."""
+    assert client.get("/assessment").status_code == 200
+    body = {"simulated_patient": "stiff", "spasticity": False}
+    done = wait(client, client.post("/api/ankle/assess", json=body).json())
+    assert done["status"] == "done", done
+    r = done["result"]
+    assert [d["direction"] for d in r["directions"]] == ["plantarflexion", "dorsiflexion", "adduction", "abduction"]
+    first = r["directions"][0]
+    assert abs(first["rom_deg"] - r["truth"]["directions"]["plantarflexion"]["rom_deg"]) <= 1.0
+    for name in ("report.html", "assessment.json", "range_of_motion.png"):
+        assert client.get(done["files"][name]).status_code == 200
+    refused = client.post("/api/ankle/assess", json={"speeds_deg_s": [90.0]})
+    assert refused.status_code == 422 and "90 deg/s" in refused.text

@@ -73,7 +73,7 @@ __all__ = ["create_app", "plotly_js_path", "swagger_ui_path", "SafeJSONResponse"
 log = logging.getLogger("rehabkit.app")
 
 STATIC = Path(__file__).parent / "static"
-PAGES = ("therapy", "design", "biped", "shoulder", "patients", "studies")
+PAGES = ("therapy", "design", "biped", "shoulder", "patients", "studies", "assessment")
 
 #: The longest message of an error response (a library message is one line; this only bounds a pathological one).
 MAX_MESSAGE_CHARS = 1000
@@ -487,6 +487,9 @@ def create_app(
     from rehabkit.app import study_services
 
     study_services.register(app, jobs)
+    from rehabkit.app import assessment_services
+
+    assessment_services.register(app, jobs)
 
     # --- accounts and patients (rehabkit.app.accounts, rehabkit.app.patients) ------------------------------
     from rehabkit.app import patients
@@ -518,6 +521,9 @@ def create_app(
                                         "injects its own: rehabkit device simulate --fault)")  # fmt: skip
         if req.plant != "model":
             raise InvalidParameterError(f"plant = {req.plant!r}: a live session's plant is the device; leave it out")
+        if req.simulated_patient is not None:
+            raise InvalidParameterError(f"simulated_patient = {req.simulated_patient!r}: on a device the patient is "
+                                        "the real one; leave it out")  # fmt: skip
         params = {**req.model_dump(), "device": live.address}
         run_for = None
         if patient is not None:

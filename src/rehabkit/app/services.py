@@ -95,6 +95,9 @@ class TherapyRequest(_Model):
     allow_beyond_range: bool = False
     inject_fault: str | None = Field(None, description="KIND@SECONDS, e.g. encoder-dropout@2.5",
                                      **limits("fault_chars"))  # fmt: skip
+    simulated_patient: Literal["normal", "stiff", "spastic"] | None = Field(
+        None, description="A simulated patient on the platform (offline only): its torque loads the plant instead of "
+        "the thesis's passive moment, and the results compare the robot's sensorless estimate of it with the truth")
 
     @field_validator("inject_fault")
     @classmethod
@@ -331,6 +334,12 @@ def run_therapy(req: TherapyRequest, job: Job, prepared=None, *, limits=None, on
     faults = req.faults()
     job.report(0.15, f"closed loop on the {req.plant} plant")
     options = ClosedLoopOptions(faults=faults) if limits is None else ClosedLoopOptions(faults=faults, limits=limits)
+    if req.simulated_patient is not None:
+        from dataclasses import replace
+
+        from rehabkit.patient import load_patient
+
+        options = replace(options, patient=load_patient(req.simulated_patient))
     session = run_session(g, prog.mode, ref, programme=prog, options=options,
                           ignore_motor_limits=req.ignore_motor_limits, allow_beyond_range=req.allow_beyond_range,
                           plant=ankle_plant(req.plant), validated=report)  # fmt: skip
@@ -365,6 +374,12 @@ def therapy_result(session) -> dict:
         "voltage_V": _listed(r.voltage[idx], 3),
         "load_N": _listed(r.loads[idx], 3),
     }
+    if r.metrics.get("simulated_patient") is not None:  # a simulated patient: its true torque and the estimate
+        from rehabkit.mechanisms.ankle.signals import Aux
+
+        series["patient_torque_Nm"] = _listed(r.aux[idx, Aux.PATIENT_X : Aux.PATIENT_Z + 1], 3)
+        estimated = r.aux[idx, Aux.PATIENT_X_ESTIMATED : Aux.PATIENT_Z_ESTIMATED + 1]
+        series["patient_torque_estimated_Nm"] = _listed(estimated, 3)
     fidx = _downsample(r.time.size, LIMITS["frames"])
     pts = platform_points(g, r.platform_angles[fidx])  # (f, 2, 3): B1, B2
     guides = np.stack([g.guide_points(q) for q in r.state[fidx, :2]])  # (f, 2, 3): A1, A2

@@ -594,9 +594,6 @@ def therapy(
                               ignore_motor_limits=ignore_motor_limits, allow_beyond_range=allow_beyond_range,
                               plant=ankle_plant(plant), validated=sizing)  # fmt: skip
     payload = session.summary()
-    if sim_patient is not None and session.result is not None:
-        payload["simulated_patient"] = sim_patient.name
-        payload.update(_estimate_summary(session.result, geometry.check_mode(g, m)))
     from rehabkit.cli.records import actor
 
     if record_for is not None:
@@ -631,25 +628,6 @@ def therapy(
         from rehabkit.cli.main import EXIT_STOPPED
 
         raise typer.Exit(EXIT_STOPPED)
-
-
-def _estimate_summary(result, mode) -> dict:
-    """How the sensorless estimate of a simulated patient's torque followed the true one, per moving angle."""
-    from rehabkit.mechanisms.ankle.interaction import estimate_accuracy
-    from rehabkit.mechanisms.ankle.signals import Aux
-
-    out = {}
-    n = result.record.end_tick if result.record.stop_tick is None else result.record.stop_tick
-    start = min(int(round(1.0 / result.record.dt)), max(0, n - 20))
-    for axis, name in ((0, "psi_x"), (1, "psi_y"), (2, "psi_z")):
-        true = result.aux[start:n, Aux.PATIENT_X + axis]
-        if n - start < 20 or not np.abs(true).max() > 0.0:
-            continue
-        m = estimate_accuracy(true, result.aux[start:n, Aux.PATIENT_X_ESTIMATED + axis], result.record.dt)
-        out[f"patient_torque_{name}_peak_Nm"] = round(m["peak_Nm"], 4)
-        out[f"patient_torque_{name}_estimate_rms_error_Nm"] = round(m["rms_error_Nm"], 4)
-        out[f"patient_torque_{name}_estimate_lag_ms"] = round(m["lag_s"] * 1e3, 1)
-    return out
 
 
 @app.command("assess")

@@ -5,7 +5,7 @@ const rk = {};
 
 rk.nav = function (active) {
   const pages = [["/", "Home"], ["/patients", "Patients"], ["/therapy", "Ankle therapy"], ["/design", "Ankle design"],
-                 ["/biped", "Biped"], ["/shoulder", "Shoulder"], ["/studies", "Studies"]];
+                 ["/assessment", "Assessment"], ["/biped", "Biped"], ["/shoulder", "Shoulder"], ["/studies", "Studies"]];
   const header = document.createElement("header");
   header.innerHTML = '<span class="brand">rehabkit</span>' + pages.map(([href, label]) =>
     `<a href="${href}" class="${href === active ? "active" : ""}">${label}</a>`).join("");

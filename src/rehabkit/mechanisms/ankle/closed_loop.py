@@ -39,7 +39,7 @@ from rehabkit.mechanisms.ankle.geometry import (
     check_locked_pose,
     check_mode,
 )
-from rehabkit.mechanisms.ankle.interaction import TRAIL_TICKS, EstimatorParams, make_estimator
+from rehabkit.mechanisms.ankle.interaction import TRAIL_TICKS, EstimatorParams, estimate_accuracy, make_estimator
 from rehabkit.mechanisms.ankle.kinematics import slider_motion, solve_inverse_kinematics
 from rehabkit.mechanisms.ankle.plant import ModelPlant, PlantStart, locked_transmission_scale, pose_history
 from rehabkit.mechanisms.ankle.platform_imu import (
@@ -100,6 +100,7 @@ __all__ = [
     "build_closed_loop",
     "run_closed_loop",
     "result_from_record",
+    "patient_torque_metrics",
     "OperatingMode",
 ]
 
@@ -1552,6 +1553,7 @@ def build_closed_loop(
             "limits": opts.limits,
             "range_of_motion": geometry.range_of_motion,
             "imu_every": int(sensor.params.imu.every),
+            "patient": None if opts.patient is None else opts.patient.name,
         },  # fmt: skip
         record_ticks=n_record,
         phase=phase,
@@ -1625,7 +1627,7 @@ class ClosedLoopResult(RecordedRun):
     The arrays (:class:`~rehabkit.sim.record.RecordedRun`): ``time`` (n,); ``reference`` (n, 9), the slider
     references q*, q*', q*'' (two each) and the desired angles (:class:`~rehabkit.mechanisms.ankle.signals.Ref`);
     ``state`` (n, 6) q1, q2, q1', q2', i1, i2; ``measured`` (n, 2) the encoder readings; ``command`` (n, 4)
-    the voltages (``voltage``) and the bridges' modes (``bridge_modes``); ``aux`` (n, 18)
+    the voltages (``voltage``) and the bridges' modes (``bridge_modes``); ``aux`` (n, 24)
     (:class:`~rehabkit.mechanisms.ankle.signals.Aux`); ``status``. The rows after ``record.end_tick`` are
     the tail in which the drive came to rest.
 
@@ -1754,7 +1756,52 @@ def result_from_record(loop: Loop) -> ClosedLoopResult:
     if loop.meta.get("limits") is not None:
         result.limits = limits_table(loop.meta["limits"], loop.meta["range_of_motion"], act.voltage_limit)
     result.metrics = _metrics(result, act, float(loop.model.dt), int(loop.meta.get("imu_every", 1)))
+    if loop.meta.get("patient") is not None:
+        result.metrics["simulated_patient"] = loop.meta["patient"]
+        result.metrics.update(patient_torque_metrics(result))
     return result
+
+
+def patient_torque_metrics(result: ClosedLoopResult) -> dict:
+    """How the sensorless estimate of a simulated patient's torque followed the true one, per moving angle.
+
+    Over the programme (to the stop, if it stopped) from its first second, the observers' start: per angle whose
+    true torque is not zero, ``patient_torque_psi_x_peak_Nm``, ``..._estimate_rms_error_Nm`` and
+    ``..._estimate_lag_ms`` (:func:`rehabkit.mechanisms.ankle.interaction.estimate_accuracy`).
+
+    Parameters
+    ----------
+    result : ClosedLoopResult
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.patient import load_patient
+    >>> from rehabkit.trajectories.therapy import Movement, TherapyProgramme
+    >>> prog = TherapyProgramme(mode=1, movements=(Movement("flexion-extension", 0.3, 0.2),), repetitions=1, rate=5.0)
+    >>> options = ClosedLoopOptions(patient=load_patient("normal"))
+    >>> r = run_closed_loop(load_ankle("prototype"), 1, prog.reference(), options)
+    >>> r.metrics["simulated_patient"], sorted(patient_torque_metrics(r))[:2]
+    ('normal', ['patient_torque_psi_x_estimate_lag_ms', 'patient_torque_psi_x_estimate_rms_error_Nm'])
+    """
+    rec = result.record
+    n = rec.end_tick if rec.stop_tick is None else rec.stop_tick
+    n = len(rec.time) if n is None else n
+    start = min(int(round(1.0 / rec.dt)), max(0, n - 20))
+    out = {}
+    for axis, name in ((0, "psi_x"), (1, "psi_y"), (2, "psi_z")):
+        true = result.aux[start:n, Aux.PATIENT_X + axis]
+        if n - start < 20 or not np.abs(true).max() > 0.0:
+            continue
+        m = estimate_accuracy(true, result.aux[start:n, Aux.PATIENT_X_ESTIMATED + axis], rec.dt)
+        out[f"patient_torque_{name}_peak_Nm"] = round(m["peak_Nm"], 4)
+        out[f"patient_torque_{name}_estimate_rms_error_Nm"] = round(m["rms_error_Nm"], 4)
+        out[f"patient_torque_{name}_estimate_lag_ms"] = round(m["lag_s"] * 1e3, 1)
+    return out
 
 
 def soft_limit_warnings(mask: NDArray, dt: float, t0: float = 0.0) -> list[dict]:
