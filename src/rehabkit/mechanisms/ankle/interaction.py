@@ -70,10 +70,11 @@ the observer's speed: a motor pushing against the static friction makes the obse
 and more) the carriage does not make, until its disturbance has learnt the friction. 20 ticks: a carriage at
 0.7 mm/s (0.4 deg/s of the platform) shows its motion within them."""
 
-SETTLE_TICKS = 40
-"""A carriage that has just broken away is taken as sticking for this many more ticks (40 ms, the estimation
-observer's delay 3/w): the force that broke it away rose faster than the observer follows, and its lagging estimate
-would read as a step of the load."""
+SETTLE_TICKS = 100
+"""A carriage that has just broken away is taken as sticking for this many more ticks (0.1 s): the force that broke it
+away rose faster than the observer follows, and its lagging estimate would read as a step of the load. The
+estimation observer's delay, 3/w, is 38 ms; on the MuJoCo plant, where the platform has its inertia, the breakaway's
+transient lasts longer (with 40 ticks, a stiff patient's slow ramp read 8 N m at its start)."""
 
 TRAIL_COUNTS = 2
 """The encoder counts of travel that show a slow carriage moving (two: one count can be the quantisation's edge)."""
