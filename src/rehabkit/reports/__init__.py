@@ -11,5 +11,5 @@ Examples
 >>> import pkgutil
 >>> import rehabkit.reports
 >>> sorted(m.name for m in pkgutil.iter_modules(rehabkit.reports.__path__))
-['assessment', 'ankle_session', 'biped_run', 'html', 'progress', 'studies']
+['ankle_session', 'assessment', 'biped_run', 'html', 'progress', 'studies']
 """
