@@ -3,14 +3,22 @@
 Each is the hand-expanded form of a readable NumPy function in the public modules, which a test
 holds it against: :func:`backstepping_voltage` and :func:`saturate`
 (:mod:`rehabkit.control.backstepping`), :func:`eso_step` (:mod:`rehabkit.control.observers`),
-:func:`pd_gravity_torque_into` (:mod:`rehabkit.control.pd`).
+:func:`pd_gravity_torque_into` (:mod:`rehabkit.control.pd`), :func:`admittance_step`
+(:mod:`rehabkit.control.admittance`).
 """
 
 from __future__ import annotations
 
 from numba import njit
 
-__all__ = ["backstepping_voltage", "saturate", "eso_step", "observer3_step", "pd_gravity_torque_into"]
+__all__ = [
+    "backstepping_voltage",
+    "saturate",
+    "eso_step",
+    "observer3_step",
+    "pd_gravity_torque_into",
+    "admittance_step",
+]
 
 
 @njit(cache=True, inline="always")
@@ -58,3 +66,69 @@ def pd_gravity_torque_into(q, qd, q_ref, qd_ref, kp, kv, law, gravity, tau):
     for i in range(q.shape[0]):
         damping = (qd_ref[i] - qd[i]) if law == 0 else -qd[i]
         tau[i] = kp[i] * (q_ref[i] - q[i]) + kv[i] * damping + gravity[i]
+
+
+@njit(cache=True, inline="always")
+def admittance_step(p, state, memory, command, angles, phase, tau):
+    """One period of the admittance law (:func:`rehabkit.control.admittance.admittance_step`, its readable twin):
+    ``p`` an :class:`~rehabkit.control.admittance.AdmittanceParams`, ``state``/``memory``/``command`` the arrays of
+    an :class:`~rehabkit.control.admittance.AdmittanceState`, ``angles`` (3,) the programme's at ``phase``, ``tau``
+    (3,) the patient's estimated torque. Writes ``command`` (3, 3): angles, rates, accelerations."""
+    flag = state[0]
+    mode = p.mode
+    seen = state[20]
+    idx = -1
+    if mode == 1 and flag == 0.0 and p.cycle_start <= phase < p.end_tick:
+        idx = int(phase - p.cycle_start) % p.cycle_ticks
+    learn = idx >= 0 and idx != int(state[10])
+    for i in range(3):
+        a = angles[i]
+        rate = (a - state[14 + i]) / p.dt if seen >= 1.0 else 0.0
+        accel = (rate - state[17 + i]) / p.dt if seen >= 2.0 else 0.0
+        state[14 + i] = a
+        state[17 + i] = rate
+        state[11 + i] = 0.0
+        if p.axes[i] == 0.0 or flag == 2.0:
+            command[0, i] = a
+            command[1, i] = rate
+            command[2, i] = accel
+            continue
+        if mode == 3:
+            a0, a1, a2 = p.first[i], 0.0, 0.0
+        else:
+            a0, a1, a2 = a, rate, accel
+        d = state[1 + i]
+        v = state[4 + i]
+        if flag == 1.0:
+            force = -p.fade_stiffness * d - p.fade_damping * v
+        else:
+            force = tau[i] - p.stiffness * d - p.damping * v
+            if idx >= 0:
+                assist = memory[idx, i]
+                force += assist
+                if learn:
+                    memory[idx, i] = p.forgetting * assist - p.learning_gain * d
+                state[11 + i] = assist
+            if mode == 3:
+                psi = a0 + d
+                if psi > p.upper[i]:
+                    force -= p.edge_stiffness * (psi - p.upper[i]) + p.edge_damping * max(v, 0.0)
+                elif psi < p.lower[i]:
+                    force -= p.edge_stiffness * (psi - p.lower[i]) + p.edge_damping * min(v, 0.0)
+        acc = force / p.inertia
+        v = v + acc * p.dt
+        d = d + v * p.dt
+        psi = a0 + d
+        if psi > p.robot_upper[i] or psi < p.robot_lower[i]:
+            d = min(p.robot_upper[i], max(p.robot_lower[i], psi)) - a0
+            v = 0.0
+            acc = 0.0
+        state[1 + i] = d
+        state[4 + i] = v
+        state[7 + i] = acc
+        command[0, i] = a0 + d
+        command[1, i] = a1 + v
+        command[2, i] = a2
+    state[20] = min(seen + 1.0, 2.0)
+    if learn:
+        state[10] = float(idx)

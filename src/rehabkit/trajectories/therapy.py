@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from rehabkit.control.admittance import INTERACTION_BOUNDS, InteractionSettings, parse_therapy_mode
 from rehabkit.core.bounds import Bound, check_finite
 from rehabkit.core.numbers import shortest_text
 from rehabkit.errors import InvalidParameterError, LimitExceededError
@@ -240,6 +241,13 @@ class TherapyProgramme:
         A label.
     allow_mode2_abduction : bool
         Let abduction/adduction run in mode 2 (the mechanism refuses it otherwise, deviation D10).
+    therapy : str
+        How the robot moves the patient (:mod:`rehabkit.control.admittance`): passive (the programme, as the
+        thesis), assistive (assist as needed), resistive (a spring the patient pushes against) or active (the
+        patient moves, the robot resists past the programme's range).
+    stiffness : float, optional
+        The resistive mode's spring (N m/rad), set per patient; the default of
+        :class:`~rehabkit.control.admittance.InteractionSettings` when not given.
     extra : dict
         Anything else the caller keeps with the programme.
 
@@ -273,10 +281,15 @@ class TherapyProgramme:
     duration: float | None = None
     name: str = "programme"
     allow_mode2_abduction: bool = False
+    therapy: str = "passive"
+    stiffness: float | None = None
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mode", parse_mode(self.mode))
+        object.__setattr__(self, "therapy", parse_therapy_mode(self.therapy).label)
+        if self.stiffness is not None:
+            object.__setattr__(self, "stiffness", INTERACTION_BOUNDS["stiffness"].check(self.stiffness))
         movements = tuple(self.movements)
         if not movements:
             raise InvalidParameterError("a programme needs at least one movement")
@@ -323,6 +336,34 @@ class TherapyProgramme:
     def total_duration(self) -> float:
         """The session length (s): ``duration``, or the active time plus 0.5 s at rest."""
         return self.duration if self.duration is not None else self.active_time + 0.5
+
+    def cycle(self, dt: float = 1e-3) -> tuple[float, int]:
+        """Where the first repetition begins and the ticks of a repetition with its pause, at the period ``dt``
+        (an active mode's memory of a repetition).
+
+        Examples
+        --------
+        >>> mv = Movement("flexion-extension", math.radians(30.0))
+        >>> TherapyProgramme(mode=1, movements=(mv,), repetitions=3, rate=5.0, pause=1.0).cycle()
+        (1000.0, 13000)
+        """
+        return float(round(self.start_delay / dt)), int(round((self.period + self.pause) / dt))
+
+    def interaction(self) -> InteractionSettings | None:
+        """The programme's active mode as :class:`~rehabkit.control.admittance.InteractionSettings` (None: passive).
+
+        Examples
+        --------
+        >>> mv = Movement("flexion-extension", math.radians(30.0))
+        >>> p = TherapyProgramme(mode=1, movements=(mv,), repetitions=3, rate=5.0, therapy="resistive", stiffness=25)
+        >>> p.interaction().stiffness, TherapyProgramme(mode=1, movements=(mv,), repetitions=1, rate=5.0).interaction()
+        (25.0, None)
+        """
+        if self.therapy == "passive":
+            return None
+        if self.stiffness is None:
+            return InteractionSettings(self.therapy)
+        return InteractionSettings(self.therapy, stiffness=self.stiffness)
 
     def profiles(self) -> dict[int, PiecewiseProfile]:
         """One piecewise rest-to-rest profile per moving axis.
@@ -379,8 +420,9 @@ class TherapyProgramme:
         ----------
         data : dict
             The document: ``mode``, ``repetitions``, ``rate_rep_per_min``, optional ``pause_s``,
-            ``start_delay_s``, ``duration_s``, ``name``, ``allow_mode2_abduction`` and a list of
-            ``movement`` tables with ``name``, ``positive_deg``, ``negative_deg``.
+            ``start_delay_s``, ``duration_s``, ``name``, ``allow_mode2_abduction``, ``therapy``,
+            ``stiffness_nm_per_rad`` and a list of ``movement`` tables with ``name``, ``positive_deg``,
+            ``negative_deg``.
         source : str
             Where it came from, for messages (and the default name).
 
@@ -403,7 +445,7 @@ class TherapyProgramme:
         ('programme', 6.0, 20.0)
         """
         known = {"name", "mode", "repetitions", "rate_rep_per_min", "pause_s", "start_delay_s", "duration_s",
-                 "allow_mode2_abduction", "movement"}  # fmt: skip
+                 "allow_mode2_abduction", "movement", "therapy", "stiffness_nm_per_rad"}  # fmt: skip
         unknown = set(data) - known
         if unknown:
             raise InvalidParameterError(f"{source}: unknown keys {sorted(unknown)}")
@@ -434,6 +476,10 @@ class TherapyProgramme:
                 duration=None if data.get("duration_s") is None else check_finite("duration", data["duration_s"], "s"),
                 name=str(data.get("name", source)),
                 allow_mode2_abduction=allow,
+                therapy=str(data.get("therapy", "passive")),
+                stiffness=None
+                if data.get("stiffness_nm_per_rad") is None
+                else check_finite("stiffness", data["stiffness_nm_per_rad"], "N m/rad"),
             )
         except KeyError as exc:
             raise InvalidParameterError(f"{source}: missing key {exc.args[0]!r}") from None
@@ -510,6 +556,10 @@ class TherapyProgramme:
             top["duration_s"] = float(self.duration)
         if self.allow_mode2_abduction:
             top["allow_mode2_abduction"] = True
+        if self.therapy != "passive":
+            top["therapy"] = self.therapy
+        if self.stiffness is not None:
+            top["stiffness_nm_per_rad"] = float(self.stiffness)
         text = tomli_w.dumps(top)
         for mv in self.movements:  # each movement as a [[movement]] table, not an inline one: easier to read
             text += "\n[[movement]]\n" + tomli_w.dumps({"name": str(mv.name),

@@ -18,10 +18,15 @@ import math
 import numpy as np
 from numba import njit
 
-from rehabkit.control._kernels import backstepping_voltage, eso_step, observer3_step, saturate
+from rehabkit.control._kernels import admittance_step, backstepping_voltage, eso_step, observer3_step, saturate
 from rehabkit.core._kernels import cross3
-from rehabkit.mechanisms.ankle._kinematics_kernels import locked_slider_motion, newton_kernel, rotate_mode
-from rehabkit.mechanisms.ankle.signals import Aux, Estimate, Platform
+from rehabkit.mechanisms.ankle._kinematics_kernels import (
+    locked_slider_motion,
+    newton_kernel,
+    rotate_mode,
+    slider_motion_kernel,
+)
+from rehabkit.mechanisms.ankle.signals import Aux, Estimate, Platform, Ref
 from rehabkit.patient._kernels import patient_torque_into
 from rehabkit.sensors._imu_kernels import (
     attitude_update,
@@ -864,15 +869,72 @@ def _reading(y, z, fill, j):
     return z[j, 0] if (fill[2] == 0.0 or math.isnan(fill[j])) else fill[j]
 
 
+@njit(cache=True, inline="always")
+def _admit(ref, interaction, work):
+    """Advance the admittance (:func:`rehabkit.control._kernels.admittance_step`) on the programme's row ``ref`` and
+    the patient's torque the supervisor estimated the tick before; ``work.row`` gets ``ref`` with the commanded
+    angles. Returns False when bypassed (a stop's planned row, followed as given)."""
+    row, st, cmd = work.row, work.admittance, work.command
+    admittance_step(interaction.admittance, st, work.memory, cmd, ref[Ref.PSI_X : Ref.PSI_Z + 1], work.phase[0],
+                    work.patient)  # fmt: skip
+    for c in range(row.shape[0]):
+        row[c] = ref[c]
+    if st[0] == 2.0:
+        return False
+    for i in range(3):
+        row[Ref.PSI_X + i] = cmd[0, i]
+    return True
+
+
+@njit(cache=True, inline="always")
+def interactive_row(ref, interaction, work):
+    """Mode 1: the row the law follows, the programme's ``ref`` itself when passive; in an active mode the sliders
+    of the admittance's commanded pose (:func:`_admit`; the programme's row if that pose cannot be assembled)."""
+    if interaction.admittance.mode == 0:
+        return ref
+    row, cmd = work.row, work.command
+    if _admit(ref, interaction, work):
+        out = work.sliders
+        if slider_motion_kernel(interaction.kin, cmd[0:1], cmd[1:2], cmd[2:3], out) < 0:
+            for c in range(6):
+                row[c] = out[0, c]
+        else:
+            for c in range(row.shape[0]):
+                row[c] = ref[c]
+    return row
+
+
+@njit(cache=True, inline="always")
+def locked_interactive_row(ref, interaction, work):
+    """Mode 2 with psi_y locked: :func:`interactive_row` on the one DOF psi_z."""
+    if interaction.admittance.mode == 0:
+        return ref
+    row, cmd = work.row, work.command
+    if _admit(ref, interaction, work):
+        out = work.sliders[0]
+        th, th_d, th_dd = cmd[0, 2], cmd[1, 2], cmd[2, 2]
+        if locked_slider_motion(interaction.kin, th, work.scratch, out):
+            for j in range(2):
+                row[j] = out[j]
+                row[2 + j] = out[2 + j] * th_d
+                row[4 + j] = out[2 + j] * th_dd + out[4 + j] * th_d * th_d
+        else:
+            for c in range(row.shape[0]):
+                row[c] = ref[c]
+    return row
+
+
 @njit(cache=True, _nrt=False)
 def backstepping_eso_controller(t, y, ref, params, work, u):
     """Per-actuator backstepping (6.23) with the ESO (6.27); the command is clamped to +-vmax.
 
-    ``ref`` = (q1*, q2*, q1*', q2*', q1*'', q2*'', ...). A missing reading (NaN) is replaced by the
+    ``ref`` = (q1*, q2*, q1*', q2*', q1*'', q2*'', ...); in an active therapy mode the row of the admittance's pose
+    instead (:func:`interactive_row`). A missing reading (NaN) is replaced by the
     observer's estimate: the observer predicts and the law acts on the prediction. Before the first
     valid readings the command stays as it was.
     """
     p = params
+    ref = interactive_row(ref, p.interaction, work)
     z, started = work.z, work.started
     if started[0] == 0.0 and (math.isnan(y[0]) or math.isnan(y[1])):
         return
@@ -894,9 +956,11 @@ def locked_backstepping_eso_controller(t, y, ref, params, work, u):
     ``u <- s (s . u) / |s|^2`` (s = dq/dpsi_z at the sensor's estimate) removes it before saturation
     (which scales both commands, keeping their direction) and before the observers see the command.
     ``params.project`` = 0.0 disables the projection (the thesis's independent control, for comparison).
-    A missing reading is replaced by the observer's estimate, as in :func:`backstepping_eso_controller`.
+    A missing reading is replaced by the observer's estimate, as in :func:`backstepping_eso_controller`; in an
+    active therapy mode the law follows the admittance's pose (:func:`locked_interactive_row`).
     """
     p = params.law
+    ref = locked_interactive_row(ref, p.interaction, work)
     z, started = work.z, work.started
     if started[0] == 0.0 and (math.isnan(y[0]) or math.isnan(y[1])):
         return
@@ -1249,7 +1313,44 @@ def ankle_supervisor(t, y, status, u, ref, aux, params, work):
     """Stop reasons (:class:`~rehabkit.sim.safety.StopReason`): the common checks; the pose estimated from the
     encoders (written to aux) must be solvable, away from the type-2 singularity and within the range of motion;
     then :func:`_last_checks`: the IMU's cross-check, the carriages' speed and load. Inside a soft band the
-    programme's rate is lowered. The patient's torque is estimated at the pose (:func:`estimate_patient_torque`)."""
+    programme's rate is lowered. The patient's torque is estimated at the pose (:func:`estimate_patient_torque`).
+    In an active therapy mode the row checked is the one the controller followed (:func:`_interaction_begin`)."""
+    ref = _interaction_begin(ref, aux, params, work)
+    reason = _ankle_checks(t, y, status, u, ref, aux, params, work)
+    _interaction_end(aux, params, work)
+    return reason
+
+
+@njit(cache=True, inline="always")
+def _interaction_begin(ref, aux, params, work):
+    """The row the controller followed (``ref`` itself in the passive mode) and, into ``aux``, its angles and the
+    assistance the admittance applied."""
+    control = work.control
+    if params.interactive != 0:
+        ref = control.row
+    for i in range(3):
+        aux[Aux.PSI_X_COMMANDED + i] = ref[Ref.PSI_X + i]
+        aux[Aux.ASSISTANCE_X + i] = control.admittance[11 + i]
+    return ref
+
+
+@njit(cache=True, inline="always")
+def _interaction_end(aux, params, work):
+    """Hand the patient's estimated torque to the controller's admittance (read at the next tick); while a carriage
+    is breaking away (the observer's load in its transient), the last torque handed is kept."""
+    if params.interactive != 0:
+        settle = params.estimator.settle_ticks
+        for j in range(2):
+            ticks = work.loads[j, 1]
+            if ticks > 0.0 and ticks <= settle:
+                return
+        for i in range(3):
+            work.control.patient[i] = aux[Aux.PATIENT_X_ESTIMATED + i]
+
+
+@njit(cache=True, inline="always")
+def _ankle_checks(t, y, status, u, ref, aux, params, work):
+    """The checks of :func:`ankle_supervisor`."""
     step_torque_observer(y, u, params.estimator, work.torque_observer)
     reason = _signal_checks(y, status, u, ref, params, work)
     if reason != StopReason.NONE:
@@ -1279,8 +1380,18 @@ def locked_supervisor(t, y, status, u, ref, aux, params, work):
     Sensor status 2 (encoders that disagree about the rigid mechanism) is absurd, 3 unsolvable; then
     the common checks; then the transmission |dq/dpsi_z| relative to home below the ``det_limit`` is
     near a singularity, and psi_z beyond the range of motion at the joint limit. Writes (0, 0, psi_z) and the
-    transmission to aux. Inside a soft band the programme's rate is lowered (as :func:`ankle_supervisor`).
+    transmission to aux. Inside a soft band the programme's rate is lowered (as :func:`ankle_supervisor`). In an
+    active therapy mode the row checked is the one the controller followed.
     """
+    ref = _interaction_begin(ref, aux, params, work)
+    reason = _locked_checks(t, y, status, u, ref, aux, params, work)
+    _interaction_end(aux, params, work)
+    return reason
+
+
+@njit(cache=True, inline="always")
+def _locked_checks(t, y, status, u, ref, aux, params, work):
+    """The checks of :func:`locked_supervisor`."""
     step_torque_observer(y, u, params.estimator, work.torque_observer)
     if status == 2:
         return StopReason.SENSOR_ABSURD
@@ -1480,14 +1591,26 @@ def ankle_stop(t, y, status, ref, category, elapsed, params, work, u):
     carriages are not still after ``params.max_brake_ticks`` (a load back-driving the screw: the
     frictionless screw of the thesis's model, or a heavy load at an extreme pose), the drive holds the
     position under control again instead (not after a category-0 stop). Returns 1 when the drive is at
-    rest.
+    rest. In an active therapy mode the completion returns the admittance to the programme's last pose
+    (:data:`~rehabkit.control.admittance.FADE`) and the planned decelerations bypass it.
     """
+    if params.law.interaction.admittance.mode != 0:
+        _stop_admittance(category, work)
     return _stop(backstepping_eso_controller, t, y, ref, category, elapsed, params, work, u)
+
+
+@njit(cache=True, inline="always")
+def _stop_admittance(category, work):
+    """A completion that has not braked fades the admittance out; every other stop's rows bypass it."""
+    fade = category == 3 and work.phase[1] == 0.0 and work.phase[3] == 0.0
+    work.control.admittance[0] = 1.0 if fade else 2.0
 
 
 @njit(cache=True, _nrt=False)
 def locked_ankle_stop(t, y, status, ref, category, elapsed, params, work, u):
     """The stopper of mode 2 with psi_y locked: :func:`ankle_stop` with the locked controller."""
+    if params.law.law.interaction.admittance.mode != 0:
+        _stop_admittance(category, work)
     return _stop(locked_backstepping_eso_controller, t, y, ref, category, elapsed, params, work, u)
 
 

@@ -27,6 +27,12 @@ from numpy.typing import NDArray
 
 from rehabkit.actuators.dc_motor import ScrewActuator, encoder_counts_per_metre
 from rehabkit.actuators.hbridge import VNH2SP30, HBridge
+from rehabkit.control.admittance import (
+    AdmittanceParams,
+    InteractionSettings,
+    admittance_params,
+    admittance_state,
+)
 from rehabkit.control.observers import discretize_eso
 from rehabkit.core.bounds import Bound
 from rehabkit.core.lazy import lazy_import
@@ -39,7 +45,13 @@ from rehabkit.mechanisms.ankle.geometry import (
     check_locked_pose,
     check_mode,
 )
-from rehabkit.mechanisms.ankle.interaction import TRAIL_TICKS, EstimatorParams, estimate_accuracy, make_estimator
+from rehabkit.mechanisms.ankle.interaction import (
+    TRAIL_TICKS,
+    EstimatorParams,
+    estimate_accuracy,
+    make_estimator,
+    unloaded_carriage_loads,
+)
 from rehabkit.mechanisms.ankle.kinematics import slider_motion, solve_inverse_kinematics
 from rehabkit.mechanisms.ankle.plant import ModelPlant, PlantStart, locked_transmission_scale, pose_history
 from rehabkit.mechanisms.ankle.platform_imu import (
@@ -71,6 +83,9 @@ __all__ = [
     "SupervisorLimits",
     "limits_table",
     "interaction_torque_limits",
+    "InteractionParams",
+    "passive_interaction",
+    "make_interaction",
     "soft_limit_warnings",
     "ClosedLoopOptions",
     "ClosedLoopResult",
@@ -560,6 +575,9 @@ class ClosedLoopOptions:
     patient : PatientModel or None
         A simulated patient (:mod:`rehabkit.patient`) whose torque loads the platform instead of M_P; its
         interaction-torque limits tighten ``limits``'.
+    interaction : InteractionSettings or None
+        An active therapy mode (:mod:`rehabkit.control.admittance`): assistive, resistive or active; None or
+        passive follows the programme.
 
     Examples
     --------
@@ -582,8 +600,11 @@ class ClosedLoopOptions:
     attitude: ComplementaryFilter = field(default_factory=ComplementaryFilter)
     imu_seed: int = 0
     patient: PatientModel | None = None
+    interaction: InteractionSettings | None = None
 
     def __post_init__(self) -> None:
+        if self.interaction is not None and not isinstance(self.interaction, InteractionSettings):
+            raise InvalidParameterError(f"interaction must be InteractionSettings or None, got {self.interaction!r}")
         if self.patient is not None and not isinstance(self.patient, PatientModel):
             raise InvalidParameterError(f"patient must be a PatientModel or None, got {self.patient!r}")
         if self.imu is not None and not isinstance(self.imu, Mpu6050):
@@ -779,6 +800,8 @@ class ControllerParams(NamedTuple):
         ``beta/J_eq`` (m/s^2 per V).
     vmax : float
         Supply voltage limit (V).
+    interaction : InteractionParams
+        The active therapy mode's admittance (passive: the programme's row is followed).
 
     Examples
     --------
@@ -793,6 +816,27 @@ class ControllerParams(NamedTuple):
     k2: float
     gain: float  # beta/J_eq (m/s^2 per V)
     vmax: float  # supply voltage limit (V)
+    interaction: InteractionParams  # the active therapy mode's admittance
+
+
+class InteractionParams(NamedTuple):
+    """An active therapy mode in the controller: the admittance and the kinematics that turn its pose into sliders.
+
+    Attributes
+    ----------
+    admittance : AdmittanceParams
+        :mod:`rehabkit.control.admittance` (mode 0: passive).
+    kin : KinematicParams
+        The mode's kinematics (placeholder zeros when passive).
+
+    Examples
+    --------
+    >>> passive_interaction().admittance.mode
+    0
+    """
+
+    admittance: AdmittanceParams
+    kin: KinematicParams
 
 
 class ObserverWork(NamedTuple):
@@ -807,6 +851,16 @@ class ObserverWork(NamedTuple):
     fill : ndarray, shape (4,)
         The sensor's kinematic fill of a missing reading (m; NaN: none), which the law uses instead of the
         observer's prediction.
+    row : ndarray, shape (len(Ref),)
+        The row the law followed this tick in an active therapy mode (the supervisor checks it).
+    admittance, memory, command : ndarray
+        The admittance's state (:class:`~rehabkit.control.admittance.AdmittanceState`).
+    patient : ndarray, shape (3,)
+        The patient's torque the supervisor estimated the tick before (N m).
+    phase : ndarray, shape (2,)
+        The loop's phase and rate.
+    sliders, scratch : ndarray
+        Scratch of the kinematics.
 
     Examples
     --------
@@ -817,6 +871,14 @@ class ObserverWork(NamedTuple):
     z: NDArray  # (2, 4) each actuator's observer state (y1, y2, eta1, eta2)
     started: NDArray  # (1,) 1.0 once the observers have been initialised
     fill: NDArray  # (4,) the sensor's kinematic fill of a missing reading (PlatformImuWork.fill)
+    row: NDArray  # (len(Ref),) the row the law followed (an active mode's; the supervisor checks it)
+    admittance: NDArray  # (21,) AdmittanceState.state
+    memory: NDArray  # (cycle, 3) AdmittanceState.memory: the assistance over a repetition (N m)
+    command: NDArray  # (3, 3) AdmittanceState.command: the commanded angles, rates, accelerations
+    patient: NDArray  # (3,) the patient's torque the supervisor estimated (N m; shared)
+    phase: NDArray  # (2,) the loop's phase and rate (shared)
+    sliders: NDArray  # (1, 6) scratch: the commanded sliders
+    scratch: NDArray  # (6, 3) scratch of the locked kinematics
 
 
 class LockedControllerParams(NamedTuple):
@@ -901,6 +963,9 @@ class SupervisorParams(NamedTuple):
         The largest angle between the IMU's orientation and the encoders' (rad).
     estimator : EstimatorParams
         The patient's torque estimate and its limits (:mod:`rehabkit.mechanisms.ankle.interaction`).
+    interactive : int
+        1 in an active therapy mode: the tracking is checked on the row the controller followed
+        (:attr:`ObserverWork.row`), and the patient's estimated torque is handed to it.
 
     Examples
     --------
@@ -942,6 +1007,7 @@ class SupervisorParams(NamedTuple):
     imu: PlatformImuParams
     pose_disagreement: float  # rad
     estimator: EstimatorParams  # the patient's torque estimate and its limits
+    interactive: int  # 1 in an active therapy mode: the row checked is the controller's
 
 
 class SupervisorWork(NamedTuple):
@@ -978,11 +1044,13 @@ class SupervisorWork(NamedTuple):
         moving (:data:`~rehabkit.mechanisms.ankle.interaction.TRAIL_TICKS`).
     torque_observer : ndarray, shape (2, 4)
         Each carriage's estimation observer: position, speed, disturbance and a started flag.
+    control : ObserverWork
+        The controller's work (shared).
 
     Examples
     --------
     >>> SupervisorWork._fields[-3:]
-    ('loads', 'trail', 'torque_observer')
+    ('trail', 'torque_observer', 'control')
     """
 
     invalid: NDArray  # (2,) ticks in a row without a valid reading
@@ -998,6 +1066,7 @@ class SupervisorWork(NamedTuple):
     loads: NDArray  # (2, 2) the carriage loads of the last torque estimate (N; NaN before), ticks moving
     trail: NDArray  # (2, TRAIL_TICKS + 1) the last readings, a ring; row 0's last column counts them
     torque_observer: NDArray  # (2, 4) each carriage's estimation observer (x1, x2, d) and a started flag
+    control: ObserverWork  # the controller's work (shared): the row it followed, the torque handed to it
 
 
 class LockedSupervisorWork(NamedTuple):
@@ -1016,6 +1085,8 @@ class LockedSupervisorWork(NamedTuple):
     imu : PlatformImuWork
         The sensor's platform IMU (shared).
     loads, trail, torque_observer : ndarray
+    control : ObserverWork
+        The controller's work (shared).
         As :class:`SupervisorWork`.
 
     Examples
@@ -1035,6 +1106,7 @@ class LockedSupervisorWork(NamedTuple):
     loads: NDArray  # (2, 2) the carriage loads of the last torque estimate (N; NaN before), ticks moving
     trail: NDArray  # (2, TRAIL_TICKS + 1) the last readings, a ring; row 0's last column counts them
     torque_observer: NDArray  # (2, 4) each carriage's estimation observer (x1, x2, d) and a started flag
+    control: ObserverWork  # the controller's work (shared): the row it followed, the torque handed to it
 
 
 class StopperParams(NamedTuple):
@@ -1217,8 +1289,80 @@ def make_encoder(
     return Component(params, work), estimate
 
 
+def passive_interaction() -> InteractionParams:
+    """The passive mode's :class:`InteractionParams`: no admittance (the programme is followed).
+
+    Examples
+    --------
+    >>> passive_interaction().admittance.cycle_ticks
+    1
+    """
+    zeros = np.zeros(3)
+    adm = admittance_params(None, zeros, zeros, zeros, zeros, zeros, zeros, (0.0, 1), 0.0, 1e-3)
+    kin = KinematicParams(np.zeros((2, 3)), np.zeros(2), 0.0, np.zeros(2), 0, 1, 1)
+    return InteractionParams(adm, kin)
+
+
+def make_interaction(
+    geometry: AnkleGeometry,
+    mode: OperatingMode,
+    options: ClosedLoopOptions,
+    reference: AngleReference,
+    cycle: tuple[float, int] | None,
+    end_tick: int,
+) -> InteractionParams:
+    """The controller's admittance for ``options.interaction`` over ``reference`` (passive when None or passive).
+
+    Parameters
+    ----------
+    geometry : AnkleGeometry
+    mode : OperatingMode
+    options : ClosedLoopOptions
+    reference : AngleReference
+        The programme's: its first pose anchors the active mode, its range is the active mode's edges.
+    cycle : (float, int) or None
+        Where the first repetition begins and its ticks (``TherapyProgramme.cycle``); None: the whole
+        reference is one repetition.
+    end_tick : int
+        The programme's end.
+
+    Returns
+    -------
+    InteractionParams
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.trajectories.therapy import Movement, TherapyProgramme
+    >>> prog = TherapyProgramme(mode=1, movements=(Movement("flexion-extension", 0.2),), repetitions=2, rate=10.0)
+    >>> opts = ClosedLoopOptions(interaction=InteractionSettings("active"))
+    >>> p = make_interaction(load_ankle("prototype"), OperatingMode.MODE_1, opts, prog.reference(), prog.cycle(), 1)
+    >>> p.admittance.axes.tolist(), round(float(np.degrees(p.admittance.upper[0])), 3)
+    ([1.0, 1.0, 0.0], 11.459)
+    """
+    settings = options.interaction
+    if settings is None or not settings.active:
+        return passive_interaction()
+    a = np.asarray(reference.angles, dtype=float)
+    axes = np.zeros(3)
+    if mode is OperatingMode.MODE_2:
+        axes[2] = 1.0
+    else:
+        axes[:2] = 1.0
+    lower, upper = options.limits.range_limits(geometry.range_of_motion)
+    margin = options.limits.soft_range_margin
+    inset = RANGE_OVERTRAVEL if margin is None else max(RANGE_OVERTRAVEL, margin)
+    dt = options.gains.period
+    if cycle is None:
+        cycle = (0.0, a.shape[0])
+    adm = admittance_params(settings, axes, a[0], a.min(axis=0), a.max(axis=0), lower + inset, upper - inset,
+                            cycle, float(end_tick), dt)  # fmt: skip
+    return InteractionParams(adm, geometry.kinematic_params(mode))
+
+
 def make_controller(options: ClosedLoopOptions, estimate: NDArray | None = None,
-                    fill: NDArray | None = None) -> Component:  # fmt: skip
+                    fill: NDArray | None = None, interaction: InteractionParams | None = None,
+                    phase: NDArray | None = None) -> Component:  # fmt: skip
     """Backstepping (6.23) + ESO (6.27) of the ankle thesis for both actuators; with mode 2's estimate, locked.
 
     Parameters
@@ -1229,6 +1373,10 @@ def make_controller(options: ClosedLoopOptions, estimate: NDArray | None = None,
         Mode 2's shared estimate (:func:`make_encoder`).
     fill : ndarray, shape (4,), optional
         The sensor's kinematic fill (``sensor.work.fill``; by default none: NaN).
+    interaction : InteractionParams, optional
+        An active therapy mode (:func:`make_interaction`); passive by default.
+    phase : ndarray, shape (2,), optional
+        The loop's phase and rate (the assistance's memory is indexed by it); a private one by default.
 
     Returns
     -------
@@ -1242,8 +1390,22 @@ def make_controller(options: ClosedLoopOptions, estimate: NDArray | None = None,
     """
     act, gains = options.actuator, options.gains
     ad, bd = discretize_eso(gains.zeta, gains.omega_n, act.input_gain, gains.period)
-    law = ControllerParams(ad, bd, gains.k1, gains.k2, act.input_gain, act.voltage_limit)
-    work = ObserverWork(np.zeros((2, 4)), np.zeros(1), np.array([np.nan, np.nan, 0.0, 0.0]) if fill is None else fill)
+    interaction = passive_interaction() if interaction is None else interaction
+    law = ControllerParams(ad, bd, gains.k1, gains.k2, act.input_gain, act.voltage_limit, interaction)
+    adm = admittance_state(interaction.admittance)
+    work = ObserverWork(
+        np.zeros((2, 4)),
+        np.zeros(1),
+        np.array([np.nan, np.nan, 0.0, 0.0]) if fill is None else fill,
+        np.zeros(len(Ref)),
+        adm.state,
+        adm.memory,
+        adm.command,
+        np.zeros(3),
+        np.array([0.0, 1.0]) if phase is None else phase,
+        np.zeros((1, 6)),
+        np.zeros((6, 3)),
+    )
     if estimate is None:
         return Component(law, work)
     return Component(LockedControllerParams(law, estimate, 1.0 if options.coordinate_locked else 0.0), work)
@@ -1259,6 +1421,7 @@ def make_supervisor(
     observers: NDArray | None = None,
     phase: NDArray | None = None,
     imu: Component | None = None,
+    control: ObserverWork | None = None,
 ) -> Component:
     """The supervisor of ``options.limits``; with mode 2's ``estimate``, the locked form.
 
@@ -1283,6 +1446,9 @@ def make_supervisor(
     imu : Component, optional
         The sensor's platform IMU (``Component(sensor.params.imu, sensor.work.imu)``); by default one
         without a device (no IMU checks).
+    control : ObserverWork, optional
+        The controller's work (shared: the row it followed, the patient's torque handed to it); its observers are
+        the ``observers`` when those are not given. A passive controller's by default.
 
     Returns
     -------
@@ -1346,23 +1512,28 @@ def make_supervisor(
         imu=imu.params,
         pose_disagreement=lim.pose_disagreement,
         estimator=make_estimator(geometry, act, options.masses, torque_limit, soft_torque, dt),
+        interactive=1 if (options.interaction is not None and options.interaction.active) else 0,
     )
     stall = np.zeros((2, 3))
-    z = np.zeros((2, 4)) if observers is None else observers
+    if control is None:
+        control = make_controller(options).work
+    z = control.z if observers is None else observers
     ph = np.array([0.0, 1.0]) if phase is None else phase
+    first_loads = _first_loads(unloaded_carriage_loads(geometry, mode, first_pose, options.masses))
     if estimate is not None:
         return Component(params, LockedSupervisorWork(np.zeros(2), np.zeros(1), stall, estimate, z, ph, np.zeros(6),
-                                                       imu.work, _no_loads(), np.zeros((2, TRAIL_TICKS + 1)),
-                                                       np.zeros((2, 4))))  # fmt: skip
+                                                       imu.work, first_loads, np.zeros((2, TRAIL_TICKS + 1)),
+                                                       np.zeros((2, 4)), control))  # fmt: skip
     work = SupervisorWork(np.zeros(2), np.zeros(1), stall, pose_history(first_pose), np.zeros((2, 3)), np.zeros(3),
-                          z, ph, np.zeros(6), imu.work, _no_loads(), np.zeros((2, TRAIL_TICKS + 1)),
-                          np.zeros((2, 4)))  # fmt: skip
+                          z, ph, np.zeros(6), imu.work, first_loads, np.zeros((2, TRAIL_TICKS + 1)),
+                          np.zeros((2, 4)), control)  # fmt: skip
     return Component(params, work)
 
 
-def _no_loads() -> NDArray:
-    """The estimate's carriage loads before the first: none (NaN), not moving."""
-    return np.array([[np.nan, 0.0], [np.nan, 0.0]])
+def _first_loads(unloaded: NDArray) -> NDArray:
+    """The estimate's carriage loads before the first: those of no patient (held within the first band), not
+    moving."""
+    return np.array([[unloaded[0], 0.0], [unloaded[1], 0.0]])
 
 
 def make_stopper(options: ClosedLoopOptions, controller: Component) -> Component:
@@ -1441,6 +1612,7 @@ def build_closed_loop(
     reference: AngleReference,
     options: ClosedLoopOptions | None = None,
     plant: AnklePlant | None = None,
+    cycle: tuple[float, int] | None = None,
 ) -> Loop:
     """A ready-to-run closed loop over the platform-angle ``reference`` (rad, sampled at the control period).
 
@@ -1455,6 +1627,9 @@ def build_closed_loop(
         Actuator, gains, supervisor limits, masses, faults; the defaults are the thesis's prototype.
     plant : AnklePlant, optional
         The plant factory: :class:`~rehabkit.mechanisms.ankle.plant.ModelPlant` by default.
+    cycle : (float, int), optional
+        An active mode's repetition: where the first begins and its ticks (``TherapyProgramme.cycle``); by
+        default the whole reference is one.
 
     Returns
     -------
@@ -1521,10 +1696,11 @@ def build_closed_loop(
     )
     built = plant.build(start)
     sensor, estimate = make_encoder(geometry, m, opts, first_pose, ref[0, Ref.Q1 : Ref.Q2 + 1], platform)
-    controller = make_controller(opts, estimate, sensor.work.fill)
+    interaction = make_interaction(geometry, m, opts, reference, cycle, end_tick)
+    controller = make_controller(opts, estimate, sensor.work.fill, interaction, phase)
     imu = Component(sensor.params.imu, sensor.work.imu)
     supervisor = make_supervisor(geometry, m, opts, det_scale, first_pose, estimate, controller.work.z, phase,
-                                 imu=imu)  # fmt: skip
+                                 imu=imu, control=controller.work)  # fmt: skip
     # a programme the soft bands may slow takes up to 1/min_reference_rate times its ticks: the record has room
     slowed = int(math.ceil(end_tick / opts.limits.min_reference_rate)) - end_tick if opts.limits.soft_bands else 0
     n_record = ref.shape[0] + slowed
@@ -1554,6 +1730,7 @@ def build_closed_loop(
             "range_of_motion": geometry.range_of_motion,
             "imu_every": int(sensor.params.imu.every),
             "patient": None if opts.patient is None else opts.patient.name,
+            "therapy_mode": "passive" if opts.interaction is None else opts.interaction.mode.label,
         },  # fmt: skip
         record_ticks=n_record,
         phase=phase,
@@ -1571,6 +1748,7 @@ def run_closed_loop(
     reference: AngleReference,
     options: ClosedLoopOptions | None = None,
     plant: AnklePlant | None = None,
+    cycle: tuple[float, int] | None = None,
 ) -> ClosedLoopResult:
     """Simulate the closed loop over ``reference`` and compute its metrics (see :func:`build_closed_loop`).
 
@@ -1586,6 +1764,8 @@ def run_closed_loop(
     options : ClosedLoopOptions, optional
     plant : AnklePlant, optional
         :class:`~rehabkit.mechanisms.ankle.plant.ModelPlant` by default.
+    cycle : (float, int), optional
+        An active mode's repetition (see :func:`build_closed_loop`).
 
     Returns
     -------
@@ -1615,7 +1795,7 @@ def run_closed_loop(
     >>> result.stop_reason.label, result.stop_time, result.metrics["stop_category"], result.metrics["ended_braked"]
     ('sensor-missing', 2.005, 'category 1', True)
     """
-    loop = build_closed_loop(geometry, mode, reference, options, plant)
+    loop = build_closed_loop(geometry, mode, reference, options, plant, cycle)
     loop.run()
     return result_from_record(loop)
 

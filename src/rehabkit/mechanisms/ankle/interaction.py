@@ -59,6 +59,7 @@ __all__ = [
     "SETTLE_TICKS",
     "carriage_loads_from_observer",
     "patient_torque_from_loads",
+    "unloaded_carriage_loads",
     "MAX_LAG",
     "estimate_accuracy",
 ]
@@ -355,3 +356,25 @@ def estimate_accuracy(true: ArrayLike, estimated: ArrayLike, dt: float) -> dict[
         "lag_s": round(best * dt, 9),
         "rms_error_at_lag_Nm": float(np.sqrt(np.mean(shifted**2))),
     }
+
+
+def unloaded_carriage_loads(geometry: AnkleGeometry, mode: OperatingMode | int, angles: ArrayLike,
+                            masses: AnkleMassModel) -> NDArray:  # fmt: skip
+    """The carriage loads ``xi`` (2,) (N) at the pose ``angles`` with no patient torque: the platform's weight alone.
+
+    The estimate starts from them (a carriage sticking at the first reading holds its load anywhere within the
+    static friction's band; the patient's torque is taken as nothing until the loads leave it). Solved from the
+    linear :func:`patient_torque_from_loads` by least squares (mode 2's one DOF: the least-norm pair).
+
+    Examples
+    --------
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.mechanisms.ankle.statics import PROTOTYPE_MASSES
+    >>> g, pose = load_ankle("prototype"), np.radians([10.0, 5.0, 0.0])
+    >>> xi = unloaded_carriage_loads(g, 1, pose, PROTOTYPE_MASSES)
+    >>> bool(np.allclose(patient_torque_from_loads(g, 1, pose, xi, PROTOTYPE_MASSES), 0.0, atol=1e-9))
+    True
+    """
+    c = patient_torque_from_loads(geometry, mode, angles, np.zeros(2), masses)
+    a = np.column_stack([patient_torque_from_loads(geometry, mode, angles, e, masses) - c for e in np.eye(2)])
+    return np.linalg.lstsq(a, -c, rcond=None)[0]

@@ -42,7 +42,10 @@ class Aux(enum.IntEnum):
     ``PATIENT_Z``: the torque the plant applies to the platform besides gravity, as generalised torques on
     the three angles (N m): the simulated patient's (:mod:`rehabkit.patient`), or M_P without one; the
     plant knows it, a robot does not; ``PATIENT_X_ESTIMATED`` ...: the supervisor's estimate of that torque
-    from the observers' disturbances, without a force sensor (:mod:`rehabkit.mechanisms.ankle.interaction`).
+    from the observers' disturbances, without a force sensor (:mod:`rehabkit.mechanisms.ankle.interaction`);
+    ``PSI_X_COMMANDED`` ...: the pose the controller followed, the programme's or, in an active therapy mode, the
+    admittance's (:mod:`rehabkit.control.admittance`); ``ASSISTANCE_X`` ...: the assistive torque the
+    assist-as-needed mode has learnt for this phase of the repetition (N m; 0 in the other modes).
 
     Examples
     --------
@@ -74,6 +77,12 @@ class Aux(enum.IntEnum):
     PATIENT_X_ESTIMATED = 21  # the supervisor's sensorless estimate of that torque (N m)
     PATIENT_Y_ESTIMATED = 22
     PATIENT_Z_ESTIMATED = 23
+    PSI_X_COMMANDED = 24  # the pose the controller followed (rad): an active mode's admittance, else the programme's
+    PSI_Y_COMMANDED = 25
+    PSI_Z_COMMANDED = 26
+    ASSISTANCE_X = 27  # the assist-as-needed mode's learnt assistive torque this tick (N m), 0 in the other modes
+    ASSISTANCE_Y = 28
+    ASSISTANCE_Z = 29
 
 
 class Ref(enum.IntEnum):
@@ -147,7 +156,7 @@ PLATFORM_SIZE = len(Platform)
 """The length of the platform-motion array (10)."""
 
 AUX_SIZE = len(Aux)
-"""The number of auxiliary signals (24)."""
+"""The number of auxiliary signals (30)."""
 
 ANKLE_SIGNALS = SignalNames(
     state=("q1", "q2", "q1_dot", "q2_dot", "i1", "i2"),
