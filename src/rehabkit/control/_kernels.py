@@ -128,7 +128,7 @@ def admittance_step(p, state, memory, command, angles, phase, tau):
         state[7 + i] = acc
         command[0, i] = a0 + d
         command[1, i] = a1 + v
-        command[2, i] = a2
+        command[2, i] = a2 + acc
     state[20] = min(seen + 1.0, 2.0)
     if learn:
         state[10] = float(idx)

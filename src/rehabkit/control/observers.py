@@ -184,14 +184,19 @@ def eso_step(z: ArrayLike, ad: NDArray, bd: NDArray, x1: float, u: float) -> NDA
     return ad @ np.asarray(z, dtype=float) + bd @ np.array([x1, u], dtype=float)
 
 
-def disturbance_observer_matrices(omega: float, input_gain: float) -> tuple[np.ndarray, np.ndarray]:
+def disturbance_observer_matrices(omega: float, input_gain: float,
+                                  damping: float = 0.0) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """A third-order extended state observer for estimation: ``z' = A z + B [x1, u]``, ``z = (x1, x2, d)``.
 
-    For ``x1' = x2``, ``x2' = d + g u`` with a disturbance ``d`` modelled as constant,
+    For ``x1' = x2``, ``x2' = -a x2 + d + g u`` (the known damping ``a``) with a disturbance ``d`` modelled as
+    constant,
 
-        x1^' = x2^ + 3w e,   x2^' = d^ + g u + 3w^2 e,   d^' = w^3 e,   e = x1 - x1^,
+        x1^' = x2^ + l1 e,   x2^' = -a x2^ + d^ + g u + l2 e,   d^' = w^3 e,   e = x1 - x1^,
 
-    places the error's poles at ``(s + w)^3``. Its disturbance estimate follows the true one through
+    with ``l1 = 3w - a`` and ``l2 = 3w^2 - a l1``, places the error's poles at ``(s + w)^3``. The damping kept in
+    the model matters: a drive whose back-EMF damping the observer had to learn as part of ``d`` would see it
+    change with every change of speed, and the estimate's delay would turn the carriage's acceleration into a
+    load (``a 3/w`` times the acceleration: on the ankle robot's drive, more than its own inertia). Its disturbance estimate follows the true one through
     ``w^3 / (s + w)^3``, without a zero: a step of the load is estimated without overshoot, after a delay of
     about ``3/w``. The control observer (6.27) of :func:`eso_matrices` follows a ramp without lag but its
     ``(4 zeta w^3 s + w^4) / (s^2 + 2 zeta w s + w^2)^2`` overshoots a step by half at zeta = 1 and settles
@@ -203,6 +208,8 @@ def disturbance_observer_matrices(omega: float, input_gain: float) -> tuple[np.n
         ``w`` (rad/s), positive.
     input_gain : float
         ``g = beta / J_eq`` (m/s^2 per volt).
+    damping : float
+        ``a = alpha / J_eq`` (1/s), 0 by default.
 
     Returns
     -------
@@ -219,16 +226,21 @@ def disturbance_observer_matrices(omega: float, input_gain: float) -> tuple[np.n
     >>> a, b = disturbance_observer_matrices(80.0, 0.126)
     >>> np.poly(a).round(3).tolist()
     [1.0, 240.0, 19200.0, 512000.0]
+    >>> np.poly(disturbance_observer_matrices(80.0, 0.126, damping=20.0)[0]).round(3).tolist()
+    [1.0, 240.0, 19200.0, 512000.0]
     """
     if not (math.isfinite(omega) and omega > 0):
         raise InvalidParameterError(f"disturbance observer bandwidth omega must be positive, got {omega} rad/s")
-    w = omega
-    a = np.array([[-3 * w, 1, 0], [-3 * w**2, 0, 1], [-(w**3), 0, 0]], dtype=float)
-    b = np.array([[3 * w, 0], [3 * w**2, input_gain], [w**3, 0]], dtype=float)
+    w, d = omega, damping
+    l1 = 3 * w - d
+    l2 = 3 * w**2 - d * l1
+    a = np.array([[-l1, 1, 0], [-l2, -d, 1], [-(w**3), 0, 0]], dtype=float)
+    b = np.array([[l1, 0], [l2, input_gain], [w**3, 0]], dtype=float)
     return a, b
 
 
-def discretize_disturbance_observer(omega: float, input_gain: float, period: float) -> tuple[np.ndarray, np.ndarray]:
+def discretize_disturbance_observer(omega: float, input_gain: float, period: float,
+                                    damping: float = 0.0) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """Exact zero-order-hold discretisation of :func:`disturbance_observer_matrices` (inputs held over a period).
 
     Parameters
@@ -236,6 +248,8 @@ def discretize_disturbance_observer(omega: float, input_gain: float, period: flo
     omega, input_gain : float
     period : float
         s, positive.
+    damping : float
+        The known damping (1/s).
 
     Returns
     -------
@@ -255,4 +269,4 @@ def discretize_disturbance_observer(omega: float, input_gain: float, period: flo
     """
     if not (math.isfinite(period) and period > 0):
         raise InvalidParameterError(f"observer period must be positive, got {period} s")
-    return _zero_order_hold(*disturbance_observer_matrices(omega, input_gain), period)
+    return _zero_order_hold(*disturbance_observer_matrices(omega, input_gain, damping), period)

@@ -28,6 +28,13 @@ def follow_direction(params, axis):
     return math.tanh(rate / FOLLOW_RATE)
 
 
+@njit(cache=True, inline="always")
+def _passive(p, a, w):
+    """The passive moment of one axis (parameters ``p``) at the angle ``a`` and rate ``w``."""
+    walls = math.exp((a - p[3]) / p[5]) - math.exp((p[2] - a) / p[5])
+    return -p[1] * (a - p[0]) - p[4] * walls - p[6] * w
+
+
 @njit(cache=True, _nrt=False)
 def patient_torque_into(t, psi0, psi1, psi2, w0, w1, w2, params, out):
     """The patient's generalised torques on ``(psi_x, psi_y, psi_z)`` (N m) into ``out`` (3,) at time ``t``.
@@ -43,9 +50,7 @@ def patient_torque_into(t, psi0, psi1, psi2, w0, w1, w2, params, out):
     for i in range(3):
         a = psi0 if i == 0 else (psi1 if i == 1 else psi2)
         w = w0 if i == 0 else (w1 if i == 1 else w2)
-        p = params.passive[i]
-        walls = math.exp((a - p[3]) / p[5]) - math.exp((p[2] - a) / p[5])
-        out[i] = -p[1] * (a - p[0]) - p[4] * walls - p[6] * w
+        out[i] = _passive(params.passive[i], a, w)
     eff = params.effort
     for r in range(eff.shape[0]):
         if not (eff[r, 4] <= t < eff[r, 5]):
@@ -56,8 +61,12 @@ def patient_torque_into(t, psi0, psi1, psi2, w0, w1, w2, params, out):
             out[i] += eff[r, 2]
         elif kind == 1:  # sine
             out[i] += eff[r, 2] * math.sin(2.0 * math.pi * eff[r, 3] * (t - eff[r, 4]))
-        else:  # follow the programme
+        elif kind == 2:  # follow the programme
             out[i] += eff[r, 2] * follow_direction(params, i)
+        else:  # compensate a fraction of the passive moment: the patient moving on their own
+            a = psi0 if i == 0 else (psi1 if i == 1 else psi2)
+            w = w0 if i == 0 else (w1 if i == 1 else w2)
+            out[i] -= eff[r, 6] * _passive(params.passive[i], a, w)
     sp = params.spastic
     for r in range(sp.shape[0]):
         i = int(sp[r, 0])

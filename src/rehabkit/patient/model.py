@@ -67,8 +67,10 @@ FOLLOW_RATE = math.radians(2.0)
 """A ``follow`` effort is at 76 % of its torque once the programme moves at 2 deg/s (tanh(1)): the patient
 pushes fully on a moving programme and lets go where it turns (rad/s)."""
 
-EFFORT_KINDS = ("constant", "sine", "follow")
+EFFORT_KINDS = ("constant", "sine", "follow", "compensate")
 """The voluntary-effort profiles."""
+
+_FRACTION = Bound("effort fraction", "", 0.0, 1.0)
 
 _DEG = math.pi / 180.0
 _ANGLE = Bound("passive angle", "rad", -math.pi / 2, math.pi / 2)
@@ -150,14 +152,18 @@ class Effort:
     axis : str or int
         ``"flexion-extension"``, ``"abduction-adduction"`` or ``"inversion-eversion"`` (or 0, 1, 2).
     kind : str
-        ``"constant"`` (``torque``), ``"sine"`` (``torque sin(2 pi f t)``) or ``"follow"`` (``torque`` times
-        the direction the programme moves, ``tanh(psi_ref' / FOLLOW_RATE)``, read at the programme's phase).
+        ``"constant"`` (``torque``), ``"sine"`` (``torque sin(2 pi f t)``), ``"follow"`` (``torque`` times
+        the direction the programme moves, ``tanh(psi_ref' / FOLLOW_RATE)``, read at the programme's phase) or
+        ``"compensate"`` (the patient moves on their own: the voluntary torque cancels ``fraction`` of the
+        axis's own passive moment, spring, walls and damping; 1: the joint moves as if it had none).
     torque : float
         N m (signed for ``constant``).
     frequency : float
         Hz, for ``sine``.
     start, stop : float
         When the patient pushes (s).
+    fraction : float
+        ``compensate``: the share of the passive moment cancelled, in [0, 1].
 
     Examples
     --------
@@ -166,7 +172,7 @@ class Effort:
     >>> Effort("flexion-extension", "push", 6.0)
     Traceback (most recent call last):
     ...
-    rehabkit.errors.InvalidParameterError: effort kind must be one of ['constant', 'sine', 'follow'], got 'push'
+    rehabkit.errors.InvalidParameterError: effort kind must be one of ['constant', 'sine', 'follow', 'compensate'], got 'push'
     """
 
     axis: int | str = 0
@@ -175,9 +181,11 @@ class Effort:
     frequency: float = 0.0
     start: float = 0.0
     stop: float = math.inf
+    fraction: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "axis", _axis(self.axis))
+        object.__setattr__(self, "fraction", _FRACTION.check(self.fraction))
         if self.kind not in EFFORT_KINDS:
             raise InvalidParameterError(f"effort kind must be one of {list(EFFORT_KINDS)}, got {self.kind!r}")
         object.__setattr__(self, "torque", _TORQUE.check(self.torque))
@@ -327,7 +335,7 @@ class PatientParams(NamedTuple):
     passive : ndarray, shape (3, 7)
         Per axis: neutral, stiffness, lower, upper, wall torque, wall width, damping.
     effort : ndarray, shape (n, 6)
-        Per effort: axis, kind (index of :data:`EFFORT_KINDS`), torque, frequency, start, stop.
+        Per effort: axis, kind (index of :data:`EFFORT_KINDS`), torque, frequency, start, stop, fraction.
     spastic : ndarray, shape (n, 5)
         Per reflex: axis, direction, catch angle, speed threshold, gain.
     tremor : ndarray, shape (n, 3)
@@ -376,8 +384,8 @@ def patient_params(patient: PatientModel, programme_rates: ArrayLike | None = No
     """
     passive = np.array([[j.neutral, j.stiffness, j.lower, j.upper, j.wall_torque, j.wall_width, j.damping]
                         for j in patient.joints])  # fmt: skip
-    effort = np.array([[e.axis, EFFORT_KINDS.index(e.kind), e.torque, e.frequency, e.start, e.stop]
-                       for e in patient.efforts]).reshape(-1, 6)  # fmt: skip
+    effort = np.array([[e.axis, EFFORT_KINDS.index(e.kind), e.torque, e.frequency, e.start, e.stop, e.fraction]
+                       for e in patient.efforts]).reshape(-1, 7)  # fmt: skip
     spastic = np.array([[s.axis, s.direction, s.catch_angle, s.speed_threshold, s.gain]
                         for s in patient.spasticity]).reshape(-1, 5)  # fmt: skip
     tremor = np.array([[t.axis, t.amplitude, t.frequency] for t in patient.tremor]).reshape(-1, 3)
@@ -448,11 +456,13 @@ def patient_torque(params: PatientParams, t: float, angles: ArrayLike, rates: Ar
     if params.enabled == 0.0:
         return out
     psi, w = np.asarray(angles, dtype=float), np.asarray(rates, dtype=float)
+    passive = np.zeros(3)
     for i in range(3):
         n, k, lo, hi, tw, width, b = params.passive[i]
-        out[i] = -k * (psi[i] - n) - tw * (math.exp((psi[i] - hi) / width) - math.exp((lo - psi[i]) / width))
-        out[i] -= b * w[i]
-    for axis, kind, torque, freq, start, stop in params.effort:
+        passive[i] = -k * (psi[i] - n) - tw * (math.exp((psi[i] - hi) / width) - math.exp((lo - psi[i]) / width))
+        passive[i] -= b * w[i]
+    out[:] = passive
+    for axis, kind, torque, freq, start, stop, fraction in params.effort:
         if not start <= t < stop:
             continue
         i, kind_name = int(axis), EFFORT_KINDS[int(kind)]
@@ -460,8 +470,10 @@ def patient_torque(params: PatientParams, t: float, angles: ArrayLike, rates: Ar
             out[i] += torque
         elif kind_name == "sine":
             out[i] += torque * math.sin(2.0 * math.pi * freq * (t - start))
-        else:
+        elif kind_name == "follow":
             out[i] += torque * _follow(params, i)
+        else:
+            out[i] -= fraction * passive[i]
     for axis, d, catch, threshold, gain in params.spastic:
         i = int(axis)
         over = d * w[i] - threshold
@@ -483,7 +495,8 @@ _JOINT_KEYS = {  # TOML key -> (field, factor to SI)
     "damping_Nm_s_per_rad": ("damping", 1.0),
 }  # fmt: skip
 _EFFORT_KEYS = {"axis": ("axis", None), "kind": ("kind", None), "torque_Nm": ("torque", 1.0),
-                "frequency_Hz": ("frequency", 1.0), "start_s": ("start", 1.0), "stop_s": ("stop", 1.0)}  # fmt: skip
+                "frequency_Hz": ("frequency", 1.0), "start_s": ("start", 1.0), "stop_s": ("stop", 1.0),
+                "fraction": ("fraction", 1.0)}  # fmt: skip
 _SPASTIC_KEYS = {"axis": ("axis", None), "direction": ("direction", None), "catch_deg": ("catch_angle", _DEG),
                  "speed_threshold_deg_s": ("speed_threshold", _DEG), "gain_Nm_s_per_rad": ("gain", 1.0)}  # fmt: skip
 _TREMOR_KEYS = {"axis": ("axis", None), "amplitude_Nm": ("amplitude", 1.0), "frequency_Hz": ("frequency", 1.0)}

@@ -169,10 +169,10 @@ def make_estimator(geometry: AnkleGeometry, actuator: ScrewActuator, masses: Ank
     0.0
     """
     act = actuator
-    ad, bd = discretize_disturbance_observer(OBSERVER_BANDWIDTH, act.input_gain, period)
+    ad, bd = discretize_disturbance_observer(OBSERVER_BANDWIDTH, act.input_gain, period, act.alpha / act.j_eq)
     return EstimatorParams(
         load_eta=act.j_eq / act.p,
-        load_speed=act.alpha / act.p,
+        load_speed=0.0,  # the back-EMF damping is in the observer's model
         friction=act.friction_torque / act.p,
         raising=act.raising_friction,
         lowering=act.lowering_friction,
