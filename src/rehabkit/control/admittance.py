@@ -196,12 +196,12 @@ class InteractionSettings:
         >>> InteractionSettings.from_mapping({"mode": "resistive", "stiffnes": 25})
         Traceback (most recent call last):
         ...
-        rehabkit.errors.InvalidParameterError: interaction: unknown key 'stiffnes' (known: mode, stiffness_nm_per_rad, ...)
+        rehabkit.errors.InvalidParameterError: interaction: unknown key 'stiffnes' (known: damping_nms_per_rad, ...)
         """
         known = {"mode", *_UNIT_KEYS.values()}
         for key in data:
             if key not in known:
-                raise InvalidParameterError(f"{source}: unknown key {key!r} (known: mode, stiffness_nm_per_rad, ...)")
+                raise InvalidParameterError(f"{source}: unknown key {key!r} (known: {', '.join(sorted(known))})")
         values = {field: data[key] for field, key in _UNIT_KEYS.items() if key in data}
         return cls(mode=data.get("mode", "passive"), **values)
 

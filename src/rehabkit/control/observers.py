@@ -196,11 +196,13 @@ def disturbance_observer_matrices(omega: float, input_gain: float,
     with ``l1 = 3w - a`` and ``l2 = 3w^2 - a l1``, places the error's poles at ``(s + w)^3``. The damping kept in
     the model matters: a drive whose back-EMF damping the observer had to learn as part of ``d`` would see it
     change with every change of speed, and the estimate's delay would turn the carriage's acceleration into a
-    load (``a 3/w`` times the acceleration: on the ankle robot's drive, more than its own inertia). Its disturbance estimate follows the true one through
-    ``w^3 / (s + w)^3``, without a zero: a step of the load is estimated without overshoot, after a delay of
-    about ``3/w``. The control observer (6.27) of :func:`eso_matrices` follows a ramp without lag but its
-    ``(4 zeta w^3 s + w^4) / (s^2 + 2 zeta w s + w^2)^2`` overshoots a step by half at zeta = 1 and settles
-    with the slow zero's 1/(w/4) time constant: good for the control law, not for measuring a patient's reflex.
+    load (``a 3/w`` times the acceleration: on the ankle robot's drive, more than its own inertia).
+
+    Its disturbance estimate follows the true one through ``w^3 / (s + w)^3``, without a zero: a step of the load
+    is estimated without overshoot, after a delay of about ``3/w``. The control observer (6.27) of
+    :func:`eso_matrices` follows a ramp without lag but its ``(4 zeta w^3 s + w^4) / (s^2 + 2 zeta w s + w^2)^2``
+    overshoots a step by half at zeta = 1 and settles with the slow zero's 1/(w/4) time constant: good for the
+    control law, not for measuring a patient's reflex.
 
     Parameters
     ----------

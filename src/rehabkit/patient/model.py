@@ -172,7 +172,7 @@ class Effort:
     >>> Effort("flexion-extension", "push", 6.0)
     Traceback (most recent call last):
     ...
-    rehabkit.errors.InvalidParameterError: effort kind must be one of ['constant', 'sine', 'follow', 'compensate'], got 'push'
+    rehabkit.errors.InvalidParameterError: effort kind must be one of ['constant', ..., 'compensate'], got 'push'
     """
 
     axis: int | str = 0

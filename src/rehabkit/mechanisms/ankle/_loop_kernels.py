@@ -1492,6 +1492,16 @@ def _braked(y, category, params, work, u):
 
 
 @njit(cache=True, inline="always")
+def _faded(state):
+    """Whether an active mode's admittance (its state, :class:`~rehabkit.control.admittance.AdmittanceState`) is back
+    at its anchor and at rest (always, passive): a completion waits for it."""
+    for i in range(3):
+        if abs(state[1 + i]) > 2e-4 or abs(state[4 + i]) > 2e-3:  # 0.01 deg, 0.1 deg/s
+            return False
+    return True
+
+
+@njit(cache=True, inline="always")
 def _hold(controller, t, y, ref, params, work, u):
     """Hold both carriages under control where the brake let them go (``phase[4:6]``); 1 once the readings
     have been still for ``params.still_ticks`` (the power on: the drive holds the platform)."""
@@ -1526,7 +1536,7 @@ def _stop(controller, t, y, ref, category, elapsed, params, work, u):
         controller(t, y, ref, params.law, work.control, u)
         u[2] = 0.0
         u[3] = 0.0
-        rest = started and _at_rest(z, params)
+        rest = started and _at_rest(z, params) and _faded(work.control.admittance)
     else:
         plan, row = work.plan, work.row
         if elapsed == 0:  # decelerate each carriage from where the observer has it, at params.deceleration

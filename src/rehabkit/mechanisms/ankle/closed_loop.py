@@ -116,6 +116,7 @@ __all__ = [
     "run_closed_loop",
     "result_from_record",
     "patient_torque_metrics",
+    "interaction_metrics",
     "OperatingMode",
 ]
 
@@ -1939,7 +1940,71 @@ def result_from_record(loop: Loop) -> ClosedLoopResult:
     if loop.meta.get("patient") is not None:
         result.metrics["simulated_patient"] = loop.meta["patient"]
         result.metrics.update(patient_torque_metrics(result))
+    mode = loop.meta.get("therapy_mode", "passive")
+    result.metrics["therapy_mode"] = mode
+    if mode != "passive":
+        result.metrics.update(interaction_metrics(result))
     return result
+
+
+def interaction_metrics(result: ClosedLoopResult) -> dict:
+    """What an active therapy mode did, per angle the mode moves (human units).
+
+    Over the programme (to the stop, if it stopped): ``psi_x_deviation_rms_deg`` and ``..._max_deg``, the platform's
+    deviation from the programme's pose (the freedom the admittance gave the patient);
+    ``psi_x_robot_torque_mean_Nm``, the mean magnitude of the robot's torque on the foot (the patient's torque on the
+    platform, reversed) while the programme moves; ``psi_x_assistance_mean_Nm``, the mean magnitude of the assistive
+    torque the assist-as-needed mode learnt (0 in the other modes); and with a simulated patient (whose torque the
+    record knows) ``psi_x_felt_stiffness_Nm_per_rad``: the slope of the patient's torque against the deviation, by
+    least squares with the deviation's rate and a constant (the stiffness the patient feels in the resistive mode).
+
+    Parameters
+    ----------
+    result : ClosedLoopResult
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> from rehabkit.control.admittance import InteractionSettings
+    >>> from rehabkit.mechanisms.ankle import load_ankle
+    >>> from rehabkit.patient import load_patient
+    >>> from rehabkit.patient.model import Effort
+    >>> from rehabkit.trajectories.therapy import Movement, TherapyProgramme
+    >>> prog = TherapyProgramme(mode=1, movements=(Movement("flexion-extension", 0.05, 0.05),), repetitions=1,
+    ...                         rate=3.0)
+    >>> pushing = load_patient("normal").with_effort(Effort("flexion-extension", "sine", 6.0, frequency=0.2))
+    >>> options = ClosedLoopOptions(patient=pushing, interaction=InteractionSettings("resistive", stiffness=40.0))
+    >>> r = run_closed_loop(load_ankle("prototype"), 1, prog.reference(), options, cycle=prog.cycle())
+    >>> r.metrics["therapy_mode"], 36.0 < r.metrics["psi_x_felt_stiffness_Nm_per_rad"] < 44.0
+    ('resistive', True)
+    """
+    rec = result.record
+    n = rec.end_tick if rec.stop_tick is None else rec.stop_tick
+    n = len(rec.time) if n is None else n
+    aux, ref = result.aux[:n], result.reference[:n]
+    moving_axes = [i for i in range(3)
+                   if np.ptp(aux[:, Aux.PSI_X_COMMANDED + i]) > 0.0 or np.ptp(ref[:, Ref.PSI_X + i]) > 0.0]  # fmt: skip
+    out = {}
+    dt = rec.dt
+    for i in moving_axes:
+        name = ("psi_x", "psi_y", "psi_z")[i]
+        dev = aux[:, Aux.PSI_X + i] - ref[:, Ref.PSI_X + i]
+        rate = np.gradient(ref[:, Ref.PSI_X + i], dt) if n > 1 else np.zeros(n)
+        moving = np.abs(rate) > 1e-3
+        robot = -aux[:, Aux.PATIENT_X + i]
+        out[f"{name}_deviation_rms_deg"] = round(math.degrees(rms(dev)), 3)
+        out[f"{name}_deviation_max_deg"] = round(math.degrees(max_abs(dev)), 3)
+        out[f"{name}_robot_torque_mean_Nm"] = round(float(np.mean(np.abs(robot[moving]))) if moving.any() else 0.0, 3)
+        assist = aux[:, Aux.ASSISTANCE_X + i]
+        out[f"{name}_assistance_mean_Nm"] = round(float(np.mean(np.abs(assist[moving]))) if moving.any() else 0.0, 3)
+        if result.metrics.get("simulated_patient") is not None and n > 10 and np.ptp(dev) > 0.0:
+            x = np.column_stack([dev, np.gradient(dev, dt), np.ones(n)])
+            coef = np.linalg.lstsq(x, aux[:, Aux.PATIENT_X + i], rcond=None)[0]
+            out[f"{name}_felt_stiffness_Nm_per_rad"] = round(float(coef[0]), 2)
+    return out
 
 
 def patient_torque_metrics(result: ClosedLoopResult) -> dict:
