@@ -138,6 +138,22 @@ def test_a_simulated_patient_from_the_console(client):
     assert refused.status_code == 422
 
 
+def test_a_resistive_session_from_the_console(client):
+    """The therapy page's therapy mode: a resistive spring set for the patient, the commanded pose in the results."""
+    body = {"repetitions": 1, "positive_deg": 10, "negative_deg": 10, "rate_rep_per_min": 4,
+            "simulated_patient": "stiff", "therapy_mode": "resistive", "stiffness_nm_per_rad": 60}  # fmt: skip
+    done = wait(client, client.post("/api/ankle/therapy", json=body).json())
+    m = done["result"]["metrics"]
+    assert m["therapy_mode"] == "resistive" and not m["stopped"]
+    assert m["psi_x_deviation_max_deg"] > 0.5  # the stiff ankle's own spring deflected the robot's
+    series = done["result"]["series"]
+    assert len(series["psi_commanded_deg"]) == len(series["time_s"])
+    toml = client.get(done["files"]["programme.toml"]).text
+    assert 'therapy = "resistive"' in toml and "stiffness_nm_per_rad = 60.0" in toml
+    refused = client.post("/api/ankle/therapy", json={"repetitions": 1, "therapy_mode": "free"})
+    assert refused.status_code == 422
+
+
 def test_fault_injection_from_the_console(client):
     job = client.post("/api/ankle/therapy", json={"repetitions": 1, "inject_fault": "encoder-dropout@2"}).json()
     done = wait(client, job)

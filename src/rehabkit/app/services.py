@@ -99,6 +99,12 @@ class TherapyRequest(_Model):
         None, description="A simulated patient on the platform (offline only): its torque loads the plant instead of "
         "the thesis's passive moment, and the results compare the robot's sensorless estimate of it with the truth")
 
+    therapy_mode: Literal["passive", "assistive", "resistive", "active"] = Field(
+        "passive", description="How the robot moves the patient (rehabkit.control.admittance): the programme, assist "
+        "as needed, a spring the patient pushes against, or the patient moving freely within the programme's range")
+    stiffness_nm_per_rad: float | None = Field(None, gt=0.0, le=2000.0,
+                                               description="The resistive mode's spring, set for the patient")
+
     @field_validator("inject_fault")
     @classmethod
     def _fault(cls, v):
@@ -134,6 +140,8 @@ class TherapyRequest(_Model):
             pause=self.pause_s,
             duration=self.duration_s,
             name="console",
+            therapy=self.therapy_mode,
+            stiffness=self.stiffness_nm_per_rad,
         )
 
     def faults(self) -> tuple:
@@ -380,6 +388,10 @@ def therapy_result(session) -> dict:
         series["patient_torque_Nm"] = _listed(r.aux[idx, Aux.PATIENT_X : Aux.PATIENT_Z + 1], 3)
         estimated = r.aux[idx, Aux.PATIENT_X_ESTIMATED : Aux.PATIENT_Z_ESTIMATED + 1]
         series["patient_torque_estimated_Nm"] = _listed(estimated, 3)
+    if r.metrics.get("therapy_mode", "passive") != "passive":  # an active mode: the pose the admittance commanded
+        from rehabkit.mechanisms.ankle.signals import Aux
+
+        series["psi_commanded_deg"] = _listed(deg(r.aux[idx, Aux.PSI_X_COMMANDED : Aux.PSI_Z_COMMANDED + 1]), 4)
     fidx = _downsample(r.time.size, LIMITS["frames"])
     pts = platform_points(g, r.platform_angles[fidx])  # (f, 2, 3): B1, B2
     guides = np.stack([g.guide_points(q) for q in r.state[fidx, :2]])  # (f, 2, 3): A1, A2

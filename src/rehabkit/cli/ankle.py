@@ -6,6 +6,7 @@ SI. ``--json`` prints one JSON object whose keys carry their unit.
 
 from __future__ import annotations
 
+import dataclasses
 import datetime
 import math
 from dataclasses import dataclass
@@ -528,6 +529,16 @@ def therapy(
                      "$REHABKIT_DATABASE_URL, else SQLite in the user's data folder)."),
     ] = None,  # fmt: skip
     simulated_patient: SimulatedPatientOpt = None,
+    therapy_mode: Annotated[
+        str | None,
+        typer.Option("--therapy-mode", help="How the robot moves the patient: passive (the programme), assistive "
+                     "(assist as needed), resistive (a spring the patient pushes against) or active (the patient "
+                     "moves, the robot resists past the programme's range). Default: the programme's (passive)."),
+    ] = None,  # fmt: skip
+    stiffness: Annotated[
+        float | None,
+        typer.Option("--stiffness", help="The resistive mode's spring, N m/rad, set for the patient (default 40)."),
+    ] = None,
     as_json: JsonOpt = False,
 ) -> None:
     """Run a therapy programme in closed loop (backstepping + ESO, encoders, supervisor) and report it.
@@ -577,7 +588,19 @@ def therapy(
         from rehabkit.patient import load_patient
 
         sim_patient = load_patient(simulated_patient)
-    options = ClosedLoopOptions(actuator=act, gains=gains, faults=() if device else faults, patient=sim_patient)
+    interaction = None
+    if therapy_mode is not None or stiffness is not None:
+        from rehabkit.control.admittance import InteractionSettings
+
+        if prog is not None:  # the options override the programme's own mode
+            prog = dataclasses.replace(prog, therapy=therapy_mode if therapy_mode is not None else prog.therapy,
+                                       stiffness=stiffness if stiffness is not None else prog.stiffness)
+            interaction = prog.interaction()
+        else:
+            interaction = InteractionSettings(therapy_mode or "passive",
+                                              **({} if stiffness is None else {"stiffness": stiffness}))
+    options = ClosedLoopOptions(actuator=act, gains=gains, faults=() if device else faults, patient=sim_patient,
+                                interaction=interaction)  # fmt: skip
     db = record_for = sizing = None
     if patient is not None:
         db, record_for, options, sizing = _patient_session(database, patient, g, geometry.check_mode(g, m), ref,

@@ -78,7 +78,7 @@ from rehabkit.mechanisms.ankle.geometry import AnkleGeometry, OperatingMode, che
 from rehabkit.mechanisms.ankle.kinematics import solve_inverse_kinematics
 from rehabkit.mechanisms.ankle.plant import DevicePlant
 from rehabkit.mechanisms.ankle.platform_imu import CALIBRATION_TIME, ImuState
-from rehabkit.mechanisms.ankle.session import Session, validate_session
+from rehabkit.mechanisms.ankle.session import Session, programme_options, validate_session
 from rehabkit.mechanisms.ankle.signals import Aux, Platform, Ref
 from rehabkit.sim.loop import compiled_for
 from rehabkit.sim.safety import StopCategory, StopReason
@@ -954,7 +954,7 @@ def run_device_session(
     ...
     rehabkit.errors.DeviceError: no device answered at tcp://127.0.0.1:1 (Connection refused)
     """
-    opts = ClosedLoopOptions() if options is None else options
+    opts = programme_options(ClosedLoopOptions() if options is None else options, programme)
     report = validate_session(
         geometry,
         mode,

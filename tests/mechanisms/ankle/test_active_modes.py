@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+from rehabkit.actuators.dc_motor import ScrewActuator
 from rehabkit.control.admittance import InteractionSettings
 from rehabkit.mechanisms.ankle import load_ankle
 from rehabkit.mechanisms.ankle.closed_loop import ClosedLoopOptions, run_closed_loop
@@ -24,8 +25,8 @@ def prototype():
 
 
 def _run(geometry, prog, patient, settings):
-    options = ClosedLoopOptions(patient=patient, interaction=settings)
-    return run_closed_loop(geometry, prog.mode, prog.reference(), options, cycle=prog.cycle())
+    options = ClosedLoopOptions(patient=patient, interaction=settings, repetition=prog.cycle())
+    return run_closed_loop(geometry, prog.mode, prog.reference(), options)
 
 
 def _hold(mode=1, movement="flexion-extension"):
@@ -44,11 +45,18 @@ def test_the_spring_the_patient_feels_is_the_one_set(prototype, stiffness):
     assert r.metrics["psi_x_deviation_max_deg"] > math.degrees(0.5 * 8.0 / stiffness)  # it did yield
 
 
-def test_in_mode_2_the_patient_feels_the_spring_on_inversion(prototype):
+def test_in_mode_2_the_patient_feels_the_spring_on_inversion_softened_by_the_static_friction(prototype):
+    """Mode 2's carriages stick at each reversal of a slow push: the estimate, held within the static friction's
+    band there, lags the torque by about 125 ms, and the spring the patient feels is 10-15 % softer; on a drive
+    without friction it is the one set."""
     pushing = load_patient("normal").with_effort(Effort("inversion-eversion", "sine", 5.0, frequency=0.2))
-    r = _run(prototype, _hold(2, "inversion-eversion"), pushing, InteractionSettings("resistive", stiffness=40.0))
+    settings = InteractionSettings("resistive", stiffness=40.0)
+    r = _run(prototype, _hold(2, "inversion-eversion"), pushing, settings)
     assert r.stop_reason is StopReason.NONE
-    assert r.metrics["psi_z_felt_stiffness_Nm_per_rad"] == pytest.approx(40.0, rel=0.10)
+    assert r.metrics["psi_z_felt_stiffness_Nm_per_rad"] == pytest.approx(40.0 * 0.875, rel=0.05)
+    ideal = run_closed_loop(prototype, 2, _hold(2, "inversion-eversion").reference(),
+                            ClosedLoopOptions(actuator=ScrewActuator().ideal(), patient=pushing, interaction=settings))
+    assert ideal.metrics["psi_z_felt_stiffness_Nm_per_rad"] == pytest.approx(40.0, rel=0.05)
 
 
 def test_the_assistance_falls_as_the_patient_moves_on_their_own(prototype):

@@ -579,6 +579,9 @@ class ClosedLoopOptions:
     interaction : InteractionSettings or None
         An active therapy mode (:mod:`rehabkit.control.admittance`): assistive, resistive or active; None or
         passive follows the programme.
+    repetition : (float, int) or None
+        The programme's repetitions for an active mode: where the first begins and a repetition's ticks
+        (``TherapyProgramme.cycle``), the assistance's memory; None: the whole reference is one.
 
     Examples
     --------
@@ -602,6 +605,7 @@ class ClosedLoopOptions:
     imu_seed: int = 0
     patient: PatientModel | None = None
     interaction: InteractionSettings | None = None
+    repetition: tuple[float, int] | None = None
 
     def __post_init__(self) -> None:
         if self.interaction is not None and not isinstance(self.interaction, InteractionSettings):
@@ -1613,7 +1617,6 @@ def build_closed_loop(
     reference: AngleReference,
     options: ClosedLoopOptions | None = None,
     plant: AnklePlant | None = None,
-    cycle: tuple[float, int] | None = None,
 ) -> Loop:
     """A ready-to-run closed loop over the platform-angle ``reference`` (rad, sampled at the control period).
 
@@ -1628,10 +1631,6 @@ def build_closed_loop(
         Actuator, gains, supervisor limits, masses, faults; the defaults are the thesis's prototype.
     plant : AnklePlant, optional
         The plant factory: :class:`~rehabkit.mechanisms.ankle.plant.ModelPlant` by default.
-    cycle : (float, int), optional
-        An active mode's repetition: where the first begins and its ticks (``TherapyProgramme.cycle``); by
-        default the whole reference is one.
-
     Returns
     -------
     Loop
@@ -1697,7 +1696,7 @@ def build_closed_loop(
     )
     built = plant.build(start)
     sensor, estimate = make_encoder(geometry, m, opts, first_pose, ref[0, Ref.Q1 : Ref.Q2 + 1], platform)
-    interaction = make_interaction(geometry, m, opts, reference, cycle, end_tick)
+    interaction = make_interaction(geometry, m, opts, reference, opts.repetition, end_tick)
     controller = make_controller(opts, estimate, sensor.work.fill, interaction, phase)
     imu = Component(sensor.params.imu, sensor.work.imu)
     supervisor = make_supervisor(geometry, m, opts, det_scale, first_pose, estimate, controller.work.z, phase,
@@ -1749,7 +1748,6 @@ def run_closed_loop(
     reference: AngleReference,
     options: ClosedLoopOptions | None = None,
     plant: AnklePlant | None = None,
-    cycle: tuple[float, int] | None = None,
 ) -> ClosedLoopResult:
     """Simulate the closed loop over ``reference`` and compute its metrics (see :func:`build_closed_loop`).
 
@@ -1765,8 +1763,6 @@ def run_closed_loop(
     options : ClosedLoopOptions, optional
     plant : AnklePlant, optional
         :class:`~rehabkit.mechanisms.ankle.plant.ModelPlant` by default.
-    cycle : (float, int), optional
-        An active mode's repetition (see :func:`build_closed_loop`).
 
     Returns
     -------
@@ -1796,7 +1792,7 @@ def run_closed_loop(
     >>> result.stop_reason.label, result.stop_time, result.metrics["stop_category"], result.metrics["ended_braked"]
     ('sensor-missing', 2.005, 'category 1', True)
     """
-    loop = build_closed_loop(geometry, mode, reference, options, plant, cycle)
+    loop = build_closed_loop(geometry, mode, reference, options, plant)
     loop.run()
     return result_from_record(loop)
 
@@ -1977,7 +1973,7 @@ def interaction_metrics(result: ClosedLoopResult) -> dict:
     ...                         rate=3.0)
     >>> pushing = load_patient("normal").with_effort(Effort("flexion-extension", "sine", 6.0, frequency=0.2))
     >>> options = ClosedLoopOptions(patient=pushing, interaction=InteractionSettings("resistive", stiffness=40.0))
-    >>> r = run_closed_loop(load_ankle("prototype"), 1, prog.reference(), options, cycle=prog.cycle())
+    >>> r = run_closed_loop(load_ankle("prototype"), 1, prog.reference(), options)
     >>> r.metrics["therapy_mode"], 36.0 < r.metrics["psi_x_felt_stiffness_Nm_per_rad"] < 44.0
     ('resistive', True)
     """
@@ -1986,7 +1982,7 @@ def interaction_metrics(result: ClosedLoopResult) -> dict:
     n = len(rec.time) if n is None else n
     aux, ref = result.aux[:n], result.reference[:n]
     moving_axes = [i for i in range(3)
-                   if np.ptp(aux[:, Aux.PSI_X_COMMANDED + i]) > 0.0 or np.ptp(ref[:, Ref.PSI_X + i]) > 0.0]  # fmt: skip
+                   if np.ptp(ref[:, Ref.PSI_X + i]) > 0.0 or max_abs(aux[:, Aux.PSI_X + i] - ref[:, Ref.PSI_X + i]) > 1e-4]  # fmt: skip
     out = {}
     dt = rec.dt
     for i in moving_axes:

@@ -13,6 +13,7 @@ and report.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -37,6 +38,7 @@ __all__ = [
     "check_programme",
     "validate_session",
     "run_session",
+    "programme_options",
     "session_length",
     "fastest_feasible_profile",
     "result_columns",
@@ -406,7 +408,7 @@ def run_session(
     >>> session.summary()["motor_limits_ok"], round(session.summary()["max_actuator_error_mm"], 3) < 0.1
     (True, True)
     """
-    opts = ClosedLoopOptions() if options is None else options
+    opts = programme_options(ClosedLoopOptions() if options is None else options, programme)
     report = validated if validated is not None else validate_session(
         geometry,
         mode,
@@ -420,6 +422,38 @@ def run_session(
     result = run_closed_loop(geometry, mode, reference, opts, plant)
     return Session(mode=check_mode(geometry, mode), reference=reference, sizing=report, result=result,
                    programme=programme, geometry=geometry)  # fmt: skip
+
+
+def programme_options(options: ClosedLoopOptions, programme: TherapyProgramme | None,
+                      dt: float | None = None) -> ClosedLoopOptions:  # fmt: skip
+    """``options`` with the programme's therapy mode (unless ``options`` already has one) and its repetitions.
+
+    Parameters
+    ----------
+    options : ClosedLoopOptions
+    programme : TherapyProgramme or None
+        None leaves ``options`` as they are.
+    dt : float, optional
+        The control period (``options.gains.period`` by default).
+
+    Returns
+    -------
+    ClosedLoopOptions
+
+    Examples
+    --------
+    >>> from rehabkit.trajectories.therapy import Movement, TherapyProgramme
+    >>> prog = TherapyProgramme(mode=1, movements=(Movement("flexion-extension", 0.2),), repetitions=2, rate=6.0,
+    ...                         therapy="assistive")
+    >>> opts = programme_options(ClosedLoopOptions(), prog)
+    >>> opts.interaction.mode.label, opts.repetition
+    ('assistive', (1000.0, 10000))
+    """
+    if programme is None:
+        return options
+    interaction = options.interaction if options.interaction is not None else programme.interaction()
+    return dataclasses.replace(options, interaction=interaction,
+                               repetition=programme.cycle(options.gains.period if dt is None else dt))  # fmt: skip
 
 
 def fastest_feasible_profile(
