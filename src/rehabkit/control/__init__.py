@@ -1,1 +1,2 @@
-"""Controllers and observers: backstepping, extended state observers, PD with gravity compensation."""
+"""Controllers and observers: backstepping, extended state observers, PD with gravity compensation, and the
+admittance law of the active therapy modes."""
