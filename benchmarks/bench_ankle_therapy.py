@@ -50,10 +50,13 @@ def programme(seconds: float) -> TherapyProgramme:
     )
 
 
-def run_ours(g, ref, mode=1, plant="model", patient=None):
+def run_ours(g, ref, mode=1, plant="model", patient=None, therapy=None, repetition=None):
+    from rehabkit.control.admittance import InteractionSettings
     from rehabkit.mechanisms.ankle.closed_loop import ClosedLoopOptions
 
-    return run_closed_loop(g, mode, ref, ClosedLoopOptions(patient=patient), plant=ankle_plant(plant))
+    interaction = None if therapy is None else InteractionSettings(therapy)
+    options = ClosedLoopOptions(patient=patient, interaction=interaction, repetition=repetition)
+    return run_closed_loop(g, mode, ref, options, plant=ankle_plant(plant))
 
 
 def spastic_patient():
@@ -136,6 +139,12 @@ def main() -> None:
     patient = spastic_patient()
     t_pat, result_pat = median_time(lambda: run_ours(g, ref, 1, "model", patient), args.repeats)
     t_pat_mj, _ = median_time(lambda: run_ours(g, ref, 1, "mujoco", patient), args.repeats)
+    cycle = programme(args.seconds).cycle()
+    active = {}
+    for therapy in ("assistive", "resistive", "active"):
+        run_ours(g, programme(13.0).reference(), 1, "model", patient, therapy, programme(13.0).cycle())
+        active[therapy], _ = median_time(lambda t=therapy: run_ours(g, ref, 1, "model", patient, t, cycle),
+                                         args.repeats)  # fmt: skip
 
     short = programme(args.baseline_seconds).reference()
     t_base, states = median_time(lambda: run_python_control(g, short), max(1, args.repeats // 2))
@@ -157,6 +166,9 @@ def main() -> None:
           f"{t_pat * 1e3:.1f} ms | {sim / t_pat:,.0f}x |")  # fmt: skip
     print(f"| rehabkit compiled loop, the same patient on the MuJoCo plant | {sim:.0f} s | "
           f"{t_pat_mj * 1e3:.1f} ms | {sim / t_pat_mj:,.0f}x |")  # fmt: skip
+    for therapy, t in active.items():
+        print(f"| rehabkit compiled loop, the same patient in the {therapy} mode (admittance) | {sim:.0f} s | "
+              f"{t * 1e3:.1f} ms | {sim / t:,.0f}x |")  # fmt: skip
     sim2 = ref2.time.size * 1e-3
     print(f"| rehabkit compiled loop, mode 2 as built (psi_y locked) | {sim2:.0f} s | {t_ours2 * 1e3:.1f} ms | "
           f"{sim2 / t_ours2:,.0f}x |")  # fmt: skip
