@@ -247,3 +247,35 @@ def test_assessment_on_mujoco_finds_the_patients_range_of_motion():
     for d in a.directions:
         assert abs(np.degrees(d.rom) - truth[d.name]["rom_deg"]) <= 1.0
         assert d.stiffness == pytest.approx(truth[d.name]["stiffness_Nm_per_rad"], rel=0.10)
+
+
+def test_on_mujoco_the_resistive_spring_is_the_one_set_and_the_assistance_falls():
+    """The active modes on the multibody plant, the patient's torque applied to its hinges: the stiffness the
+    patient feels within 10 % of the one set, and an assistance that falls when the patient moves on their own."""
+    import math
+
+    from rehabkit.control.admittance import InteractionSettings
+    from rehabkit.mechanisms.ankle.closed_loop import ClosedLoopOptions, run_closed_loop
+    from rehabkit.multibody.ankle import MujocoPlant
+    from rehabkit.patient import Effort, load_patient
+    from rehabkit.trajectories.therapy import Movement, TherapyProgramme
+
+    g = load_ankle("prototype")
+    hold = TherapyProgramme(mode=1, movements=(Movement("flexion-extension", math.radians(1), math.radians(1)),),
+                            repetitions=1, rate=2.0, duration=40.0)  # fmt: skip
+    pushing = load_patient("normal").with_effort(Effort("flexion-extension", "sine", 8.0, frequency=0.2))
+    options = ClosedLoopOptions(patient=pushing, interaction=InteractionSettings("resistive", stiffness=40.0))
+    r = run_closed_loop(g, 1, hold.reference(), options, plant=MujocoPlant())
+    assert r.stop_reason.label == "none"
+    assert abs(r.metrics["psi_x_felt_stiffness_Nm_per_rad"] / 40.0 - 1.0) <= 0.10
+    prog = TherapyProgramme(mode=1, movements=(Movement("flexion-extension", math.radians(15), math.radians(10)),),
+                            repetitions=4, rate=6.0)  # fmt: skip
+    torque = []
+    for fraction in (0.0, 1.0):
+        patient = load_patient("stiff").with_effort(Effort("flexion-extension", "compensate", fraction=fraction))
+        options = ClosedLoopOptions(patient=patient, interaction=InteractionSettings("assistive"),
+                                    repetition=prog.cycle())  # fmt: skip
+        r = run_closed_loop(g, 1, prog.reference(), options, plant=MujocoPlant())
+        assert r.stop_reason.label == "none"
+        torque.append(r.metrics["psi_x_robot_torque_mean_Nm"])
+    assert torque[1] < 0.2 * torque[0]
