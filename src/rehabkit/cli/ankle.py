@@ -656,9 +656,9 @@ def therapy(
 @app.command("assess")
 def assess(
     simulated_patient: Annotated[
-        str, typer.Option("--simulated-patient", help="The simulated patient assessed: normal, stiff, spastic or a "
-                          "patient TOML file.")
-    ] = "normal",  # fmt: skip
+        str | None, typer.Option("--simulated-patient", help="The simulated patient assessed: normal, stiff, spastic "
+                                 "or a patient TOML file (default: the --patient's own simulated ankle, else normal).")
+    ] = None,  # fmt: skip
     geometry_name: GeometryOpt = "prototype",
     mode: ModeOpt = 1,
     threshold: Annotated[float, typer.Option(help="The torque that ends a range-of-motion ramp, N m.", min=1.0,
@@ -669,6 +669,16 @@ def assess(
     spasticity: Annotated[bool, typer.Option("--spasticity/--no-spasticity", help="Run the spasticity ramps.")] = True,
     plant: Annotated[str, typer.Option(help="Plant: model or mujoco.")] = "model",
     out: Annotated[str | None, typer.Option(help="Folder for assessment.json, the plots and the report.")] = None,
+    patient_id: Annotated[
+        str | None,
+        typer.Option("--patient", help="The patient's identifier: the assessment is stored in their records (and "
+                     "their simulated ankle assessed, unless --simulated-patient says otherwise)."),
+    ] = None,  # fmt: skip
+    database: Annotated[
+        str | None,
+        typer.Option("--database", help="With --patient: the records database (default $REHABKIT_DATABASE_URL, "
+                     "else SQLite in the user's data folder)."),
+    ] = None,  # fmt: skip
     as_json: JsonOpt = False,
 ) -> None:
     """Assess a simulated patient: passive range of motion and stiffness per direction, and spasticity.
@@ -690,7 +700,15 @@ def assess(
             raise ValueError(f"spasticity speed = {v:g} deg/s is beyond the drive's ramps (limit 0.5 to 30 deg/s)")
     if not values:
         raise ValueError("--speeds needs at least one speed")
-    patient = load_patient(simulated_patient)
+    patient = None if simulated_patient is None else load_patient(simulated_patient)
+    if patient_id is not None:  # the patient must exist before anything runs; their own ankle unless told otherwise
+        from rehabkit.records.assessments import get_patient_model
+        from rehabkit.records.database import open_database
+
+        with open_database(database) as db:
+            kept = get_patient_model(db, patient_id)
+        patient = patient if patient is not None else kept
+    patient = load_patient("normal") if patient is None else patient
     g = geometry.load_ankle(geometry_name)
     m = geometry.check_mode(g, mode)
     staged = prepare_out(out)
@@ -709,6 +727,13 @@ def assess(
 
             result = assess_patient(g, m, patient, opts, plant=ankle_plant(plant), progress=progress)
     payload = result.to_dict()
+    if patient_id is not None:
+        from rehabkit.cli.records import actor
+        from rehabkit.records.assessments import store_assessment
+
+        with open_database(database) as db:
+            stored = store_assessment(db, patient_id, result, actor=actor(), mode=int(m))
+        payload["stored_assessment"] = {"patient": stored.patient, "number": stored.number}
     if out is not None:
         from rehabkit.reports.assessment import write_assessment
 
@@ -727,6 +752,9 @@ def assess(
                                                     "gain (N m s/rad)"], rows)  # fmt: skip
         if "files" in p:
             console.print(f"Report: {p['files']['report']}")
+        if "stored_assessment" in p:
+            console.print(f"Stored as assessment {p['stored_assessment']['number']} of patient "
+                          f"{p['stored_assessment']['patient']}", highlight=False)  # fmt: skip
 
     emit(payload, as_json, render)
 

@@ -251,6 +251,66 @@ def limits(
     emit(p.as_dict()["limits"], as_json, lambda _: _limits_table(p))
 
 
+@patient_app.command("model")
+def model(
+    identifier: Annotated[str, typer.Argument(help="The patient's identifier.")],
+    set_: Annotated[
+        str | None,
+        typer.Option("--set", help="The patient's simulated ankle: normal, stiff, spastic or a patient TOML file "
+                     "(docs/assessment.md)."),
+    ] = None,  # fmt: skip
+    clear: Annotated[bool, typer.Option("--clear", help="Forget the patient's simulated ankle.")] = False,
+    database: DatabaseOpt = None,
+    as_json: JsonOpt = False,
+) -> None:
+    """Show a patient's simulated ankle (the model a simulated session or assessment of them uses), or set it."""
+    from rehabkit.patient import load_patient, patient_toml
+    from rehabkit.records.assessments import clear_patient_model, get_patient_model, set_patient_model
+
+    if set_ is not None and clear:
+        raise ValueError("give either --set or --clear, not both")
+    with _open(database) as db:
+        if set_ is not None:
+            set_patient_model(db, identifier, load_patient(set_), actor=actor())
+        elif clear:
+            clear_patient_model(db, identifier, actor=actor())
+        found = get_patient_model(db, identifier)
+    text = None if found is None else patient_toml(found)
+
+    def render(_):
+        if text is None:
+            console.print(f"no simulated ankle kept for {identifier}", highlight=False)
+        else:
+            console.print(text, highlight=False, markup=False)
+
+    emit({"patient": identifier, "model_toml": text}, as_json, render)
+
+
+@patient_app.command("assessments")
+def assessments(
+    identifier: Annotated[str, typer.Argument(help="The patient's identifier.")],
+    database: DatabaseOpt = None,
+    as_json: JsonOpt = False,
+) -> None:
+    """A patient's assessments side by side: range of motion, stiffness and stretch reflex, oldest first."""
+    from rehabkit.records.assessments import assessment_progress, list_assessments
+
+    with _open(database) as db:
+        found = list_assessments(db, identifier)
+    progress = assessment_progress(found)
+
+    def render(_):
+        if not found:
+            console.print(f"no assessments stored for {identifier}", highlight=False)
+            return
+        heads = [f"#{n} {d}" for n, d in zip(progress["number"], progress["date"], strict=True)]
+        rows = [[key] + ["-" if v is None else f"{v:.2f}" for v in values]
+                for key, values in progress.items() if key not in ("number", "date")]  # fmt: skip
+        table(f"Assessments of {identifier}", ["measure", *heads], rows)
+
+    emit({"assessments": [a.as_dict() for a in found], "progress": progress}, as_json, render)
+
+
 @patient_app.command("export")
 def export(
     identifier: Annotated[str, typer.Argument(help="The patient's identifier.")],

@@ -204,6 +204,11 @@ class Patient(Base):
                                                       passive_deletes=True)  # fmt: skip
     sessions: Mapped[list[TherapySession]] = relationship(back_populates="patient", cascade="all, delete-orphan",
                                                           passive_deletes=True)  # fmt: skip
+    model: Mapped[PatientModelRecord | None] = relationship(back_populates="patient", cascade="all, delete-orphan",
+                                                            passive_deletes=True, uselist=False)  # fmt: skip
+    assessments: Mapped[list[AssessmentRecord]] = relationship(back_populates="patient",
+                                                               cascade="all, delete-orphan",
+                                                               passive_deletes=True)  # fmt: skip
 
 
 class PatientLimit(Base):
@@ -299,6 +304,50 @@ class SessionRecord(Base):
     data: Mapped[bytes] = mapped_column(LargeBinary)
 
     session: Mapped[TherapySession] = relationship(back_populates="record")
+
+
+class PatientModelRecord(Base):
+    """A patient's simulated ankle (:mod:`rehabkit.patient`), its TOML as ``patient_toml`` writes it: the passive
+    moment, effort, spasticity and tremor a simulated session or assessment of this patient uses.
+
+    Examples
+    --------
+    >>> PatientModelRecord.__table__.c.patient_id.primary_key
+    True
+    """
+
+    __tablename__ = "patient_models"
+
+    patient_id: Mapped[int] = mapped_column(ForeignKey("patients.id", ondelete="CASCADE"), primary_key=True)
+    patient_toml: Mapped[str] = mapped_column(Text)
+    updated_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utc_now)
+
+    patient: Mapped[Patient] = relationship(back_populates="model")
+
+
+class AssessmentRecord(Base):
+    """An assessment of a patient (:mod:`rehabkit.mechanisms.ankle.assessment`): per direction the passive range of
+    motion and stiffness, per direction the stretch reflex, as JSON in human units.
+
+    Examples
+    --------
+    >>> [c.name for c in AssessmentRecord.__table__.c][:3]
+    ['id', 'patient_id', 'number']
+    """
+
+    __tablename__ = "assessments"
+    __table_args__ = (UniqueConstraint("patient_id", "number"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    patient_id: Mapped[int] = mapped_column(ForeignKey("patients.id", ondelete="CASCADE"), index=True)
+    number: Mapped[int] = mapped_column(Integer)
+    performed_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True))
+    mode: Mapped[int] = mapped_column(Integer)
+    plant: Mapped[str] = mapped_column(String(32))  # model, mujoco or device
+    simulated: Mapped[str | None] = mapped_column(String(200), nullable=True)  # the simulated patient's name
+    results: Mapped[dict] = mapped_column(JSON)
+
+    patient: Mapped[Patient] = relationship(back_populates="assessments")
 
 
 class AuditEntry(Base):

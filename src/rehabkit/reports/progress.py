@@ -47,6 +47,10 @@ def _fmt(v, digits: int = 3) -> str:
     return str(v)
 
 
+ASSESSMENTS_SHOWN = 8
+"""The newest assessments a progress report lines up (a page's width)."""
+
+
 def progress_report(db, identifier: str, out_dir: str | Path, formats=REPORT_FORMATS) -> dict[str, str]:
     """Write a patient's progress report into ``out_dir``: ``progress.html`` and ``progress.pdf``, and the plots.
 
@@ -127,30 +131,44 @@ def progress_report(db, identifier: str, out_dir: str | Path, formats=REPORT_FOR
     figs = progress_figures(labels, directions, {k: h["hard"] for k, h in limits_h.items() if h["unit"] == "deg"},
                             [s.metrics.get("rms_actuator_error_mm") for s in sessions],
                             [s.stop_reason is not None for s in sessions])  # fmt: skip
+    from rehabkit.records.assessments import assessment_progress, list_assessments
+    from rehabkit.viz.progress import assessment_figure
+
+    assessed = list_assessments(db, patient.identifier)[-ASSESSMENTS_SHOWN:]
+    progress = assessment_progress(assessed)
+    a_columns = ("measure", *(f"#{n} {d}" for n, d in zip(progress["number"], progress["date"], strict=True)))
+    a_rows = [(key, *(_fmt(v, 2) for v in values)) for key, values in progress.items() if key not in ("number", "date")]
+    if assessed:
+        figs.append(assessment_figure(progress))
     files: dict[str, str] = {}
     pngs = []
     for fig in figs:
         pngs.append(save_figure(fig, out / f"{fig.get_label()}.png"))
         files[fig.get_label()] = str(pngs[-1])
     if "html" in formats:
-        files["html"] = str(_write_html(out / "progress.html", title, who, limit_rows, columns, rows, pngs))
+        files["html"] = str(_write_html(out / "progress.html", title, who, limit_rows, columns, rows, pngs,
+                                        (a_columns, a_rows)))  # fmt: skip
     if "pdf" in formats:
-        files["pdf"] = str(_write_pdf(out / "progress.pdf", title, who, limit_rows, columns, short, glossary, figs))
+        files["pdf"] = str(_write_pdf(out / "progress.pdf", title, who, limit_rows, columns, short, glossary, figs,
+                                      (a_columns, a_rows)))  # fmt: skip
     return files
 
 
-def _write_html(path: Path, title: str, who, limit_rows, columns, rows, pngs) -> Path:
+def _write_html(path: Path, title: str, who, limit_rows, columns, rows, pngs, assessments) -> Path:
     no_limits = [("none of the patient's own: the robot's apply", "", "")]
     no_sessions = [("-", "no sessions yet", *[""] * (len(columns) - 2))]
+    a_columns, a_rows = assessments
     return write_html_report(path, title, {}, pngs, header=[
         ("Patient", (), who),
         ("Limits (hard: the session stops; soft: the programme slows)", ("quantity", "hard", "soft"),
          limit_rows or no_limits),
         ("Sessions", columns, rows or no_sessions),
+        ("Assessments (range of motion, stiffness, stretch reflex)", a_columns if a_rows else ("measure", ""),
+         a_rows or [("no assessments yet", "")]),
     ])  # fmt: skip
 
 
-def _write_pdf(path: Path, title: str, who, limit_rows, columns, rows, glossary, figs) -> Path:
+def _write_pdf(path: Path, title: str, who, limit_rows, columns, rows, glossary, figs, assessments) -> Path:
     """A4 pages through matplotlib's PDF writer: the patient and the limits, the sessions (30 to a page) with what
     each stop means, the plots."""
     from matplotlib.backends.backend_pdf import PdfPages
@@ -192,6 +210,12 @@ def _write_pdf(path: Path, title: str, who, limit_rows, columns, rows, glossary,
             if glossary and start + 30 >= len(rows):
                 tables.append(("The stops", ("reason", "what happened"), glossary, (0.25, 0.75)))
             pdf.savefig(page_with(tables, f"{title}: sessions"))
+        a_columns, a_rows = assessments
+        if a_rows:
+            first_width = 0.34
+            rest = (1.0 - first_width) / max(1, len(a_columns) - 1)
+            pdf.savefig(page_with([("Assessments", a_columns, a_rows, (first_width, *[rest] * (len(a_columns) - 1)))],
+                                  f"{title}: assessments"))  # fmt: skip
         for fig in figs:
             pdf.savefig(fig)
         info = pdf.infodict()

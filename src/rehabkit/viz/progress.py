@@ -1,4 +1,5 @@
-"""Plots of a patient's progress across sessions: the range of motion reached and the tracking, per session."""
+"""Plots of a patient's progress across sessions: the range of motion reached and the tracking, per session; and
+across the patient's assessments."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["progress_figures"]
+__all__ = ["progress_figures", "assessment_figure"]
 
 
 def progress_figures(labels: Sequence[str], reached: Mapping[str, Sequence[float | None]],
@@ -80,3 +81,51 @@ def _sessions_axis(ax, x, labels) -> None:
     ax.set_xticks(x[::step], [labels[i] for i in range(0, len(labels), step)], rotation=30, fontsize=8)
     ax.set_xlabel("session")
     ax.grid(alpha=0.3)
+
+
+def assessment_figure(progress: Mapping[str, Sequence]) -> object:
+    """The assessments' passive range of motion and stiffness per direction across the assessments (two panels).
+
+    Parameters
+    ----------
+    progress : mapping
+        :func:`rehabkit.records.assessments.assessment_progress`'s.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Its ``get_label()`` is ``assessments``.
+
+    Examples
+    --------
+    >>> fig = assessment_figure({"number": [1, 2], "date": ["2026-11-02", "2026-11-16"],
+    ...                          "dorsiflexion range (deg)": [-10.0, -12.5],
+    ...                          "dorsiflexion stiffness (N m/rad)": [30, 26]})
+    >>> fig.get_label(), [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    ('assessments', ['dorsiflexion'])
+    """
+    from matplotlib.figure import Figure
+
+    labels = [f"{n} ({d[5:]})" for n, d in zip(progress["number"], progress["date"], strict=True)]
+    x = np.arange(len(labels))
+    fig = Figure(figsize=(9, 6.5), label="assessments")
+    rom, stiff = fig.subplots(2, 1, sharex=True)
+    for key, values in progress.items():
+        y = np.array([np.nan if v is None else float(v) for v in values], dtype=float) if key not in (
+            "number", "date") else None  # fmt: skip
+        if y is None or not np.isfinite(y).any():
+            continue
+        if key.endswith(" range (deg)"):
+            rom.plot(x, y, "o-", label=key[: -len(" range (deg)")])
+        elif key.endswith(" stiffness (N m/rad)"):
+            stiff.plot(x, y, "s-", label=key[: -len(" stiffness (N m/rad)")])
+    rom.set_ylabel("passive range of motion (deg)")
+    stiff.set_ylabel("stiffness (N m/rad)")
+    stiff.set_xticks(x, labels)
+    stiff.set_xlabel("assessment")
+    for ax in (rom, stiff):
+        ax.grid(True, alpha=0.3)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8)
+    rom.set_title("Assessments: range of motion and stiffness per direction")
+    return fig

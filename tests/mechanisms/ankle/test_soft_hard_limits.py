@@ -69,7 +69,8 @@ def test_the_new_reasons_and_aux_columns_keep_their_places():
         ("LOOP_CLOSURE_ERROR", 11), ("PSI_X_IMU", 12), ("PSI_Y_IMU", 13), ("PSI_Z_IMU", 14),
         ("IMU_DISAGREEMENT", 15), ("REFERENCE_RATE", 16), ("SOFT_LIMITS", 17), ("PATIENT_X", 18),
         ("PATIENT_Y", 19), ("PATIENT_Z", 20), ("PATIENT_X_ESTIMATED", 21), ("PATIENT_Y_ESTIMATED", 22),
-        ("PATIENT_Z_ESTIMATED", 23),
+        ("PATIENT_Z_ESTIMATED", 23), ("PSI_X_COMMANDED", 24), ("PSI_Y_COMMANDED", 25), ("PSI_Z_COMMANDED", 26),
+        ("ASSISTANCE_X", 27), ("ASSISTANCE_Y", 28), ("ASSISTANCE_Z", 29),
     ]  # fmt: skip
     for reason in StopReason:
         assert reason in STOP_CATEGORIES

@@ -1981,8 +1981,8 @@ def interaction_metrics(result: ClosedLoopResult) -> dict:
     n = rec.end_tick if rec.stop_tick is None else rec.stop_tick
     n = len(rec.time) if n is None else n
     aux, ref = result.aux[:n], result.reference[:n]
-    moving_axes = [i for i in range(3)
-                   if np.ptp(ref[:, Ref.PSI_X + i]) > 0.0 or max_abs(aux[:, Aux.PSI_X + i] - ref[:, Ref.PSI_X + i]) > 1e-4]  # fmt: skip
+    moving_axes = [i for i in range(3) if np.ptp(ref[:, Ref.PSI_X + i]) > 0.0
+                   or max_abs(aux[:, Aux.PSI_X + i] - ref[:, Ref.PSI_X + i]) > 1e-4]  # fmt: skip
     out = {}
     dt = rec.dt
     for i in moving_axes:

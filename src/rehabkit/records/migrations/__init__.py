@@ -13,7 +13,7 @@ from pathlib import Path
 __all__ = ["HEAD", "REVISIONS", "alembic_config", "run_upgrade", "schema_revision"]
 
 #: The schema revisions, oldest first; the last is the schema this rehabkit writes.
-REVISIONS = ("0001", "0002")
+REVISIONS = ("0001", "0002", "0003")
 HEAD = REVISIONS[-1]
 
 FOLDER = Path(__file__).resolve().parent
