@@ -233,3 +233,36 @@ def test_picking_another_shoulder_solution_replaces_the_play_control(server, bro
         rows.nth(k).click()
     assert page.locator("#results button:text-is('Play')").count() == 1
     assert errors == []
+
+
+def test_a_resistive_session_and_an_assessment_from_their_pages(server, browser):
+    """The therapy page's therapy mode (the spring asked for only in the resistive mode, the commanded pose plotted),
+    and the assessment page's ranges against the simulated patient's."""
+    page = browser.new_page(viewport={"width": 1400, "height": 1400})
+    errors = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(f"{server}/therapy")
+    page.wait_for_selector("#validation.ok", timeout=30000)
+    assert not page.is_visible("#stiffness_nm_per_rad")
+    page.select_option("#therapy_mode", "resistive")
+    assert page.is_visible("#stiffness_nm_per_rad")
+    page.fill("#stiffness_nm_per_rad", "60")
+    page.select_option("#simulated_patient", "stiff")
+    page.fill("#positive_deg", "10")
+    page.fill("#negative_deg", "10")
+    page.fill("#repetitions", "1")
+    page.wait_for_selector("#validation.ok", timeout=15000)
+    page.click("#run")
+    page.wait_for_selector("#plot-angles .main-svg", timeout=120000)
+    assert "commanded (admittance)" in page.inner_text("#plot-angles")
+    assert "psi_x_felt_stiffness_Nm_per_rad" in page.inner_text("#metrics")
+
+    page.goto(f"{server}/assessment")
+    page.select_option("#simulated_patient", "stiff")
+    page.uncheck("#spasticity")
+    page.click("#run")
+    page.wait_for_selector("#results:not(.hidden)", timeout=300000)
+    ranges = page.inner_text("#ranges")
+    assert "plantarflexion" in ranges and "14.9" in ranges
+    page.wait_for_function("document.getElementById('rom-plot').naturalWidth > 0", timeout=30000)
+    assert errors == []

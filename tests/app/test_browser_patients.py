@@ -90,6 +90,16 @@ def test_sign_in_add_a_patient_set_a_limit_run_a_session_see_the_history_open_th
     assert "ben" in row and "completed" in row and "plantarflexion 8." in row
     page.wait_for_selector("#progress-plot .main-svg")
 
+    # the patient's simulated ankle kept, assessed and stored; the measures in the table
+    assert page.is_visible("#no-assessments")
+    page.select_option("#ankle-model", "stiff")
+    page.uncheck("#assess-spasticity")
+    page.click("#assess-run")
+    page.wait_for_selector("#assess-message.ok", timeout=600000)
+    assert page.inner_text("#assess-message") == "Stored as assessment 1."
+    table = page.inner_text("#assessments")
+    assert "plantarflexion range (deg)" in table and "14.9" in table
+
     page.click("#report")
     page.wait_for_selector("#report-links a", timeout=120000)
     with context.expect_page() as opened:

@@ -43,15 +43,19 @@ class AssessmentRequest(BaseModel):
         return tuple(math.radians(v) for v in self.speeds_deg_s)
 
 
-def run_assessment(req: AssessmentRequest, job: Job) -> dict:
-    """The assessment job: the ramps, then ``assessment.json``, the plots and ``report.html`` in the job's folder."""
+def run_assessment(req: AssessmentRequest, job: Job, patient=None, on_result=None) -> dict:
+    """The assessment job: the ramps, then ``assessment.json``, the plots and ``report.html`` in the job's folder.
+
+    ``patient``: the simulated ankle assessed (a :class:`~rehabkit.patient.model.PatientModel`; by default the
+    request's); ``on_result``: called with the assessment before the files are written (a patient's is stored
+    there), its return value kept as the result's ``stored_assessment``."""
     from rehabkit.mechanisms.ankle import load_ankle
     from rehabkit.mechanisms.ankle.assessment import AssessmentOptions, assess_patient
     from rehabkit.multibody.plants import ankle_plant
     from rehabkit.patient import load_patient
     from rehabkit.reports.assessment import truth_of, write_assessment
 
-    patient = load_patient(req.simulated_patient)
+    patient = load_patient(req.simulated_patient) if patient is None else patient
     opts = AssessmentOptions(threshold=req.threshold_Nm, speeds=req.speeds(), spasticity=req.spasticity)
 
     def progress(done, total) -> None:
@@ -60,6 +64,10 @@ def run_assessment(req: AssessmentRequest, job: Job) -> dict:
     job.report(0.02, "the slow ramps")
     result = assess_patient(load_ankle("prototype"), req.mode, patient, opts, plant=ankle_plant(req.plant),
                             progress=progress)  # fmt: skip
+    stored = None
+    if on_result is not None:
+        job.report(0.9, "storing the assessment in the records")
+        stored = on_result(result)
     job.report(0.92, "plots and report")
     files = write_assessment(job.folder, result, patient)
     out = {}
@@ -67,7 +75,10 @@ def run_assessment(req: AssessmentRequest, job: Job) -> dict:
         name = Path(path).name
         job.file(name)
         out[key] = name
-    return {**result.to_dict(), "truth": truth_of(result, patient), "files": out}
+    out = {**result.to_dict(), "truth": truth_of(result, patient), "files": out}
+    if stored is not None:
+        out["stored_assessment"] = stored
+    return out
 
 
 def register(app, jobs: JobManager) -> None:

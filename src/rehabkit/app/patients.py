@@ -20,14 +20,17 @@ from __future__ import annotations
 
 import datetime as dt
 import math
+from typing import Literal
 
 from fastapi import HTTPException, Request
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from rehabkit.app.accounts import SignedIn
+from rehabkit.app.assessment_services import AssessmentRequest
 from rehabkit.app.jobs import Job
 from rehabkit.app.server import IdempotencyKey
 from rehabkit.app.services import TherapyRequest
+from rehabkit.errors import InvalidParameterError
 
 __all__ = ["register", "PatientFields", "PatientChanges", "LimitValue", "TemplateRequest", "run_patient_session"]
 
@@ -73,6 +76,20 @@ class TemplateRequest(TherapyRequest):
 
     name: str = Field(max_length=200)
     replace: bool = False
+
+
+class PatientAssessmentRequest(AssessmentRequest):
+    """An assessment of the patient: of their own simulated ankle unless ``simulated_patient`` names one."""
+
+    simulated_patient: Literal["normal", "stiff", "spastic"] | None = None
+
+
+class PatientModelRequest(BaseModel):
+    """The patient's simulated ankle: a built-in one, or a patient TOML (``docs/assessment.md``)."""
+
+    model_config = ConfigDict(extra="forbid")
+    builtin: Literal["normal", "stiff", "spastic"] | None = None
+    toml: str | None = Field(None, max_length=20000)
 
 
 def _db(request: Request):
@@ -214,6 +231,72 @@ def register(app, jobs, admission) -> None:
         """Delete a programme of the library."""
         pg.delete_template(_db(request), name, actor=account.username)
         return {"deleted": name}
+
+    from rehabkit.app.assessment_services import run_assessment
+    from rehabkit.records import assessments as asm
+
+    @app.get("/api/patients/{identifier}/assessments")
+    def patients_assessments(identifier: str, account: SignedIn, request: Request):
+        """The patient's assessments, oldest first, and their measures side by side (the progress)."""
+        found = asm.list_assessments(_db(request), identifier)
+        return {"assessments": [a.as_dict() for a in found], "progress": asm.assessment_progress(found)}
+
+    @app.post("/api/patients/{identifier}/assessments", status_code=202)
+    def patients_assess(identifier: str, req: PatientAssessmentRequest, account: SignedIn, request: Request,
+                        idempotency_key: IdempotencyKey = None):  # fmt: skip
+        """Assess the patient's simulated ankle (a job) and store the results in their records."""
+        from rehabkit.patient import load_patient
+
+        records = request.app.state.records
+        info = pt.get_patient(records.db, identifier)
+        model = asm.get_patient_model(records.db, info.identifier) if req.simulated_patient is None else \
+            load_patient(req.simulated_patient)  # fmt: skip
+        if model is None:
+            raise HTTPException(400, f"patient {info.identifier}: no simulated ankle kept; set one (PUT "
+                                     f"/api/patients/{info.identifier}/model) or name one in simulated_patient")
+        params = {**req.model_dump(), "patient": info.identifier, "therapist": account.username}
+
+        def store(result) -> dict:
+            stored = asm.store_assessment(records.db, info.identifier, result, actor=account.username,
+                                          mode=req.mode)  # fmt: skip
+            return {"patient": stored.patient, "number": stored.number}
+
+        with jobs.claim(idempotency_key, "patient-assessment", params) as earlier:
+            if earlier is not None:
+                return earlier.public()
+            jobs.check_room()
+            job = jobs.submit("patient-assessment", params, lambda j: run_assessment(req, j, model, store),
+                              key=idempotency_key)  # fmt: skip
+        return job.public()
+
+    @app.get("/api/patients/{identifier}/model")
+    def patients_model(identifier: str, account: SignedIn, request: Request):
+        """The patient's simulated ankle as TOML (null: none kept)."""
+        from rehabkit.patient import patient_toml
+
+        found = asm.get_patient_model(_db(request), identifier)
+        return {"patient": identifier, "toml": None if found is None else patient_toml(found)}
+
+    @app.put("/api/patients/{identifier}/model")
+    def patients_set_model(identifier: str, req: PatientModelRequest, account: SignedIn, request: Request):
+        """Keep a simulated ankle for the patient: ``builtin`` or ``toml`` (one of them)."""
+        import tomllib
+
+        from rehabkit.patient import load_patient, patient_toml
+        from rehabkit.patient.model import patient_from_mapping
+
+        if (req.builtin is None) == (req.toml is None):
+            raise HTTPException(422, "give either builtin or toml")
+        if req.builtin is not None:
+            model = load_patient(req.builtin)
+        else:
+            try:
+                data = tomllib.loads(req.toml)
+            except tomllib.TOMLDecodeError as exc:
+                raise InvalidParameterError(f"the patient's TOML is not valid TOML: {exc}") from None
+            model = patient_from_mapping(data, name=identifier)
+        asm.set_patient_model(_db(request), identifier, model, actor=account.username)
+        return {"patient": identifier, "toml": patient_toml(model)}
 
     @app.post("/api/patients/{identifier}/report", status_code=202)
     def patients_report(identifier: str, account: SignedIn, request: Request):
