@@ -29,7 +29,7 @@ ONES = np.ones(3)
 def _params(mode, axes=(1.0, 1.0, 0.0), cycle=(100.0, 400), end=5000.0, **settings):
     s = InteractionSettings(mode, **settings)
     return admittance_params(s, axes, [0.01, 0.0, 0.0], [-0.1, -0.1, -0.1], [0.1, 0.1, 0.1], -0.3 * ONES,
-                             0.3 * ONES, cycle, end, DT)  # fmt: skip
+                             0.3 * ONES, cycle=cycle, end_tick=end, dt=DT)  # fmt: skip
 
 
 def _compiled_step(p, st, angles, phase, tau):

@@ -159,7 +159,7 @@ class InteractionSettings:
     >>> InteractionSettings("assistive", forgetting=1.0)
     Traceback (most recent call last):
     ...
-    rehabkit.errors.InvalidParameterError: forgetting factor = 1 is above its physical bound (limit < 1)
+    rehabkit.errors.InvalidParameterError: forgetting factor = 1 is beyond its physical bound (limit < 1)
     """
 
     mode: TherapyMode | str = TherapyMode.PASSIVE
@@ -221,6 +221,13 @@ class InteractionSettings:
 class AdmittanceParams(NamedTuple):
     """The admittance law in the form the compiled step takes (:func:`admittance_params`).
 
+    Examples
+    --------
+    >>> p = admittance_params(InteractionSettings("resistive", stiffness=25.0), [0, 0, 1], np.zeros(3),
+    ...                       -np.ones(3), np.ones(3), -np.ones(3), np.ones(3), cycle=(0.0, 10), end_tick=10.0, dt=1e-3)
+    >>> p.mode, p.stiffness, p.axes.tolist()
+    (2, 25.0, [0.0, 0.0, 1.0])
+
     Attributes
     ----------
     mode : int
@@ -276,6 +283,14 @@ class AdmittanceParams(NamedTuple):
 class AdmittanceState(NamedTuple):
     """The admittance's mutable arrays (:func:`admittance_state`).
 
+    Examples
+    --------
+    >>> p = admittance_params(None, np.ones(3), np.zeros(3), -np.ones(3), np.ones(3), -np.ones(3), np.ones(3),
+    ...                       cycle=(0.0, 40), end_tick=100.0, dt=1e-3)
+    >>> st = admittance_state(p)
+    >>> st.state.shape, st.memory.shape, st.command.shape
+    ((21,), (40, 3), (3, 3))
+
     Attributes
     ----------
     state : ndarray, shape (21,)
@@ -306,6 +321,7 @@ def admittance_params(
     upper: ArrayLike,
     robot_lower: ArrayLike,
     robot_upper: ArrayLike,
+    *,
     cycle: tuple[float, int],
     end_tick: float,
     dt: float,
@@ -333,7 +349,7 @@ def admittance_params(
     Examples
     --------
     >>> p = admittance_params(InteractionSettings("active"), [1, 1, 0], np.zeros(3), -np.ones(3), np.ones(3),
-    ...                       -np.ones(3), np.ones(3), (1000.0, 12000), 40000.0, 1e-3)
+    ...                       -np.ones(3), np.ones(3), cycle=(1000.0, 12000), end_tick=40000.0, dt=1e-3)
     >>> p.mode, p.stiffness, round(p.fade_stiffness / p.inertia, 1)
     (3, 0.0, 64.0)
     """
@@ -354,7 +370,7 @@ def admittance_state(params: AdmittanceParams) -> AdmittanceState:
     Examples
     --------
     >>> p = admittance_params(None, np.ones(3), np.zeros(3), -np.ones(3), np.ones(3), -np.ones(3), np.ones(3),
-    ...                       (0.0, 500), 1000.0, 1e-3)
+    ...                       cycle=(0.0, 500), end_tick=1000.0, dt=1e-3)
     >>> admittance_state(p).memory.shape
     (500, 3)
     """
@@ -376,7 +392,7 @@ def admittance_step(
     Examples
     --------
     >>> p = admittance_params(InteractionSettings("resistive", stiffness=50.0), [1, 0, 0], np.zeros(3),
-    ...                       -np.ones(3), np.ones(3), -np.ones(3), np.ones(3), (0.0, 100), 1e6, 1e-3)
+    ...                       -np.ones(3), np.ones(3), -np.ones(3), np.ones(3), cycle=(0.0, 100), end_tick=1e6, dt=1e-3)
     >>> st = admittance_state(p)
     >>> for _ in range(5000):
     ...     cmd = admittance_step(p, st, np.zeros(3), 0.0, [5.0, 0.0, 0.0])

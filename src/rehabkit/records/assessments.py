@@ -122,6 +122,21 @@ def list_assessments(db, identifier: str) -> list[AssessmentInfo]:
     ------
     NotFoundError
         No such patient.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from rehabkit.mechanisms.ankle.assessment import Assessment
+    >>> from rehabkit.records import open_database
+    >>> from rehabkit.records.patients import add_patient
+    >>> folder = tempfile.TemporaryDirectory()
+    >>> db = open_database(f"sqlite:///{folder.name}/r.db")
+    >>> _ = add_patient(db, "P-1", actor="ana")
+    >>> for _ in range(2):
+    ...     _ = store_assessment(db, "P-1", Assessment("stiff", "model", 8.0, (), ()), actor="ana")
+    >>> [a.number for a in list_assessments(db, "P-1")]
+    [1, 2]
+    >>> db.close(); folder.cleanup()
     """
     from sqlalchemy import select
 
@@ -199,7 +214,20 @@ def set_patient_model(db, identifier: str, model, *, actor: str) -> None:
 
 
 def get_patient_model(db, identifier: str):
-    """The patient's simulated ankle (:class:`~rehabkit.patient.model.PatientModel`), or None if none is kept."""
+    """The patient's simulated ankle (:class:`~rehabkit.patient.model.PatientModel`), or None if none is kept.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from rehabkit.records import open_database
+    >>> from rehabkit.records.patients import add_patient
+    >>> folder = tempfile.TemporaryDirectory()
+    >>> db = open_database(f"sqlite:///{folder.name}/r.db")
+    >>> _ = add_patient(db, "P-1", actor="ana")
+    >>> get_patient_model(db, "P-1") is None
+    True
+    >>> db.close(); folder.cleanup()
+    """
     from rehabkit.patient.model import patient_from_mapping
 
     with db.transaction() as s:
@@ -211,7 +239,23 @@ def get_patient_model(db, identifier: str):
 
 
 def clear_patient_model(db, identifier: str, *, actor: str) -> None:
-    """Forget the patient's simulated ankle."""
+    """Forget the patient's simulated ankle.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from rehabkit.patient import load_patient
+    >>> from rehabkit.records import open_database
+    >>> from rehabkit.records.patients import add_patient
+    >>> folder = tempfile.TemporaryDirectory()
+    >>> db = open_database(f"sqlite:///{folder.name}/r.db")
+    >>> _ = add_patient(db, "P-1", actor="ana")
+    >>> set_patient_model(db, "P-1", load_patient("normal"), actor="ana")
+    >>> clear_patient_model(db, "P-1", actor="ana")
+    >>> get_patient_model(db, "P-1") is None
+    True
+    >>> db.close(); folder.cleanup()
+    """
     with db.transaction() as s:
         p = _find(s, identifier)
         row = s.get(PatientModelRecord, p.id)

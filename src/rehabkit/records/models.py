@@ -71,7 +71,7 @@ class Base(DeclarativeBase):
     Examples
     --------
     >>> sorted(Base.metadata.tables)[:3]
-    ['audit_log', 'logins', 'patient_limits']
+    ['assessments', 'audit_log', 'logins']
     """
 
     metadata = MetaData(naming_convention=NAMING)

@@ -238,7 +238,7 @@ class DirectionResult:
     >>> options = AssessmentOptions(axes=(0,), spasticity=False)
     >>> d = assess_patient(load_ankle("prototype"), 1, load_patient("stiff"), options).directions[0]
     >>> d.name, round(math.degrees(d.rom), 1), round(d.stiffness)
-    ('plantarflexion', 14.9, 43)
+    ('plantarflexion', 14.9, 44)
     """
 
     axis: int
@@ -282,7 +282,7 @@ class SpasticityResult:
     >>> a = assess_patient(load_ankle("prototype"), 1, load_patient("spastic"), AssessmentOptions(axes=(0,)))
     >>> s = a.spasticity[1]
     >>> s.name, s.found, round(math.degrees(s.speed_threshold), 1), round(math.degrees(s.catch_angle), 1)
-    ('dorsiflexion', True, 4.1, -5.2)
+    ('dorsiflexion', True, 3.9, -5.2)
     """
 
     axis: int

@@ -1097,7 +1097,7 @@ class LockedSupervisorWork(NamedTuple):
     Examples
     --------
     >>> LockedSupervisorWork._fields[-4:]
-    ('imu', 'loads', 'trail', 'torque_observer')
+    ('loads', 'trail', 'torque_observer', 'control')
     """
 
     invalid: NDArray
@@ -1303,7 +1303,7 @@ def passive_interaction() -> InteractionParams:
     1
     """
     zeros = np.zeros(3)
-    adm = admittance_params(None, zeros, zeros, zeros, zeros, zeros, zeros, (0.0, 1), 0.0, 1e-3)
+    adm = admittance_params(None, zeros, zeros, zeros, zeros, zeros, zeros, cycle=(0.0, 1), end_tick=0.0, dt=1e-3)
     kin = KinematicParams(np.zeros((2, 3)), np.zeros(2), 0.0, np.zeros(2), 0, 1, 1)
     return InteractionParams(adm, kin)
 
@@ -1361,7 +1361,7 @@ def make_interaction(
     if cycle is None:
         cycle = (0.0, a.shape[0])
     adm = admittance_params(settings, axes, a[0], a.min(axis=0), a.max(axis=0), lower + inset, upper - inset,
-                            cycle, float(end_tick), dt)  # fmt: skip
+                            cycle=cycle, end_tick=float(end_tick), dt=dt)  # fmt: skip
     return InteractionParams(adm, geometry.kinematic_params(mode))
 
 
@@ -1425,6 +1425,7 @@ def make_supervisor(
     estimate: NDArray | None = None,
     observers: NDArray | None = None,
     phase: NDArray | None = None,
+    *,
     imu: Component | None = None,
     control: ObserverWork | None = None,
 ) -> Component:
