@@ -59,6 +59,16 @@ def run_ours(g, ref, mode=1, plant="model", patient=None, therapy=None, repetiti
     return run_closed_loop(g, mode, ref, options, plant=ankle_plant(plant))
 
 
+def loop_alone(g, ref, options):
+    """Build the loop (untimed), then time its run alone; returns the seconds the run took."""
+    from rehabkit.mechanisms.ankle.closed_loop import ClosedLoopOptions
+
+    loop = build_closed_loop(g, 1, ref, ClosedLoopOptions(**options))
+    t0 = time.perf_counter()
+    loop.run()
+    return time.perf_counter() - t0
+
+
 def spastic_patient():
     """The spastic patient pushing along with the programme (4 N m): passive moment, effort and reflex in the loop,
     and the supervisor estimating the patient's torque every tick."""
@@ -139,6 +149,9 @@ def main() -> None:
     patient = spastic_patient()
     t_pat, result_pat = median_time(lambda: run_ours(g, ref, 1, "model", patient), args.repeats)
     t_pat_mj, _ = median_time(lambda: run_ours(g, ref, 1, "mujoco", patient), args.repeats)
+    loop_only = {}  # the compiled loop alone: built beforehand, no metrics after
+    for label, opts in (("no patient", {}), ("the spastic patient", {"patient": patient})):
+        loop_only[label] = statistics.median(loop_alone(g, ref, opts) for _ in range(args.repeats))
     cycle = programme(args.seconds).cycle()
     active = {}
     for therapy in ("assistive", "resistive", "active"):
@@ -166,6 +179,9 @@ def main() -> None:
           f"{t_pat * 1e3:.1f} ms | {sim / t_pat:,.0f}x |")  # fmt: skip
     print(f"| rehabkit compiled loop, the same patient on the MuJoCo plant | {sim:.0f} s | "
           f"{t_pat_mj * 1e3:.1f} ms | {sim / t_pat_mj:,.0f}x |")  # fmt: skip
+    for label, t in loop_only.items():
+        print(f"| the compiled loop alone (built before, no metrics), {label} | {sim:.0f} s | {t * 1e3:.1f} ms | "
+              f"{sim / t:,.0f}x |")  # fmt: skip
     for therapy, t in active.items():
         print(f"| rehabkit compiled loop, the same patient in the {therapy} mode (admittance) | {sim:.0f} s | "
               f"{t * 1e3:.1f} ms | {sim / t:,.0f}x |")  # fmt: skip

@@ -344,8 +344,14 @@ def estimate_accuracy(true: ArrayLike, estimated: ArrayLike, dt: float) -> dict[
         raise InvalidParameterError("torque series must be finite")
     err = b - a
     peak = float(np.abs(a).max())
-    lags = range(0, min(int(round(MAX_LAG / dt)), a.size - 2) + 1)
-    scores = [float(np.mean((b[k:] - a[: a.size - k]) ** 2)) for k in lags]
+    n = a.size
+    lags = np.arange(0, min(int(round(MAX_LAG / dt)), n - 2) + 1)
+    # mean((b[k:] - a[:n-k])^2) for every lag at once: the squares' running sums and the cross terms by FFT
+    size = 1 << int(2 * n - 1).bit_length()
+    cross = np.fft.irfft(np.fft.rfft(b, size) * np.conj(np.fft.rfft(a, size)), size)[lags]
+    a2 = np.concatenate([[0.0], np.cumsum(a * a)])
+    b2 = np.concatenate([[0.0], np.cumsum((b * b)[::-1])])
+    scores = (b2[n - lags] + a2[n - lags] - 2.0 * cross) / (n - lags)
     best = int(np.argmin(scores))
     shifted = b[best:] - a[: a.size - best]
     rms = float(np.sqrt(np.mean(err**2)))
