@@ -88,13 +88,14 @@ def admittance_step(p, state, memory, command, angles, phase, tau):
         state[14 + i] = a
         state[17 + i] = rate
         state[11 + i] = 0.0
-        if p.axes[i] == 0.0 or flag == 2.0:
+        b = p.bounds
+        if b[0, i] == 0.0 or flag == 2.0:
             command[0, i] = a
             command[1, i] = rate
             command[2, i] = accel
             continue
         if mode == 3:
-            a0, a1, a2 = p.first[i], 0.0, 0.0
+            a0, a1, a2 = b[5, i], 0.0, 0.0
         else:
             a0, a1, a2 = a, rate, accel
         d = state[1 + i]
@@ -111,16 +112,16 @@ def admittance_step(p, state, memory, command, angles, phase, tau):
                 state[11 + i] = assist
             if mode == 3:
                 psi = a0 + d
-                if psi > p.upper[i]:
-                    force -= p.edge_stiffness * (psi - p.upper[i]) + p.edge_damping * max(v, 0.0)
-                elif psi < p.lower[i]:
-                    force -= p.edge_stiffness * (psi - p.lower[i]) + p.edge_damping * min(v, 0.0)
+                if psi > b[2, i]:
+                    force -= p.edge_stiffness * (psi - b[2, i]) + p.edge_damping * max(v, 0.0)
+                elif psi < b[1, i]:
+                    force -= p.edge_stiffness * (psi - b[1, i]) + p.edge_damping * min(v, 0.0)
         acc = force / p.inertia
         v = v + acc * p.dt
         d = d + v * p.dt
         psi = a0 + d
-        if psi > p.robot_upper[i] or psi < p.robot_lower[i]:
-            d = min(p.robot_upper[i], max(p.robot_lower[i], psi)) - a0
+        if psi > b[4, i] or psi < b[3, i]:
+            d = min(b[4, i], max(b[3, i], psi)) - a0
             v = 0.0
             acc = 0.0
         state[1 + i] = d

@@ -55,8 +55,17 @@ __all__ = [
     "admittance_step",
     "RUN",
     "FADE",
+    "AXES",
+    "LOWER",
+    "UPPER",
+    "ROBOT_LOWER",
+    "ROBOT_UPPER",
+    "FIRST",
     "BYPASS",
 ]
+
+AXES, LOWER, UPPER, ROBOT_LOWER, ROBOT_UPPER, FIRST = range(6)
+"""The rows of :attr:`AdmittanceParams.bounds`."""
 
 RUN, FADE, BYPASS = 0.0, 1.0, 2.0
 """The admittance's state flag (``state[0]``): following the patient; returning to the anchor (the session's end);
@@ -225,7 +234,7 @@ class AdmittanceParams(NamedTuple):
     --------
     >>> p = admittance_params(InteractionSettings("resistive", stiffness=25.0), [0, 0, 1], np.zeros(3),
     ...                       -np.ones(3), np.ones(3), -np.ones(3), np.ones(3), cycle=(0.0, 10), end_tick=10.0, dt=1e-3)
-    >>> p.mode, p.stiffness, p.axes.tolist()
+    >>> p.mode, p.stiffness, p.bounds[AXES].tolist()
     (2, 25.0, [0.0, 0.0, 1.0])
 
     Attributes
@@ -240,14 +249,12 @@ class AdmittanceParams(NamedTuple):
         Active: past ``lower``/``upper``.
     fade_stiffness, fade_damping : float
         The return to the anchor at the session's end (critically damped).
-    axes : ndarray, shape (3,)
-        1.0 for the angles the mode moves, 0.0 for the others (followed as the programme has them).
-    lower, upper : ndarray, shape (3,)
-        Active: the programme's range (rad).
-    robot_lower, robot_upper : ndarray, shape (3,)
-        The object's rigid stops (rad).
-    first : ndarray, shape (3,)
-        Active: the anchor (the programme's first pose, rad).
+    bounds : ndarray, shape (6, 3)
+        Per angle (columns), the rows :data:`AXES`: 1.0 for the angles the mode moves, 0.0 for the others (followed
+        as the programme has them); :data:`LOWER`, :data:`UPPER`: the active mode's edges, the programme's range
+        (rad); :data:`ROBOT_LOWER`, :data:`ROBOT_UPPER`: the object's rigid stops (rad); :data:`FIRST`: the active
+        mode's anchor, the programme's first pose (rad). One array: the loop passes its parameters by value every
+        tick.
     cycle_start : float
         The phase (ticks) where the first repetition begins.
     cycle_ticks : int
@@ -268,12 +275,7 @@ class AdmittanceParams(NamedTuple):
     edge_damping: float
     fade_stiffness: float
     fade_damping: float
-    axes: NDArray
-    lower: NDArray
-    upper: NDArray
-    robot_lower: NDArray
-    robot_upper: NDArray
-    first: NDArray
+    bounds: NDArray
     cycle_start: float
     cycle_ticks: int
     end_tick: float
@@ -357,10 +359,10 @@ def admittance_params(
     mode = s.mode
     k = {TherapyMode.ASSISTIVE: s.guide_stiffness, TherapyMode.RESISTIVE: s.stiffness}.get(mode, 0.0)
     fade_k = s.inertia * FADE_FREQUENCY**2
-    arr = [np.ascontiguousarray(v, dtype=float).reshape(3).copy() for v in (axes, lower, upper, robot_lower,
-                                                                             robot_upper, first)]  # fmt: skip
+    bounds = np.array([np.asarray(v, dtype=float).reshape(3) for v in (axes, lower, upper, robot_lower, robot_upper,
+                                                                        first)])  # fmt: skip
     return AdmittanceParams(int(mode), s.inertia, s.damping, float(k), s.forgetting, s.learning_gain,
-                            s.edge_stiffness, s.edge_damping, fade_k, 2.0 * math.sqrt(fade_k * s.inertia), *arr,
+                            s.edge_stiffness, s.edge_damping, fade_k, 2.0 * math.sqrt(fade_k * s.inertia), bounds,
                             float(cycle[0]), max(1, int(cycle[1])), float(end_tick), float(dt))  # fmt: skip
 
 
@@ -413,10 +415,11 @@ def admittance_step(
         accel = (rate - state[17 + i]) / p.dt if seen >= 2.0 else 0.0
         state[14 + i], state[17 + i] = a[i], rate
         state[11 + i] = 0.0
-        if p.axes[i] == 0.0 or flag == BYPASS:
+        b = p.bounds[:, i]
+        if b[AXES] == 0.0 or flag == BYPASS:
             command[:, i] = (a[i], rate, accel)
             continue
-        anchor = (p.first[i], 0.0, 0.0) if mode == TherapyMode.ACTIVE else (a[i], rate, accel)
+        anchor = (b[FIRST], 0.0, 0.0) if mode == TherapyMode.ACTIVE else (a[i], rate, accel)
         d, v = state[1 + i], state[4 + i]
         if flag == FADE:
             force = -p.fade_stiffness * d - p.fade_damping * v
@@ -430,16 +433,16 @@ def admittance_step(
                 state[11 + i] = assist
             if mode == TherapyMode.ACTIVE:
                 psi = anchor[0] + d
-                if psi > p.upper[i]:
-                    force -= p.edge_stiffness * (psi - p.upper[i]) + p.edge_damping * max(v, 0.0)
-                elif psi < p.lower[i]:
-                    force -= p.edge_stiffness * (psi - p.lower[i]) + p.edge_damping * min(v, 0.0)
+                if psi > b[UPPER]:
+                    force -= p.edge_stiffness * (psi - b[UPPER]) + p.edge_damping * max(v, 0.0)
+                elif psi < b[LOWER]:
+                    force -= p.edge_stiffness * (psi - b[LOWER]) + p.edge_damping * min(v, 0.0)
         acc = force / p.inertia
         v = v + acc * p.dt
         d = d + v * p.dt
         psi = anchor[0] + d
-        if psi > p.robot_upper[i] or psi < p.robot_lower[i]:  # the rigid stop: the object halts there
-            d = min(p.robot_upper[i], max(p.robot_lower[i], psi)) - anchor[0]
+        if psi > b[ROBOT_UPPER] or psi < b[ROBOT_LOWER]:  # the rigid stop: the object halts there
+            d = min(b[ROBOT_UPPER], max(b[ROBOT_LOWER], psi)) - anchor[0]
             v, acc = 0.0, 0.0
         state[1 + i], state[4 + i], state[7 + i] = d, v, acc
         command[:, i] = (anchor[0] + d, anchor[1] + v, anchor[2] + acc)

@@ -872,11 +872,13 @@ def _reading(y, z, fill, j):
 @njit(cache=True, inline="always")
 def _admit(ref, interaction, work):
     """Advance the admittance (:func:`rehabkit.control._kernels.admittance_step`) on the programme's row ``ref`` and
-    the patient's torque the supervisor estimated the tick before; ``work.row`` gets ``ref`` with the commanded
-    angles. Returns False when bypassed (a stop's planned row, followed as given)."""
-    row, st, cmd = work.row, work.admittance, work.command
+    the patient's torque the supervisor estimated the tick before; the row of ``work.interaction`` gets ``ref`` with
+    the commanded angles (its layout: :data:`~rehabkit.mechanisms.ankle.closed_loop.INTERACTION_SIZE`). Returns
+    False when bypassed (a stop's planned row, followed as given)."""
+    inter, cmd = work.interaction, work.command
+    row, st = inter[0:9], inter[9:30]
     admittance_step(interaction.admittance, st, work.memory, cmd, ref[Ref.PSI_X : Ref.PSI_Z + 1], work.phase[0],
-                    work.patient)  # fmt: skip
+                    inter[30:33])  # fmt: skip
     for c in range(row.shape[0]):
         row[c] = ref[c]
     if st[0] == 2.0:
@@ -892,7 +894,7 @@ def interactive_row(ref, interaction, work):
     of the admittance's commanded pose (:func:`_admit`; the programme's row if that pose cannot be assembled)."""
     if interaction.admittance.mode == 0:
         return ref
-    row, cmd = work.row, work.command
+    row, cmd = work.interaction[0:9], work.command
     if _admit(ref, interaction, work):
         out = work.sliders
         if slider_motion_kernel(interaction.kin, cmd[0:1], cmd[1:2], cmd[2:3], out) < 0:
@@ -909,7 +911,7 @@ def locked_interactive_row(ref, interaction, work):
     """Mode 2 with psi_y locked: :func:`interactive_row` on the one DOF psi_z."""
     if interaction.admittance.mode == 0:
         return ref
-    row, cmd = work.row, work.command
+    row, cmd = work.interaction[0:9], work.command
     if _admit(ref, interaction, work):
         out = work.sliders[0]
         th, th_d, th_dd = cmd[0, 2], cmd[1, 2], cmd[2, 2]
@@ -1325,12 +1327,12 @@ def ankle_supervisor(t, y, status, u, ref, aux, params, work):
 def _interaction_begin(ref, aux, params, work):
     """The row the controller followed (``ref`` itself in the passive mode) and, into ``aux``, its angles and the
     assistance the admittance applied."""
-    control = work.control
+    inter = work.interaction
     if params.interactive != 0:
-        ref = control.row
+        ref = inter[0:9]
     for i in range(3):
         aux[Aux.PSI_X_COMMANDED + i] = ref[Ref.PSI_X + i]
-        aux[Aux.ASSISTANCE_X + i] = control.admittance[11 + i]
+        aux[Aux.ASSISTANCE_X + i] = inter[20 + i]
     return ref
 
 
@@ -1345,7 +1347,7 @@ def _interaction_end(aux, params, work):
             if ticks > 0.0 and ticks <= settle:
                 return
         for i in range(3):
-            work.control.patient[i] = aux[Aux.PATIENT_X_ESTIMATED + i]
+            work.interaction[30 + i] = aux[Aux.PATIENT_X_ESTIMATED + i]
 
 
 @njit(cache=True, inline="always")
@@ -1536,7 +1538,7 @@ def _stop(controller, t, y, ref, category, elapsed, params, work, u):
         controller(t, y, ref, params.law, work.control, u)
         u[2] = 0.0
         u[3] = 0.0
-        rest = started and _at_rest(z, params) and _faded(work.control.admittance)
+        rest = started and _at_rest(z, params) and _faded(work.control.interaction[9:30])
     else:
         plan, row = work.plan, work.row
         if elapsed == 0:  # decelerate each carriage from where the observer has it, at params.deceleration
@@ -1613,7 +1615,7 @@ def ankle_stop(t, y, status, ref, category, elapsed, params, work, u):
 def _stop_admittance(category, work):
     """A completion that has not braked fades the admittance out; every other stop's rows bypass it."""
     fade = category == 3 and work.phase[1] == 0.0 and work.phase[3] == 0.0
-    work.control.admittance[0] = 1.0 if fade else 2.0
+    work.control.interaction[9] = 1.0 if fade else 2.0
 
 
 @njit(cache=True, _nrt=False)

@@ -84,6 +84,7 @@ __all__ = [
     "limits_table",
     "interaction_torque_limits",
     "InteractionParams",
+    "INTERACTION_SIZE",
     "passive_interaction",
     "make_interaction",
     "soft_limit_warnings",
@@ -856,12 +857,13 @@ class ObserverWork(NamedTuple):
     fill : ndarray, shape (4,)
         The sensor's kinematic fill of a missing reading (m; NaN: none), which the law uses instead of the
         observer's prediction.
-    row : ndarray, shape (len(Ref),)
-        The row the law followed this tick in an active therapy mode (the supervisor checks it).
-    admittance, memory, command : ndarray
-        The admittance's state (:class:`~rehabkit.control.admittance.AdmittanceState`).
-    patient : ndarray, shape (3,)
-        The patient's torque the supervisor estimated the tick before (N m).
+    interaction : ndarray, shape (INTERACTION_SIZE,)
+        Shared with the supervisor: the row the law followed this tick in an active therapy mode (``[0:9]``, which
+        the supervisor checks), the admittance's state (``[9:30]``,
+        :class:`~rehabkit.control.admittance.AdmittanceState`) and the patient's torque the supervisor estimated the
+        tick before (``[30:33]``, N m). One array: the loop passes the components' work by value every tick.
+    memory, command : ndarray
+        The admittance's memory and command (:class:`~rehabkit.control.admittance.AdmittanceState`).
     phase : ndarray, shape (2,)
         The loop's phase and rate.
     sliders, scratch : ndarray
@@ -876,11 +878,9 @@ class ObserverWork(NamedTuple):
     z: NDArray  # (2, 4) each actuator's observer state (y1, y2, eta1, eta2)
     started: NDArray  # (1,) 1.0 once the observers have been initialised
     fill: NDArray  # (4,) the sensor's kinematic fill of a missing reading (PlatformImuWork.fill)
-    row: NDArray  # (len(Ref),) the row the law followed (an active mode's; the supervisor checks it)
-    admittance: NDArray  # (21,) AdmittanceState.state
+    interaction: NDArray  # (INTERACTION_SIZE,) the row followed, the admittance's state, the patient's torque (shared)
     memory: NDArray  # (cycle, 3) AdmittanceState.memory: the assistance over a repetition (N m)
     command: NDArray  # (3, 3) AdmittanceState.command: the commanded angles, rates, accelerations
-    patient: NDArray  # (3,) the patient's torque the supervisor estimated (N m; shared)
     phase: NDArray  # (2,) the loop's phase and rate (shared)
     sliders: NDArray  # (1, 6) scratch: the commanded sliders
     scratch: NDArray  # (6, 3) scratch of the locked kinematics
@@ -1049,13 +1049,13 @@ class SupervisorWork(NamedTuple):
         moving (:data:`~rehabkit.mechanisms.ankle.interaction.TRAIL_TICKS`).
     torque_observer : ndarray, shape (2, 4)
         Each carriage's estimation observer: position, speed, disturbance and a started flag.
-    control : ObserverWork
-        The controller's work (shared).
+    interaction : ndarray
+        The controller's :attr:`ObserverWork.interaction` (shared).
 
     Examples
     --------
     >>> SupervisorWork._fields[-3:]
-    ('trail', 'torque_observer', 'control')
+    ('trail', 'torque_observer', 'interaction')
     """
 
     invalid: NDArray  # (2,) ticks in a row without a valid reading
@@ -1071,7 +1071,7 @@ class SupervisorWork(NamedTuple):
     loads: NDArray  # (2, 2) the carriage loads of the last torque estimate (N; NaN before), ticks moving
     trail: NDArray  # (2, TRAIL_TICKS + 1) the last readings, a ring; row 0's last column counts them
     torque_observer: NDArray  # (2, 4) each carriage's estimation observer (x1, x2, d) and a started flag
-    control: ObserverWork  # the controller's work (shared): the row it followed, the torque handed to it
+    interaction: NDArray  # the controller's ObserverWork.interaction (shared): the row it followed, the torque
 
 
 class LockedSupervisorWork(NamedTuple):
@@ -1090,14 +1090,14 @@ class LockedSupervisorWork(NamedTuple):
     imu : PlatformImuWork
         The sensor's platform IMU (shared).
     loads, trail, torque_observer : ndarray
-    control : ObserverWork
-        The controller's work (shared).
+    interaction : ndarray
+        The controller's :attr:`ObserverWork.interaction` (shared).
         As :class:`SupervisorWork`.
 
     Examples
     --------
     >>> LockedSupervisorWork._fields[-4:]
-    ('loads', 'trail', 'torque_observer', 'control')
+    ('loads', 'trail', 'torque_observer', 'interaction')
     """
 
     invalid: NDArray
@@ -1111,7 +1111,7 @@ class LockedSupervisorWork(NamedTuple):
     loads: NDArray  # (2, 2) the carriage loads of the last torque estimate (N; NaN before), ticks moving
     trail: NDArray  # (2, TRAIL_TICKS + 1) the last readings, a ring; row 0's last column counts them
     torque_observer: NDArray  # (2, 4) each carriage's estimation observer (x1, x2, d) and a started flag
-    control: ObserverWork  # the controller's work (shared): the row it followed, the torque handed to it
+    interaction: NDArray  # the controller's ObserverWork.interaction (shared): the row it followed, the torque
 
 
 class StopperParams(NamedTuple):
@@ -1342,7 +1342,7 @@ def make_interaction(
     >>> prog = TherapyProgramme(mode=1, movements=(Movement("flexion-extension", 0.2),), repetitions=2, rate=10.0)
     >>> opts = ClosedLoopOptions(interaction=InteractionSettings("active"))
     >>> p = make_interaction(load_ankle("prototype"), OperatingMode.MODE_1, opts, prog.reference(), prog.cycle(), 1)
-    >>> p.admittance.axes.tolist(), round(float(np.degrees(p.admittance.upper[0])), 3)
+    >>> p.admittance.bounds[0].tolist(), round(float(np.degrees(p.admittance.bounds[2, 0])), 3)
     ([1.0, 1.0, 0.0], 11.459)
     """
     settings = options.interaction
@@ -1398,15 +1398,15 @@ def make_controller(options: ClosedLoopOptions, estimate: NDArray | None = None,
     interaction = passive_interaction() if interaction is None else interaction
     law = ControllerParams(ad, bd, gains.k1, gains.k2, act.input_gain, act.voltage_limit, interaction)
     adm = admittance_state(interaction.admittance)
+    shared = np.zeros(INTERACTION_SIZE)
+    shared[len(Ref) : len(Ref) + adm.state.size] = adm.state
     work = ObserverWork(
         np.zeros((2, 4)),
         np.zeros(1),
         np.array([np.nan, np.nan, 0.0, 0.0]) if fill is None else fill,
-        np.zeros(len(Ref)),
-        adm.state,
+        shared,
         adm.memory,
         adm.command,
-        np.zeros(3),
         np.array([0.0, 1.0]) if phase is None else phase,
         np.zeros((1, 6)),
         np.zeros((6, 3)),
@@ -1529,10 +1529,10 @@ def make_supervisor(
     if estimate is not None:
         return Component(params, LockedSupervisorWork(np.zeros(2), np.zeros(1), stall, estimate, z, ph, np.zeros(6),
                                                        imu.work, first_loads, np.zeros((2, TRAIL_TICKS + 1)),
-                                                       np.zeros((2, 4)), control))  # fmt: skip
+                                                       np.zeros((2, 4)), control.interaction))  # fmt: skip
     work = SupervisorWork(np.zeros(2), np.zeros(1), stall, pose_history(first_pose), np.zeros((2, 3)), np.zeros(3),
                           z, ph, np.zeros(6), imu.work, first_loads, np.zeros((2, TRAIL_TICKS + 1)),
-                          np.zeros((2, 4)), control)  # fmt: skip
+                          np.zeros((2, 4)), control.interaction)  # fmt: skip
     return Component(params, work)
 
 
@@ -1593,6 +1593,11 @@ def stop_categories() -> NDArray:
     [1, 0]
     """
     return np.array([int(STOP_CATEGORIES[r]) for r in StopReason], dtype=np.int64)
+
+
+INTERACTION_SIZE = len(Ref) + 21 + 3
+"""The length of :attr:`ObserverWork.interaction`: the row followed (``len(Ref)``), the admittance's state (21), the
+patient's torque handed to the controller (3)."""
 
 
 # --- building and running ----------------------------------------------------------------------------
