@@ -1949,6 +1949,12 @@ def result_from_record(loop: Loop) -> ClosedLoopResult:
     return result
 
 
+def _programme_ticks(rec: Record) -> int:
+    """The ticks of the programme a record ran: to its stop if it stopped, else to the programme's end."""
+    n = rec.end_tick if rec.stop_tick is None else rec.stop_tick
+    return len(rec.time) if n is None else n
+
+
 def interaction_metrics(result: ClosedLoopResult) -> dict:
     """What an active therapy mode did, per angle the mode moves (human units).
 
@@ -1984,8 +1990,7 @@ def interaction_metrics(result: ClosedLoopResult) -> dict:
     ('resistive', True)
     """
     rec = result.record
-    n = rec.end_tick if rec.stop_tick is None else rec.stop_tick
-    n = len(rec.time) if n is None else n
+    n = _programme_ticks(rec)
     aux, ref = result.aux[:n], result.reference[:n]
     moving_axes = [i for i in range(3) if np.ptp(ref[:, Ref.PSI_X + i]) > 0.0
                    or max_abs(aux[:, Aux.PSI_X + i] - ref[:, Ref.PSI_X + i]) > 1e-4]  # fmt: skip
@@ -2036,8 +2041,7 @@ def patient_torque_metrics(result: ClosedLoopResult) -> dict:
     ('normal', ['patient_torque_psi_x_estimate_lag_ms', 'patient_torque_psi_x_estimate_rms_error_Nm'])
     """
     rec = result.record
-    n = rec.end_tick if rec.stop_tick is None else rec.stop_tick
-    n = len(rec.time) if n is None else n
+    n = _programme_ticks(rec)
     start = min(int(round(1.0 / rec.dt)), max(0, n - 20))
     out = {}
     for axis, name in ((0, "psi_x"), (1, "psi_y"), (2, "psi_z")):
