@@ -171,3 +171,21 @@ def test_inside_the_soft_band_the_programme_slows_and_warns():
     assert r.stop_reason is StopReason.NONE
     assert SoftLimit.INTERACTION_TORQUE.label in {w["limit"] for w in r.metrics["soft_limit_warnings"]}
     assert r.aux[:, Aux.REFERENCE_RATE].min() < 1.0
+
+
+def test_the_lag_found_for_all_lags_at_once_is_the_lag_found_one_by_one():
+    """``estimate_accuracy`` scores every lag at once (running sums and an FFT): the same lag, and the same error
+    there, as scoring each lag by its own mean, on noisy delayed sines of many lengths."""
+    rng = np.random.default_rng(3)
+    for _ in range(12):
+        n = int(rng.integers(50, 8000))
+        t = np.arange(n) * DT
+        w = rng.uniform(0.5, 6.0)
+        true = 5.0 * np.sin(w * t) + rng.normal(0.0, 0.3, n)
+        estimated = 5.0 * np.sin(w * (t - rng.uniform(0.0, 0.15))) + rng.normal(0.0, 0.3, n)
+        m = estimate_accuracy(true, estimated, DT)
+        scores = [np.mean((estimated[k:] - true[: n - k]) ** 2) for k in range(0, min(200, n - 2) + 1)]
+        best = int(np.argmin(scores))
+        k = int(round(m["lag_s"] / DT))
+        assert k == best or scores[k] - scores[best] < 1e-9
+        assert m["rms_error_at_lag_Nm"] == pytest.approx(math.sqrt(scores[best]), rel=1e-9)
