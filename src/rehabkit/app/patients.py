@@ -30,7 +30,6 @@ from rehabkit.app.assessment_services import AssessmentRequest
 from rehabkit.app.jobs import Job
 from rehabkit.app.server import IdempotencyKey
 from rehabkit.app.services import TherapyRequest
-from rehabkit.errors import InvalidParameterError
 
 __all__ = ["register", "PatientFields", "PatientChanges", "LimitValue", "TemplateRequest", "run_patient_session"]
 
@@ -280,21 +279,15 @@ def register(app, jobs, admission) -> None:
     @app.put("/api/patients/{identifier}/model")
     def patients_set_model(identifier: str, req: PatientModelRequest, account: SignedIn, request: Request):
         """Keep a simulated ankle for the patient: ``builtin`` or ``toml`` (one of them)."""
-        import tomllib
-
         from rehabkit.patient import load_patient, patient_toml
-        from rehabkit.patient.model import patient_from_mapping
+        from rehabkit.patient.model import patient_from_toml
 
         if (req.builtin is None) == (req.toml is None):
             raise HTTPException(422, "give either builtin or toml")
         if req.builtin is not None:
             model = load_patient(req.builtin)
         else:
-            try:
-                data = tomllib.loads(req.toml)
-            except tomllib.TOMLDecodeError as exc:
-                raise InvalidParameterError(f"the patient's TOML is not valid TOML: {exc}") from None
-            model = patient_from_mapping(data, name=identifier)
+            model = patient_from_toml(req.toml, name=identifier, source="the patient's TOML")
         asm.set_patient_model(_db(request), identifier, model, actor=account.username)
         return {"patient": identifier, "toml": patient_toml(model)}
 

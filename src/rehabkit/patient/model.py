@@ -57,6 +57,7 @@ __all__ = [
     "BUILTIN_PATIENTS",
     "load_patient",
     "patient_from_mapping",
+    "patient_from_toml",
     "patient_toml",
 ]
 
@@ -610,16 +611,48 @@ def load_patient(spec: str | Path | PatientModel) -> PatientModel:
     key = str(spec).strip().lower()
     if key in BUILTIN_PATIENTS:
         text = resources.files("rehabkit.data.patients").joinpath(f"{key}.toml").read_text(encoding="utf-8")
-        return patient_from_mapping(tomllib.loads(text), key)
+        return patient_from_toml(text, key)
     path = Path(str(spec))
     if path.suffix.lower() != ".toml" or not path.is_file():
         names = list(BUILTIN_PATIENTS)
         raise InvalidParameterError(f"patient must be one of {names} or a TOML file, got {str(spec)!r}")
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
         raise InvalidParameterError(f"patient file {path} cannot be read: {exc}") from None
-    return patient_from_mapping(data, path.stem)
+    return patient_from_toml(text, path.stem, source=f"patient file {path}")
+
+
+def patient_from_toml(text: str, name: str = "patient", source: str = "patient") -> PatientModel:
+    """A patient from TOML text as :func:`patient_toml` writes it (a file's, the records', the console's).
+
+    Parameters
+    ----------
+    text : str
+    name : str
+        Its name when the text has none.
+    source : str
+        Where it came from, for the message when it is not TOML.
+
+    Raises
+    ------
+    InvalidParameterError
+        Not TOML, or not a valid patient.
+
+    Examples
+    --------
+    >>> patient_from_toml(patient_toml(load_patient("spastic"))).spasticity == load_patient("spastic").spasticity
+    True
+    >>> patient_from_toml("stiffness = ")
+    Traceback (most recent call last):
+    ...
+    rehabkit.errors.InvalidParameterError: patient cannot be read: Invalid value (at end of document)
+    """
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InvalidParameterError(f"{source} cannot be read: {exc}") from None
+    return patient_from_mapping(data, name)
 
 
 def _number(v: float) -> str:

@@ -10,7 +10,6 @@ simulated session or assessment of this patient uses. Every change is audited.
 from __future__ import annotations
 
 import datetime as dt
-import tomllib
 from dataclasses import dataclass
 from typing import Any
 
@@ -228,14 +227,14 @@ def get_patient_model(db, identifier: str):
     True
     >>> db.close(); folder.cleanup()
     """
-    from rehabkit.patient.model import patient_from_mapping
+    from rehabkit.patient.model import patient_from_toml
 
     with db.transaction() as s:
         p = _find(s, identifier)
         row = s.get(PatientModelRecord, p.id)
         if row is None:
             return None
-        return patient_from_mapping(tomllib.loads(row.patient_toml), name=p.identifier)
+        return patient_from_toml(row.patient_toml, name=p.identifier)
 
 
 def clear_patient_model(db, identifier: str, *, actor: str) -> None:
